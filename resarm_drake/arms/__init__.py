@@ -1,0 +1,6 @@
+"""Arm models: thesis parameters, URDF -> MultibodyPlant, spring, friction, fast path."""
+
+from .model import ArmModel, load_arm
+from .params import ARMS, ArmParams
+
+__all__ = ["ARMS", "ArmModel", "ArmParams", "load_arm"]

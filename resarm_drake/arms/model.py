@@ -1,0 +1,268 @@
+"""The arm model: a Drake MultibodyPlant from URDF plus the spring and friction.
+
+The MultibodyPlant is the truth for the rigid-body terms (mass matrix with the
+rotors' reflected inertia, bias terms).  Motor torques, the spring (joint 1)
+and friction act on *motor axes* whose velocities are ``J v``
+(:attr:`ArmParams.motor_jacobian`), so their generalized force is
+``J^T tau_axis``.
+
+Friction follows eq. 5.1-5.3 with the coupled sticking rule of MODEL.md: an
+axis at rest sticks while the friction torque needed to hold it at rest,
+given the other axes' motion, is within +-fc; otherwise it slips in the
+direction it then accelerates, with fc opposing.  For one dof this is exactly
+eq. 5.1.  :meth:`ArmModel.acceleration` implements the rule on the plant;
+:mod:`resarm_drake.arms.fast` is the compiled closed form of the same
+dynamics, tested equal to this one.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
+
+from ..errors import InvalidStateError, UnknownArmError
+from ..resources import find_resource
+from .params import ARMS, ArmParams
+from .spring import SpringForce, spring_torque
+
+
+class ArmModel:
+    """One arm: its MultibodyPlant (from URDF) and everything steering needs.
+
+    Attributes
+    ----------
+    params : ArmParams
+        The thesis parameters this model was built from.
+    plant : pydrake.multibody.plant.MultibodyPlant
+        Continuous-time plant parsed from the arm's URDF.
+    scene_graph : pydrake.geometry.SceneGraph
+        Holds the links' collision geometry.
+    diagram : pydrake.systems.framework.Diagram
+        Plant + scene graph, with the spring connected as a generalized force
+        on joint 1 for the Resonating Arms.  Its exported input port
+        ``actuation`` takes the plant's joint actuation.
+    torque_limits : ndarray (n,)
+        Tmax per motor [Nm].
+    joint_lower, joint_upper : ndarray (n,)
+        Joint limits [rad] (read from the URDF).
+    velocity_lower, velocity_upper : ndarray (n,)
+        State bounds on the joint velocities [rad/s].
+    motor_jacobian : ndarray (n, n)
+        Axis velocities are ``motor_jacobian @ v``.
+    """
+
+    def __init__(self, params: ArmParams):
+        self.params = params
+        self.name = params.name
+        self.ndof = params.ndof
+        self.nx = 2 * self.ndof
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+        parser = Parser(plant)
+        parser.package_map().AddPackageXml(str(find_resource("package.xml")))
+        (self.model_instance,) = parser.AddModels(str(find_resource(params.urdf)))
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
+        plant.Finalize()
+        self.plant, self.scene_graph = plant, scene_graph
+        self.motor_jacobian = np.array(params.motor_jacobian, dtype=float)
+        self.spring_system = None
+        if params.spring is not None:
+            self.spring_system = builder.AddSystem(
+                SpringForce(params.spring, self.motor_jacobian[0]))
+            self.spring_system.set_name("spring")
+            builder.Connect(plant.get_state_output_port(), self.spring_system.get_input_port(0))
+            builder.Connect(self.spring_system.get_output_port(0),
+                            plant.get_applied_generalized_force_input_port())
+        builder.ExportInput(plant.get_actuation_input_port(), "actuation")
+        builder.ExportOutput(plant.get_state_output_port(), "state")
+        self.diagram = builder.Build()
+        self._context = plant.CreateDefaultContext()
+
+        self.joint_lower = plant.GetPositionLowerLimits().copy()
+        self.joint_upper = plant.GetPositionUpperLimits().copy()
+        self.velocity_lower = np.array([lo for lo, _ in params.velocity_limits])
+        self.velocity_upper = np.array([hi for _, hi in params.velocity_limits])
+        self.torque_limits = np.array(params.torque_limits)
+        self.coulomb = np.array([f.coulomb for f in params.friction])
+        self.viscous = np.array([f.viscous for f in params.friction])
+        self.default_start = np.array(params.default_start, dtype=float)
+        self.default_goal = np.array(params.default_goal, dtype=float)
+
+    def __repr__(self):
+        return f"ArmModel({self.name!r}, ndof={self.ndof})"
+
+    # ----------------------------------------------------------------- plant terms
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) from the MultibodyPlant, including reflected rotor inertia [kg m^2]."""
+        self.plant.SetPositions(self._context, np.asarray(q, dtype=float))
+        return self.plant.CalcMassMatrix(self._context)
+
+    def bias_term(self, q, v) -> np.ndarray:
+        """C(q, v) v from the MultibodyPlant [Nm] (no gravity work: the arm is planar)."""
+        self.plant.SetPositions(self._context, np.asarray(q, dtype=float))
+        self.plant.SetVelocities(self._context, np.asarray(v, dtype=float))
+        return self.plant.CalcBiasTerm(self._context)
+
+    def spring_torque(self, theta1: float) -> float:
+        """Spring torque on motor axis 0 (joint 1) [Nm]; 0 for arms without spring."""
+        if self.params.spring is None:
+            return 0.0
+        return float(spring_torque(float(theta1), self.params.spring))
+
+    def axis_velocity(self, v) -> np.ndarray:
+        """Velocities of the motor axes, J v [rad/s]."""
+        return self.motor_jacobian @ np.asarray(v, dtype=float)
+
+    # ---------------------------------------------------------------- dynamics
+    def acceleration(self, x, tau, rest_tol: float = 0.0):
+        """Joint accelerations v_dot and the friction torques, with the sticking rule.
+
+        Parameters
+        ----------
+        x : array (2n,)
+            State [q, v].
+        tau : array (n,)
+            Motor torques [Nm] (not clipped).
+        rest_tol : float
+            An axis whose speed is at most this is treated as at rest [rad/s].
+
+        Returns
+        -------
+        vdot : ndarray (n,)
+        friction : ndarray (n,)
+            Total friction torque on each motor axis (Coulomb + viscous) [Nm].
+        stuck : tuple of bool
+            Which axes stick.
+        """
+        x = np.asarray(x, dtype=float)
+        tau = np.asarray(tau, dtype=float)
+        n = self.ndof
+        q, v = x[:n], x[n:]
+        J = self.motor_jacobian
+        y = J @ v
+        rest = [j for j in range(n) if abs(y[j]) <= rest_tol and self.coulomb[j] > 0]
+        friction = -self.viscous * y
+        for j in range(n):
+            if j not in rest:
+                friction[j] -= self.coulomb[j] * np.sign(y[j])
+        axis = tau + friction
+        axis[0] += self.spring_torque(q[0])
+        rhs = J.T @ axis - self.bias_term(q, v)
+        vdot, coulomb, stuck = _resolve_sticking(self.mass_matrix(q), J, rhs, rest, self.coulomb)
+        for j, f in coulomb.items():
+            friction[j] += f
+        return vdot, friction, stuck
+
+    def dynamics(self, x, tau, rest_tol: float = 0.0) -> np.ndarray:
+        """State derivative [v, v_dot] with the sticking rule."""
+        x = np.asarray(x, dtype=float)
+        vdot, _, _ = self.acceleration(x, tau, rest_tol)
+        return np.concatenate([x[self.ndof:], vdot])
+
+    # ---------------------------------------------------------------- kinematics
+    def link_points(self, q) -> np.ndarray:
+        """Joint and tip positions in the base frame, shape (n + 1, 2) [m].
+
+        Row 0 is the base, row n the end effector (x to the front, y to the
+        right, eqs. 6.10-6.13).
+        """
+        q = np.asarray(q, dtype=float)
+        pts = np.zeros((self.ndof + 1, 2))
+        angle = 0.0
+        for i, link in enumerate(self.params.links):
+            angle += q[i]
+            pts[i + 1] = pts[i] + link.length * np.array([math.cos(angle), math.sin(angle)])
+        return pts
+
+    # ---------------------------------------------------------------- validation
+    def check_state(self, x, what: str = "state") -> np.ndarray:
+        """Return ``x`` as a float array or raise :class:`InvalidStateError`.
+
+        Checks the size, finiteness, the joint limits and the velocity bounds.
+        """
+        try:
+            arr = np.asarray(x, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise InvalidStateError(f"{what} must be numbers, got {x!r}") from exc
+        if arr.size != self.nx:
+            raise InvalidStateError(
+                f"{what} of arm {self.name} needs {self.nx} values "
+                f"({', '.join(self.state_names())}), got {arr.size}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidStateError(f"{what} contains a non-finite value: {arr.tolist()}")
+        n = self.ndof
+        names = self.state_names()
+        for i in range(n):
+            if not self.joint_lower[i] <= arr[i] <= self.joint_upper[i]:
+                raise InvalidStateError(
+                    f"{what}: {names[i]} = {arr[i]:g} rad is outside the joint limits "
+                    f"[{self.joint_lower[i]:.4f}, {self.joint_upper[i]:.4f}]")
+            w = arr[n + i]
+            if not self.velocity_lower[i] <= w <= self.velocity_upper[i]:
+                raise InvalidStateError(
+                    f"{what}: {names[n + i]} = {w:g} rad/s is outside the velocity bounds "
+                    f"[{self.velocity_lower[i]:g}, {self.velocity_upper[i]:g}]")
+        return arr
+
+    def state_names(self) -> list[str]:
+        n = self.ndof
+        return [f"theta{i + 1}" for i in range(n)] + [f"omega{i + 1}" for i in range(n)]
+
+    def within_joint_limits(self, q, tol: float = 1e-9) -> bool:
+        q = np.asarray(q, dtype=float)
+        return bool(np.all(q >= self.joint_lower - tol) and np.all(q <= self.joint_upper + tol))
+
+
+def _resolve_sticking(M, J, rhs, rest, fc):
+    """Solve M vdot = rhs + J_rest^T f for the Coulomb torques f of the axes at rest.
+
+    Tries every split of the resting axes into sticking (their axis
+    acceleration is zero, |f| <= fc) and slipping (f = -fc sign(accel), the
+    axis accelerates in that direction), most sticking first, and returns the
+    first consistent one as (vdot, {axis: f}, stuck flags).
+    """
+    n = M.shape[0]
+    if not rest:
+        return np.linalg.solve(M, rhs), {}, (False,) * n
+    for n_stuck in range(len(rest), -1, -1):
+        for stuck in itertools.combinations(rest, n_stuck):
+            slip = [j for j in rest if j not in stuck]
+            for signs in itertools.product((1.0, -1.0), repeat=len(slip)):
+                k = len(stuck)
+                A = np.zeros((n + k, n + k))
+                A[:n, :n] = M
+                b = np.zeros(n + k)
+                b[:n] = rhs
+                for j, s in zip(slip, signs):
+                    b[:n] -= J[j] * fc[j] * s
+                for i, j in enumerate(stuck):
+                    A[:n, n + i] = -J[j]
+                    A[n + i, :n] = J[j]
+                sol = np.linalg.solve(A, b)
+                vdot, f = sol[:n], sol[n:]
+                if not all(abs(f[i]) <= fc[j] * (1 + 1e-12) for i, j in enumerate(stuck)):
+                    continue
+                if not all((J[j] @ vdot) * s > 0 for j, s in zip(slip, signs)):
+                    continue
+                coulomb = {j: f[i] for i, j in enumerate(stuck)}
+                coulomb.update({j: -fc[j] * s for j, s in zip(slip, signs)})
+                return vdot, coulomb, tuple(j in stuck for j in range(n))
+    raise RuntimeError("no consistent friction state found")  # cannot happen for fc >= 0
+
+
+def load_arm(name: str) -> ArmModel:
+    """Build the model of arm ``name``: ``"linear1"``, ``"ra1"`` or ``"ra2"``.
+
+    Raises :class:`~resarm_drake.errors.UnknownArmError` for other names.
+    """
+    try:
+        params = ARMS[name]
+    except (KeyError, TypeError):
+        raise UnknownArmError(
+            f"unknown arm {name!r}; choose one of {', '.join(sorted(ARMS))}") from None
+    return ArmModel(params)

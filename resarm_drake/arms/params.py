@@ -1,0 +1,179 @@
+"""Physical parameters of the three arms, from the thesis's tables.
+
+Sources (Plooij 2012 MSc thesis, see ``shared/seed/thesis.txt``):
+Table 4.1 / 6.2 (motors), Fig. 4.1 / 5.1 / 6.1 (links), Table 5.1 / 6.1
+(friction), Fig. A.1 (spring mechanism).  Where the extracted text is
+ambiguous the readings of ``shared/MODEL.md`` are used; in particular the
+link inertias are 0.03 kg m^2 (the tables print 0.3).
+
+Every field carries its unit.  All values are immutable; build variants with
+:func:`dataclasses.replace`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """A uniform planar link rotating about z at its proximal end."""
+
+    mass: float = 0.6  # kg
+    inertia_com: float = 0.03  # kg m^2 about the centre of mass, z axis (MODEL.md)
+    length: float = 0.4  # m, joint to distal end
+    com_ratio: float = 0.5  # -, centre of mass at com_ratio * length from the joint
+
+    def __post_init__(self):
+        if self.mass <= 0 or self.inertia_com < 0 or self.length <= 0:
+            raise ParameterError(f"non-physical link parameters: {self}")
+        if not 0.0 <= self.com_ratio <= 1.0:
+            raise ParameterError(f"com_ratio must lie in [0, 1], got {self.com_ratio}")
+
+    @property
+    def com_distance(self) -> float:
+        """Distance from the joint to the centre of mass [m]."""
+        return self.length * self.com_ratio
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """A Maxon RE30 with gearbox (Table 4.1 / 6.2)."""
+
+    gear_ratio: float = 54.0  # -, includes the 3:1 belt stage of joint 1
+    efficiency: float = 0.87  # -, gearbox efficiency
+    rotor_inertia: float = 33.5e-7  # kg m^2, at the motor shaft
+    max_motor_torque: float = 0.085  # Nm, at the motor shaft
+
+    def __post_init__(self):
+        if self.gear_ratio <= 0 or not 0 < self.efficiency <= 1:
+            raise ParameterError(f"non-physical motor parameters: {self}")
+        if self.rotor_inertia < 0 or self.max_motor_torque <= 0:
+            raise ParameterError(f"non-physical motor parameters: {self}")
+
+    @property
+    def max_torque(self) -> float:
+        """Tmax = Tmotor * n * eta at the joint [Nm] (3.99 / 14.64 Nm)."""
+        return self.max_motor_torque * self.gear_ratio * self.efficiency
+
+    @property
+    def reflected_inertia(self) -> float:
+        """Ir * n^2, the rotor inertia seen at the joint [kg m^2]."""
+        return self.rotor_inertia * self.gear_ratio**2
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Coulomb + viscous friction on one motor axis (eq. 5.1-5.3)."""
+
+    coulomb: float = 0.0  # Nm, fc
+    viscous: float = 0.0  # Nm s/rad, fv
+
+    def __post_init__(self):
+        if self.coulomb < 0 or self.viscous < 0:
+            raise ParameterError(f"friction coefficients must be >= 0: {self}")
+
+
+@dataclass(frozen=True)
+class SpringParams:
+    """Parallel spring mechanism of Appendix A (Fig. A.1)."""
+
+    r1: float = 0.105  # m, radius of the large pulley
+    r2: float = 0.02  # m, radius of the small pulley
+    ratio: float = 5.4  # -, transfer ratio R between the pulleys
+    dl: float = 0.1  # m, distance between the pulleys
+    d: float = 0.005  # m, diameter of the axis
+    k: float = 150.0  # N/m, spring stiffness
+    l0: float = 0.1  # m, initial spring length
+    f0: float = 6.0  # N, pre-stress in the spring
+
+    def __post_init__(self):
+        if min(self.r1, self.r2, self.ratio, self.k) <= 0:
+            raise ParameterError(f"non-physical spring parameters: {self}")
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Everything that defines one arm model.
+
+    The motors act on *motor axes*; the velocity of motor axis ``j`` is
+    ``(motor_jacobian @ v)[j]`` with ``v`` the joint velocities.  Motor torque,
+    friction and (on axis 0) the spring act on these axes, so their
+    generalized force is ``motor_jacobian.T @ tau_axis``.  For the two-dof arm
+    motor 2 sits at the base and drives the absolute angle of link 2
+    (MODEL.md), so its axis velocity is ``w1 + w2``.
+    """
+
+    name: str  # "linear1", "ra1" or "ra2"
+    urdf: str  # file name inside the package's urdf folder
+    links: tuple[LinkParams, ...] = (LinkParams(),)  # proximal to distal
+    motors: tuple[MotorParams, ...] = (MotorParams(),)  # one per motor axis
+    friction: tuple[FrictionParams, ...] = (FrictionParams(),)  # one per motor axis
+    spring: SpringParams | None = None  # parallel spring on motor axis 0
+    joint_limits: tuple[tuple[float, float], ...] = ((-math.pi / 3, math.pi / 3),)  # rad
+    velocity_limits: tuple[tuple[float, float], ...] = ((-12.5, 12.5),)  # rad/s, state bounds
+    motor_jacobian: tuple[tuple[float, ...], ...] = ((1.0,),)  # axis velocities = J v
+    description: str = ""  # one line for help texts
+    default_start: tuple[float, ...] = (-0.88, 0.0)  # the pick location
+    default_goal: tuple[float, ...] = (0.88, 0.0)  # the place location
+    extra: dict = field(default_factory=dict, compare=False, hash=False)  # free notes
+
+    def __post_init__(self):
+        n = len(self.links)
+        if not (len(self.motors) == len(self.friction) == len(self.joint_limits)
+                == len(self.velocity_limits) == len(self.motor_jacobian) == n):
+            raise ParameterError(f"arm {self.name}: per-dof tuples disagree in length")
+        for lo, hi in self.joint_limits + self.velocity_limits:
+            if not lo < hi:
+                raise ParameterError(f"arm {self.name}: empty limit interval [{lo}, {hi}]")
+        if len(self.default_start) != 2 * n or len(self.default_goal) != 2 * n:
+            raise ParameterError(f"arm {self.name}: default states must have {2 * n} values")
+
+    @property
+    def ndof(self) -> int:
+        return len(self.links)
+
+    @property
+    def torque_limits(self) -> tuple[float, ...]:
+        return tuple(m.max_torque for m in self.motors)
+
+
+_DEG130 = 130.0 / 180.0 * math.pi
+
+#: The linear one-dof arm of chapter 4: no spring, no friction.
+LINEAR1 = ArmParams(
+    name="linear1",
+    urdf="linear1.urdf",
+    description="one-dof arm without spring or friction (thesis ch. 4)",
+)
+
+#: The one-dof Resonating Arm of chapter 5: spring and friction on joint 1.
+RA1 = ArmParams(
+    name="ra1",
+    urdf="ra1.urdf",
+    friction=(FrictionParams(coulomb=0.4793, viscous=0.0003),),
+    spring=SpringParams(),
+    description="one-dof Resonating Arm with parallel spring and friction (thesis ch. 5)",
+)
+
+#: The two-dof Resonating Arm of chapter 6 (reading of MODEL.md).
+RA2 = ArmParams(
+    name="ra2",
+    urdf="ra2.urdf",
+    links=(LinkParams(), LinkParams()),
+    motors=(MotorParams(), MotorParams(gear_ratio=198.0)),
+    friction=(FrictionParams(coulomb=0.4793, viscous=0.0003),
+              FrictionParams(coulomb=0.6, viscous=0.0006)),
+    spring=SpringParams(),
+    joint_limits=((-math.pi / 3, math.pi / 3), (-_DEG130, _DEG130)),
+    velocity_limits=((-15.0, 15.0), (-20.0, 20.0)),  # thesis 6.9: reachable maxima
+    motor_jacobian=((1.0, 0.0), (1.0, 1.0)),
+    description="two-dof Resonating Arm, motor 2 at the base driving link 2 (thesis ch. 6)",
+    default_start=(-0.88, 0.0, 0.0, 0.0),
+    default_goal=(0.88, 0.0, 0.0, 0.0),
+)
+
+ARMS: dict[str, ArmParams] = {p.name: p for p in (LINEAR1, RA1, RA2)}

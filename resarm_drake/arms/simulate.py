@@ -1,0 +1,171 @@
+"""Independent, accurate re-simulation of piecewise-constant torques.
+
+This is the check every reported trajectory passes: it uses the
+MultibodyPlant (mass matrix and bias terms from Drake), the spring through
+``pydrake.math``, SciPy's DOP853 at tight tolerances, and SciPy's event
+location for the friction switches -- nothing it shares with the compiled
+steering integrator except the model equations.
+
+The friction state is a *mode* per motor axis: +1 / -1 slipping in that
+direction (Coulomb torque -fc * mode), 0 sticking (axis speed held at zero
+by a friction torque within +-fc).  Events end a mode: a slipping axis's
+speed crossing zero, or a sticking axis's holding torque reaching fc.  At an
+event the next mode is chosen by the coupled sticking rule
+(:meth:`ArmModel.acceleration`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .model import ArmModel
+
+#: Relative / absolute tolerances of the reference integration.  DOP853 at
+#: these settings reproduces the end state of the default ra1 problem to
+#: better than 1e-10 (compared with rtol 1e-13 in tests/test_simulate.py).
+RTOL, ATOL = 1e-11, 1e-12
+
+
+@dataclass
+class Simulation:
+    """Outcome of :func:`resimulate`."""
+
+    times: np.ndarray  # (k,) [s]
+    states: np.ndarray  # (k, 2n)
+    final_state: np.ndarray  # (2n,)
+    q_min: np.ndarray  # (n,) smallest joint angles along the trajectory [rad]
+    q_max: np.ndarray  # (n,) largest joint angles [rad]
+    events: list = field(default_factory=list)  # (time, axis, kind)
+
+
+def _mode_field(arm: ArmModel, x, tau, mode):
+    """State derivative in a fixed friction mode, and the sticking axes' holding torques."""
+    n = arm.ndof
+    q, v = x[:n], x[n:]
+    J = arm.motor_jacobian
+    y = J @ v
+    axis = np.asarray(tau, dtype=float) - arm.viscous * y
+    axis[0] += arm.spring_torque(q[0])
+    stuck = [j for j in range(n) if mode[j] == 0]
+    for j in range(n):
+        if mode[j] != 0:
+            axis[j] -= arm.coulomb[j] * mode[j]
+    rhs = J.T @ axis - arm.bias_term(q, v)
+    M = arm.mass_matrix(q)
+    k = len(stuck)
+    A = np.zeros((n + k, n + k))
+    A[:n, :n] = M
+    b = np.zeros(n + k)
+    b[:n] = rhs
+    for i, j in enumerate(stuck):
+        A[:n, n + i] = -J[j]
+        A[n + i, :n] = J[j]
+    sol = np.linalg.solve(A, b)
+    return np.concatenate([v, sol[:n]]), dict(zip(stuck, sol[n:]))
+
+
+def _choose_mode(arm: ArmModel, x, tau, rest_tol=1e-12):
+    """Mode per axis at state x: moving axes keep their direction; resting ones follow the rule."""
+    n = arm.ndof
+    y = arm.motor_jacobian @ x[n:]
+    vdot, _fr, stuck = arm.acceleration(x, tau, rest_tol=rest_tol)
+    acc = arm.motor_jacobian @ vdot
+    mode = []
+    for j in range(n):
+        if abs(y[j]) > rest_tol or arm.coulomb[j] == 0.0:
+            # frictionless axes never stick: their "mode" is only a direction
+            s = np.sign(y[j]) if abs(y[j]) > rest_tol else np.sign(acc[j])
+            mode.append(int(s) if s != 0 else 1)
+        elif stuck[j]:
+            mode.append(0)
+        else:
+            mode.append(int(np.sign(acc[j])) or 1)
+    return mode
+
+
+def _zero_axis_speed(arm: ArmModel, x, axis):
+    """Project the velocity so that motor axis ``axis`` is exactly at rest."""
+    n = arm.ndof
+    J = arm.motor_jacobian
+    v = x[n:].copy()
+    row = J[axis]
+    v -= row * (row @ v) / (row @ row)
+    out = x.copy()
+    out[n:] = v
+    return out
+
+
+def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = ATOL,
+               max_step: float = 0.01) -> Simulation:
+    """Integrate ``segments`` = [(torque vector, duration), ...] from ``x0``.
+
+    Returns a :class:`Simulation` sampled at the integrator's steps and the
+    events.  The joint extrema include every event and step.
+    """
+    n = arm.ndof
+    x = np.asarray(x0, dtype=float).copy()
+    t_now = 0.0
+    times, states, events = [0.0], [x.copy()], []
+    qmin, qmax = x[:n].copy(), x[:n].copy()
+    for tau, dur in segments:
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        t_end = t_now + float(dur)
+        mode = _choose_mode(arm, x, tau)
+        guard = 0
+        while t_now < t_end - 1e-15:
+            guard += 1
+            if guard > 1000:
+                raise RuntimeError("too many friction events in one segment (chattering?)")
+            evs = []
+            for j in range(n):
+                if arm.coulomb[j] == 0.0:
+                    continue
+                if mode[j] != 0:
+                    def ev(t, z, j=j):
+                        return arm.motor_jacobian[j] @ z[n:]
+                    ev.direction = -mode[j]  # the speed leaves its sign, not its zero
+                else:
+                    def ev(t, z, j=j, m=tuple(mode)):
+                        return abs(_mode_field(arm, z, tau, m)[1][j]) - arm.coulomb[j]
+                    ev.direction = 1  # the holding torque exceeds fc
+                ev.terminal = True
+                evs.append((j, ev))
+
+            def rhs(t, z, m=tuple(mode)):
+                return _mode_field(arm, z, tau, m)[0]
+
+            sol = solve_ivp(rhs, (t_now, t_end), x, method="DOP853", rtol=rtol, atol=atol,
+                            max_step=max_step, events=[e for _, e in evs] or None,
+                            dense_output=False)
+            if not sol.success:
+                raise RuntimeError(f"reference integration failed: {sol.message}")
+            hit = None
+            if evs:
+                for (j, _e), te in zip(evs, sol.t_events):
+                    # skip an event at the very start (the mode was just chosen there)
+                    te = [t for t in te if t > t_now + 1e-13]
+                    if te and (hit is None or te[0] < hit[0]):
+                        hit = (te[0], j)
+            if hit is None:
+                ts, zs = sol.t[1:], sol.y[:, 1:].T
+                t_now, x = t_end, sol.y[:, -1].copy()
+            else:
+                th, j = hit
+                k = np.searchsorted(sol.t, th)
+                ts, zs = sol.t[1:k], sol.y[:, 1:k].T
+                x = sol.y_events[[e for e, _ in evs].index(j)][0].copy()
+                if mode[j] != 0:
+                    x = _zero_axis_speed(arm, x, j)
+                t_now = th
+                events.append((th, j, "rest" if mode[j] != 0 else "slip"))
+                ts, zs = np.append(ts, th), np.vstack([zs, x]) if len(zs) else x[None, :]
+                mode = _choose_mode(arm, x, tau)
+            for tt, zz in zip(ts, zs):
+                times.append(tt)
+                states.append(np.asarray(zz))
+                qmin = np.minimum(qmin, zz[:n])
+                qmax = np.maximum(qmax, zz[:n])
+    return Simulation(np.array(times), np.array(states), x, qmin, qmax, events)

@@ -1,0 +1,61 @@
+"""Steering functions: ``steer(x_from, x_to) -> SteerResult``.
+
+Names (``make_steering(arm, name)``):
+
+* ``"analytic"`` - exact one-switch bang-bang of the linear arm (thesis 4.3).
+* ``"approx-analytic"`` - constant spring+friction torque approximation for
+  the one-dof Resonating Arm (thesis 5.4).
+* ``"bang-bang"`` - numerical bang-bang, one Drake MathematicalProgram per
+  switching sequence, solved by SNOPT (thesis 5.5).
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError, UnknownSteeringError
+from .analytic import AnalyticSteering, ApproxAnalyticSteering
+from .bangbang import BangBangSteering
+from .common import GOAL_TOLERANCE, goal_distance
+from .result import SteerResult, SteerStatus
+
+STEERINGS = {
+    "analytic": AnalyticSteering,
+    "approx-analytic": ApproxAnalyticSteering,
+    "bang-bang": BangBangSteering,
+}
+
+#: Which steering each arm uses when none is named.
+DEFAULT_STEERING = {"linear1": "analytic", "ra1": "bang-bang", "ra2": "bang-bang"}
+
+
+def steering_names_for(arm) -> list[str]:
+    """The steering names that apply to ``arm``."""
+    names = []
+    for name, cls in STEERINGS.items():
+        try:
+            cls(arm)
+        except ParameterError:
+            continue
+        names.append(name)
+    return names
+
+
+def make_steering(arm, name: str | None = None, **options):
+    """Build the steering function ``name`` for ``arm`` (an :class:`ArmModel`).
+
+    ``name`` defaults to the arm's usual steering (:data:`DEFAULT_STEERING`).
+    Raises :class:`UnknownSteeringError` for an unknown name or one that does
+    not apply to this arm.
+    """
+    if name is None:
+        name = DEFAULT_STEERING[arm.name]
+    if name not in STEERINGS:
+        raise UnknownSteeringError(
+            f"unknown steering {name!r}; choose one of {', '.join(STEERINGS)}")
+    try:
+        return STEERINGS[name](arm, **options)
+    except ParameterError as exc:
+        raise UnknownSteeringError(f"steering {name!r} does not apply to arm {arm.name}: {exc}") from None
+
+
+__all__ = ["DEFAULT_STEERING", "GOAL_TOLERANCE", "STEERINGS", "SteerResult", "SteerStatus",
+           "goal_distance", "make_steering", "steering_names_for"]

@@ -1,0 +1,82 @@
+"""Pieces shared by the steering functions: the goal metric and result assembly."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..arms.fast import FastArm
+from ..arms.model import ArmModel
+from .result import SteerResult, SteerStatus
+
+#: Velocity weight of the scaled Euclidean metric, eq. 4.28.
+VELOCITY_WEIGHT = 0.1
+#: Default goal tolerance of every steering function, in the scaled metric of
+#: eq. 4.28 (rad; a velocity error counts one tenth).  Solvers aim two orders
+#: tighter so that an accurate re-simulation also lands within it.
+GOAL_TOLERANCE = 1e-6
+#: Largest RK4 step of the compiled integrator [s].  At 2 ms the end state of
+#: the default ra1 problem differs from a 0.1 ms integration by < 1e-8.
+H_MAX = 2e-3
+
+
+def state_scale(ndof: int, velocity_weight: float = VELOCITY_WEIGHT) -> np.ndarray:
+    """Per-component weights of the scaled metric: 1 for angles, w for speeds."""
+    return np.concatenate([np.ones(ndof), np.full(ndof, velocity_weight)])
+
+
+def goal_distance(x, goal, velocity_weight: float = VELOCITY_WEIGHT) -> float:
+    """Scaled Euclidean distance of eq. 4.28 between two states."""
+    x = np.asarray(x, dtype=float)
+    d = (x - np.asarray(goal, dtype=float)) * state_scale(x.size // 2, velocity_weight)
+    return float(np.sqrt(d @ d))
+
+
+class SteeringBase:
+    """Validation and result assembly shared by every steering function.
+
+    Subclasses implement :meth:`_steer` on validated float arrays.
+    """
+
+    name = "base"
+
+    def __init__(self, arm: ArmModel, goal_tolerance: float = GOAL_TOLERANCE,
+                 h_max: float = H_MAX, check_bounds: bool = True):
+        self.arm = arm
+        self.fast = FastArm(arm.params)
+        self.goal_tolerance = float(goal_tolerance)
+        self.h_max = float(h_max)
+        self.check_bounds = check_bounds
+
+    def __call__(self, x_from, x_to) -> SteerResult:
+        """Steer from ``x_from`` to ``x_to``; raises InvalidStateError on bad input."""
+        if self.check_bounds:
+            a = self.arm.check_state(x_from, "start state")
+            b = self.arm.check_state(x_to, "goal state")
+        else:
+            a = np.asarray(x_from, dtype=float).reshape(-1)
+            b = np.asarray(x_to, dtype=float).reshape(-1)
+        return self._steer(a, b)
+
+    steer = __call__
+
+    def _steer(self, x_from, x_to) -> SteerResult:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ helpers
+    def simulate(self, x_from, torques, durations, record=False, smooth_end=False):
+        """Compiled integration: (end state, d end / d durations, q_min, q_max, t, x)."""
+        return self.fast.simulate(x_from, torques, durations, h_max=self.h_max, record=record,
+                                  smooth_end=smooth_end)
+
+    def limits_ok(self, qmin, qmax) -> bool:
+        tol = 1e-9
+        return bool(np.all(np.atleast_1d(qmin) >= self.arm.joint_lower - tol)
+                    and np.all(np.atleast_1d(qmax) <= self.arm.joint_upper + tol))
+
+    def make_result(self, x_from, x_to, torques, durations, info) -> SteerResult:
+        """A SUCCESS result with states sampled by the compiled integrator."""
+        torques = np.asarray(torques, dtype=float).reshape(len(durations), -1)
+        xf, _g, _lo, _hi, t, xs = self.simulate(x_from, torques, durations, record=True)
+        segs = [(torques[i].copy(), float(d)) for i, d in enumerate(durations)]
+        return SteerResult(SteerStatus.SUCCESS, float(np.sum(durations)), segs, t, xs, xf,
+                           goal_distance(xf, x_to), x_from, x_to, info)

@@ -1,0 +1,81 @@
+"""Typed steering results (status, duration, control segments, sampled states)."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class SteerStatus(str, enum.Enum):
+    """Outcome of one steering call."""
+
+    SUCCESS = "success"  # the goal is reached within tolerance, limits respected
+    INFEASIBLE = "infeasible"  # no candidate reaches the goal within the limits
+    SOLVER_FAILURE = "solver_failure"  # the optimizer failed on every candidate
+
+
+@dataclass
+class SteerResult:
+    """One steering answer: ``x_from`` -> ``x_to`` under piecewise-constant torques.
+
+    Attributes
+    ----------
+    status : SteerStatus
+    duration : float
+        Total time [s]; ``nan`` unless ``status`` is SUCCESS.
+    segments : list of (ndarray, float)
+        ``(torque vector [Nm], duration [s])`` in order from the start.
+    times : ndarray (k,)
+        Sample times [s] of ``states``.
+    states : ndarray (k, 2n)
+        States along the trajectory (from the steering's own integrator).
+    final_state : ndarray (2n,)
+        End state reached by the segments (not the requested goal).
+    goal_error : float
+        Scaled distance from ``final_state`` to the goal (see the steering's
+        ``goal_tolerance``).
+    x_from, x_to : ndarray (2n,)
+    info : dict
+        Steering-specific details: the candidates tried, the switch states,
+        model errors of approximate steering, solver statuses, wall time.
+    """
+
+    status: SteerStatus
+    duration: float
+    segments: list
+    times: np.ndarray
+    states: np.ndarray
+    final_state: np.ndarray
+    goal_error: float
+    x_from: np.ndarray
+    x_to: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status is SteerStatus.SUCCESS
+
+    @property
+    def torques(self) -> np.ndarray:
+        """Segment torques as an array (m, n)."""
+        return np.array([np.atleast_1d(t) for t, _ in self.segments])
+
+    @property
+    def durations(self) -> np.ndarray:
+        """Segment durations as an array (m,)."""
+        return np.array([d for _, d in self.segments], dtype=float)
+
+    @staticmethod
+    def failure(status: SteerStatus, x_from, x_to, **info) -> "SteerResult":
+        """A result with no trajectory."""
+        x_from = np.asarray(x_from, dtype=float)
+        nan = np.full_like(x_from, np.nan)
+        return SteerResult(status, float("nan"), [], np.zeros(0), np.zeros((0, x_from.size)),
+                           nan, float("inf"), x_from, np.asarray(x_to, dtype=float), dict(info))
+
+    def segments_json(self) -> list:
+        """Segments as JSON-ready dicts ``{"torque": [...], "duration": s}``."""
+        return [{"torque": [float(v) for v in np.atleast_1d(t)], "duration": float(d)}
+                for t, d in self.segments]

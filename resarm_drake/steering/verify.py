@@ -1,0 +1,36 @@
+"""Re-simulate a steering result independently and say whether it holds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..arms.simulate import resimulate
+from .common import GOAL_TOLERANCE, goal_distance
+
+
+def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
+    """Re-simulate ``result.segments`` from ``result.x_from`` (DOP853 on the plant).
+
+    Returns a dict: ``verified`` (goal reached within ``tolerance`` and joint
+    limits respected), ``resim_goal_error`` (scaled distance of the
+    re-simulated end state from the goal), ``resim_vs_steering`` (distance
+    between the re-simulated end state and the steering's own), the
+    re-simulated ``final_state`` and the joint extrema.
+    """
+    if not result.segments:
+        return {"verified": False, "reason": "no trajectory"}
+    sim = resimulate(arm, result.x_from, result.segments)
+    err = goal_distance(sim.final_state, result.x_to)
+    within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
+    return {
+        "verified": bool(err <= tolerance and within),
+        "tolerance": tolerance,
+        "resim_goal_error": err,
+        "resim_vs_steering": goal_distance(sim.final_state, result.final_state),
+        "final_state": sim.final_state.tolist(),
+        "q_min": sim.q_min.tolist(),
+        "q_max": sim.q_max.tolist(),
+        "within_joint_limits": bool(within),
+        "friction_events": len(sim.events),
+        "simulation": sim,
+    }
