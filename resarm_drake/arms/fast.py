@@ -449,3 +449,71 @@ class FastArm:
         du = np.ascontiguousarray(np.asarray(durations, dtype=float).reshape(-1))
         return simulate_1dof(np.asarray(x0, dtype=float), tq, du, self.P, float(h_max), bool(record),
                              bool(smooth_end))
+
+    def trace(self, x0, torque, h=2e-3, backward=False, t_max=2.0,
+              theta_bounds=(-10.0, 10.0), omega_bound=100.0):
+        """Constant-torque curve through ``x0``; see :func:`trace_1dof`."""
+        if self.ndof != 1:
+            raise NotImplementedError("curve tracing covers one-dof arms")
+        return trace_1dof(np.asarray(x0, dtype=float).reshape(-1), float(np.ravel(torque)[0]),
+                          self.P, float(h), bool(backward), float(t_max), float(theta_bounds[0]),
+                          float(theta_bounds[1]), float(omega_bound))
+
+
+@njit(cache=True)
+def trace_1dof(x0, u, P, h, backward, t_max, th_lo, th_hi, om_bound):
+    """Follow the maximum-effort curve of a constant torque through ``x0``.
+
+    Integrates forward (or, with ``backward``, backward) in time from ``x0``
+    under torque ``u`` until ``t_max`` or until the state leaves
+    [th_lo, th_hi] x [-om_bound, om_bound].  A zero crossing of the speed is
+    located and the friction direction flipped there (backward in time the
+    arm came from the other direction; under a bang-bang torque the one-dof
+    arms never stick).  Returns (elapsed times, states), both including x0.
+    """
+    n_max = int(math.ceil(t_max / h)) + 4
+    ts = np.zeros(n_max + 64)
+    xs = np.zeros((n_max + 64, 2))
+    th, om = x0[0], x0[1]
+    hs = -h if backward else h
+    if om > 0.0:
+        mode = 1
+    elif om < 0.0:
+        mode = -1
+    else:
+        mode = _mode_at_rest1(th, u, P)
+        if backward:
+            a_f, _x, _y = _field1(th, 0.0, u, mode, P)
+            # backward from rest the arm came from speeds of sign -sign(a)
+            mode = -1 if a_f > 0.0 else 1
+    if mode == 0:
+        ts[0], xs[0, 0], xs[0, 1] = 0.0, th, om
+        return ts[:1], xs[:1]
+    ts[0], xs[0, 0], xs[0, 1] = 0.0, th, om
+    k = 1
+    t = 0.0
+    while k < ts.shape[0] and t < t_max:
+        thn, omn, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, hs, 1.0, 0.0, 0.0, 1.0)
+        if omn * mode <= 0.0 and om != 0.0:
+            tau = hs * om / (om - omn) if om != omn else hs
+            for _ in range(30):
+                tht, omt, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
+                at, _x, _y = _field1(tht, omt, u, mode, P)
+                if at == 0.0:
+                    break
+                dtau = -omt / at
+                tau = tau + dtau
+                if abs(dtau) <= 1e-15:
+                    break
+            thn, omn, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
+            th, om = thn, 0.0
+            t += abs(tau)
+            mode = -mode
+        else:
+            th, om = thn, omn
+            t += h
+        ts[k], xs[k, 0], xs[k, 1] = t, th, om
+        k += 1
+        if th < th_lo or th > th_hi or abs(om) > om_bound:
+            break
+    return ts[:k], xs[:k]

@@ -32,7 +32,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
 from ..errors import ParameterError
-from .analytic import SEQUENCES_1DOF, switch_candidates
+from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
 
@@ -41,6 +41,47 @@ _SNOPT_INFEASIBLE = {11, 12, 13, 14, 15, 16}
 #: Longest segment a program may choose [s]; the one-dof arm crosses its whole
 #: range in about 0.4 s.
 T_SEGMENT_MAX = 2.0
+#: How far beyond the joint limits the guess curves are traced [rad].
+GUESS_MARGIN = 0.05
+
+
+def curve_crossings(t1s, x1s, t2s, x2s, direction):
+    """Crossings of two sampled curves that are monotone in omega.
+
+    Curve 1 (forward from the start) moves in omega with sign ``direction``;
+    curve 2 (backward from the goal) with the same sign.  Returns a list of
+    (t1, t2): the time along each curve at every crossing, by linear
+    interpolation on the samples.
+    """
+    w1, w2 = direction * x1s[:, 1], direction * x2s[:, 1]
+    if w1.size < 2 or w2.size < 2:
+        if w1.size == 1 and w2.size >= 1:  # the start cannot move: only t1 = 0
+            w1 = np.array([w1[0], w1[0]])
+        else:
+            return []
+    if np.any(np.diff(w1) < 0) or np.any(np.diff(w2) < 0):
+        return []  # not monotone: no guess from this construction
+    lo, hi = max(w1[0], w2[0]), min(w1[-1], w2[-1])
+    if lo > hi:
+        return []
+    grid = np.unique(np.concatenate([w1[(w1 >= lo) & (w1 <= hi)], w2[(w2 >= lo) & (w2 <= hi)],
+                                     [lo, hi]]))
+    if grid.size < 2:
+        grid = np.array([lo, lo])
+    gap = np.interp(grid, w1, x1s[:, 0]) - np.interp(grid, w2, x2s[:, 0])
+    out = []
+    for i in range(grid.size - 1):
+        g0, g1 = gap[i], gap[i + 1]
+        if g0 == 0.0 or g0 * g1 < 0.0 or (i == grid.size - 2 and g1 == 0.0):
+            w = grid[i] if g0 == 0.0 else (grid[i + 1] if g1 == 0.0 and g0 != 0.0 and g0 * g1 >= 0
+                                             else grid[i] - g0 * (grid[i + 1] - grid[i]) / (g1 - g0))
+            out.append((float(np.interp(w, w1, t1s)), float(np.interp(w, w2, t2s))))
+    # a crossing right at the ends of the common range (t1 = 0 or t2 = 0) within sampling error
+    if not out and grid.size >= 2:
+        k = int(np.argmin(np.abs(gap)))
+        if abs(gap[k]) < 1e-3:
+            out.append((float(np.interp(grid[k], w1, t1s)), float(np.interp(grid[k], w2, t2s))))
+    return out
 
 
 class BangBangSteering(SteeringBase):
@@ -49,8 +90,9 @@ class BangBangSteering(SteeringBase):
     name = "bang-bang"
 
     def __init__(self, arm, solver: str = "snopt", max_iterations: int = 60,
-                 feasibility_tolerance: float = 1e-10, **kw):
+                 feasibility_tolerance: float = 1e-10, time_cost: bool = False, **kw):
         super().__init__(arm, **kw)
+        self.time_cost = time_cost
         if arm.ndof != 1:
             raise ParameterError("bang-bang steering for the two-dof arm is not built yet")
         self.tmax = np.asarray(arm.torque_limits, dtype=float)
@@ -63,6 +105,10 @@ class BangBangSteering(SteeringBase):
             self.options.SetOption(sid, "Major feasibility tolerance", feasibility_tolerance)
             self.options.SetOption(sid, "Major optimality tolerance", 1e-8)
             self.options.SetOption(sid, "Major iterations limit", max_iterations)
+            # With the derivative line search SNOPT rejected full Newton steps that cut the
+            # goal residual from 1e-6 to 1e-11 and stalled ("cannot be improved", info 41)
+            # on 6 of 1000 random ra1 pairs; the nonderivative line search takes them.
+            self.options.SetOption(sid, "Nonderivative linesearch", 0)
         elif solver == "ipopt":
             self.solver = IpoptSolver()
             self.options = SolverOptions()
@@ -85,7 +131,8 @@ class BangBangSteering(SteeringBase):
         prog = MathematicalProgram()
         t = prog.NewContinuousVariables(torques.shape[0], "t")
         prog.AddBoundingBoxConstraint(0.0, T_SEGMENT_MAX, t)
-        prog.AddLinearCost(np.ones(torques.shape[0]), 0.0, t)
+        if self.time_cost:
+            prog.AddLinearCost(np.ones(torques.shape[0]), 0.0, t)
         nx = 2 * self.arm.ndof
         prog.AddConstraint(lambda tt, i=index: self._goal_residual(i, tt),
                            np.zeros(nx), np.zeros(nx), t, description="reach goal")
@@ -107,24 +154,27 @@ class BangBangSteering(SteeringBase):
 
     # ----------------------------------------------------------------- guesses
     def initial_guess(self, x_from, x_to, index):
-        """Durations from the constant-torque approximation of the same sequence."""
-        s = np.sign(self.sequences[index][:, 0])
-        fc, fv = float(self.arm.coulomb[0]), float(self.arm.viscous[0])
+        """Switch points where the two maximum-effort curves cross (one dof).
 
-        def const(theta, omega, direction):
-            moving = np.sign(omega) if omega != 0.0 else direction
-            return self.fast.spring_torque(theta) - fc * moving - fv * omega
-
-        guesses = []
-        for F1, F2 in ((const(x_from[0], x_from[1], s[0]), const(x_to[0], x_to[1], -s[1])),
-                       (0.0, 0.0)):
-            a1 = (F1 + s[0] * self.tmax[0]) / self.inertia
-            a2 = (F2 + s[1] * self.tmax[0]) / self.inertia
-            for t1, t2, _v in switch_candidates(x_from[0], x_from[1], x_to[0], x_to[1], a1, a2):
-                guesses.append(np.array([t1, t2]))
-            if guesses:
-                break
-        return guesses
+        Under a bang-bang torque the one-dof arms' speed is monotone (the
+        motor beats spring plus friction, |Tmax| > max|Ts| + fc), so the
+        forward curve from ``x_from`` under the first torque and the backward
+        curve from ``x_to`` under the second are graphs theta(omega); where
+        they cross is the switch state (thesis Fig. 4.3).  The curves are
+        traced with the compiled integrator within the joint limits plus
+        :data:`GUESS_MARGIN`, so a sequence whose switch lies outside them
+        gets no guess: its trajectory would leave the joint limits.
+        Returns a list of duration vectors (may be empty).
+        """
+        u1, u2 = self.sequences[index][:, 0]
+        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
+        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
+        t1s, x1s = self.fast.trace(x_from, u1, h=self.h_max, t_max=T_SEGMENT_MAX,
+                                   theta_bounds=(lo, hi), omega_bound=wb)
+        t2s, x2s = self.fast.trace(x_to, u2, h=self.h_max, backward=True, t_max=T_SEGMENT_MAX,
+                                   theta_bounds=(lo, hi), omega_bound=wb)
+        return [np.array([a, b]) for a, b in curve_crossings(t1s, x1s, t2s, x2s, np.sign(u1))]
 
     # ------------------------------------------------------------------- steer
     def _steer(self, x_from, x_to):
@@ -137,9 +187,15 @@ class BangBangSteering(SteeringBase):
         tried = []
         n_infeasible = 0
         for index, (prog, t) in enumerate(self._programs):
-            guesses = self.initial_guess(x_from, x_to, index) or [np.full(t.size, 0.1)]
+            guesses = self.initial_guess(x_from, x_to, index)
             cand = {"sequence": np.sign(self.sequences[index][:, 0]).tolist()}
-            for guess in guesses[:2]:
+            if not guesses:
+                cand.update(reached=False, within_limits=False, goal_error=float("inf"),
+                            solver_status="not solved: no switch point within the joint limits")
+                tried.append(cand)
+                n_infeasible += 1
+                continue
+            for guess in guesses[:3]:
                 res = self.solver.Solve(prog, guess, self.options)
                 tv = np.maximum(res.GetSolution(t), 0.0)
                 xf, _g, lo, hi, _ts, _xs = self.simulate(x_from, self.sequences[index], tv)
