@@ -441,7 +441,7 @@ class FastArm:
                                        np.asarray(tau, dtype=float), self.P, float(rest_tol))
         return vdot, fr, tuple(bool(s) for s in stuck)
 
-    def simulate(self, x0, torques, durations, h_max=2e-3, record=False, smooth_end=False):
+    def simulate(self, x0, torques, durations, h_max=1e-3, record=False, smooth_end=False):
         """Piecewise-constant torques; see :func:`simulate_1dof`."""
         if self.ndof != 1:
             raise NotImplementedError("the compiled integrator covers one-dof arms")
@@ -450,7 +450,7 @@ class FastArm:
         return simulate_1dof(np.asarray(x0, dtype=float), tq, du, self.P, float(h_max), bool(record),
                              bool(smooth_end))
 
-    def trace(self, x0, torque, h=2e-3, backward=False, t_max=2.0,
+    def trace(self, x0, torque, h=1e-3, backward=False, t_max=2.0,
               theta_bounds=(-10.0, 10.0), omega_bound=100.0):
         """Constant-torque curve through ``x0``; see :func:`trace_1dof`."""
         if self.ndof != 1:

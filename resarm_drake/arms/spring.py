@@ -76,7 +76,9 @@ def SpringForce_(T):
         def _calc(self, context, output):
             x = self.get_input_port(0).Eval(context)
             ts = spring_torque(x[0], self._spring)
-            output.SetFromVector(self._column * ts)
+            # element by element: Drake probes feedthrough with symbolic Expressions, and a
+            # float array times an Expression makes numpy warn
+            output.SetFromVector(np.array([ts * float(c) for c in self._column]))
 
     return Impl
 

@@ -14,9 +14,10 @@ VELOCITY_WEIGHT = 0.1
 #: eq. 4.28 (rad; a velocity error counts one tenth).  Solvers aim two orders
 #: tighter so that an accurate re-simulation also lands within it.
 GOAL_TOLERANCE = 1e-6
-#: Largest RK4 step of the compiled integrator [s].  At 2 ms the end state of
-#: the default ra1 problem differs from a 0.1 ms integration by < 1e-8.
-H_MAX = 2e-3
+#: Largest RK4 step of the compiled integrator [s].  At 1 ms the end state of
+#: a 0.6 s, three-switch ra1 trajectory differs from DOP853 at rtol 1e-13 by
+#: 3e-8 rad/s (5e-7 at 2 ms); on the default problem by < 1e-9.
+H_MAX = 1e-3
 
 
 def state_scale(ndof: int, velocity_weight: float = VELOCITY_WEIGHT) -> np.ndarray:
@@ -78,5 +79,10 @@ class SteeringBase:
         torques = np.asarray(torques, dtype=float).reshape(len(durations), -1)
         xf, _g, _lo, _hi, t, xs = self.simulate(x_from, torques, durations, record=True)
         segs = [(torques[i].copy(), float(d)) for i, d in enumerate(durations)]
+        info = dict(info)
+        info["switch_states"] = [
+            self.simulate(x_from, torques[:k], durations[:k])[0].tolist()
+            for k in range(1, len(durations))]
+        info["switch_times"] = np.cumsum(durations)[:-1].tolist()
         return SteerResult(SteerStatus.SUCCESS, float(np.sum(durations)), segs, t, xs, xf,
                            goal_distance(xf, x_to), x_from, x_to, info)

@@ -1,0 +1,177 @@
+"""The ``resarm`` command line.
+
+``resarm optimal`` computes the time-optimal trajectory between two states
+with one steering function and re-simulates it independently before saying
+it is feasible.  Bad input exits with code 2 and a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from .errors import ResarmError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+ONE_DOF_ARMS = ("linear1", "ra1")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors on one line and exits 2."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+class UsageError(ResarmError):
+    """A command-line setting is invalid."""
+
+
+def _finite_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    return value
+
+
+def _build_parser():
+    parser = _Parser(prog="resarm", description="Time-optimal trajectories of the Resonating Arm.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    opt = sub.add_parser(
+        "optimal", help="time-optimal trajectory between two states (standalone steering)",
+        description="Compute the time-optimal trajectory from --start to --goal with one "
+                    "steering function, re-simulate it with an accurate independent integrator "
+                    "and report it.  Default problem: [-0.88, 0] -> [0.88, 0].")
+    opt.add_argument("--arm", default="ra1", metavar="{" + ",".join(ONE_DOF_ARMS) + "}",
+                     help="arm model (default ra1)")
+    opt.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
+                     help="start state: theta [rad] omega [rad/s] (default -0.88 0)")
+    opt.add_argument("--goal", nargs="+", type=_finite_float, metavar="X",
+                     help="goal state: theta [rad] omega [rad/s] (default 0.88 0)")
+    opt.add_argument("--steering", default=None,
+                     help="analytic | approx-analytic | bang-bang (default: analytic for "
+                          "linear1, bang-bang for ra1)")
+    opt.add_argument("--json", action="store_true", help="print one JSON object")
+    opt.add_argument("--plot", metavar="FILE.png", help="draw the trajectory in state space")
+    opt.set_defaults(func=cmd_optimal)
+    return parser
+
+
+def _state(arm, values, default, what):
+    if values is None:
+        return default.copy()
+    arr = np.array(values, dtype=float)
+    if arr.size != arm.nx:
+        raise UsageError(f"--{what} needs {arm.nx} values ({' '.join(arm.state_names())}) "
+                         f"for arm {arm.name}, got {arr.size}")
+    return arm.check_state(arr, f"{what} state")
+
+
+def cmd_optimal(args) -> int:
+    from .arms import load_arm
+    from .steering import make_steering
+    from .steering.verify import verify
+
+    if args.arm not in ONE_DOF_ARMS:
+        from .arms.params import ARMS
+        if args.arm in ARMS:
+            raise UsageError(f"arm {args.arm!r} is not supported by 'optimal' yet; "
+                             f"choose one of {', '.join(ONE_DOF_ARMS)}")
+    arm = load_arm(args.arm)
+    start = _state(arm, args.start, arm.default_start, "start")
+    goal = _state(arm, args.goal, arm.default_goal, "goal")
+    steer = make_steering(arm, args.steering)
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
+    t0 = time.perf_counter()
+    steer(start, goal)  # first call loads the compiled kernels; time the second
+    startup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    result = steer(start, goal)
+    wall = time.perf_counter() - t0
+    check = verify(arm, result) if result.segments else {"verified": False}
+    out = {
+        "arm": arm.name,
+        "steering": steer.name,
+        "start": start.tolist(),
+        "goal": goal.tolist(),
+        "status": result.status.value,
+        "duration": None if math.isnan(result.duration) else result.duration,
+        "segments": result.segments_json(),
+        "final_state": None if not result.segments else result.final_state.tolist(),
+        "goal_error": None if not result.segments else result.goal_error,
+        "switch_times": result.info.get("switch_times", []),
+        "switch_states": result.info.get("switch_states", []),
+        "wall_s": wall,
+        "startup_s": startup,
+        "verified": bool(check.get("verified")),
+        "resim_final_state": check.get("final_state"),
+        "resim_goal_error": check.get("resim_goal_error"),
+        "goal_tolerance": steer.goal_tolerance,
+    }
+    if "model_error" in result.info:
+        out["model_error"] = result.info["model_error"]
+    if args.plot and result.segments:
+        from .plots import plot_optimal_1dof
+        plot_optimal_1dof(arm, steer.fast, result, args.plot)
+        out["plot"] = args.plot
+    if args.json:
+        print(json.dumps(out))
+    else:
+        _print_summary(out, result)
+    # an exact steering's answer must survive the independent re-simulation; the
+    # approximate steering reports its model error instead
+    approximate = "model_error" in result.info
+    return EXIT_OK if result.success and (out["verified"] or approximate) else EXIT_FAILED
+
+
+def _print_summary(out, result):
+    print(f"arm {out['arm']}, steering {out['steering']}: {out['start']} -> {out['goal']}")
+    print(f"status: {out['status']}")
+    if out["duration"] is None:
+        for c in result.info.get("candidates", []):
+            print(f"  candidate {c.get('sequence')}: {c.get('solver_status', '')}"
+                  f"{'' if c.get('within_limits', True) else ' (leaves the joint limits)'}")
+        return
+    print(f"duration: {out['duration']:.6f} s   (wall {out['wall_s'] * 1e3:.2f} ms)")
+    for i, seg in enumerate(out["segments"]):
+        tq = ", ".join(f"{v:+.4f}" for v in seg["torque"])
+        print(f"  segment {i + 1}: torque [{tq}] Nm for {seg['duration']:.6f} s")
+    for t, x in zip(out["switch_times"], out["switch_states"]):
+        print(f"  switch at t = {t:.6f} s, state [{', '.join(f'{v:.5f}' for v in x)}]")
+    print(f"goal error (scaled, eq. 4.28): {out['goal_error']:.2e}  (tolerance {out['goal_tolerance']:.0e})")
+    if "model_error" in out:
+        print(f"approximation error on the real dynamics: {out['model_error']:.4f} (scaled)")
+    rv = out["resim_goal_error"]
+    if "model_error" in out:
+        print(f"independent re-simulation on the real dynamics: goal error {rv:.2e} "
+              "(approximate steering: its trajectory is one of the approximate model)")
+    else:
+        print(f"independent re-simulation: goal error {rv:.2e} -> "
+              f"{'verified' if out['verified'] else 'NOT verified'}")
+    if "plot" in out:
+        print(f"plot: {out['plot']}")
+
+
+def main(argv=None) -> int:
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ResarmError as exc:
+        print(f"resarm: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("resarm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""Matplotlib figures (imported only where something is drawn; Agg backend)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def plot_optimal_1dof(arm, fast, result, path, title=None):
+    """State-space trajectory with the maximum-effort curves (thesis Figs. 4.4, 5.2).
+
+    Left: (theta, omega) plane with the trajectory, the maximum acceleration
+    curve from the start and the maximum deceleration curve into the goal,
+    the switch point and the joint limits.  Right: angle, speed and torque
+    against time.
+    """
+    tmax = float(arm.torque_limits[0])
+    lo, hi = float(arm.joint_lower[0]), float(arm.joint_upper[0])
+    fig, (ax, axt) = plt.subplots(1, 2, figsize=(12, 4.8))
+    for u, x0, back, style, label in (
+            (tmax, result.x_from, False, "C0--", "maximum acceleration (+Tmax) from start"),
+            (-tmax, result.x_to, True, "C2--", "maximum deceleration (-Tmax) into goal"),
+            (-tmax, result.x_from, False, "C0:", "-Tmax from start"),
+            (tmax, result.x_to, True, "C2:", "+Tmax into goal")):
+        _t, xs = fast.trace(x0, u, backward=back, t_max=1.0, theta_bounds=(lo - 0.05, hi + 0.05),
+                            omega_bound=60.0)
+        ax.plot(xs[:, 0], xs[:, 1], style, lw=1.2, label=label)
+    if result.states.size:
+        ax.plot(result.states[:, 0], result.states[:, 1], "m-", lw=2.5, label="time-optimal trajectory")
+    for xs in result.info.get("switch_states", []):
+        ax.plot(xs[0], xs[1], "ko", ms=6)
+        ax.annotate(f"switch ({xs[0]:.3f} rad, {xs[1]:.2f} rad/s)", (xs[0], xs[1]),
+                    textcoords="offset points", xytext=(8, 6), fontsize=8)
+    ax.plot(*result.x_from, "bs", label="start")
+    ax.plot(*result.x_to, "r*", ms=12, label="goal")
+    for q in (lo, hi):
+        ax.axvline(q, color="grey", lw=0.8)
+    ax.set_xlabel(r"$\theta$ [rad]")
+    ax.set_ylabel(r"$\omega$ [rad/s]")
+    ax.set_xlim(lo - 0.1, hi + 0.1)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title or f"{arm.name}: {result.duration:.4f} s")
+
+    if result.states.size:
+        axt.plot(result.times, result.states[:, 0], label=r"$\theta$ [rad]")
+        axt.plot(result.times, result.states[:, 1] / 10.0, label=r"$\omega$ / 10 [rad/s]")
+        t_edges = np.concatenate([[0.0], np.cumsum(result.durations)])
+        tq = result.torques[:, 0]
+        axt.step(t_edges, np.concatenate([tq, tq[-1:]]) / tmax, where="post",
+                 label=r"torque / $T_{max}$")
+    axt.set_xlabel("t [s]")
+    axt.grid(alpha=0.3)
+    axt.legend(fontsize=8)
+    axt.set_title("states and torque against time")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,30 @@
+"""Shared fixtures: the arm models are built once per session (building a plant takes ~0.1 s)."""
+
+import os
+import sys
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+sys.path.insert(0, os.path.dirname(__file__))  # for tests/reference.py
+
+import resarm_drake as rd  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def arms():
+    return {name: rd.load_arm(name) for name in ("linear1", "ra1", "ra2")}
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20121214)
+
+
+def random_states(arm, rng, n):
+    """States uniform in the joint limits x velocity bounds, shape (n, 2 ndof)."""
+    lo = np.r_[arm.joint_lower, arm.velocity_lower]
+    hi = np.r_[arm.joint_upper, arm.velocity_upper]
+    return rng.uniform(lo, hi, size=(n, lo.size))

@@ -1,0 +1,112 @@
+"""The compiled closed form equals the MultibodyPlant model; the integrator and its gradients are right."""
+
+import numpy as np
+import pytest
+
+from resarm_drake.arms.fast import FastArm
+from resarm_drake.arms.simulate import resimulate
+from conftest import random_states
+
+N_SAMPLES = 1000
+RTOL = 1e-9  # the issue's bound; both sides are double-precision closed forms
+
+
+def _random_inputs(arm, rng):
+    xs = random_states(arm, rng, N_SAMPLES)
+    n = arm.ndof
+    # a quarter of the samples have motor axes exactly at rest, to exercise the sticking rule
+    J = arm.motor_jacobian
+    for k in range(0, N_SAMPLES, 4):
+        j = rng.integers(n)
+        v = xs[k, n:]
+        row = J[j]
+        xs[k, n:] = v - row * (row @ v) / (row @ row)
+    xs[1::8, n:] = 0.0  # all axes at rest
+    taus = rng.uniform(-1.2, 1.2, size=(N_SAMPLES, n)) * arm.torque_limits
+    return xs, taus
+
+
+@pytest.mark.parametrize("name", ["linear1", "ra1", "ra2"])
+def test_fast_path_equals_plant(arms, rng, name):
+    arm = arms[name]
+    fast = FastArm(arm.params)
+    xs, taus = _random_inputs(arm, rng)
+    n = arm.ndof
+    for x, tau in zip(xs, taus):
+        q, v = x[:n], x[n:]
+        M = arm.mass_matrix(q)
+        np.testing.assert_allclose(fast.mass_matrix(q), M, rtol=RTOL, atol=RTOL * np.abs(M).max(),
+                                   err_msg=f"mass matrix at {x}")
+        c = arm.bias_term(q, v)
+        scale = RTOL * max(1.0, np.abs(c).max())
+        np.testing.assert_allclose(fast.bias_term(q, v), c, rtol=RTOL, atol=scale,
+                                   err_msg=f"bias term at {x}")
+        assert fast.spring_torque(q[0]) == pytest.approx(arm.spring_torque(q[0]), rel=RTOL, abs=1e-12)
+        vd, fr, st = arm.acceleration(x, tau)
+        vd_f, fr_f, st_f = fast.acceleration(x, tau)
+        assert st == st_f, f"sticking differs at {x}, {tau}"
+        np.testing.assert_allclose(vd_f, vd, rtol=RTOL, atol=RTOL * max(1.0, np.abs(vd).max()),
+                                   err_msg=f"acceleration at {x}, {tau}")
+        np.testing.assert_allclose(fr_f, fr, rtol=RTOL, atol=1e-12, err_msg=f"friction at {x}, {tau}")
+
+
+def test_one_dof_sticking_is_eq_5_1(arms):
+    """At rest the arm sticks iff |Ts + Tm| <= fc, else slips with fc opposing (eq. 5.1)."""
+    arm = arms["ra1"]
+    fc = 0.4793
+    for theta in np.linspace(-1.0, 1.0, 21):
+        ts = arm.spring_torque(theta)
+        for tm in (-ts + 0.9 * fc, -ts - 0.9 * fc, -ts + 1.1 * fc, -ts - 1.1 * fc):
+            vd, fr, stuck = arm.acceleration([theta, 0.0], [tm])
+            net = ts + tm
+            if abs(net) <= fc:
+                assert stuck[0] and vd[0] == 0.0 and fr[0] == pytest.approx(-net)
+            else:
+                assert not stuck[0]
+                assert fr[0] == pytest.approx(-np.sign(net) * fc)
+                assert vd[0] == pytest.approx((net - np.sign(net) * fc) / 0.0637686, rel=1e-9)
+
+
+def test_ra2_coupled_sticking_at_default_start(arms):
+    """MODEL.md: under (+Tmax1, +Tmax2) joint 1 stays at rest; under (+Tmax1, -Tmax2) it moves."""
+    arm = arms["ra2"]
+    t1, t2 = arm.torque_limits
+    vd, fr, stuck = arm.acceleration(arm.default_start, [t1, t2])
+    assert stuck == (True, False)
+    assert vd[0] == 0.0 and abs(fr[0]) <= 0.4793
+    vd, fr, stuck = arm.acceleration(arm.default_start, [t1, -t2])
+    assert stuck == (False, False) and vd[0] > 1.0
+
+
+@pytest.mark.parametrize("name", ["linear1", "ra1"])
+def test_gradients_match_finite_differences(arms, rng, name):
+    fast = FastArm(arms[name].params)
+    tmax = arms[name].torque_limits[0]
+    for x0 in random_states(arms[name], rng, 20):
+        durs = rng.uniform(0.02, 0.3, size=3)
+        tq = np.array([tmax, -tmax, tmax])
+        _xf, G, *_ = fast.simulate(x0, tq, durs)
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = 1e-6
+            xp, *_ = fast.simulate(x0, tq, durs + e)
+            xm, *_ = fast.simulate(x0, tq, durs - e)
+            fd = (xp - xm) / 2e-6
+            # central differences: error ~ e^2 * x''' away from friction switches; a switch
+            # inside the stencil adds a one-sided error of order e * jump(a) ~ 1e-4
+            np.testing.assert_allclose(G[:, i], fd, rtol=1e-4, atol=5e-4, err_msg=f"{x0}, {durs}")
+
+
+@pytest.mark.parametrize("name", ["linear1", "ra1"])
+def test_compiled_integrator_matches_plant_resimulation(arms, rng, name):
+    """RK4 at 2 ms with located friction events vs DOP853 (rtol 1e-11) on the plant."""
+    arm = arms[name]
+    fast = FastArm(arm.params)
+    tmax = arm.torque_limits[0]
+    for x0 in random_states(arm, rng, 10):
+        durs = rng.uniform(0.02, 0.25, size=3)
+        tq = np.array([-tmax, tmax, -tmax]) * rng.choice([-1, 1])
+        xf, *_ = fast.simulate(x0, tq, durs)
+        sim = resimulate(arm, x0, [([t], d) for t, d in zip(tq, durs)])
+        # RK4 global error at h = 2 ms is ~1e-9 here (see steering.common.H_MAX)
+        np.testing.assert_allclose(xf, sim.final_state, atol=1e-7, err_msg=f"{x0}, {durs}")

@@ -1,0 +1,153 @@
+"""Steering functions: thesis optima, agreement across methods, re-simulation of every answer."""
+
+import numpy as np
+import pytest
+
+import resarm_drake as rd
+from resarm_drake.steering import GOAL_TOLERANCE, SteerStatus, goal_distance
+from resarm_drake.steering.verify import verify
+from conftest import random_states
+from reference import LINEAR1, RA1, reference_steer
+
+DEFAULT = ([-0.88, 0.0], [0.88, 0.0])
+
+
+def _check_returned(arm, res):
+    """Every returned trajectory re-simulates (DOP853 on the plant) to its goal within tolerance."""
+    assert res.goal_error <= GOAL_TOLERANCE
+    check = verify(arm, res)
+    assert check["verified"], check
+    assert check["resim_goal_error"] <= GOAL_TOLERANCE
+    assert res.duration == pytest.approx(sum(d for _, d in res.segments), rel=1e-12)
+    assert np.all(np.abs(res.torques) <= arm.torque_limits + 1e-12)
+
+
+def test_linear1_default_optimum(arms):
+    arm = arms["linear1"]
+    res = rd.make_steering(arm, "analytic")(*DEFAULT)
+    assert res.status is SteerStatus.SUCCESS
+    # thesis 4.3.4: 0.3353 s (4 digits), switch at theta = 0 (symmetric)
+    assert res.duration == pytest.approx(0.3353, abs=5e-5)
+    assert res.info["switch_states"][0][0] == pytest.approx(0.0, abs=1e-12)
+    assert res.torques[:, 0].tolist() == pytest.approx([3.9933, -3.9933])
+    _check_returned(arm, res)
+
+
+def test_ra1_default_optimum_and_reverse(arms):
+    arm = arms["ra1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    res = steer(*DEFAULT)
+    assert res.status is SteerStatus.SUCCESS
+    # thesis 5.3.3: 0.3290 s, switch after 0.1832 s near theta = 0.1 rad (4 digits)
+    assert res.duration == pytest.approx(0.3290, abs=5e-5)
+    # we get 0.18315 s: within one unit of the thesis's last printed digit
+    assert res.info["switch_times"][0] == pytest.approx(0.1832, abs=1e-4)
+    assert res.info["switch_states"][0][0] == pytest.approx(0.1, abs=0.01)
+    _check_returned(arm, res)
+    back = steer(DEFAULT[1], DEFAULT[0])
+    assert back.duration == pytest.approx(res.duration, abs=1e-9)  # the model is odd-symmetric
+    _check_returned(arm, back)
+
+
+def test_linear1_bang_bang_equals_analytic(arms, rng):
+    arm = arms["linear1"]
+    num, ana = rd.make_steering(arm, "bang-bang"), rd.make_steering(arm, "analytic")
+    states = random_states(arm, rng, 400)
+    n_success = 0
+    for a, b in zip(states[::2], states[1::2]):
+        r1, r2 = num(a, b), ana(a, b)
+        assert r1.status == r2.status, (a, b, r1.info, r2.info)
+        if r1.success:
+            n_success += 1
+            # a goal error within 1e-6 moves the end time by < 1e-6 / (min speed-rate)
+            assert r1.duration == pytest.approx(r2.duration, abs=1e-6), (a, b)
+    assert n_success > 100
+
+
+def test_ra1_bang_bang_agrees_with_independent_shooting(arms, rng):
+    """Independent thesis-equation model, DOP853 and Brent shooting: within 1e-4 s (issue)."""
+    arm = arms["ra1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    states = random_states(arm, rng, 16)
+    agree = 0
+    for a, b in zip(states[::2], states[1::2]):
+        res = steer(a, b)
+        ref = reference_steer(RA1, a, b)
+        assert res.success == (ref is not None), (a, b, res.info, ref)
+        if res.success:
+            agree += 1
+            assert res.duration == pytest.approx(ref[0], abs=1e-4)
+            assert res.info["sequence"] == list(ref[2])
+            _check_returned(arm, res)
+    assert agree >= 3
+
+
+def test_linear1_reference_agrees_with_analytic(arms):
+    """The shooting reference itself reproduces the analytic optimum (a check of the check)."""
+    ref = reference_steer(LINEAR1, *DEFAULT)
+    assert ref[0] == pytest.approx(rd.make_steering(arms["linear1"], "analytic")(*DEFAULT).duration,
+                                   abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["analytic", "bang-bang"])
+def test_joint_limits_make_pairs_infeasible(arms, name):
+    """From near the upper limit at full speed the arm cannot stop in time."""
+    arm = arms["linear1"]
+    res = rd.make_steering(arm, name)([1.0, 12.0], [0.5, 0.0])
+    assert res.status is SteerStatus.INFEASIBLE
+    assert np.isnan(res.duration) and res.segments == []
+
+
+def test_ra1_random_pairs_all_reenter_goal(arms, rng):
+    arm = arms["ra1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    states = random_states(arm, rng, 60)
+    statuses = []
+    for a, b in zip(states[::2], states[1::2]):
+        res = steer(a, b)
+        statuses.append(res.status)
+        assert res.status is not SteerStatus.SOLVER_FAILURE, res.info
+        if res.success:
+            _check_returned(arm, res)
+    assert statuses.count(SteerStatus.SUCCESS) >= 10
+
+
+def test_approx_analytic_reports_model_error(arms):
+    arm = arms["ra1"]
+    res = rd.make_steering(arm, "approx-analytic")(*DEFAULT)
+    assert res.success
+    # the approximate model reaches its goal; the real dynamics miss it by a reported amount
+    assert res.goal_error == pytest.approx(0.0, abs=1e-9)
+    real = verify(arm, res)
+    assert res.info["model_error"] == pytest.approx(real["resim_goal_error"], rel=1e-4)
+    assert res.info["model_error"] > 1e-3
+    # and on the linear arm it is exact
+    lin = rd.make_steering(arms["linear1"], "approx-analytic")(*DEFAULT)
+    assert lin.info["model_error"] < 1e-9
+
+
+def test_approx_error_shrinks_with_distance(arms):
+    """Constant spring/friction torque is a better model for shorter edges (thesis 5.4.1)."""
+    steer = rd.make_steering(arms["ra1"], "approx-analytic")
+    errs = [steer([0.2, 3.0], [0.2 + d, 3.0]).info["model_error"] for d in (0.4, 0.1, 0.025)]
+    assert errs[0] > errs[1] > errs[2]
+
+
+def test_bad_input_raises_typed_errors(arms):
+    steer = rd.make_steering(arms["ra1"])
+    with pytest.raises(rd.InvalidStateError, match="joint limits"):
+        steer([2.0, 0.0], [0.0, 0.0])
+    with pytest.raises(rd.InvalidStateError, match="needs 2 values"):
+        steer([0.0, 0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(rd.InvalidStateError, match="non-finite"):
+        steer([np.nan, 0.0], [0.0, 0.0])
+    with pytest.raises(rd.UnknownArmError, match="unknown arm"):
+        rd.load_arm("ra3")
+    with pytest.raises(rd.UnknownSteeringError, match="does not apply"):
+        rd.make_steering(arms["ra1"], "analytic")
+    with pytest.raises(rd.UnknownSteeringError, match="unknown steering"):
+        rd.make_steering(arms["ra1"], "magic")
+
+
+def test_goal_distance_is_eq_4_28():
+    assert goal_distance([0.0, 0.0], [0.3, 4.0]) == pytest.approx(np.hypot(0.3, 0.4))
