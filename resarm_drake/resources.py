@@ -16,7 +16,8 @@ def urdf_dir() -> Path:
     checkout, it is that ``urdf/`` folder beside the package.
     """
     try:
-        return Path(str(resources.files(_URDF_PACKAGE)))
+        path = resources.files(_URDF_PACKAGE)
+        return path if isinstance(path, Path) else Path(str(path.joinpath("package.xml"))).parent
     except ModuleNotFoundError:
         return Path(__file__).resolve().parent.parent / "urdf"
 

@@ -1,0 +1,1 @@
+"""Package data: the URDFs and their package.xml (see resarm_drake.resources)."""
