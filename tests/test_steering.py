@@ -151,3 +151,11 @@ def test_bad_input_raises_typed_errors(arms):
 
 def test_goal_distance_is_eq_4_28():
     assert goal_distance([0.0, 0.0], [0.3, 4.0]) == pytest.approx(np.hypot(0.3, 0.4))
+
+
+def test_ipopt_gives_the_same_optimum(arms):
+    arm = arms["ra1"]
+    snopt = rd.make_steering(arm, "bang-bang")(*DEFAULT)
+    ipopt = rd.make_steering(arm, "bang-bang", solver="ipopt")(*DEFAULT)
+    assert ipopt.success
+    assert ipopt.duration == pytest.approx(snopt.duration, abs=1e-7)
