@@ -61,6 +61,7 @@ class AnalyticSteering(SteeringBase):
     """Exact time-optimal steering of a one-dof double integrator (linear arm)."""
 
     name = "analytic"
+    exact_connections = True
 
     def __init__(self, arm, **kw):
         super().__init__(arm, **kw)
@@ -86,6 +87,7 @@ class ApproxAnalyticSteering(SteeringBase):
     """Constant spring-plus-friction approximation of the one-dof Resonating Arm."""
 
     name = "approx-analytic"
+    exact_connections = True  # in its own (approximate) model
 
     def __init__(self, arm, **kw):
         super().__init__(arm, **kw)

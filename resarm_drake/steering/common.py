@@ -32,13 +32,41 @@ def goal_distance(x, goal, velocity_weight: float = VELOCITY_WEIGHT) -> float:
     return float(np.sqrt(d @ d))
 
 
+def double_integrator_min_time(x_from, X_to, accel):
+    """Minimum time of a double integrator with |acceleration| <= accel, vectorized.
+
+    ``x_from`` and ``X_to`` are states (2,) or stacks (m, 2) that broadcast
+    against each other; returns (m,) times (thesis eq. 4.22-4.27, both
+    sequences).  Any one-dof arm whose acceleration never exceeds ``accel``
+    in magnitude needs at least this long, so it is an admissible lower bound
+    for pruning in the planner.
+    """
+    A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
+    th0, w0, th1, w1 = np.broadcast_arrays(A[:, 0], A[:, 1], B[:, 0], B[:, 1])
+    best = np.full(th1.shape, np.inf)
+    for s in (1.0, -1.0):
+        v2 = s * accel * (th1 - th0) + 0.5 * (w0 * w0 + w1 * w1)
+        ok = v2 >= 0
+        v = s * np.sqrt(np.where(ok, v2, 0.0))
+        t1 = s * (v - w0) / accel
+        t2 = s * (v - w1) / accel
+        ok &= (t1 >= -1e-12) & (t2 >= -1e-12)
+        best = np.where(ok, np.minimum(best, t1 + t2), best)
+    return best
+
+
 class SteeringBase:
     """Validation and result assembly shared by every steering function.
 
     Subclasses implement :meth:`_steer` on validated float arrays.
+    ``exact_connections`` says whether an edge ends exactly on its target
+    state (analytic steering) or within the goal tolerance (numerical), in
+    which case a planner re-applies the controls of child edges after a
+    rewire (thesis 5.5.2).
     """
 
     name = "base"
+    exact_connections = False
 
     def __init__(self, arm: ArmModel, goal_tolerance: float = GOAL_TOLERANCE,
                  h_max: float = H_MAX, check_bounds: bool = True):
@@ -47,6 +75,30 @@ class SteeringBase:
         self.goal_tolerance = float(goal_tolerance)
         self.h_max = float(h_max)
         self.check_bounds = check_bounds
+        self.max_acceleration = self._max_acceleration()
+
+    def _max_acceleration(self) -> float:
+        """Bound on |acceleration| of a one-dof arm within its joint limits [rad/s^2]."""
+        if self.arm.ndof != 1:
+            return float("inf")
+        th = np.linspace(self.arm.joint_lower[0], self.arm.joint_upper[0], 2001)
+        ts = max(abs(self.fast.spring_torque(t)) for t in th)
+        w = 4.0 * float(np.max(np.abs([self.arm.velocity_lower, self.arm.velocity_upper])))
+        torque = (self.arm.torque_limits[0] + ts * 1.001 + self.arm.coulomb[0]
+                  + self.arm.viscous[0] * w)
+        return float(torque / self.arm.mass_matrix([0.0])[0, 0])
+
+    def time_lower_bound(self, x_from, X_to) -> np.ndarray:
+        """Admissible lower bound on the steering time between states (rows broadcast)."""
+        if self.arm.ndof != 1:
+            return np.zeros(max(len(np.atleast_2d(x_from)), len(np.atleast_2d(X_to))))
+        return double_integrator_min_time(x_from, X_to, self.max_acceleration)
+
+    def propagate(self, x_from, torques, durations):
+        """Re-apply an edge's controls from another start: (end state, q_min, q_max)."""
+        xf, _g, lo, hi, _t, _x = self.simulate(x_from, np.asarray(torques, dtype=float),
+                                               np.asarray(durations, dtype=float))
+        return xf, np.atleast_1d(lo), np.atleast_1d(hi)
 
     def __call__(self, x_from, x_to) -> SteerResult:
         """Steer from ``x_from`` to ``x_to``; raises InvalidStateError on bad input."""

@@ -1,0 +1,9 @@
+"""Sampling-based planning: RRT* over interfaces (sampler, metric, steering, validity)."""
+
+from .metrics import ScaledEuclidean
+from .rrt_star import PlanResult, RRTStar, RRTStarSettings
+from .sampling import BoxSampler
+from .validity import JointLimitValidity
+
+__all__ = ["BoxSampler", "JointLimitValidity", "PlanResult", "RRTStar", "RRTStarSettings",
+           "ScaledEuclidean"]

@@ -1,0 +1,284 @@
+"""RRT* for kinodynamic time-optimal planning (thesis Algorithms 1 and 2, 3.2, 5.5.2).
+
+The planner sees only interfaces:
+
+* ``sampler.sample(goal_in_tree) -> (state, is_goal)``
+* ``metric(X, x) -> distances`` (vectorized over the rows of X)
+* ``steer(x_from, x_to) -> SteerResult``, with ``steer.time_lower_bound(x,
+  X)`` (an admissible bound used to skip hopeless connection attempts),
+  ``steer.propagate(x, torques, durations)`` (re-apply an edge's controls)
+  and ``steer.exact_connections``
+* ``validity.edge_valid(states, q_min, q_max) -> bool``
+
+Each iteration samples a state, finds the vertices within the cutoff
+distance, keeps the k nearest, chooses as parent the one giving the lowest
+cost to come (steering from each, best first by cost plus lower bound),
+adds the new vertex, then rewires the k nearest through it.  A rewire
+changes a vertex's parent and, when the steering is numerical (edges end
+within the goal tolerance, not exactly on the target), re-applies the
+controls of every edge in the vertex's subtree from the new states (thesis
+5.5.2), so that every stored edge, simulated from its parent's stored state,
+reproduces its child's stored state.  Costs are durations [s]; a rewire
+shifts the cost of the whole subtree by the same amount.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True)
+class RRTStarSettings:
+    """Settings of one RRT* run (thesis Tables in 4.4.3 and 5.5.3)."""
+
+    iterations: int | None = 1000  # stop after this many iterations (None: no limit)
+    time_budget: float | None = None  # stop after this many seconds of wall time
+    neighbors: int = 200  # k nearest neighbours tried in choose-parent and rewire
+    cutoff: float = 0.5  # no connection attempts beyond this metric distance
+    goal_bias: float = 0.1  # probability of sampling the goal while it is not in the tree
+    goal_tolerance: float = 1e-4  # a vertex this close to the goal (metric) is a goal vertex
+    seed: int = 0  # the random seed; the same seed gives the same tree
+
+    def __post_init__(self):
+        if self.iterations is None and self.time_budget is None:
+            raise ParameterError("give an iteration count or a time budget")
+        if self.iterations is not None and self.iterations < 1:
+            raise ParameterError(f"iterations must be >= 1, got {self.iterations}")
+        if self.time_budget is not None and not self.time_budget > 0:
+            raise ParameterError(f"time budget must be > 0 s, got {self.time_budget}")
+        if self.neighbors < 1:
+            raise ParameterError(f"neighbors must be >= 1, got {self.neighbors}")
+        if not self.cutoff > 0:
+            raise ParameterError(f"cutoff must be > 0, got {self.cutoff}")
+        if not 0.0 <= self.goal_bias <= 1.0:
+            raise ParameterError(f"goal bias must lie in [0, 1], got {self.goal_bias}")
+
+
+@dataclass
+class PlanResult:
+    """Best start-to-goal trajectory found, with the anytime history."""
+
+    status: str  # "success" when a goal vertex exists, else "no_solution"
+    duration: float | None  # best cost [s]
+    segments: list  # [(torque vector, duration), ...] from the start
+    path: np.ndarray  # vertex states along the best path, (m, 2n)
+    history: list  # [[wall_s, iteration, cost], ...] at each improvement
+    iterations: int
+    vertices: int
+    counters: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+class RRTStar:
+    """Anytime RRT* over the interfaces described in the module docstring."""
+
+    def __init__(self, start, goal, steer, metric, sampler, validity, settings: RRTStarSettings):
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        self.steer, self.metric, self.sampler, self.validity = steer, metric, sampler, validity
+        self.settings = settings
+        self.rng = sampler.rng
+        nx = self.start.size
+        self._X = np.zeros((1024, nx))
+        self._X[0] = self.start
+        self.n = 1
+        self.parent = [-1]
+        self.cost = [0.0]
+        self.edges = [None]  # (torques (m, n), durations (m,)) into each vertex
+        self.children = [set()]
+        self.goal_vertices = []
+        self.iteration = 0
+        self.history = []
+        self.wall_offset = 0.0  # wall time of earlier runs when resumed
+        self.counters = {"steer_calls": 0, "steer_successes": 0, "rewire_attempts": 0,
+                         "rewire_successes": 0, "samples_beyond_cutoff": 0, "pruned_by_bound": 0}
+        if self.metric(self.start[None, :], self.goal)[0] <= settings.goal_tolerance:
+            self.goal_vertices.append(0)
+
+    # ---------------------------------------------------------------- tree access
+    @property
+    def states(self) -> np.ndarray:
+        return self._X[: self.n]
+
+    def best_goal(self):
+        if not self.goal_vertices:
+            return None, None
+        v = min(self.goal_vertices, key=lambda i: self.cost[i])
+        return v, self.cost[v]
+
+    def _add_vertex(self, x, parent, cost, edge):
+        if self.n == self._X.shape[0]:
+            self._X = np.vstack([self._X, np.zeros_like(self._X)])
+        self._X[self.n] = x
+        self.parent.append(parent)
+        self.cost.append(cost)
+        self.edges.append(edge)
+        self.children.append(set())
+        self.children[parent].add(self.n)
+        self.n += 1
+        return self.n - 1
+
+    def _is_ancestor(self, a, v):
+        while v != -1:
+            if v == a:
+                return True
+            v = self.parent[v]
+        return False
+
+    # ----------------------------------------------------------------- one step
+    def _connect(self, v, x):
+        """Steer from vertex v to x; the edge if it succeeds and is valid."""
+        self.counters["steer_calls"] += 1
+        res = self.steer(self._X[v], x)
+        if not res.success or not self.validity.edge_valid(res.states):
+            return None
+        self.counters["steer_successes"] += 1
+        return res
+
+    def step(self):
+        """One RRT* iteration (sample, choose parent, add, rewire)."""
+        s = self.settings
+        self.iteration += 1
+        x_rand, is_goal = self.sampler.sample(bool(self.goal_vertices))
+        d = self.metric(self.states, x_rand)
+        within = np.flatnonzero(d <= s.cutoff)
+        if within.size == 0:
+            self.counters["samples_beyond_cutoff"] += 1
+            return
+        near = within[np.argsort(d[within])[: s.neighbors]]
+        costs = np.asarray(self.cost)[near]
+        lb = self.steer.time_lower_bound(self.states[near], x_rand)
+        order = np.argsort(costs + lb)
+        best = None
+        for i in order:
+            v = int(near[i])
+            if best is not None and costs[i] + lb[i] >= best[0]:
+                self.counters["pruned_by_bound"] += len(order) - list(order).index(i)
+                break
+            res = self._connect(v, x_rand)
+            if res is None:
+                continue
+            c = self.cost[v] + res.duration
+            if best is None or c < best[0]:
+                best = (c, v, res)
+        if best is None:
+            return
+        c_new, v_par, res = best
+        edge = (res.torques, res.durations)
+        x_new = x_rand.copy() if self.steer.exact_connections else res.final_state.copy()
+        new = self._add_vertex(x_new, v_par, c_new, edge)
+        if self.metric(x_new[None, :], self.goal)[0] <= s.goal_tolerance:
+            self.goal_vertices.append(new)
+        self._rewire(new, near)
+        self._record()
+
+    def _rewire(self, new, near):
+        c_new = self.cost[new]
+        lb = self.steer.time_lower_bound(self._X[new], self.states[near])
+        for i, w in enumerate(near):
+            w = int(w)
+            if w == self.parent[new] or c_new + lb[i] >= self.cost[w] - 1e-12:
+                continue
+            if self._is_ancestor(w, new):
+                continue
+            self.counters["rewire_attempts"] += 1
+            res = self._connect(new, self._X[w])
+            if res is None or c_new + res.duration >= self.cost[w] - 1e-12:
+                continue
+            x_w = self._X[w].copy() if self.steer.exact_connections else res.final_state.copy()
+            updates = self._propagate_subtree(w, x_w)
+            if updates is None:
+                continue  # a re-applied child edge would leave the joint limits
+            delta = c_new + res.duration - self.cost[w]
+            self.children[self.parent[w]].discard(w)
+            self.parent[w] = new
+            self.children[new].add(w)
+            self.edges[w] = (res.torques, res.durations)
+            for u, xu in updates:
+                self._X[u] = xu
+            stack = [w]
+            while stack:
+                u = stack.pop()
+                self.cost[u] += delta
+                stack.extend(self.children[u])
+            self.counters["rewire_successes"] += 1
+        # goal vertices can drift onto / off the goal when their states are re-applied
+        tol = self.settings.goal_tolerance
+        self.goal_vertices = [g for g in self.goal_vertices
+                              if self.metric(self._X[g][None, :], self.goal)[0] <= tol]
+
+    def _propagate_subtree(self, w, x_w):
+        """New states of w's subtree when w moves to x_w; None if an edge becomes invalid."""
+        updates = [(w, x_w)]
+        if self.steer.exact_connections:
+            return updates
+        new_state = {w: x_w}
+        stack = [w]
+        while stack:
+            u = stack.pop()
+            for c in self.children[u]:
+                torques, durations = self.edges[c]
+                xc, lo, hi = self.steer.propagate(new_state[u], torques, durations)
+                if not self.validity.edge_valid(np.zeros((0, xc.size)), lo, hi):
+                    return None
+                new_state[c] = xc
+                updates.append((c, xc))
+                stack.append(c)
+        return updates
+
+    def _record(self):
+        _, c = self.best_goal()
+        if c is not None and (not self.history or c < self.history[-1][2] - 1e-12):
+            self.history.append([self.wall_offset + time.perf_counter() - self._t0, self.iteration, c])
+
+    # ---------------------------------------------------------------------- run
+    def run(self, progress=None, checkpoint=None, checkpoint_every: float = 30.0) -> PlanResult:
+        """Iterate until the iteration count or the time budget is spent.
+
+        ``progress(planner)`` is called about every second; ``checkpoint(planner)``
+        every ``checkpoint_every`` seconds and at the end (also on Ctrl-C).
+        """
+        s = self.settings
+        self._t0 = time.perf_counter()
+        last_p = last_c = self._t0
+        start_iter = self.iteration
+        try:
+            while True:
+                if s.iterations is not None and self.iteration - start_iter >= s.iterations:
+                    break
+                now = time.perf_counter()
+                if s.time_budget is not None and now - self._t0 >= s.time_budget:
+                    break
+                self.step()
+                if progress and now - last_p >= 1.0:
+                    progress(self)
+                    last_p = now
+                if checkpoint and now - last_c >= checkpoint_every:
+                    checkpoint(self)
+                    last_c = now
+        finally:
+            self.wall_offset += time.perf_counter() - self._t0
+            if checkpoint:
+                checkpoint(self)
+        return self.result()
+
+    def result(self) -> PlanResult:
+        v, c = self.best_goal()
+        segs, path = [], [self._X[0].copy()]
+        if v is not None:
+            chain = []
+            while v > 0:
+                chain.append(v)
+                v = self.parent[v]
+            for u in reversed(chain):
+                torques, durations = self.edges[u]
+                segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
+                path.append(self._X[u].copy())
+        return PlanResult("success" if c is not None else "no_solution", c, segs, np.array(path),
+                          [list(h) for h in self.history], self.iteration, self.n,
+                          dict(self.counters), self.wall_offset)
