@@ -61,6 +61,31 @@ def _build_parser():
     opt.add_argument("--json", action="store_true", help="print one JSON object")
     opt.add_argument("--plot", metavar="FILE.png", help="draw the trajectory in state space")
     opt.set_defaults(func=cmd_optimal)
+
+    pl = sub.add_parser(
+        "plan", help="RRT* planning between two states (thesis ch. 3-5)",
+        description="Grow an RRT* tree from --start towards --goal with a steering function; "
+                    "report the best trajectory found and its anytime history.")
+    pl.add_argument("--arm", default="ra1", metavar="{" + ",".join(ONE_DOF_ARMS) + "}")
+    pl.add_argument("--start", nargs="+", type=_finite_float, metavar="X")
+    pl.add_argument("--goal", nargs="+", type=_finite_float, metavar="X")
+    pl.add_argument("--steering", default=None)
+    budget = pl.add_mutually_exclusive_group()
+    budget.add_argument("--iterations", type=int, help="number of iterations")
+    budget.add_argument("--time-budget", type=float, metavar="S", help="wall-clock budget [s]")
+    pl.add_argument("--neighbors", type=int, default=200, metavar="K", help="k nearest (default 200)")
+    pl.add_argument("--cutoff", type=float, default=0.5, metavar="D", help="cutoff distance (0.5)")
+    pl.add_argument("--goal-bias", type=float, default=0.1, metavar="P", help="goal sampling (0.1)")
+    pl.add_argument("--velocity-weight", type=float, default=0.1, metavar="W",
+                    help="velocity weight of the metric, eq. 4.28 (0.1)")
+    pl.add_argument("--region", nargs="+", type=_finite_float, metavar="V",
+                    help="sampling region: lower then upper bound of every state component "
+                         "(default: joint limits x +-12.5 rad/s)")
+    pl.add_argument("--seed", type=int, default=0)
+    pl.add_argument("--json", action="store_true", help="print one JSON object")
+    pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
+    pl.add_argument("--resume", metavar="DIR", help="grow the tree saved in DIR further")
+    pl.set_defaults(func=cmd_plan)
     return parser
 
 
@@ -130,6 +155,50 @@ def cmd_optimal(args) -> int:
     # approximate steering reports its model error instead
     approximate = "model_error" in result.info
     return EXIT_OK if result.success and (out["verified"] or approximate) else EXIT_FAILED
+
+
+def cmd_plan(args) -> int:
+    import signal
+
+    from .planning import plan_from_cli
+
+    if args.iterations is None and args.time_budget is None:
+        raise UsageError("give --iterations N or --time-budget S")
+    if args.iterations is not None and args.iterations < 1:
+        raise UsageError(f"--iterations must be >= 1, got {args.iterations}")
+    if args.time_budget is not None and not args.time_budget > 0:
+        raise UsageError(f"--time-budget must be > 0, got {args.time_budget}")
+    if args.neighbors < 1:
+        raise UsageError(f"--neighbors must be >= 1, got {args.neighbors}")
+    if not args.cutoff > 0:
+        raise UsageError(f"--cutoff must be > 0, got {args.cutoff}")
+    if not 0 <= args.goal_bias <= 1:
+        raise UsageError(f"--goal-bias must lie in [0, 1], got {args.goal_bias}")
+    if not args.velocity_weight > 0:
+        raise UsageError(f"--velocity-weight must be > 0, got {args.velocity_weight}")
+    if args.arm not in ONE_DOF_ARMS:
+        from .arms.params import ARMS
+        if args.arm in ARMS:
+            raise UsageError(f"arm {args.arm!r} is not supported by 'plan' yet; "
+                             f"choose one of {', '.join(ONE_DOF_ARMS)}")
+
+    def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _term)
+    out, ok = plan_from_cli(args, _state, UsageError)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        d = out["duration"]
+        print(f"arm {out['arm']}, steering {out['steering']}: {out['status']}, "
+              f"best {'-' if d is None else f'{d:.6f} s'} after {out['iterations']} iterations, "
+              f"{out['vertices']} vertices, {out['wall_s']:.1f} s")
+        if out.get("optimum"):
+            print(f"standalone optimum {out['optimum']:.6f} s; best is "
+                  f"{100 * (d / out['optimum'] - 1):.2f} % above" if d else "")
+        if out.get("out"):
+            print(f"results in {out['out']}")
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def _print_summary(out, result):

@@ -60,3 +60,55 @@ def plot_optimal_1dof(arm, fast, result, path, title=None):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
+    """Figures of a one-dof RRT* run (thesis Figs. 3.2 / 4.5 / 4.6); returns their paths."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    X = planner.states
+    res = planner.result()
+    paths = {}
+    fig, ax = plt.subplots(figsize=(7, 5))
+    segs = [(X[p], X[v]) for v, p in enumerate(planner.parent) if p >= 0]
+    if segs:
+        from matplotlib.collections import LineCollection
+        lines = [[(a[0], a[1]), (b[0], b[1])] for a, b in segs]
+        ax.add_collection(LineCollection(lines, colors="0.6", linewidths=0.4))
+    ax.plot(X[:, 0], X[:, 1], ".", color="C3", ms=2, label=f"{planner.n} vertices")
+    if optimum.success:
+        ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g-", lw=2, label=f"optimum {optimum.duration:.4f} s")
+    if check is not None:
+        sim = check["simulation"]
+        ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2, label=f"best found {res.duration:.4f} s")
+    ax.plot(*planner.start, "bs", label="start")
+    ax.plot(*planner.goal, "r*", ms=12, label="goal")
+    ax.set_xlabel(r"$\theta$ [rad]")
+    ax.set_ylabel(r"$\omega$ [rad/s]")
+    ax.set_xlim(arm.joint_lower[0] - 0.05, arm.joint_upper[0] + 0.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{arm.name}: RRT* tree after {planner.iteration} iterations")
+    fig.tight_layout()
+    paths["tree"] = str(folder / "tree.png")
+    fig.savefig(paths["tree"], dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if res.history:
+        h = np.array(res.history)
+        ax.step(h[:, 0], h[:, 2], where="post", label="best found")
+    if optimum.success:
+        ax.axhline(optimum.duration, color="r", label=f"optimum {optimum.duration:.4f} s")
+    ax.set_xlabel("wall time [s]")
+    ax.set_ylabel("trajectory duration [s]")
+    ax.set_xscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title("best cost over time")
+    fig.tight_layout()
+    paths["cost"] = str(folder / "cost_history.png")
+    fig.savefig(paths["cost"], dpi=120)
+    plt.close(fig)
+    return paths

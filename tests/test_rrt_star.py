@@ -1,0 +1,130 @@
+"""RRT* properties (OMPL / underactuated style) on both one-dof arms."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import resarm_drake as rd
+from resarm_drake.planning import RRTStarSettings, build_planner, default_region
+from resarm_drake.steering.common import goal_distance
+
+CASES = {"linear1": dict(iterations=400, neighbors=50), "ra1": dict(iterations=250, neighbors=30)}
+
+
+@pytest.fixture(scope="module")
+def planners(arms):
+    out = {}
+    for name, kw in CASES.items():
+        arm = arms[name]
+        steer = rd.make_steering(arm)
+        settings = RRTStarSettings(cutoff=0.5, goal_bias=0.1, seed=3, **kw)
+        p = build_planner(arm, steer, arm.default_start, arm.default_goal, settings,
+                          default_region(arm), 0.1)
+        out[name] = (p, p.run(), steer)
+    return out
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_best_cost_never_increases(planners, name):
+    _p, res, _s = planners[name]
+    costs = [h[2] for h in res.history]
+    assert costs, "a solution is found"
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    assert all(h2[0] >= h1[0] and h2[1] >= h1[1] for h1, h2 in zip(res.history, res.history[1:]))
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_costs_are_parent_plus_edge_and_no_cycle(planners, name):
+    p, _res, _s = planners[name]
+    for v in range(1, p.n):
+        torques, durations = p.edges[v]
+        assert p.cost[v] == pytest.approx(p.cost[p.parent[v]] + float(np.sum(durations)), abs=1e-9)
+        seen, u = set(), v
+        while u != -1:
+            assert u not in seen, "cycle"
+            seen.add(u)
+            u = p.parent[u]
+        assert 0 in seen, "every vertex hangs from the root"
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_tree_is_dynamically_consistent(planners, name):
+    """Every edge's controls, simulated from the parent's stored state, give the child's state."""
+    p, _res, steer = planners[name]
+    for v in range(1, p.n):
+        torques, durations = p.edges[v]
+        xf, *_ = steer.propagate(p.states[p.parent[v]], torques, durations)
+        # exact connections end on the sampled state; numerical ones were re-applied on rewire
+        tol = 1e-6 if steer.exact_connections else 1e-12
+        assert goal_distance(xf, p.states[v]) <= tol, v
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_returned_trajectory_reaches_goal_and_resimulates(planners, arms, name):
+    p, res, steer = planners[name]
+    assert res.status == "success"
+    assert np.allclose(res.path[0], p.start)
+    assert goal_distance(res.path[-1], p.goal) <= p.settings.goal_tolerance
+    from resarm_drake.arms.simulate import resimulate
+    sim = resimulate(arms[name], p.start, res.segments)
+    assert goal_distance(sim.final_state, res.path[-1]) <= 1e-6  # integrator error bound
+    assert arms[name].within_joint_limits(sim.q_min) and arms[name].within_joint_limits(sim.q_max)
+    assert res.duration >= steer(p.start, p.goal).duration - 1e-9  # never beats the optimum
+
+
+def test_same_seed_same_tree(arms):
+    arm = arms["linear1"]
+    runs = []
+    for _ in range(2):
+        s = RRTStarSettings(iterations=150, neighbors=20, seed=11)
+        p = build_planner(arm, rd.make_steering(arm), arm.default_start, arm.default_goal, s,
+                          default_region(arm), 0.1)
+        p.run()
+        runs.append((p.states.copy(), list(p.parent)))
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1] == runs[1][1]
+
+
+@pytest.mark.parametrize("kw, needle", [
+    (dict(neighbors=0), "neighbors"), (dict(cutoff=0.0), "cutoff"), (dict(goal_bias=1.5), "goal bias"),
+    (dict(time_budget=-1.0), "time budget"), (dict(iterations=None), "iteration count")])
+def test_bad_settings_raise(kw, needle):
+    with pytest.raises(rd.ParameterError, match=needle):
+        RRTStarSettings(**kw)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_plan_cli_json_out_and_resume(tmp_path):
+    out = tmp_path / "run"
+    p = _cli("--arm", "linear1", "--iterations", "300", "--neighbors", "30", "--out", str(out), "--json")
+    assert p.returncode == 0, p.stderr
+    first = json.loads(p.stdout)
+    for key in ("arm", "status", "duration", "segments", "history", "iterations", "vertices",
+                "steer_calls", "steer_successes", "wall_s"):
+        assert key in first
+    assert (out / "tree.npz").is_file() and (out / "tree.png").is_file()
+    p = _cli("--resume", str(out), "--iterations", "200", "--json")
+    assert p.returncode == 0, p.stderr
+    second = json.loads(p.stdout)
+    assert second["iterations"] == 500 and second["vertices"] >= first["vertices"]
+    assert second["duration"] <= first["duration"] + 1e-12
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--iterations", "10", "--neighbors", "0"], "neighbors"),
+    (["--iterations", "10", "--cutoff", "-1"], "cutoff"),
+    (["--iterations", "10", "--goal-bias", "2"], "goal-bias"),
+    (["--time-budget", "0"], "time-budget"),
+    (["--iterations", "10", "--region", "-0.5", "0.5", "-5", "5"], "outside the sampling region"),
+    ([], "--iterations"),
+])
+def test_plan_bad_settings_exit_2(args, needle):
+    p = _cli("--arm", "ra1", *args)
+    assert p.returncode == 2
+    assert len(p.stderr.strip().splitlines()) == 1 and needle in p.stderr
