@@ -82,6 +82,12 @@ def _build_parser():
                     help="sampling region: lower then upper bound of every state component "
                          "(default: joint limits x +-12.5 rad/s)")
     pl.add_argument("--seed", type=int, default=0)
+    pl.add_argument("--informed", action="store_true",
+                    help="beyond the thesis: once a solution exists, sample only states whose "
+                         "admissible time bound start -> x -> goal beats it (informed RRT*)")
+    pl.add_argument("--estimate-margin", type=float, default=None, metavar="S",
+                    help="beyond the thesis: skip a steering program whose switch-point estimate "
+                         "loses by more than S seconds")
     pl.add_argument("--json", action="store_true", help="print one JSON object")
     pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
     pl.add_argument("--resume", metavar="DIR", help="grow the tree saved in DIR further")
@@ -174,6 +180,8 @@ def cmd_plan(args) -> int:
         raise UsageError(f"--cutoff must be > 0, got {args.cutoff}")
     if not 0 <= args.goal_bias <= 1:
         raise UsageError(f"--goal-bias must lie in [0, 1], got {args.goal_bias}")
+    if args.estimate_margin is not None and not args.estimate_margin >= 0:
+        raise UsageError(f"--estimate-margin must be >= 0, got {args.estimate_margin}")
     if not args.velocity_weight > 0:
         raise UsageError(f"--velocity-weight must be > 0, got {args.velocity_weight}")
     if args.arm not in ONE_DOF_ARMS:

@@ -26,7 +26,7 @@ import numpy as np
 ARMS = {"linear1": "analytic", "ra1": "bang-bang"}
 
 
-def run_one(arm_name, steering, seed, budget, neighbors, cutoff):
+def run_one(arm_name, steering, seed, budget, neighbors, cutoff, informed, margin):
     import resarm_drake as rd
     from resarm_drake.planning import RRTStarSettings, build_planner
 
@@ -34,7 +34,8 @@ def run_one(arm_name, steering, seed, budget, neighbors, cutoff):
     steer = rd.make_steering(arm, steering)
     opt = steer(arm.default_start, arm.default_goal).duration
     settings = RRTStarSettings(iterations=None, time_budget=budget, neighbors=neighbors,
-                               cutoff=cutoff, goal_bias=0.1, seed=seed)
+                               cutoff=cutoff, goal_bias=0.1, seed=seed, informed=informed,
+                               estimate_margin=margin)
     region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])  # thesis eq. 4.29
     p = build_planner(arm, steer, arm.default_start, arm.default_goal, settings, region, 0.1)
     t0 = time.perf_counter()
@@ -55,7 +56,7 @@ def run_one(arm_name, steering, seed, budget, neighbors, cutoff):
             "t_1pct_s": hit.get(1.0, (None,))[0], "it_1pct": hit.get(1.0, (None, None))[1],
             "t_05pct_s": hit.get(0.5, (None,))[0], "it_05pct": hit.get(0.5, (None, None))[1],
             "iterations": p.iteration, "vertices": p.n, "budget_s": budget,
-            "neighbors": neighbors, "cutoff": cutoff,
+            "neighbors": neighbors, "cutoff": cutoff, "informed": informed, "estimate_margin": margin,
             "steer_calls": p.counters["steer_calls"], "wall_s": time.perf_counter() - t0}
 
 
@@ -65,15 +66,23 @@ def main(argv=None):
     ap.add_argument("--budget", type=float, default=180.0, help="seconds per run (default 180)")
     ap.add_argument("--neighbors", type=int, default=200)
     ap.add_argument("--cutoff", type=float, default=0.5)
+    ap.add_argument("--informed", action="store_true",
+                    help="informed sampling (beyond the thesis): once a solution exists, sample only "
+                         "states whose time bound start -> x -> goal beats it")
+    ap.add_argument("--estimate-margin", type=float, default=None, metavar="S",
+                    help="skip a steering program whose switch-point estimate loses by more than S "
+                         "seconds (beyond the thesis; default: solve every candidate)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
     ap.add_argument("--quick", action="store_true", help="2 seeds, 5 s budget (smoke test)")
     ap.add_argument("--out", default="results")
     args = ap.parse_args(argv)
     seeds, budget = (2, 5.0) if args.quick else (args.seeds, args.budget)
-    jobs = [(a, ARMS[a], s, budget, args.neighbors, args.cutoff) for a in args.arms for s in range(seeds)]
+    jobs = [(a, ARMS[a], s, budget, args.neighbors, args.cutoff, args.informed, args.estimate_margin)
+            for a in args.arms for s in range(seeds)]
     print(f"{len(jobs)} runs, {args.workers} in parallel, budget {budget:g} s each, "
-          f"k = {args.neighbors}, cutoff {args.cutoff}", flush=True)
+          f"k = {args.neighbors}, cutoff {args.cutoff}, informed sampling {args.informed}, "
+          f"estimate margin {args.estimate_margin}", flush=True)
     with ProcessPoolExecutor(max_workers=args.workers) as ex:
         rows = list(ex.map(run_one, *zip(*jobs)))
     fmt = lambda v: "   -   " if v is None else f"{v:7.2f}"

@@ -128,3 +128,29 @@ def test_plan_bad_settings_exit_2(args, needle):
     p = _cli("--arm", "ra1", *args)
     assert p.returncode == 2
     assert len(p.stderr.strip().splitlines()) == 1 and needle in p.stderr
+
+
+def test_informed_sampling_keeps_properties_and_only_draws_useful_states(arms):
+    arm = arms["linear1"]
+    steer = rd.make_steering(arm)
+    s = RRTStarSettings(iterations=600, neighbors=30, seed=5, informed=True)
+    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, default_region(arm), 0.1)
+    drawn = []
+    orig = p._sample
+
+    def spy():
+        x, g = orig()
+        _, best = p.best_goal()
+        if x is not None and best is not None and not g:
+            drawn.append((x, best))
+        return x, g
+    p._sample = spy
+    res = p.run()
+    assert res.status == "success" and drawn
+    for x, best in drawn:
+        bound = steer.time_lower_bound(p.start, x)[0] + steer.time_lower_bound(x, p.goal)[0]
+        assert bound < best
+    costs = [h[2] for h in res.history]
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    for v in range(1, p.n):
+        assert p.cost[v] == pytest.approx(p.cost[p.parent[v]] + float(np.sum(p.edges[v][1])), abs=1e-9)

@@ -43,6 +43,8 @@ class RRTStarSettings:
     goal_bias: float = 0.1  # probability of sampling the goal while it is not in the tree
     goal_tolerance: float = 1e-4  # a vertex this close to the goal (metric) is a goal vertex
     seed: int = 0  # the random seed; the same seed gives the same tree
+    informed: bool = False  # once a solution exists, sample only states that could improve it
+    estimate_margin: float | None = None  # skip a steer call whose estimate loses by this [s]
 
     def __post_init__(self):
         if self.iterations is None and self.time_budget is None:
@@ -144,7 +146,9 @@ class RRTStar:
         """One RRT* iteration (sample, choose parent, add, rewire)."""
         s = self.settings
         self.iteration += 1
-        x_rand, is_goal = self.sampler.sample(bool(self.goal_vertices))
+        x_rand, is_goal = self._sample()
+        if x_rand is None:
+            return
         d = self.metric(self.states, x_rand)
         within = np.flatnonzero(d <= s.cutoff)
         if within.size == 0:
@@ -160,6 +164,8 @@ class RRTStar:
             if best is not None and costs[i] + lb[i] >= best[0]:
                 self.counters["pruned_by_bound"] += len(order) - list(order).index(i)
                 break
+            if best is not None and self._estimate_loses(v, x_rand, best[0] - costs[i]):
+                continue
             res = self._connect(v, x_rand)
             if res is None:
                 continue
@@ -177,6 +183,16 @@ class RRTStar:
         self._rewire(new, near)
         self._record()
 
+    def _estimate_loses(self, v, x, budget) -> bool:
+        """True if the steering's cheap estimate from v to x exceeds ``budget`` by the margin."""
+        m = self.settings.estimate_margin
+        if m is None:
+            return False
+        if self.steer.estimate(self._X[v], x) >= budget + m:
+            self.counters["skipped_by_estimate"] = self.counters.get("skipped_by_estimate", 0) + 1
+            return True
+        return False
+
     def _rewire(self, new, near):
         c_new = self.cost[new]
         lb = self.steer.time_lower_bound(self._X[new], self.states[near])
@@ -185,6 +201,8 @@ class RRTStar:
             if w == self.parent[new] or c_new + lb[i] >= self.cost[w] - 1e-12:
                 continue
             if self._is_ancestor(w, new):
+                continue
+            if self._estimate_loses(new, self._X[w], self.cost[w] - c_new):
                 continue
             self.counters["rewire_attempts"] += 1
             res = self._connect(new, self._X[w])
@@ -230,6 +248,26 @@ class RRTStar:
                 updates.append((c, xc))
                 stack.append(c)
         return updates
+
+    def _sample(self):
+        """A sample; with ``informed``, one whose cost bound could beat the best solution.
+
+        The bound is the steering's admissible time bound start -> x -> goal
+        (informed RRT*, Gammell et al. 2014); it only removes samples that
+        cannot lie on a better path, so the optimum stays reachable.
+        """
+        _, best = self.best_goal()
+        if not self.settings.informed or best is None:
+            return self.sampler.sample(bool(self.goal_vertices))
+        for _ in range(64):
+            X = self.sampler.sample_uniform(128)
+            bound = (self.steer.time_lower_bound(self.start, X)
+                     + self.steer.time_lower_bound(X, self.goal))
+            ok = np.flatnonzero(bound < best)
+            if ok.size:
+                return X[ok[0]], False
+        self.counters["informed_rejections"] = self.counters.get("informed_rejections", 0) + 1
+        return None, False
 
     def _record(self):
         _, c = self.best_goal()

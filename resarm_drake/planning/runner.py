@@ -44,8 +44,9 @@ def plan_from_cli(args, parse_state, usage_error):
             raise usage_error(f"--resume: no {SETTINGS_FILE} in {folder}")
         saved = json.loads((folder / SETTINGS_FILE).read_text())
         for key in ("arm", "start", "goal", "steering", "neighbors", "cutoff", "goal_bias",
-                    "velocity_weight", "region", "seed"):
-            setattr(args, key, saved[key])
+                    "velocity_weight", "region", "seed", "informed", "estimate_margin"):
+            if key in saved:
+                setattr(args, key, saved[key])
         args.out = args.out or str(folder)
     arm = load_arm(args.arm)
     start = parse_state(arm, args.start, arm.default_start, "start")
@@ -66,12 +67,15 @@ def plan_from_cli(args, parse_state, usage_error):
     steer = make_steering(arm, args.steering)
     settings = RRTStarSettings(iterations=args.iterations, time_budget=args.time_budget,
                                neighbors=args.neighbors, cutoff=args.cutoff,
-                               goal_bias=args.goal_bias, seed=args.seed)
+                               goal_bias=args.goal_bias, seed=args.seed,
+                               informed=bool(args.informed),
+                               estimate_margin=args.estimate_margin)
     planner = build_planner(arm, steer, start, goal, settings, region, args.velocity_weight)
     record = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
               "steering": steer.name, "neighbors": args.neighbors, "cutoff": args.cutoff,
               "goal_bias": args.goal_bias, "velocity_weight": args.velocity_weight,
-              "region": np.column_stack(region).ravel().tolist(), "seed": args.seed}
+              "region": np.column_stack(region).ravel().tolist(), "seed": args.seed,
+              "informed": bool(args.informed), "estimate_margin": args.estimate_margin}
     out_dir = Path(args.out) if args.out else None
     if saved is not None:
         load_tree(planner, args.resume)

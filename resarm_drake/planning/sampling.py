@@ -23,6 +23,10 @@ class BoxSampler:
         x = np.asarray(x, dtype=float)
         return bool(np.all(x >= self.lower) and np.all(x <= self.upper))
 
+    def sample_uniform(self, m: int) -> np.ndarray:
+        """m uniform states, shape (m, dim)."""
+        return self.rng.uniform(self.lower, self.upper, size=(m, self.lower.size))
+
     def sample(self, goal_in_tree: bool):
         """Returns (state, is_goal)."""
         if not goal_in_tree and self.rng.random() < self.goal_bias:

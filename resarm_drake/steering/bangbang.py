@@ -176,6 +176,19 @@ class BangBangSteering(SteeringBase):
                                    theta_bounds=(lo, hi), omega_bound=wb)
         return [np.array([a, b]) for a, b in curve_crossings(t1s, x1s, t2s, x2s, np.sign(u1))]
 
+    def estimate(self, x_from, x_to) -> float:
+        """Duration of the best switch-point guess [s] (inf if none), without solving.
+
+        The guesses come from curves sampled at ``h_max``; they are within
+        about 1e-5 s of the solved duration.  A planner uses this to skip
+        programs that cannot win by more than a margin.
+        """
+        best = float("inf")
+        for index in range(len(self.sequences)):
+            for g in self.initial_guess(x_from, x_to, index):
+                best = min(best, float(np.sum(g)))
+        return best
+
     # ------------------------------------------------------------------- steer
     def _steer(self, x_from, x_to):
         t0 = time.perf_counter()

@@ -94,6 +94,10 @@ class SteeringBase:
             return np.zeros(max(len(np.atleast_2d(x_from)), len(np.atleast_2d(X_to))))
         return double_integrator_min_time(x_from, X_to, self.max_acceleration)
 
+    def estimate(self, x_from, x_to) -> float:
+        """A cheap estimate of the steering time; the default is the admissible bound."""
+        return float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
+
     def propagate(self, x_from, torques, durations):
         """Re-apply an edge's controls from another start: (end state, q_min, q_max)."""
         xf, _g, lo, hi, _t, _x = self.simulate(x_from, np.asarray(torques, dtype=float),

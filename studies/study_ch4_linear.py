@@ -1,0 +1,168 @@
+"""Thesis chapter 4 studies on the linear one-dof arm (4.5.2 - 4.5.4).
+
+* convergence: one run of 10000 iterations (thesis best 0.3379 s, 0.78 %
+  above the analytic 0.3353 s) with the best trajectory after 100, 1000,
+  ... iterations (Fig. 4.5), and 10 runs of 5000 iterations whose spread is
+  drawn as boxplots (Fig. 4.7);
+* cutoff: 0.2 / 0.5 / 1.0, 10 runs each (Fig. 4.8);
+* neighbors: 100 / 200 / 500, 10 runs each (Fig. 4.9).
+
+Settings as thesis 4.4.3 (goal bias 10 %, region [-pi/3, pi/3] x [-12.5,
+12.5], metric weight 0.1, k = 200, cutoff 0.5 unless varied).  Runs are
+independent and go to a process pool (both cores).  Writes CSV tables (our
+numbers beside the thesis's) and PNG figures to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+THESIS_BEST = 0.3379
+OPTIMUM_THESIS = 0.3353
+
+
+def run(seed, iterations, neighbors, cutoff, snapshots=()):
+    import resarm_drake as rd
+    from resarm_drake.planning import RRTStarSettings, build_planner
+
+    arm = rd.load_arm("linear1")
+    steer = rd.make_steering(arm, "analytic")
+    s = RRTStarSettings(iterations=iterations, neighbors=neighbors, cutoff=cutoff, goal_bias=0.1,
+                        seed=seed)
+    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])
+    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1)
+    p._t0 = time.perf_counter()
+    snaps = {}
+    for _ in range(iterations):
+        p.step()
+        if p.iteration in snapshots:
+            r = p.result()
+            snaps[p.iteration] = (r.duration, r.path.tolist())
+    p.wall_offset = time.perf_counter() - p._t0
+    r = p.result()
+    return {"seed": seed, "iterations": iterations, "neighbors": neighbors, "cutoff": cutoff,
+            "best_s": r.duration, "wall_s": p.wall_offset, "history": r.history, "snapshots": snaps,
+            "vertices": r.vertices}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="2 runs of 300 iterations per setting")
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--iterations", type=int, default=5000)
+    ap.add_argument("--long", type=int, default=10000, help="iterations of the single long run")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", default="results/ch4")
+    args = ap.parse_args(argv)
+    runs, iters, long_iters = (2, 300, 600) if args.quick else (args.runs, args.iterations, args.long)
+    os.makedirs(args.out, exist_ok=True)
+    import resarm_drake as rd
+    arm = rd.load_arm("linear1")
+    opt = rd.make_steering(arm, "analytic")(arm.default_start, arm.default_goal)
+
+    jobs = {"long": [(0, long_iters, 200, 0.5, tuple(k for k in (100, 1000, 3000, 10000) if k <= long_iters))]}
+    jobs["spread"] = [(s, iters, 200, 0.5, ()) for s in range(runs)]
+    for c in (0.2, 1.0):
+        jobs[f"cutoff {c}"] = [(s, iters, 200, c, ()) for s in range(runs)]
+    for k in (100, 500):
+        jobs[f"k {k}"] = [(s, iters, k, 0.5, ()) for s in range(runs)]
+    flat = [(name, j) for name, js in jobs.items() for j in js]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers) as ex:
+        futs = [(name, ex.submit(run, *j)) for name, j in flat]
+        results = {}
+        for name, f in futs:
+            r = f.result()
+            if r["best_s"] is None:
+                r["best_s"] = float("nan")  # no solution within the iterations
+            results.setdefault(name, []).append(r)
+            print(f"  {name}: seed {r['seed']} best {r['best_s']:.5f} s in {r['wall_s']:.1f} s",
+                  flush=True)
+    results["cutoff 0.5"] = results["spread"]
+    results["k 200"] = results["spread"]
+
+    rows = []
+    long = results["long"][0]
+    rows.append({"study": "4.5.2 long run", "setting": f"{long_iters} it, k 200, cutoff 0.5",
+                 "runs": 1, "best_mean_s": long["best_s"], "best_min_s": long["best_s"],
+                 "best_max_s": long["best_s"], "solved_runs": int(np.isfinite(long["best_s"])),
+                 "gap_pct": 100 * (long["best_s"] / opt.duration - 1),
+                 "thesis_best_s": THESIS_BEST, "thesis_gap_pct": 0.78, "wall_mean_s": long["wall_s"]})
+    for study, names in (("4.5.2 spread", ["spread"]), ("4.5.3 cutoff", ["cutoff 0.2", "cutoff 0.5", "cutoff 1.0"]),
+                         ("4.5.4 neighbors", ["k 100", "k 200", "k 500"])):
+        for n in names:
+            b = np.array([r["best_s"] for r in results[n]], dtype=float)
+            rows.append({"study": study, "setting": f"{n}, {iters} it", "runs": len(b),
+                         "best_mean_s": np.nanmean(b) if np.isfinite(b).any() else np.nan,
+                         "best_min_s": np.nanmin(b) if np.isfinite(b).any() else np.nan,
+                         "best_max_s": np.nanmax(b) if np.isfinite(b).any() else np.nan,
+                         "solved_runs": int(np.isfinite(b).sum()),
+                         "gap_pct": 100 * (np.nanmean(b) / opt.duration - 1) if np.isfinite(b).any() else np.nan,
+                         "thesis_best_s": "", "thesis_gap_pct": "",
+                         "wall_mean_s": float(np.mean([r["wall_s"] for r in results[n]]))})
+    path = os.path.join(args.out, "ch4_linear.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\nanalytic optimum {opt.duration:.5f} s (thesis {OPTIMUM_THESIS} s)")
+    print(f"{'study':16s} {'setting':28s} {'mean best':>9s} {'min':>8s} {'max':>8s} {'gap %':>6s} {'wall s':>7s}")
+    for r in rows:
+        print(f"{r['study']:16s} {r['setting']:28s} {r['best_mean_s']:9.5f} {r['best_min_s']:8.5f} "
+              f"{r['best_max_s']:8.5f} {r['gap_pct']:6.2f} {r['wall_mean_s']:7.1f}")
+    print(f"thesis 4.5.2: best 0.3379 s (0.78 % above 0.3353 s); 4.5.3: larger cutoff converges faster; "
+          f"4.5.4: k hardly matters (< 0.5 %)")
+    _figures(args.out, results, long, opt, arm)
+    print(f"tables and figures in {args.out} ({time.perf_counter() - t0:.0f} s)")
+
+
+def _figures(out, results, long, opt, arm):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.plot(opt.states[:, 0], opt.states[:, 1], "g-", lw=3, label=f"analytic {opt.duration:.4f} s")
+    for k, (d, path) in sorted(long["snapshots"].items()):
+        if d is not None:
+            path = np.array(path)
+            ax.plot(path[:, 0], path[:, 1], ".-", label=f"after {k} iterations: {d:.4f} s")
+    ax.set_xlabel(r"$\theta$ [rad]"); ax.set_ylabel(r"$\omega$ [rad/s]"); ax.grid(alpha=0.3)
+    ax.legend(fontsize=8); ax.set_title("linear1: best path (tree vertices) over the iterations (Fig. 4.5)")
+    fig.tight_layout(); fig.savefig(os.path.join(out, "fig4_5_paths.png"), dpi=120); plt.close(fig)
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), sharey=True)
+    for ax, (title, names) in zip(axes, (("spread of 10 runs (Fig. 4.7)", ["spread"]),
+                                         ("cutoff (Fig. 4.8)", ["cutoff 0.2", "cutoff 0.5", "cutoff 1.0"]),
+                                         ("neighbours (Fig. 4.9)", ["k 100", "k 200", "k 500"]))):
+        for i, n in enumerate(names):
+            for r in results[n]:
+                if r["history"]:
+                    h = np.array(r["history"])
+                    ax.step(h[:, 0], h[:, 2], where="post", color=f"C{i}", alpha=0.6,
+                            label=n if r is results[n][0] else None)
+        ax.axhline(opt.duration, color="r", lw=1)
+        ax.set_xscale("log"); ax.set_xlabel("wall time [s]"); ax.set_title(title); ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("best duration [s]")
+    axes[0].set_ylim(opt.duration * 0.995, opt.duration * 1.10)
+    fig.tight_layout(); fig.savefig(os.path.join(out, "fig4_7_9_convergence.png"), dpi=120); plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    data = [[r["best_s"] for r in results[n] if np.isfinite(r["best_s"])]
+            for n in ("cutoff 0.2", "cutoff 0.5", "cutoff 1.0", "k 100", "k 500")]
+    ax.boxplot(data)
+    ax.set_xticks(range(1, 6), ["c 0.2", "c 0.5 / k 200", "c 1.0", "k 100", "k 500"])
+    ax.axhline(opt.duration, color="r", lw=1, label="analytic optimum")
+    ax.set_ylabel("best duration after the run [s]"); ax.legend(); ax.grid(alpha=0.3)
+    fig.tight_layout(); fig.savefig(os.path.join(out, "boxplots.png"), dpi=120); plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
