@@ -170,16 +170,7 @@ def cmd_plan(args) -> int:
 
     if args.iterations is None and args.time_budget is None:
         raise UsageError("give --iterations N or --time-budget S")
-    if args.iterations is not None and args.iterations < 1:
-        raise UsageError(f"--iterations must be >= 1, got {args.iterations}")
-    if args.time_budget is not None and not args.time_budget > 0:
-        raise UsageError(f"--time-budget must be > 0, got {args.time_budget}")
-    if args.neighbors < 1:
-        raise UsageError(f"--neighbors must be >= 1, got {args.neighbors}")
-    if not args.cutoff > 0:
-        raise UsageError(f"--cutoff must be > 0, got {args.cutoff}")
-    if not 0 <= args.goal_bias <= 1:
-        raise UsageError(f"--goal-bias must lie in [0, 1], got {args.goal_bias}")
+    # the RRT* settings check their own ranges (ParameterError -> exit 2, one line)
     if args.estimate_margin is not None and not args.estimate_margin >= 0:
         raise UsageError(f"--estimate-margin must be >= 0, got {args.estimate_margin}")
     if not args.velocity_weight > 0:

@@ -119,8 +119,9 @@ def test_plan_cli_json_out_and_resume(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["--iterations", "10", "--neighbors", "0"], "neighbors"),
     (["--iterations", "10", "--cutoff", "-1"], "cutoff"),
-    (["--iterations", "10", "--goal-bias", "2"], "goal-bias"),
-    (["--time-budget", "0"], "time-budget"),
+    (["--iterations", "10", "--goal-bias", "2"], "goal bias"),
+    (["--time-budget", "0"], "time budget"),
+    (["--iterations", "0"], "iterations"),
     (["--iterations", "10", "--region", "-0.5", "0.5", "-5", "5"], "outside the sampling region"),
     ([], "--iterations"),
 ])
