@@ -95,6 +95,14 @@ def _build_parser():
     return parser
 
 
+def _require_one_dof(name, command):
+    """Known arms that a command does not cover yet are a usage error (unknown ones fail later)."""
+    from .arms.params import ARMS
+    if name in ARMS and name not in ONE_DOF_ARMS:
+        raise UsageError(f"arm {name!r} is not supported by '{command}' yet; "
+                         f"choose one of {', '.join(ONE_DOF_ARMS)}")
+
+
 def _state(arm, values, default, what):
     if values is None:
         return default.copy()
@@ -110,11 +118,7 @@ def cmd_optimal(args) -> int:
     from .steering import make_steering
     from .steering.verify import verify
 
-    if args.arm not in ONE_DOF_ARMS:
-        from .arms.params import ARMS
-        if args.arm in ARMS:
-            raise UsageError(f"arm {args.arm!r} is not supported by 'optimal' yet; "
-                             f"choose one of {', '.join(ONE_DOF_ARMS)}")
+    _require_one_dof(args.arm, "optimal")
     arm = load_arm(args.arm)
     start = _state(arm, args.start, arm.default_start, "start")
     goal = _state(arm, args.goal, arm.default_goal, "goal")
@@ -175,11 +179,7 @@ def cmd_plan(args) -> int:
         raise UsageError(f"--estimate-margin must be >= 0, got {args.estimate_margin}")
     if not args.velocity_weight > 0:
         raise UsageError(f"--velocity-weight must be > 0, got {args.velocity_weight}")
-    if args.arm not in ONE_DOF_ARMS:
-        from .arms.params import ARMS
-        if args.arm in ARMS:
-            raise UsageError(f"arm {args.arm!r} is not supported by 'plan' yet; "
-                             f"choose one of {', '.join(ONE_DOF_ARMS)}")
+    _require_one_dof(args.arm, "plan")
 
     def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
         raise KeyboardInterrupt

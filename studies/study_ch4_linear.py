@@ -116,8 +116,8 @@ def main(argv=None):
     for r in rows:
         print(f"{r['study']:16s} {r['setting']:28s} {r['best_mean_s']:9.5f} {r['best_min_s']:8.5f} "
               f"{r['best_max_s']:8.5f} {r['gap_pct']:6.2f} {r['wall_mean_s']:7.1f}")
-    print(f"thesis 4.5.2: best 0.3379 s (0.78 % above 0.3353 s); 4.5.3: larger cutoff converges faster; "
-          f"4.5.4: k hardly matters (< 0.5 %)")
+    print("thesis 4.5.2: best 0.3379 s (0.78 % above 0.3353 s); 4.5.3: larger cutoff converges faster; "
+          "4.5.4: k hardly matters (< 0.5 %)")
     _figures(args.out, results, long, opt, arm)
     print(f"tables and figures in {args.out} ({time.perf_counter() - t0:.0f} s)")
 
