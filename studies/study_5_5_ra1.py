@@ -65,7 +65,8 @@ def main(argv=None):
         w.writeheader()
         w.writerow(row)
     fmt = lambda v: "-" if v is None else f"{v:.1f} s"
-    print(f"ra1 numerical steering, {iters} iterations (seed {args.seed}): best "
+    print(f"ra1 numerical steering, {iters} iterations (seed {args.seed}, informed {args.informed}, "
+          f"estimate margin {args.estimate_margin}): best "
           f"{res.duration if res.duration is None else round(res.duration, 5)} s, "
           f"{row['gap_pct'] if row['gap_pct'] is None else round(row['gap_pct'], 2)} % above {opt:.5f} s, "
           f"wall {wall:.0f} s")
