@@ -1,0 +1,92 @@
+"""Thesis 5.4: RRT* with the approximate analytic steering + the PD tracker on ra1.
+
+Settings of thesis 5.4.3: 100000 iterations, k = 500, cutoff 0.1, goal bias
+10 %, region [-pi/3, pi/3] x [-12.5, 12.5]; tracker Kp = 5, Kd = 50.  The
+planned path lives in the approximate (constant spring + friction) model;
+the PD tracker turns it into a trajectory of the real arm.  Thesis: 0.3420 s
+after tracking, 3.95 % above the optimum, in about 12 hours.  Prints the
+planned cost, the tracked duration and how far the tracked trajectory ends
+from the goal, and writes a CSV row and a state-space figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--iterations", type=int, default=100000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true", help="3000 iterations, cutoff 0.5 (smoke test)")
+    ap.add_argument("--out", default="results/ch5")
+    args = ap.parse_args(argv)
+    iters, cutoff = (3000, 0.5) if args.quick else (args.iterations, 0.1)
+
+    import resarm_drake as rd
+    from resarm_drake.planning import RRTStarSettings, build_planner
+    from resarm_drake.steering.common import goal_distance
+    from resarm_drake.steering.tracker import track_path
+
+    arm = rd.load_arm("ra1")
+    opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    steer = rd.make_steering(arm, "approx-analytic")
+    s = RRTStarSettings(iterations=iters, neighbors=500, cutoff=cutoff, goal_bias=0.1, seed=args.seed)
+    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])
+    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1)
+    t0 = time.perf_counter()
+    res = p.run()
+    wall = time.perf_counter() - t0
+    row = {"iterations": iters, "cutoff": cutoff, "neighbors": 500, "seed": args.seed,
+           "optimum_s": opt.duration, "planned_s": res.duration, "tracked_s": None,
+           "tracked_gap_pct": None, "tracked_goal_error": None, "wall_s": wall,
+           "vertices": res.vertices, "thesis_tracked_s": 0.3420, "thesis_gap_pct": 3.95,
+           "thesis_wall_h": 12}
+    tr = None
+    if res.duration is not None:
+        v, _ = p.best_goal()
+        chain = []
+        while v > 0:
+            chain.append(v)
+            v = p.parent[v]
+        times = np.r_[0.0, np.cumsum([float(np.sum(p.edges[u][1])) for u in reversed(chain)])]
+        tr = track_path(arm, res.path, times)
+        row.update(tracked_s=tr.duration,
+                   tracked_gap_pct=None if tr.duration is None else 100 * (tr.duration / opt.duration - 1),
+                   tracked_goal_error=goal_distance(tr.final_state, arm.default_goal))
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "study_5_4.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(row))
+        w.writeheader()
+        w.writerow(row)
+    print(f"ra1 approx-analytic steering, {iters} iterations, cutoff {cutoff}, k 500: planned "
+          f"{res.duration} s in {wall:.0f} s ({res.vertices} vertices)")
+    if tr is not None and tr.duration is None:
+        print(f"  PD tracker (Kp 5, Kd 50): never reached the goal angle; ends at "
+              f"{np.round(tr.final_state, 4).tolist()}")
+    elif tr is not None:
+        print(f"  PD tracker (Kp 5, Kd 50): reaches the goal angle after {tr.duration:.4f} s, "
+              f"{row['tracked_gap_pct']:.2f} % above {opt.duration:.4f} s, with state "
+              f"{np.round(tr.final_state, 4).tolist()} (scaled goal error {row['tracked_goal_error']:.3g})")
+    print("  thesis: 0.3420 s after tracking, 3.95 % above the optimum, ~12 h")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.plot(opt.states[:, 0], opt.states[:, 1], "g-", lw=2, label=f"optimum {opt.duration:.4f} s")
+    if tr is not None:
+        ax.plot(res.path[:, 0], res.path[:, 1], "b.", ms=4, label="set points (planned path vertices)")
+        lab = "tracked (goal angle not reached)" if tr.duration is None else f"tracked {tr.duration:.4f} s"
+        ax.plot(tr.states[:, 0], tr.states[:, 1], "m-", lw=2, label=lab)
+    ax.set_xlabel(r"$\theta$ [rad]"); ax.set_ylabel(r"$\omega$ [rad/s]"); ax.grid(alpha=0.3)
+    ax.legend(fontsize=8); ax.set_title("ra1: approximate steering + PD tracker (thesis Fig. 5.3a)")
+    fig.tight_layout(); fig.savefig(os.path.join(args.out, "fig5_3a_tracked.png"), dpi=120); plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
