@@ -302,6 +302,28 @@ def _rk4_1(th, om, u, mode, P, h, p00, p01, p10, p11):
 
 
 @njit(cache=True)
+def _zero_speed_step(th, om, om_end, u, mode, P, h):
+    """RK4 step length in [0, h] (h may be negative: backward) at which the speed is zero.
+
+    Newton on the step length, started from linear interpolation between the
+    speeds at the two ends of the step (om, om_end), using the acceleration at
+    the trial point as the derivative.
+    """
+    lo, hi = min(0.0, h), max(0.0, h)
+    tau = h * om / (om - om_end) if om != om_end else h
+    for _ in range(30):
+        tht, omt, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
+        at, _x, _y = _field1(tht, omt, u, mode, P)
+        if at == 0.0:
+            break
+        dtau = -omt / at
+        tau = min(max(tau + dtau, lo), hi)
+        if abs(dtau) <= 1e-15 * (1.0 + abs(h)):
+            break
+    return tau
+
+
+@njit(cache=True)
 def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
     """Integrate piecewise-constant torques on a one-dof arm.
 
@@ -371,16 +393,7 @@ def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
                     left = 0.0
                     break
                 # the speed reaches zero inside this step: locate the instant
-                tau = left * om / (om - omn) if om != omn else left
-                for _ in range(30):
-                    tht, omt, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
-                    at, _x, _y = _field1(tht, omt, u, mode, P)
-                    if at == 0.0:
-                        break
-                    dtau = -omt / at
-                    tau = min(max(tau + dtau, 0.0), left)
-                    if abs(dtau) <= 1e-15 * (1.0 + left):
-                        break
+                tau = _zero_speed_step(th, om, omn, u, mode, P, left)
                 thn, omn, n00, n01, n10, n11 = _rk4_1(th, om, u, mode, P, tau, p00, p01, p10, p11)
                 th, om = thn, 0.0
                 a_minus, _x, _y = _field1(th, 0.0, u, mode, P)
@@ -495,16 +508,7 @@ def trace_1dof(x0, u, P, h, backward, t_max, th_lo, th_hi, om_bound):
     while k < ts.shape[0] and t < t_max:
         thn, omn, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, hs, 1.0, 0.0, 0.0, 1.0)
         if omn * mode <= 0.0 and om != 0.0:
-            tau = hs * om / (om - omn) if om != omn else hs
-            for _ in range(30):
-                tht, omt, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
-                at, _x, _y = _field1(tht, omt, u, mode, P)
-                if at == 0.0:
-                    break
-                dtau = -omt / at
-                tau = tau + dtau
-                if abs(dtau) <= 1e-15:
-                    break
+            tau = _zero_speed_step(th, om, omn, u, mode, P, hs)
             thn, omn, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
             th, om = thn, 0.0
             t += abs(tau)
