@@ -259,6 +259,16 @@ def _mode_at_rest1(th, u, P):
 
 
 @njit(cache=True)
+def _start_mode1(th, om, u, P):
+    """Friction mode at a state: the sign of the speed, or eq. 5.1 at rest."""
+    if om > 0.0:
+        return 1
+    if om < 0.0:
+        return -1
+    return _mode_at_rest1(th, u, P)
+
+
+@njit(cache=True)
 def _rk4_1(th, om, u, mode, P, h, p00, p01, p10, p11):
     """One RK4 step of the state and of the state-transition matrix Phi."""
     a1, at1, aw1 = _field1(th, om, u, mode, P)
@@ -372,12 +382,7 @@ def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
         u = torques[i]
         T = durations[i]
         p00, p01, p10, p11 = 1.0, 0.0, 0.0, 1.0
-        if om > 0.0:
-            mode = 1
-        elif om < 0.0:
-            mode = -1
-        else:
-            mode = _mode_at_rest1(th, u, P)
+        mode = _start_mode1(th, om, u, P)
         nsteps = int(math.ceil(T / h_max)) if T > 0.0 else 0
         h = T / nsteps if nsteps > 0 else 0.0
         for s in range(nsteps):
@@ -489,12 +494,8 @@ def trace_1dof(x0, u, P, h, backward, t_max, th_lo, th_hi, om_bound):
     xs = np.zeros((n_max + 64, 2))
     th, om = x0[0], x0[1]
     hs = -h if backward else h
-    if om > 0.0:
-        mode = 1
-    elif om < 0.0:
-        mode = -1
-    else:
-        mode = _mode_at_rest1(th, u, P)
+    mode = _start_mode1(th, om, u, P)
+    if om == 0.0:
         if backward:
             a_f, _x, _y = _field1(th, 0.0, u, mode, P)
             # backward from rest the arm came from speeds of sign -sign(a)

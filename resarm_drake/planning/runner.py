@@ -120,19 +120,15 @@ def plan_from_cli(args, parse_state, usage_error):
 
 def _verify(arm, planner):
     """Independent re-simulation of the best trajectory (DOP853 on the plant)."""
-    from ..arms.simulate import resimulate
-    from ..steering.common import goal_distance
+    from ..steering.verify import check_segments
 
     res = planner.result()
     if not res.segments:
         return None
-    sim = resimulate(arm, planner.start, res.segments)
-    err = goal_distance(sim.final_state, planner.goal)
-    within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
-    return {"simulation": sim, "resim_goal_error": err, "within_joint_limits": bool(within),
-            # the goal vertex is within goal_tolerance; the re-simulation of the whole path may
-            # add the compiled integrator's error (< 1e-7 per edge, H_MAX) on top
-            "verified": bool(err <= planner.settings.goal_tolerance + 1e-6 and within)}
+    # the goal vertex is within goal_tolerance; the re-simulation of the whole path may
+    # add the compiled integrator's error (< 1e-7 per edge, H_MAX) on top
+    return check_segments(arm, planner.start, planner.goal, res.segments,
+                          planner.settings.goal_tolerance + 1e-6)
 
 
 def _report(planner, record, optimum, arm, check):

@@ -7,6 +7,20 @@ from ..arms.simulate import resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
 
+def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANCE) -> dict:
+    """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
+
+    Returns ``verified`` (end within ``tolerance`` of ``x_to`` and joint limits
+    respected), ``resim_goal_error``, ``within_joint_limits`` and the
+    :class:`~resarm_drake.arms.simulate.Simulation` as ``simulation``.
+    """
+    sim = resimulate(arm, x_from, segments)
+    err = goal_distance(sim.final_state, x_to)
+    within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
+    return {"verified": bool(err <= tolerance and within), "tolerance": tolerance,
+            "resim_goal_error": err, "within_joint_limits": bool(within), "simulation": sim}
+
+
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
     """Re-simulate ``result.segments`` from ``result.x_from`` (DOP853 on the plant).
 
@@ -18,18 +32,13 @@ def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
     """
     if not result.segments:
         return {"verified": False, "reason": "no trajectory"}
-    sim = resimulate(arm, result.x_from, result.segments)
-    err = goal_distance(sim.final_state, result.x_to)
-    within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
-    return {
-        "verified": bool(err <= tolerance and within),
-        "tolerance": tolerance,
-        "resim_goal_error": err,
+    out = check_segments(arm, result.x_from, result.x_to, result.segments, tolerance)
+    sim = out["simulation"]
+    out.update({
         "resim_vs_steering": goal_distance(sim.final_state, result.final_state),
         "final_state": sim.final_state.tolist(),
         "q_min": sim.q_min.tolist(),
         "q_max": sim.q_max.tolist(),
-        "within_joint_limits": bool(within),
         "friction_events": len(sim.events),
-        "simulation": sim,
-    }
+    })
+    return out
