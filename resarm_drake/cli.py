@@ -19,6 +19,9 @@ from .errors import ResarmError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 ONE_DOF_ARMS = ("linear1", "ra1")
+ALL_ARMS = ("linear1", "ra1", "ra2")
+#: Random initial guesses per candidate with `resarm optimal --all` (seeded).
+ALL_MULTISTART = 16
 
 
 class _Parser(argparse.ArgumentParser):
@@ -49,12 +52,15 @@ def _build_parser():
         description="Compute the time-optimal trajectory from --start to --goal with one "
                     "steering function, re-simulate it with an accurate independent integrator "
                     "and report it.  Default problem: [-0.88, 0] -> [0.88, 0].")
-    opt.add_argument("--arm", default="ra1", metavar="{" + ",".join(ONE_DOF_ARMS) + "}",
+    opt.add_argument("--arm", default="ra1", metavar="{" + ",".join(ALL_ARMS) + "}",
                      help="arm model (default ra1)")
     opt.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
-                     help="start state: theta [rad] omega [rad/s] (default -0.88 0)")
+                     help="start state: angles [rad] then speeds [rad/s] (default -0.88 0, "
+                          "ra2: -0.88 0 0 0)")
     opt.add_argument("--goal", nargs="+", type=_finite_float, metavar="X",
-                     help="goal state: theta [rad] omega [rad/s] (default 0.88 0)")
+                     help="goal state (default 0.88 0, ra2: 0.88 0 0 0)")
+    opt.add_argument("--all", action="store_true",
+                     help="ra2: report every feasible local optimum found (push and pull)")
     opt.add_argument("--steering", default=None,
                      help="analytic | approx-analytic | bang-bang (default: analytic for "
                           "linear1, bang-bang for ra1)")
@@ -118,11 +124,14 @@ def cmd_optimal(args) -> int:
     from .steering import make_steering
     from .steering.verify import verify
 
-    _require_one_dof(args.arm, "optimal")
     arm = load_arm(args.arm)
     start = _state(arm, args.start, arm.default_start, "start")
     goal = _state(arm, args.goal, arm.default_goal, "goal")
-    steer = make_steering(arm, args.steering)
+    if args.all and arm.ndof != 2:
+        raise UsageError("--all lists the local optima of the two-dof arm (ra2)")
+    # --all: the thesis guess plus random starts, and every screened candidate solved
+    options = {"all_optima": True, "multistart": ALL_MULTISTART} if args.all else {}
+    steer = make_steering(arm, args.steering, **options)
     if args.plot and not args.plot.lower().endswith(".png"):
         raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
     t0 = time.perf_counter()
@@ -153,10 +162,23 @@ def cmd_optimal(args) -> int:
     }
     if "model_error" in result.info:
         out["model_error"] = result.info["model_error"]
+    if arm.ndof == 2 and result.segments:
+        out.update(_two_dof_summary(result))
+        if args.all:
+            out["local_optima"] = _local_optima(arm, steer, start, goal, result)
     if args.plot and result.segments:
-        from .plots import plot_optimal_1dof
-        plot_optimal_1dof(arm, steer.fast, result, args.plot)
+        if arm.ndof == 1:
+            from .plots import plot_optimal_1dof
+            plot_optimal_1dof(arm, steer.fast, result, args.plot)
+        else:
+            from .plots import plot_motion_2dof
+            others = [(f"{o['motion']} {o['duration']:.4f} s", o["_result"])
+                      for o in out.get("local_optima", [])[1:]]
+            plot_motion_2dof(arm, result, args.plot, others=others,
+                             title=f"{arm.name}: {out['motion']} motion, {result.duration:.4f} s")
         out["plot"] = args.plot
+    for o in out.get("local_optima", []):
+        o.pop("_result", None)
     if args.json:
         print(json.dumps(out))
     else:
@@ -165,6 +187,32 @@ def cmd_optimal(args) -> int:
     # approximate steering reports its model error instead
     approximate = "model_error" in result.info
     return EXIT_OK if result.success and (out["verified"] or approximate) else EXIT_FAILED
+
+
+def _two_dof_summary(result) -> dict:
+    from .motion import classify_motion, peak_speeds
+    return {"motion": classify_motion(result.times, result.states),
+            "signs": result.info.get("signs"), "switches": result.info.get("switches"),
+            "peak_speeds": peak_speeds(result.states)}
+
+
+def _local_optima(arm, steer, start, goal, best) -> list:
+    """Every distinct reached candidate, re-simulated and classified, fastest first."""
+    from .steering.verify import verify
+    out = []
+    for cand in best.info.get("local_optima", []):
+        index = next(i for i, c in enumerate(steer.candidates)
+                     if c[0] == cand["signs"] and c[1] == cand["switches"])
+        res = steer.make_result(start, goal, steer.candidates[index][2],
+                                np.array(cand["durations"]), dict(cand))
+        check = verify(arm, res)
+        entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
+                 "segments": res.segments_json(), "verified": bool(check["verified"]),
+                 "resim_goal_error": check["resim_goal_error"], "_result": res}
+        entry.update({k: v for k, v in _two_dof_summary(res).items()
+                      if k in ("motion", "peak_speeds")})
+        out.append(entry)
+    return out
 
 
 def cmd_plan(args) -> int:
@@ -209,6 +257,10 @@ def _print_summary(out, result):
                   f"{'' if c.get('within_limits', True) else ' (leaves the joint limits)'}")
         return
     print(f"duration: {out['duration']:.6f} s   (wall {out['wall_s'] * 1e3:.2f} ms)")
+    if "motion" in out:
+        print(f"motion: {out['motion']}  (initial torque signs {out['signs']}, switch sequence "
+              f"{out['switches']}; peak speeds {out['peak_speeds'][0]:.2f}, "
+              f"{out['peak_speeds'][1]:.2f} rad/s)")
     for i, seg in enumerate(out["segments"]):
         tq = ", ".join(f"{v:+.4f}" for v in seg["torque"])
         print(f"  segment {i + 1}: torque [{tq}] Nm for {seg['duration']:.6f} s")
@@ -224,6 +276,9 @@ def _print_summary(out, result):
     else:
         print(f"independent re-simulation: goal error {rv:.2e} -> "
               f"{'verified' if out['verified'] else 'NOT verified'}")
+    for o in out.get("local_optima", []):
+        print(f"  local optimum: {o['duration']:.6f} s, {o['motion']}, {o['signs']} {o['switches']}"
+              f"{', verified' if o['verified'] else ', NOT verified'}")
     if "plot" in out:
         print(f"plot: {out['plot']}")
 

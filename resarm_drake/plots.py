@@ -112,3 +112,64 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     fig.savefig(paths["cost"], dpi=120)
     plt.close(fig)
     return paths
+
+
+def plot_motion_2dof(arm, result, path, title=None, others=()):
+    """States and torques against time and the arm's motion in the workspace (Figs. 6.3-6.6).
+
+    ``others``: further (label, SteerResult) drawn as thin lines in the time
+    panels (e.g. the other local optimum, or a collocation solution).
+    """
+    fig = plt.figure(figsize=(13, 8))
+    ax_q = fig.add_subplot(2, 2, 1)
+    ax_w = fig.add_subplot(2, 2, 3, sharex=ax_q)
+    ax_u = ax_w.twinx()
+    ax_ws = fig.add_subplot(1, 2, 2)
+    t, x = result.times, result.states
+    for i, c in enumerate(("C0", "C1")):
+        ax_q.plot(t, x[:, i], c, lw=2, label=rf"$\theta_{i + 1}$")
+        ax_w.plot(t, x[:, 2 + i], c, lw=2, label=rf"$\omega_{i + 1}$")
+        ax_q.axhline(arm.joint_lower[i], color=c, ls=":", lw=0.8)
+        ax_q.axhline(arm.joint_upper[i], color=c, ls=":", lw=0.8)
+    for label, other in others:
+        for i, c in enumerate(("C0", "C1")):
+            ax_q.plot(other.times, other.states[:, i], c, lw=0.8, ls="--",
+                      label=f"{label}" if i == 0 else None)
+    tmax = arm.torque_limits
+    edges = np.concatenate([[0.0], np.cumsum(result.durations)])
+    tq = result.torques
+    for i, c in enumerate(("C2", "C3")):
+        ax_u.step(edges, np.concatenate([tq[:, i], tq[-1:, i]]) / tmax[i], where="post", color=c,
+                  lw=1.2, label=rf"$T_{{m,{i + 1}}}/T_{{max,{i + 1}}}$")
+    ax_u.set_ylim(-1.3, 1.3)
+    ax_u.set_ylabel("torque / Tmax")
+    ax_q.set_ylabel("angle [rad]")
+    ax_w.set_ylabel("speed [rad/s]")
+    ax_w.set_xlabel("t [s]")
+    ax_q.legend(fontsize=8)
+    h1, l1 = ax_w.get_legend_handles_labels()
+    h2, l2 = ax_u.get_legend_handles_labels()
+    ax_w.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
+    ax_q.grid(alpha=0.3)
+    ax_w.grid(alpha=0.3)
+    ax_q.set_title(title or f"{arm.name}: {result.duration:.4f} s")
+    # workspace: x to the front, y to the right (thesis convention), drawn with y horizontal
+    k = len(t)
+    picks = np.unique(np.linspace(0, k - 1, 12).astype(int))
+    tips = np.array([arm.link_points(s[:2]) for s in x])
+    ax_ws.plot(tips[:, 1, 1], tips[:, 1, 0], "C0-", lw=1, label="elbow path")
+    ax_ws.plot(tips[:, 2, 1], tips[:, 2, 0], "C3-", lw=1, label="end-effector path")
+    for n, i in enumerate(picks):
+        pts = tips[i]
+        a = 0.25 + 0.75 * n / max(1, len(picks) - 1)
+        ax_ws.plot(pts[:, 1], pts[:, 0], "k-o", lw=2, ms=3, alpha=a)
+    ax_ws.plot([0], [0], "ks", ms=8)
+    ax_ws.set_aspect("equal")
+    ax_ws.set_xlabel("y [m] (right)")
+    ax_ws.set_ylabel("x [m] (front)")
+    ax_ws.grid(alpha=0.3)
+    ax_ws.legend(fontsize=8, loc="lower left")
+    ax_ws.set_title("motion in the workspace (darker = later)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -460,13 +460,30 @@ class FastArm:
         return vdot, fr, tuple(bool(s) for s in stuck)
 
     def simulate(self, x0, torques, durations, h_max=1e-3, record=False, smooth_end=False):
-        """Piecewise-constant torques; see :func:`simulate_1dof`."""
-        if self.ndof != 1:
-            raise NotImplementedError("the compiled integrator covers one-dof arms")
+        """Piecewise-constant torques: (end state, d end / d durations, q_min, q_max, t, x).
+
+        See :func:`simulate_1dof` and :func:`resarm_drake.arms.fast2.simulate_2dof`.
+        """
+        if self.ndof == 2:
+            xf, grad, lo, hi, _eg, t, xs, _ne = self.simulate_full(x0, torques, durations, h_max,
+                                                                   record, smooth_end)
+            return xf, grad, lo, hi, t, xs
         tq = np.ascontiguousarray(np.asarray(torques, dtype=float).reshape(-1))
         du = np.ascontiguousarray(np.asarray(durations, dtype=float).reshape(-1))
         return simulate_1dof(np.asarray(x0, dtype=float), tq, du, self.P, float(h_max), bool(record),
                              bool(smooth_end))
+
+    def simulate_full(self, x0, torques, durations, h_max=1e-3, record=False, smooth_end=False,
+                      with_phi=True):
+        """Two-dof integration with every output of :func:`resarm_drake.arms.fast2.simulate_2dof`."""
+        from .fast2 import simulate_2dof
+
+        if self.ndof != 2:
+            raise NotImplementedError("simulate_full is the two-dof integrator")
+        tq = np.ascontiguousarray(np.asarray(torques, dtype=float).reshape(-1, 2))
+        du = np.ascontiguousarray(np.asarray(durations, dtype=float).reshape(-1))
+        return simulate_2dof(np.asarray(x0, dtype=float).reshape(-1).copy(), tq, du, self.P,
+                             float(h_max), bool(record), bool(smooth_end), bool(with_phi))
 
     def trace(self, x0, torque, h=1e-3, backward=False, t_max=2.0,
               theta_bounds=(-10.0, 10.0), omega_bound=100.0):

@@ -150,6 +150,8 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                     if te and (hit is None or te[0] < hit[0]):
                         hit = (te[0], j)
             if hit is None:
+                if sol.status == 1:  # stopped by an event filtered out above: never skip ahead
+                    raise RuntimeError(f"friction event at the start of an interval at t={t_now}")
                 ts, zs = sol.t[1:], sol.y[:, 1:].T
                 t_now, x = t_end, sol.y[:, -1].copy()
             else:
@@ -162,7 +164,13 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                 t_now = th
                 events.append((th, j, "rest" if mode[j] != 0 else "slip"))
                 ts, zs = np.append(ts, th), np.vstack([zs, x]) if len(zs) else x[None, :]
+                was_held = mode[j] == 0
+                lam = _mode_field(arm, x, tau, mode)[1].get(j, 0.0) if was_held else 0.0
                 mode = _choose_mode(arm, x, tau)
+                if was_held and mode[j] == 0:
+                    # at the located instant |holding torque| = fc to rounding and the rule may
+                    # still hold the axis: it gives way in the direction it was being held against
+                    mode[j] = -1 if lam > 0.0 else 1
             for tt, zz in zip(ts, zs):
                 times.append(tt)
                 states.append(np.asarray(zz))

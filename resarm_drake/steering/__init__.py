@@ -6,7 +6,8 @@ Names (``make_steering(arm, name)``):
 * ``"approx-analytic"`` - constant spring+friction torque approximation for
   the one-dof Resonating Arm (thesis 5.4).
 * ``"bang-bang"`` - numerical bang-bang, one Drake MathematicalProgram per
-  switching sequence, solved by SNOPT (thesis 5.5).
+  switching sequence, solved by SNOPT: one switch for the one-dof arms
+  (thesis 5.5), three switches over 32 candidates for ``ra2`` (thesis 6.3).
 """
 
 from __future__ import annotations
@@ -14,13 +15,21 @@ from __future__ import annotations
 from ..errors import ParameterError, UnknownSteeringError
 from .analytic import AnalyticSteering, ApproxAnalyticSteering
 from .bangbang import BangBangSteering
+from .bangbang2 import BangBang2Steering
 from .common import GOAL_TOLERANCE, goal_distance
 from .result import SteerResult, SteerStatus
+
+def bang_bang(arm, **options):
+    """Numerical bang-bang steering for ``arm``: one switch (one dof) or three (two dof)."""
+    if arm.ndof == 2:
+        return BangBang2Steering(arm, **options)
+    return BangBangSteering(arm, **options)
+
 
 STEERINGS = {
     "analytic": AnalyticSteering,
     "approx-analytic": ApproxAnalyticSteering,
-    "bang-bang": BangBangSteering,
+    "bang-bang": bang_bang,
 }
 
 #: Which steering each arm uses when none is named.
@@ -57,5 +66,5 @@ def make_steering(arm, name: str | None = None, **options):
         raise UnknownSteeringError(f"steering {name!r} does not apply to arm {arm.name}: {exc}") from None
 
 
-__all__ = ["DEFAULT_STEERING", "GOAL_TOLERANCE", "STEERINGS", "SteerResult", "SteerStatus",
+__all__ = ["BangBang2Steering", "BangBangSteering", "DEFAULT_STEERING", "GOAL_TOLERANCE", "STEERINGS", "SteerResult", "SteerStatus",
            "goal_distance", "make_steering", "steering_names_for"]

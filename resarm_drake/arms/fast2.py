@@ -1,0 +1,484 @@
+"""Compiled two-dof integrator with coupled friction modes and exact duration gradients.
+
+The two-dof counterpart of :func:`resarm_drake.arms.fast.simulate_1dof`.
+Piecewise-constant motor torques are integrated with RK4 (steps of at most
+``h_max``) in a fixed *friction mode* per motor axis: +1 / -1 slipping in
+that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
+``J_j v`` held at zero by a holding torque lambda_j, |lambda_j| <= fc).  A
+mode ends at an *event*, located inside the step and never stepped across:
+
+* a slipping axis's speed reaches zero -> the next mode comes from the
+  coupled sticking rule (MODEL.md; :func:`resarm_drake.arms.fast.acceleration`);
+* a sticking axis's holding torque reaches +-fc -> it slips.
+
+In a mode the dynamics are the KKT system
+
+    [ M   -Js^T ] [vdot  ]   [ J^T (u - fv J v - fc*mode + Ts e1) - C(q, v) v ]
+    [ Js    0   ] [lambda] = [ 0                                              ]
+
+with Js the rows of J of the sticking axes.  Its Jacobian in closed form
+(dM/dq2, dC/dx, dTs/dq1) drives the state-transition matrix Phi, and at each
+event Phi is multiplied by the saltation matrix
+``S = I + (f+ - f-) grad(g)^T / (grad(g) . f-)``.  The end state's derivative
+with respect to segment i's duration is then ``Phi(T, s_i) f_i(x(s_i))``.
+
+The joint extrema are taken over the RK4 steps and events (at most
+``h_max`` apart); for each extremum the derivative of its value with
+respect to the durations is returned too (envelope theorem: the instant of
+the extremum is held fixed within its segment), which is what a program that
+imposes the joint limits as constraints needs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .fast import (A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2, acceleration,
+                   motor_jacobian, spring_torque_and_slope)
+
+#: Width of the window before the end of the last segment in which ``smooth_end``
+#: keeps a slipping mode through a zero crossing of the speed [s].
+SMOOTH_END_WINDOW = 0.02
+
+
+@njit(cache=True)
+def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
+    """Fixed-mode field, written into preallocated arrays (no allocation: the hot loop).
+
+    f (4,): state derivative; A (2, 4): d(vdot)/dx (the rows of d f/dx that are
+    not constant); lam (2,): holding torques of the sticking axes (0 for
+    slipping ones); dlam (2, 4): their derivatives.
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    j00, j01, j10, j11 = P[J00], P[J01], P[J10], P[J11]
+    fc0, fc1, fv0, fv1 = P[FC0], P[FC1], P[FV0], P[FV1]
+    y0 = j00 * w1 + j01 * w2
+    y1 = j10 * w1 + j11 * w2
+    ts, dts = spring_torque_and_slope(q1, P)
+    a0 = u[0] - fv0 * y0 + ts
+    a1 = u[1] - fv1 * y1
+    if m0 != 0:
+        a0 -= fc0 * m0
+    if m1 != 0:
+        a1 -= fc1 * m1
+    m2, l1, c2, i2 = P[M2], P[L1], P[C2], P[I2P]
+    s2, cq = math.sin(q2), math.cos(q2)
+    h = m2 * l1 * c2 * s2
+    hp = m2 * l1 * c2 * cq
+    r0 = j00 * a0 + j10 * a1 + h * (2.0 * w1 * w2 + w2 * w2)
+    r1 = j01 * a0 + j11 * a1 - h * w1 * w1
+    M00 = P[A1] + i2 + m2 * (l1 * l1 + c2 * c2 + 2.0 * l1 * c2 * cq)
+    M01 = i2 + m2 * (c2 * c2 + l1 * c2 * cq)
+    M11 = i2 + m2 * c2 * c2
+    det = M00 * M11 - M01 * M01
+    i00, i01, i11 = M11 / det, -M01 / det, M00 / det
+    f[0], f[1] = w1, w2
+    lam[0], lam[1] = 0.0, 0.0
+    # d rhs / d x columns (g0[c], g1[c]) before the dM/dq2 term
+    g0 = np.empty(4)
+    g1 = np.empty(4)
+    g0[0], g1[0] = j00 * dts, j01 * dts
+    g0[1], g1[1] = hp * (2.0 * w1 * w2 + w2 * w2), -hp * w1 * w1
+    g0[2] = -(j00 * fv0 * j00 + j10 * fv1 * j10) + 2.0 * h * w2
+    g0[3] = -(j00 * fv0 * j01 + j10 * fv1 * j11) + h * (2.0 * w1 + 2.0 * w2)
+    g1[2] = -(j01 * fv0 * j00 + j11 * fv1 * j10) - 2.0 * h * w1
+    g1[3] = -(j01 * fv0 * j01 + j11 * fv1 * j11)
+    if m0 != 0 and m1 != 0:
+        v0 = i00 * r0 + i01 * r1
+        v1 = i01 * r0 + i11 * r1
+        f[2], f[3] = v0, v1
+        g0[1] -= -2.0 * h * v0 - h * v1
+        g1[1] -= -h * v0
+        for c in range(4):
+            A[0, c] = i00 * g0[c] + i01 * g1[c]
+            A[1, c] = i01 * g0[c] + i11 * g1[c]
+            dlam[0, c] = 0.0
+            dlam[1, c] = 0.0
+        return
+    if m0 == 0 and m1 == 0:
+        # both held: vdot = 0, J^T lam = -rhs
+        jd = j00 * j11 - j01 * j10
+        # lam = -J^{-T} r:  J^T = [[j00, j10], [j01, j11]]
+        lam[0] = -(j11 * r0 - j10 * r1) / jd
+        lam[1] = -(-j01 * r0 + j00 * r1) / jd
+        f[2], f[3] = 0.0, 0.0
+        for c in range(4):
+            A[0, c] = 0.0
+            A[1, c] = 0.0
+            dlam[0, c] = -(j11 * g0[c] - j10 * g1[c]) / jd
+            dlam[1, c] = -(-j01 * g0[c] + j00 * g1[c]) / jd
+        return
+    # one axis held (index jh, row (p0, p1) of J): M vdot - p lam = rhs, p . vdot = 0
+    jh = 0 if m0 == 0 else 1
+    p0 = j00 if jh == 0 else j10
+    p1 = j01 if jh == 0 else j11
+    mp0 = i00 * p0 + i01 * p1
+    mp1 = i01 * p0 + i11 * p1
+    pmp = p0 * mp0 + p1 * mp1
+    b0 = i00 * r0 + i01 * r1
+    b1 = i01 * r0 + i11 * r1
+    lm = -(p0 * b0 + p1 * b1) / pmp
+    v0 = b0 + mp0 * lm
+    v1 = b1 + mp1 * lm
+    f[2], f[3] = v0, v1
+    lam[jh] = lm
+    g0[1] -= -2.0 * h * v0 - h * v1
+    g1[1] -= -h * v0
+    for c in range(4):
+        e0 = i00 * g0[c] + i01 * g1[c]
+        e1 = i01 * g0[c] + i11 * g1[c]
+        dl = -(p0 * e0 + p1 * e1) / pmp
+        A[0, c] = e0 + mp0 * dl
+        A[1, c] = e1 + mp1 * dl
+        dlam[jh, c] = dl
+        dlam[1 - jh, c] = 0.0
+
+
+@njit(cache=True)
+def _field2(x, u, mode, P):
+    """State derivative f (4,), its Jacobian (4, 4) and the holding torques (2,) and derivatives."""
+    f = np.empty(4)
+    Ab = np.empty((2, 4))
+    lam = np.empty(2)
+    dlam = np.empty((2, 4))
+    _field2_into(x, u, mode[0], mode[1], P, f, Ab, lam, dlam)
+    A = np.zeros((4, 4))
+    A[0, 2] = 1.0
+    A[1, 3] = 1.0
+    A[2:, :] = Ab
+    return f, A, lam, dlam
+
+
+@njit(cache=True)
+def _choose_mode2(x, u, P):
+    """Mode per axis: the sign of a moving axis's speed; the coupled rule at rest."""
+    J = motor_jacobian(P)
+    mode = np.zeros(2, dtype=np.int64)
+    y0 = J[0, 0] * x[2] + J[0, 1] * x[3]
+    y1 = J[1, 0] * x[2] + J[1, 1] * x[3]
+    ys = (y0, y1)
+    need = False
+    for j in range(2):
+        if ys[j] > 0.0:
+            mode[j] = 1
+        elif ys[j] < 0.0:
+            mode[j] = -1
+        else:
+            need = True
+    if need:
+        vdot, _fr, stuck = acceleration(x, u, P, 0.0)
+        for j in range(2):
+            if ys[j] == 0.0:
+                if stuck[j] > 0.5:
+                    mode[j] = 0
+                else:
+                    acc = J[j, 0] * vdot[0] + J[j, 1] * vdot[1]
+                    mode[j] = 1 if acc > 0.0 else -1
+    return mode
+
+
+@njit(cache=True)
+def _work():
+    """Scratch arrays for :func:`_rk4_2` (allocated once per simulation)."""
+    return (np.empty((4, 4)), np.empty((4, 2, 4)), np.empty(2), np.empty((2, 4)), np.empty(4),
+            np.empty((4, 4, 4)), np.empty((4, 4)))
+
+
+@njit(cache=True)
+def _rk4_2(x, Phi, u, mode, P, h, with_phi, wk=None):
+    """One RK4 step of the state (and of Phi when ``with_phi``); returns new arrays."""
+    if wk is None:
+        wk = _work()
+    f, Ab, lam, dlam, xs, Ks, Pt = wk
+    m0, m1 = mode[0], mode[1]
+    for st in range(4):
+        c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
+        for r in range(4):
+            xs[r] = x[r] if st == 0 else x[r] + c * h * f[st - 1, r]
+        _field2_into(xs, u, m0, m1, P, f[st], Ab[st], lam, dlam)
+    xn = np.empty(4)
+    w = h / 6.0
+    for r in range(4):
+        xn[r] = x[r] + w * (f[0, r] + 2.0 * f[1, r] + 2.0 * f[2, r] + f[3, r])
+    if not with_phi:
+        return xn, Phi
+    # Phi' = A Phi with A = [[0, I], [Ab]]
+    for st in range(4):
+        c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
+        for r in range(4):
+            for cc in range(4):
+                Pt[r, cc] = Phi[r, cc] if st == 0 else Phi[r, cc] + c * h * Ks[st - 1, r, cc]
+        for cc in range(4):
+            Ks[st, 0, cc] = Pt[2, cc]
+            Ks[st, 1, cc] = Pt[3, cc]
+            for r in range(2):
+                acc = 0.0
+                for kk in range(4):
+                    acc += Ab[st, r, kk] * Pt[kk, cc]
+                Ks[st, 2 + r, cc] = acc
+    Pn = np.empty((4, 4))
+    for r in range(4):
+        for cc in range(4):
+            Pn[r, cc] = Phi[r, cc] + w * (Ks[0, r, cc] + 2.0 * Ks[1, r, cc] + 2.0 * Ks[2, r, cc]
+                                          + Ks[3, r, cc])
+    return xn, Pn
+
+
+@njit(cache=True)
+def _event_value(x, u, mode, P, j):
+    """Event function of axis j in ``mode``: its speed (slipping) or fc - |lambda| (sticking).
+
+    Positive while the mode holds.
+    """
+    if mode[j] != 0:
+        if j == 0:
+            return (P[J00] * x[2] + P[J01] * x[3]) * mode[j]
+        return (P[J10] * x[2] + P[J11] * x[3]) * mode[j]
+    f = np.empty(4)
+    Ab = np.empty((2, 4))
+    lam = np.empty(2)
+    dlam = np.empty((2, 4))
+    _field2_into(x, u, mode[0], mode[1], P, f, Ab, lam, dlam)
+    fc = P[FC0] if j == 0 else P[FC1]
+    return fc - abs(lam[j])
+
+
+@njit(cache=True)
+def _first_event(x, xn, u, mode, P, h):
+    """Axis whose event function turns non-positive at the step end (-1 if none)."""
+    best, jbest = 1e300, -1
+    for j in range(2):
+        g = _event_value(xn, u, mode, P, j)
+        if g <= 0.0:
+            g0 = _event_value(x, u, mode, P, j)
+            # fraction of the step by linear interpolation: the earliest event wins
+            frac = g0 / (g0 - g) if g0 > g else 0.0
+            if frac < best:
+                best, jbest = frac, j
+    return jbest
+
+
+@njit(cache=True)
+def _locate(x, u, mode, P, h, j):
+    """Step length in (0, h] at which axis j's event function is zero (Illinois regula falsi)."""
+    a, b = 0.0, h
+    ga = _event_value(x, u, mode, P, j)
+    wk = _work()
+    eye = np.eye(4)
+    xb, _p = _rk4_2(x, eye, u, mode, P, b, False, wk)
+    gb = _event_value(xb, u, mode, P, j)
+    if ga <= 0.0:
+        return 0.0
+    side = 0
+    c = b
+    for _ in range(80):
+        c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+        xc, _p = _rk4_2(x, eye, u, mode, P, c, False, wk)
+        gc = _event_value(xc, u, mode, P, j)
+        if gc > 0.0:
+            a, ga = c, gc
+            if side == -1:
+                gb *= 0.5
+            side = -1
+        else:
+            b, gb = c, gc
+            if side == 1:
+                ga *= 0.5
+            side = 1
+        if b - a <= 1e-15 * (1.0 + h) or gc == 0.0:
+            break
+    return b  # the side where the event has happened (g <= 0)
+
+
+@njit(cache=True)
+def _project_rest(x, P, j):
+    """Set motor axis j's speed exactly to zero (least-change projection of v)."""
+    J = motor_jacobian(P)
+    r0, r1 = J[j, 0], J[j, 1]
+    y = r0 * x[2] + r1 * x[3]
+    nn = r0 * r0 + r1 * r1
+    out = x.copy()
+    out[2] -= r0 * y / nn
+    out[3] -= r1 * y / nn
+    return out
+
+
+@njit(cache=True)
+def _saltation(x, u, mode_old, mode_new, P, j):
+    """Saltation matrix at an event of axis j from ``mode_old`` to ``mode_new``."""
+    fm, _A, _l, dlam = _field2(x, u, mode_old, P)
+    fp, _A2, _l2, _d2 = _field2(x, u, mode_new, P)
+    J = motor_jacobian(P)
+    grad = np.zeros(4)
+    if mode_old[j] != 0:
+        grad[2], grad[3] = J[j, 0], J[j, 1]
+    else:
+        _f, _A3, lam, _d3 = _field2(x, u, mode_old, P)
+        s = 1.0 if lam[j] >= 0.0 else -1.0
+        for c in range(4):
+            grad[c] = s * dlam[j, c]
+    den = grad @ fm
+    S = np.eye(4)
+    if den != 0.0:
+        d = fp - fm
+        for r in range(4):
+            for c in range(4):
+                S[r, c] += d[r] * grad[c] / den
+    return S
+
+
+@njit(cache=True)
+def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True):
+    """Integrate piecewise-constant motor torques on the two-dof arm.
+
+    Parameters
+    ----------
+    x0 : (4,) start state [q1, q2, w1, w2].
+    torques : (m, 2) motor torques of each segment [Nm].
+    durations : (m,) segment durations [s], >= 0.
+    P : packed parameters (:func:`resarm_drake.arms.fast.pack_params`).
+    h_max : largest RK4 step [s].
+    record : store every step and event when True.
+    smooth_end : in the last :data:`SMOOTH_END_WINDOW` seconds of the last
+        segment keep a slipping mode through a zero crossing of its speed (an
+        optimizer steering to rest meets those switches exactly at its
+        solution; the extension is smooth there).  Re-check with False.
+    with_phi : propagate the state-transition matrix (gradients); False is
+        about three times cheaper for plain propagation.
+
+    Returns
+    -------
+    xf : (4,) end state.
+    grad : (4, m) d xf / d duration_i (zeros unless ``with_phi``).
+    qmin, qmax : (2,) joint extrema over steps and events.
+    ext_grad : (4, m) derivatives of [qmin1, qmin2, qmax1, qmax2] w.r.t. the durations.
+    times, states : recorded samples (empty unless ``record``).
+    n_events : number of friction events.
+    """
+    m = torques.shape[0]
+    x = x0.copy()
+    qmin = x[:2].copy()
+    qmax = x[:2].copy()
+    seg_phi = np.zeros((m, 4, 4))
+    seg_f = np.zeros((m, 4))
+    # for each extremum: segment index and the partial Phi there (from that segment's start)
+    ext_seg = np.zeros(4, dtype=np.int64)
+    ext_phi = np.zeros((4, 4, 4))
+    ext_f0 = np.zeros(4)  # 1 when the extremum is the start state itself
+    for e in range(4):
+        ext_seg[e] = -1
+        ext_f0[e] = 1.0
+    cap = 4
+    if record:
+        for i in range(m):
+            cap += int(math.ceil(durations[i] / h_max)) + 16
+    times = np.zeros(cap if record else 0)
+    states = np.zeros((cap if record else 0, 4))
+    k = 0
+    if record:
+        states[0] = x
+        k = 1
+    t_now = 0.0
+    n_events = 0
+    wk = _work()
+    for i in range(m):
+        u = torques[i].copy()
+        T = durations[i]
+        Phi = np.eye(4)
+        mode = _choose_mode2(x, u, P)
+        nsteps = int(math.ceil(T / h_max)) if T > 0.0 else 0
+        h = T / nsteps if nsteps > 0 else 0.0
+        t_seg = 0.0
+        for s in range(nsteps):
+            left = h
+            guard = 0
+            while left > 0.0:
+                guard += 1
+                if mode[0] == 0 and mode[1] == 0:
+                    # both axes held: the arm stays at rest unless a holding torque exceeds fc
+                    jb = _first_event(x, x, u, mode, P, left)
+                    if jb < 0:
+                        for r in range(4):
+                            for c in range(4):
+                                if r >= 2:
+                                    Phi[r, c] = 0.0
+                        t_seg += left
+                        left = 0.0
+                        break
+                xn, Pn = _rk4_2(x, Phi, u, mode, P, left, with_phi, wk)
+                jb = _first_event(x, xn, u, mode, P, left)
+                in_window = smooth_end and i == m - 1 and (t_seg + left) > T - SMOOTH_END_WINDOW
+                if jb >= 0 and in_window and mode[jb] != 0:
+                    jb = -1
+                if jb < 0 or guard > 50:
+                    x, Phi = xn, Pn
+                    for jj in range(2):
+                        if mode[jj] == 0:  # keep a held axis exactly at rest (rounding)
+                            x = _project_rest(x, P, jj)
+                    t_seg += left
+                    left = 0.0
+                    break
+                tau = _locate(x, u, mode, P, left, jb)
+                xn, Pn = _rk4_2(x, Phi, u, mode, P, tau, with_phi, wk)
+                if mode[jb] != 0:
+                    xn = _project_rest(xn, P, jb)
+                new_mode = _choose_mode2(xn, u, P)
+                if mode[jb] == 0 and new_mode[jb] == 0:
+                    # at the located instant the rule still holds it (|lambda| = fc within
+                    # rounding): release it in the direction the holding torque gives way
+                    _f, _A, lam, _d = _field2(xn, u, mode, P)
+                    new_mode[jb] = -1 if lam[jb] > 0.0 else 1
+                if with_phi:
+                    S = _saltation(xn, u, mode, new_mode, P, jb)
+                    Pn = S @ Pn
+                x, Phi, mode = xn, Pn, new_mode
+                n_events += 1
+                t_seg += tau
+                left -= tau
+                for jj in range(2):
+                    if x[jj] < qmin[jj]:
+                        qmin[jj] = x[jj]
+                        ext_seg[jj], ext_phi[jj], ext_f0[jj] = i, Phi, 0.0
+                    if x[jj] > qmax[jj]:
+                        qmax[jj] = x[jj]
+                        ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = i, Phi, 0.0
+                if record and k < cap:
+                    times[k], states[k] = t_now + t_seg, x
+                    k += 1
+                if left <= 1e-15:
+                    left = 0.0
+            for jj in range(2):
+                if x[jj] < qmin[jj]:
+                    qmin[jj] = x[jj]
+                    ext_seg[jj], ext_phi[jj], ext_f0[jj] = i, Phi, 0.0
+                if x[jj] > qmax[jj]:
+                    qmax[jj] = x[jj]
+                    ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = i, Phi, 0.0
+            if record and k < cap:
+                times[k], states[k] = t_now + h * (s + 1), x
+                k += 1
+        t_now += T
+        seg_phi[i] = Phi
+        f_end, _A, _l, _d = _field2(x, u, mode, P)
+        seg_f[i] = f_end
+    grad = np.zeros((4, m))
+    ext_grad = np.zeros((4, m))
+    if with_phi:
+        B = np.eye(4)  # product of later transition matrices
+        for i in range(m - 1, -1, -1):
+            grad[:, i] = B @ seg_f[i]
+            B = B @ seg_phi[i]
+        for e in range(4):
+            kseg = ext_seg[e]
+            if ext_f0[e] > 0.5 or kseg < 0:
+                continue
+            jj = e % 2
+            Bq = ext_phi[e].copy()
+            for i in range(kseg - 1, -1, -1):
+                g = Bq @ seg_f[i]
+                ext_grad[e, i] = g[jj]
+                Bq = Bq @ seg_phi[i]
+    return x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events

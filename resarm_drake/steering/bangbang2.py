@@ -1,0 +1,340 @@
+"""Three-switch bang-bang steering for the two-dof arm (thesis 6.3.2).
+
+A candidate is a set of initial torque signs (++, +-, -+, --) and a switch
+sequence of three switches, each naming the motor that flips (111 ... 222):
+32 candidates, each a sequence of four torque vectors at +-Tmax.  Each
+candidate is one Drake ``MathematicalProgram`` over the four segment
+durations t in [0, T_SEGMENT_MAX]:
+
+    find t  subject to  W (x(t) - x_goal) = 0        (4 equations, 4 unknowns)
+
+with x(t) the end state of the compiled two-dof integrator
+(:mod:`resarm_drake.arms.fast2`, friction modes with the coupled sticking
+rule) and the exact Jacobian ``dx/dt_i = Phi(T, s_i) f_i`` it propagates
+(saltation at every friction event).  W is the scaled metric of eq. 4.28 and
+the solver aims two orders inside the goal tolerance.  The thesis minimized
+``||x_goal - x(t)|| + 0.1 sum(t)`` instead (eq. 6.9); with as many equations
+as unknowns the solutions are isolated points, the time cost only moves the
+optimizer off them, and the fastest candidate is chosen across programs.
+
+Speed.  Most of the 32 candidates have no solution.  Before any program is
+solved, every candidate is *screened* by a compiled damped Newton iteration
+on the same equations (coarser step, a few iterations, several starting
+guesses); a candidate is handed to SNOPT only when the screen brings its
+residual below :data:`SCREEN_TOLERANCE`, and the screen's point is the
+program's initial guess.  ``screen=False`` solves all 32 programs with SNOPT
+from the thesis's initial guess (0.1 s each) and is what the screen is
+measured against in ``studies/bench_steering_ra2.py``.
+
+Joint limits are checked along every candidate's trajectory (RK4 steps at
+most ``h_max`` apart plus every friction event).  With
+``limits_in_program=True`` they are also imposed inside the program, as
+constraints on the trajectory's joint extrema (the thesis's recommendation,
+7.2), so that SNOPT looks for a root that respects them instead of the one
+nearest its guess.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import numpy as np
+from numba import njit, prange
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
+
+from ..arms.fast2 import simulate_2dof
+from ..errors import ParameterError
+from .common import SteeringBase, goal_distance, state_scale
+from .result import SteerResult, SteerStatus
+
+#: Longest segment a program may choose [s] (the thesis's bounds [0, 1]).
+T_SEGMENT_MAX = 1.0
+#: Screen: RK4 step [s], iterations, and the scaled residual below which a
+#: candidate goes on to SNOPT.
+SCREEN_H = 1e-2
+SCREEN_ITERATIONS = 25
+SCREEN_TOLERANCE = 1e-3
+#: Screen abort schedule: after ``SCREEN_ABORT[0][k]`` Newton iterations a
+#: candidate whose residual is still above ``SCREEN_ABORT[1][k]`` times its
+#: start is dropped.  Measured on 960 candidates (30 random pairs of the 6.7
+#: protocol, seed 1, thesis guess): of the 44 that converged, the largest
+#: ratios after 3 / 6 / 9 / 12 iterations were 0.72 / 0.20 / 0.03 / 3e-4,
+#: while 59 % / 93 % / 99 % / 100 % of the others were above them.  The
+#: thresholds leave a margin over the converged ones.
+#: Trust region of the screen: largest change of one duration per iteration [s].
+SCREEN_MAX_STEP = 0.15
+SCREEN_ABORT = (np.array([3, 6, 9, 12]), np.array([0.9, 0.4, 0.1, 3e-3]))
+#: A screened candidate is solved only while its screened duration is within
+#: this much of the best solved one [s] (the 10 ms screen's durations are
+#: within about 1e-3 s of the 1 ms solutions; ``all_optima`` solves them all).
+POLISH_MARGIN = 0.01
+#: The thesis's initial guess for every duration [s] (6.7.2 tables).
+THESIS_GUESS = 0.1
+
+
+def candidate_sequences(tmax):
+    """The 32 torque sequences (4, 2): initial signs x switch sequences, thesis order.
+
+    Returns a list of (signs, switches, torques) with ``signs`` like "+-" and
+    ``switches`` like "121".
+    """
+    out = []
+    for s1, s2 in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
+        for sw in itertools.product((1, 2), repeat=3):
+            signs = np.array([s1, s2], dtype=float)
+            rows = [signs.copy()]
+            for k in sw:
+                signs[k - 1] *= -1.0
+                rows.append(signs.copy())
+            label = ("+" if s1 > 0 else "-") + ("+" if s2 > 0 else "-")
+            out.append((label, "".join(map(str, sw)), np.array(rows) * tmax))
+    # thesis order of switch sequences: 111, 112, 121, 211, 122, 212, 221, 222
+    order = {s: i for i, s in enumerate(["111", "112", "121", "211", "122", "212", "221", "222"])}
+    out.sort(key=lambda c: (["++", "-+", "+-", "--"].index(c[0]), order[c[1]]))
+    return out
+
+
+@njit(cache=True)
+def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
+                  abort_at, abort_ratio, max_step=0.15):
+    """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
+
+    Projected Newton steps (least squares when the Jacobian is near
+    singular) with a backtracking line search on the residual norm.  Gives
+    up when no step of the line search reduces the residual, or when after
+    ``abort_at[k]`` iterations the residual is still above ``abort_ratio[k]``
+    times its start (:data:`SCREEN_ABORT`).
+
+    Returns (t, scaled residual norm, iterations used, residual history).
+    """
+    t = t0.copy()
+    hist = np.full(iters + 1, np.nan)
+    xf, grad, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, t, P, h, False,
+                                                           smooth_end, True)
+    r = W * (xf - x_goal)
+    rn = math.sqrt(np.sum(r * r))
+    r_start = rn
+    hist[0] = rn
+    it = 0
+    while it < iters:
+        if rn <= tol:
+            break
+        stop = False
+        for k in range(abort_at.shape[0]):
+            if it == abort_at[k] and rn > abort_ratio[k] * r_start:
+                stop = True
+        if stop:
+            break
+        Jm = np.empty((4, 4))
+        for a in range(4):
+            for b in range(4):
+                Jm[a, b] = W[a] * grad[a, b]
+        JTJ = Jm.T @ Jm
+        dt = -np.linalg.solve(JTJ + (1e-10 * (np.trace(JTJ) + 1e-12)) * np.eye(4), Jm.T @ r)
+        # trust region: no duration moves by more than max_step in one iteration (a far
+        # Newton step would simulate seconds of motion only to be cut back)
+        big = np.max(np.abs(dt))
+        lam = 1.0 if big <= max_step else max_step / big
+        accepted = False
+        for _ls in range(3):
+            tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
+            xn, gn, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, tn, P, h, False,
+                                                                 smooth_end, True)
+            rr = W * (xn - x_goal)
+            rnn = math.sqrt(np.sum(rr * rr))
+            if rnn < rn:
+                t, xf, grad, r, rn = tn, xn, gn, rr, rnn
+                accepted = True
+                break
+            lam *= 0.5
+        it += 1
+        hist[it] = rn
+        if not accepted:
+            break
+    return t, rn, it, hist
+
+
+@njit(cache=True, parallel=True)
+def screen_all(x0, x_goal, cand_torques, guesses, P, h, W, t_max, iters, tol, smooth_end,
+               abort_at, abort_ratio, max_step):
+    """:func:`screen_newton` for every candidate and guess, candidates spread over the cores.
+
+    Returns (t (n_cand, n_guess, 4), residual norms (n_cand, n_guess)).
+    """
+    nc, ng = cand_torques.shape[0], guesses.shape[0]
+    T = np.zeros((nc, ng, 4))
+    R = np.full((nc, ng), np.inf)
+    for c in prange(nc):
+        for g in range(ng):
+            tv, rn, _it, _h = screen_newton(x0, x_goal, cand_torques[c], guesses[g], P, h, W,
+                                            t_max, iters, tol, smooth_end, abort_at,
+                                            abort_ratio, max_step)
+            T[c, g] = tv
+            R[c, g] = rn
+    return T, R
+
+
+class BangBang2Steering(SteeringBase):
+    """32-candidate three-switch bang-bang steering for ``ra2``, SNOPT through Drake."""
+
+    name = "bang-bang"
+
+    def __init__(self, arm, screen: bool = True, multistart: int = 0, seed: int = 0,
+                 limits_in_program: bool = False, enforce_limits: bool = True,
+                 max_iterations: int = 100, feasibility_tolerance: float = 1e-9,
+                 all_optima: bool = False, polish_margin: float = POLISH_MARGIN, **kw):
+        super().__init__(arm, **kw)
+        if arm.ndof != 2:
+            raise ParameterError("the three-switch steering is for the two-dof arm")
+        self.tmax = np.asarray(arm.torque_limits, dtype=float)
+        self.scale = state_scale(2)
+        self.screen = bool(screen)
+        self.multistart = int(multistart)
+        self.rng = np.random.default_rng(seed)
+        self.limits_in_program = bool(limits_in_program)
+        self.enforce_limits = bool(enforce_limits)
+        self.all_optima = bool(all_optima)
+        self.polish_margin = float(polish_margin)
+        self.solver = SnoptSolver()
+        if not self.solver.available() or not self.solver.enabled():
+            raise ParameterError("SNOPT is not available in this Drake build")
+        self.options = SolverOptions()
+        sid = self.solver.solver_id()
+        self.options.SetOption(sid, "Major feasibility tolerance", feasibility_tolerance)
+        self.options.SetOption(sid, "Major optimality tolerance", 1e-8)
+        self.options.SetOption(sid, "Major iterations limit", max_iterations)
+        self.options.SetOption(sid, "Nonderivative linesearch", 0)  # see bangbang.py
+        self.candidates = candidate_sequences(self.tmax)
+        self._cand_torques = np.ascontiguousarray(np.array([c[2] for c in self.candidates]))
+        self._problem = {}
+        self._programs = [self._build_program(i) for i in range(len(self.candidates))]
+
+    # ---------------------------------------------------------------- programs
+    def _build_program(self, index):
+        prog = MathematicalProgram()
+        t = prog.NewContinuousVariables(4, "t")
+        prog.AddBoundingBoxConstraint(0.0, T_SEGMENT_MAX, t)
+        prog.AddConstraint(lambda tt, i=index: self._goal_residual(i, tt),
+                           np.zeros(4), np.zeros(4), t, description="reach goal")
+        if self.limits_in_program:
+            lo = np.concatenate([self.arm.joint_lower, np.full(2, -np.inf)])
+            hi = np.concatenate([np.full(2, np.inf), self.arm.joint_upper])
+            prog.AddConstraint(lambda tt, i=index: self._extrema(i, tt), lo, hi, t,
+                               description="joint limits along the path")
+        return prog, t
+
+    def _sim(self, index, tv, smooth):
+        p = self._problem
+        return simulate_2dof(p["x_from"], self.candidates[index][2], tv, self.fast.P, self.h_max,
+                             False, smooth, True)
+
+    def _goal_residual(self, index, t):
+        p = self._problem
+        if t.dtype == object:
+            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_SEGMENT_MAX)
+            xf, grad, *_ = self._sim(index, tv, p["to_rest"])
+            c = self.scale * (xf - p["x_to"])
+            return InitializeAutoDiff(c, (self.scale[:, None] * grad) @ ExtractGradient(t)).reshape(-1)
+        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_SEGMENT_MAX)
+        xf, *_ = self._sim(index, tv, p["to_rest"])
+        return self.scale * (xf - p["x_to"])
+
+    def _extrema(self, index, t):
+        p = self._problem
+        if t.dtype == object:
+            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_SEGMENT_MAX)
+            _xf, _g, lo, hi, eg, *_ = self._sim(index, tv, p["to_rest"])
+            return InitializeAutoDiff(np.concatenate([lo, hi]), eg @ ExtractGradient(t)).reshape(-1)
+        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_SEGMENT_MAX)
+        _xf, _g, lo, hi, *_ = self._sim(index, tv, p["to_rest"])
+        return np.concatenate([lo, hi])
+
+    # ----------------------------------------------------------------- guesses
+    def guesses(self):
+        """Starting durations: the thesis's 0.1 s each, scaled copies, and random multi-starts."""
+        base = [np.full(4, THESIS_GUESS)]
+        for _ in range(self.multistart):
+            base.append(self.rng.uniform(0.0, 0.4, 4))
+        return base
+
+    def _screen(self, x_from, x_to, to_rest):
+        """Screened starts [(candidate index, durations)], at most one per candidate."""
+        T, R = screen_all(x_from, x_to, self._cand_torques, np.array(self.guesses()), self.fast.P,
+                          SCREEN_H, self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
+                          SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
+                          SCREEN_MAX_STEP)
+        out = []
+        for c in range(T.shape[0]):
+            ok = np.flatnonzero(R[c] <= SCREEN_TOLERANCE)
+            if ok.size:
+                g = ok[np.argmin(T[c, ok].sum(axis=1))]
+                out.append((c, T[c, g].copy()))
+        return out
+
+    # ------------------------------------------------------------------- steer
+    def _steer(self, x_from, x_to):
+        t0 = time.perf_counter()
+        to_rest = bool(np.all(x_to[2:] == 0.0))
+        self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
+        if self.screen:
+            starts = self._screen(x_from, x_to, to_rest)  # (index, guess)
+        else:
+            starts = [(index, g) for index in range(len(self.candidates)) for g in self.guesses()]
+        t_screen = time.perf_counter() - t0
+        # solve the programs, the fastest screened candidates first
+        starts.sort(key=lambda s: float(np.sum(s[1])))
+        tried, found = [], []
+        for index, guess in starts:
+            if (found and not self.all_optima
+                    and float(np.sum(guess)) > found[0][0] + self.polish_margin):
+                break  # sorted by screened duration: the rest cannot win
+            prog, t = self._programs[index]
+            res = self.solver.Solve(prog, guess, self.options)
+            tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
+            xf, _g, lo, hi, _eg, _ts, _xs, _ne = simulate_2dof(
+                x_from, self.candidates[index][2], tv, self.fast.P, self.h_max, False, False, False)
+            err = goal_distance(xf, x_to)
+            reached = err <= self.goal_tolerance
+            within = bool(self.limits_ok(lo, hi))
+            label, sw, _tq = self.candidates[index]
+            cand = {"signs": label, "switches": sw, "durations": tv.tolist(),
+                    "screened_duration": float(np.sum(guess)),
+                    "duration": float(tv.sum()), "goal_error": err, "reached": reached,
+                    "within_limits": within, "solver_status": str(res.get_solution_result())}
+            tried.append(cand)
+            if reached and (within or not self.enforce_limits):
+                found.append((float(tv.sum()), index, tv, cand))
+                found.sort(key=lambda f: f[0])
+        wall = time.perf_counter() - t0
+        info = {"steering": self.name, "solver": "snopt", "candidates": tried, "wall_s": wall,
+                "screen_s": t_screen, "programs_solved": len(starts), "screen": self.screen}
+        if not found:
+            n_reached = sum(1 for c in tried if c["reached"])
+            status = SteerStatus.INFEASIBLE if (n_reached or not starts or self.screen) \
+                else SteerStatus.SOLVER_FAILURE
+            return SteerResult.failure(status, x_from, x_to, **info)
+        found.sort(key=lambda f: f[0])
+        _, index, tv, cand = found[0]
+        info.update(signs=cand["signs"], switches=cand["switches"],
+                    local_optima=[f[3] for f in _distinct(found)])
+        return self.make_result(x_from, x_to, self.candidates[index][2], tv, info)
+
+    def local_optima(self, x_from, x_to):
+        """Every distinct successful candidate of one call, fastest first (for ``--all``)."""
+        res = self(x_from, x_to)
+        return res, res.info.get("local_optima", [])
+
+
+def _distinct(found, tol=1e-6):
+    """Successful candidates with distinct trajectories (same duration and end = same optimum)."""
+    out = []
+    for f in found:
+        if not any(abs(f[0] - g[0]) < tol * max(1.0, f[0]) for g in out):
+            out.append(f)
+    return out
+
+
+__all__ = ["BangBang2Steering", "candidate_sequences", "screen_newton", "T_SEGMENT_MAX"]
