@@ -13,8 +13,13 @@ Reference: M. Plooij-style Resonating Arm, MSc thesis (TU Delft, 2012),
 """
 
 from .arms import ArmModel, load_arm
-from .errors import (InvalidStateError, ParameterError, ResarmError, UnknownArmError,
-                     UnknownSteeringError)
+from .errors import (
+                     InvalidStateError,
+                     ParameterError,
+                     ResarmError,
+                     UnknownArmError,
+                     UnknownSteeringError,
+)
 from .steering import SteerResult, SteerStatus, make_steering
 
 __version__ = "0.1.0"

@@ -36,8 +36,24 @@ import math
 import numpy as np
 from numba import njit
 
-from .fast import (A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2, acceleration,
-                   motor_jacobian, spring_torque_and_slope)
+from .fast import (
+    A1,
+    C2,
+    FC0,
+    FC1,
+    FV0,
+    FV1,
+    I2P,
+    J00,
+    J01,
+    J10,
+    J11,
+    L1,
+    M2,
+    acceleration,
+    motor_jacobian,
+    spring_torque_and_slope,
+)
 
 #: Width of the window before the end of the last segment in which ``smooth_end``
 #: keeps a slipping mode through a zero crossing of the speed [s].

@@ -19,6 +19,7 @@ from .bangbang2 import BangBang2Steering
 from .common import GOAL_TOLERANCE, goal_distance
 from .result import SteerResult, SteerStatus
 
+
 def bang_bang(arm, **options):
     """Numerical bang-bang steering for ``arm``: one switch (one dof) or three (two dof)."""
     if arm.ndof == 2:
@@ -66,5 +67,15 @@ def make_steering(arm, name: str | None = None, **options):
         raise UnknownSteeringError(f"steering {name!r} does not apply to arm {arm.name}: {exc}") from None
 
 
-__all__ = ["BangBang2Steering", "BangBangSteering", "DEFAULT_STEERING", "GOAL_TOLERANCE", "STEERINGS", "SteerResult", "SteerStatus",
-           "goal_distance", "make_steering", "steering_names_for"]
+__all__ = [
+    "DEFAULT_STEERING",
+    "GOAL_TOLERANCE",
+    "STEERINGS",
+    "BangBang2Steering",
+    "BangBangSteering",
+    "SteerResult",
+    "SteerStatus",
+    "goal_distance",
+    "make_steering",
+    "steering_names_for",
+]

@@ -337,4 +337,4 @@ def _distinct(found, tol=1e-6):
     return out
 
 
-__all__ = ["BangBang2Steering", "candidate_sequences", "screen_newton", "T_SEGMENT_MAX"]
+__all__ = ["T_SEGMENT_MAX", "BangBang2Steering", "candidate_sequences", "screen_newton"]

@@ -68,7 +68,7 @@ class SteerResult:
         return np.array([d for _, d in self.segments], dtype=float)
 
     @staticmethod
-    def failure(status: SteerStatus, x_from, x_to, **info) -> "SteerResult":
+    def failure(status: SteerStatus, x_from, x_to, **info) -> SteerResult:
         """A result with no trajectory."""
         x_from = np.asarray(x_from, dtype=float)
         nan = np.full_like(x_from, np.nan)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from ..arms.simulate import resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 

@@ -1,0 +1,154 @@
+"""Two-dof arm: the compiled integrator, its gradients, and the three-switch steering."""
+
+import numpy as np
+import pytest
+
+from resarm_drake.arms.fast import FastArm
+from resarm_drake.arms.simulate import resimulate
+from resarm_drake.motion import classify_motion
+from resarm_drake.steering import make_steering
+from resarm_drake.steering.bangbang2 import candidate_sequences
+from resarm_drake.steering.pairs import reachable_pairs
+from resarm_drake.steering.verify import verify
+
+#: The compiled RK4 (h <= 1 ms, events located) against DOP853 at rtol 1e-11 on
+#: the plant.  Measured on 30 random cases: 1.4e-7 at worst (RK4's global error
+#: at 1 ms over up to 0.8 s of motion at up to 20 rad/s); the bound leaves 7x.
+INTEGRATOR_TOL = 1e-6
+#: Central differences at eps = 1e-6 s have truncation + rounding error ~1e-8
+#: relative here; measured agreement 1e-7.
+GRADIENT_RTOL = 1e-5
+
+
+def _random_case(arm, rng, k):
+    x0 = np.r_[rng.uniform(arm.joint_lower, arm.joint_upper), rng.uniform(-5, 5, 2)]
+    if k % 3 == 0:
+        x0[2:] = 0.0  # start at rest: exercises the coupled sticking rule and breakaway
+    if k % 4 == 1:
+        torques = rng.uniform(-1, 1, (4, 2)) * arm.torque_limits
+    else:
+        torques = rng.choice([-1.0, 1.0], (4, 2)) * arm.torque_limits
+    return x0, torques, rng.uniform(0.0, 0.2, 4)
+
+
+def test_two_dof_integrator_equals_reference(arms, rng):
+    arm = arms["ra2"]
+    fast = FastArm(arm.params)
+    n_events = 0
+    for k in range(12):
+        x0, torques, durations = _random_case(arm, rng, k)
+        xf, _g, lo, hi, _eg, _t, _x, ne = fast.simulate_full(x0, torques, durations)
+        sim = resimulate(arm, x0, list(zip(torques, durations)))
+        np.testing.assert_allclose(xf, sim.final_state, atol=INTEGRATOR_TOL, rtol=0)
+        assert ne == len(sim.events), f"case {k}: friction events differ"
+        n_events += ne
+        # extrema are taken at the RK4 steps (<= 1 ms apart): within w_max * h of the truth
+        assert np.all(lo >= sim.q_min - 20 * 1e-3) and np.all(hi <= sim.q_max + 20 * 1e-3)
+    assert n_events > 0  # the cases did exercise the friction switches
+
+
+def test_two_dof_duration_gradients(arms, rng):
+    arm = arms["ra2"]
+    fast = FastArm(arm.params)
+    eps = 1e-6
+    for k in range(6):
+        x0, torques, durations = _random_case(arm, rng, k)
+        xf, grad, *_ = fast.simulate_full(x0, torques, durations)
+        fd = np.zeros((4, 4))
+        for i in range(4):
+            dp, dm = durations.copy(), durations.copy()
+            dp[i] += eps
+            dm[i] -= eps
+            fd[:, i] = (fast.simulate_full(x0, torques, dp)[0]
+                        - fast.simulate_full(x0, torques, dm)[0]) / (2 * eps)
+        scale = max(1.0, np.abs(fd).max())
+        np.testing.assert_allclose(grad, fd, atol=GRADIENT_RTOL * scale, rtol=0)
+
+
+def test_thirty_two_candidates():
+    c = candidate_sequences(np.array([1.0, 2.0]))
+    assert len(c) == 32
+    assert len({(s, w) for s, w, _ in c}) == 32
+    for signs, switches, tq in c:
+        assert tq.shape == (4, 2)
+        assert np.all(np.abs(tq) == [1.0, 2.0])
+        for k, motor in enumerate(switches):  # each switch flips exactly the named motor
+            flipped = np.flatnonzero(tq[k] != tq[k + 1])
+            assert flipped.tolist() == [int(motor) - 1]
+
+
+@pytest.fixture(scope="module")
+def default_all(arms):
+    arm = arms["ra2"]
+    steer = make_steering(arm, "bang-bang", all_optima=True, multistart=16)
+    return arm, steer, steer(arm.default_start, arm.default_goal)
+
+
+def test_ra2_default_push_and_pull(default_all):
+    arm, steer, res = default_all
+    assert res.success
+    check = verify(arm, res)
+    assert check["verified"], check  # goal within 1e-6 on the plant, joint limits respected
+    assert classify_motion(res.times, res.states) == "push"
+    optima = res.info["local_optima"]
+    motions = []
+    for cand in optima:
+        idx = next(i for i, c in enumerate(steer.candidates)
+                   if (c[0], c[1]) == (cand["signs"], cand["switches"]))
+        r = steer.make_result(arm.default_start, arm.default_goal, steer.candidates[idx][2],
+                              np.array(cand["durations"]), {})
+        assert verify(arm, r)["verified"]
+        motions.append((r.duration, classify_motion(r.times, r.states)))
+    kinds = [m for _, m in motions]
+    assert "push" in kinds and "pull" in kinds
+    # thesis 6.3.3: the push motion is the faster one
+    best_push = min(d for d, m in motions if m == "push")
+    best_pull = min(d for d, m in motions if m == "pull")
+    assert best_push < best_pull
+
+
+def test_ra2_random_pairs_reach_goal_within_limits(arms):
+    arm = arms["ra2"]
+    steer = make_steering(arm, "bang-bang")
+    pairs = reachable_pairs(arm, 6, max_interval=0.01, seed=3, within_limits=True)
+    n_ok = 0
+    for x0, xg, _T in pairs:
+        res = steer(x0, xg)
+        if not res.success:
+            continue
+        n_ok += 1
+        check = verify(arm, res)
+        assert check["verified"], (x0, xg, check)
+    assert n_ok >= 3  # 0.2 s pairs: the thesis found 82 % (Fig. 6.15)
+
+
+def test_ra2_without_limit_check_reaches_every_pair(arms):
+    """Thesis 6.7: without the joint limits the three-switch steering found every pair."""
+    arm = arms["ra2"]
+    steer = make_steering(arm, "bang-bang", enforce_limits=False)
+    for x0, xg, _T in reachable_pairs(arm, 5, max_interval=0.1, seed=11):
+        res = steer(x0, xg)
+        assert res.success
+        sim = resimulate(arm, x0, res.segments)
+        d = (sim.final_state - xg) * [1, 1, 0.1, 0.1]
+        assert np.sqrt(d @ d) <= steer.goal_tolerance
+
+
+def test_limits_in_program_respects_limits(arms):
+    arm = arms["ra2"]
+    steer = make_steering(arm, "bang-bang", limits_in_program=True)
+    for x0, xg, _T in reachable_pairs(arm, 3, max_interval=0.025, seed=4, within_limits=True):
+        res = steer(x0, xg)
+        if res.success:
+            assert verify(arm, res)["verified"]
+
+
+def test_classify_motion_on_synthetic_paths():
+    t = np.linspace(0, 1, 11)
+    th1 = np.linspace(-0.88, 0.88, 11)
+    bump = np.sin(np.pi * t)
+    push = np.c_[th1, bump, np.zeros(11), np.zeros(11)]
+    pull = np.c_[th1, -bump, np.zeros(11), np.zeros(11)]
+    assert classify_motion(t, push) == "push"
+    assert classify_motion(t, pull) == "pull"
+    assert classify_motion(t, pull[::-1]) == "push"  # moving back with theta2 < 0 leads
