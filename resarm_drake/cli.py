@@ -68,6 +68,24 @@ def _build_parser():
     opt.add_argument("--plot", metavar="FILE.png", help="draw the trajectory in state space")
     opt.set_defaults(func=cmd_optimal)
 
+    co = sub.add_parser(
+        "collocate", help="minimum-time DirectCollocation reference (thesis 6.3.3, GPOPS's role)",
+        description="Minimum-time trajectory by Drake DirectCollocation on the plant with the "
+                    "spring and a smoothed Coulomb friction; compared with the bang-bang optimum "
+                    "and re-simulated open loop on the true non-smooth model.")
+    co.add_argument("--arm", default="ra2", metavar="{" + ",".join(ALL_ARMS) + "}",
+                    help="arm model (default ra2)")
+    co.add_argument("--start", nargs="+", type=_finite_float, metavar="X")
+    co.add_argument("--goal", nargs="+", type=_finite_float, metavar="X")
+    co.add_argument("--init", default="bang-bang", choices=("bang-bang", "linear"),
+                    help="initial trajectory: the bang-bang optimum or a straight line")
+    co.add_argument("--knots", type=int, default=None, metavar="N", help="knot points (default 61)")
+    co.add_argument("--friction-width", type=float, default=None, metavar="W",
+                    help="smoothing width of tanh(y / W) Coulomb friction [rad/s] (default 0.05)")
+    co.add_argument("--json", action="store_true", help="print one JSON object")
+    co.add_argument("--plot", metavar="FILE.png", help="draw states and torques against time")
+    co.set_defaults(func=cmd_collocate)
+
     pl = sub.add_parser(
         "plan", help="RRT* planning between two states (thesis ch. 3-5)",
         description="Grow an RRT* tree from --start towards --goal with a steering function; "
@@ -187,6 +205,59 @@ def cmd_optimal(args) -> int:
     # approximate steering reports its model error instead
     approximate = "model_error" in result.info
     return EXIT_OK if result.success and (out["verified"] or approximate) else EXIT_FAILED
+
+
+def cmd_collocate(args) -> int:
+    from .arms import load_arm
+    from .collocation import FRICTION_WIDTH, KNOTS, collocate
+    from .steering import make_steering
+
+    arm = load_arm(args.arm)
+    start = _state(arm, args.start, arm.default_start, "start")
+    goal = _state(arm, args.goal, arm.default_goal, "goal")
+    knots = KNOTS if args.knots is None else args.knots
+    width = FRICTION_WIDTH if args.friction_width is None else args.friction_width
+    if knots < 5:
+        raise UsageError(f"--knots must be >= 5, got {knots}")
+    if not width > 0:
+        raise UsageError(f"--friction-width must be > 0, got {width}")
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
+    bb = make_steering(arm, "bang-bang")(start, goal)
+    res = collocate(arm, start, goal, init=args.init, knots=knots, width=width,
+                    initial=bb if bb.success else None)
+    bb_t = bb.duration if bb.success else None
+    out = {
+        "arm": arm.name, "start": start.tolist(), "goal": goal.tolist(), "init": args.init,
+        "knots": knots, "friction_width": width, "status": res.solver_status,
+        "success": res.success, "duration": res.duration, "bang_bang_duration": bb_t,
+        "difference_pct": None if bb_t is None else 100.0 * (res.duration / bb_t - 1.0),
+        "faster_than_bang_bang": None if bb_t is None else bool(res.duration < bb_t),
+        "off_limit_share": res.off_limit_share, "off_limit_share_any": res.off_limit_share_any,
+        "resim_goal_error": res.resim_goal_error, "resim_within_limits": res.resim_within_limits,
+        "resim_final_state": res.resim_final_state.tolist(), "wall_s": res.wall_s,
+        "times": res.times.tolist(), "states": res.states.tolist(), "inputs": res.inputs.tolist(),
+    }
+    if args.plot:
+        from .plots import plot_collocation
+        plot_collocation(arm, res, bb if bb.success else None, args.plot)
+        out["plot"] = args.plot
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"arm {arm.name}: collocation ({knots} knots, init {args.init}, friction width "
+              f"{width:g} rad/s): {res.solver_status}, {res.duration:.6f} s in {res.wall_s:.1f} s")
+        if bb_t is not None:
+            print(f"bang-bang optimum {bb_t:.6f} s; collocation is {out['difference_pct']:+.3f} %"
+                  f" ({'faster' if out['faster_than_bang_bang'] else 'not faster'})")
+        print("singular-arc check: torque more than 5 % inside its limit for "
+              f"{100 * res.off_limit_share[0]:.1f} % (motor 1), {100 * res.off_limit_share[-1]:.1f} % "
+              f"(motor 2), {100 * res.off_limit_share_any:.1f} % (either) of the time")
+        print(f"open-loop re-simulation on the non-smooth model (1 ms hold): goal error "
+              f"{res.resim_goal_error:.3g} (scaled), within joint limits: {res.resim_within_limits}")
+        if "plot" in out:
+            print(f"plot: {out['plot']}")
+    return EXIT_OK if res.success else EXIT_FAILED
 
 
 def _two_dof_summary(result) -> dict:

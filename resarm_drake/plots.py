@@ -173,3 +173,40 @@ def plot_motion_2dof(arm, result, path, title=None, others=()):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_collocation(arm, res, bang_bang, path):
+    """Collocation states and torques against time, the bang-bang optimum dashed (Fig. 6.7)."""
+    fig, (ax_x, ax_u) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    n = arm.ndof
+    names = [rf"$\theta_{i + 1}$" for i in range(n)] + [rf"$\omega_{i + 1}$/10" for i in range(n)]
+    scale = np.r_[np.ones(n), np.full(n, 0.1)]
+    for i in range(2 * n):
+        ax_x.plot(res.times, res.states[:, i] * scale[i], f"C{i}-", lw=2,
+                  label=f"{names[i]} collocation")
+        if bang_bang is not None:
+            ax_x.plot(bang_bang.times, bang_bang.states[:, i] * scale[i], f"C{i}--", lw=1)
+    ax_x.set_ylabel("angle [rad], speed / 10 [rad/s]")
+    ax_x.legend(fontsize=8, ncol=2)
+    ax_x.grid(alpha=0.3)
+    title = f"collocation {res.duration:.4f} s ({res.knots} knots)"
+    if bang_bang is not None:
+        title += f", bang-bang {bang_bang.duration:.4f} s (dashed)"
+    ax_x.set_title(title)
+    for i in range(n):
+        ax_u.plot(res.times, res.inputs[:, i] / arm.torque_limits[i], f"C{i}-o", ms=3,
+                  label=f"motor {i + 1} collocation")
+        if bang_bang is not None:
+            edges = np.concatenate([[0.0], np.cumsum(bang_bang.durations)])
+            tq = bang_bang.torques[:, i] / arm.torque_limits[i]
+            ax_u.step(edges, np.concatenate([tq, tq[-1:]]), where="post", color=f"C{i}", ls="--",
+                      lw=1, label=f"motor {i + 1} bang-bang")
+    for v in (0.95, -0.95):
+        ax_u.axhline(v, color="grey", lw=0.6, ls=":")
+    ax_u.set_ylabel("torque / Tmax")
+    ax_u.set_xlabel("t [s]")
+    ax_u.legend(fontsize=8)
+    ax_u.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

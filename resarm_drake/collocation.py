@@ -1,0 +1,247 @@
+"""Minimum-time collocation reference on the Drake plant (the role GPOPS played in thesis 6.3.3).
+
+The optimizer needs smooth dynamics, so Coulomb friction is smoothed:
+``fc * tanh(y / width)`` on each motor axis speed y (viscous friction as is),
+width :data:`FRICTION_WIDTH` unless told otherwise.  The system is a Drake
+diagram: the MultibodyPlant from the URDF, :class:`~resarm_drake.arms.spring.
+SpringForce` on joint 1 and :class:`MotorFriction` (motor torques and the
+smoothed friction as generalized forces ``J^T (u + friction)``), summed into
+the plant's applied-generalized-force port.  ``DirectCollocation`` (Hermite-
+Simpson states, first-order-hold inputs, equal intervals) minimizes the
+duration subject to the torque limits, the joint limits and the start and
+goal states, solved by SNOPT.  Drake converts the diagram to AutoDiffXd for
+the gradients.
+
+The answer is re-simulated on the true non-smooth model (coupled sticking
+rule, :func:`~resarm_drake.arms.simulate.resimulate`) with the collocation
+input held piecewise constant on a 1 ms grid; that open-loop re-simulation
+error is reported, not hidden.  The *singular-arc check* is the share of
+time where a torque is more than 5 % inside its limit.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import tanh
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.planning import DirectCollocation
+from pydrake.solvers import SnoptSolver, SolverOptions
+from pydrake.systems.framework import DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import Adder, ConstantVectorSource
+from pydrake.systems.scalar_conversion import TemplateSystem
+from pydrake.trajectories import PiecewisePolynomial
+
+from .errors import ParameterError
+from .resources import find_resource
+from .arms.spring import SpringForce
+
+#: Width of the smoothed Coulomb friction tanh(y / width) [rad/s].
+FRICTION_WIDTH = 0.05
+#: Friction width of the first stage when starting from a straight line [rad/s].
+LINEAR_STAGE_WIDTH = 1.0
+#: Default number of knots.
+KNOTS = 61
+#: A torque counts as off its limit when |u| < (1 - OFF_LIMIT) Tmax (the issue's 5 %).
+OFF_LIMIT = 0.05
+
+
+@TemplateSystem.define("MotorFriction_")
+def MotorFriction_(T):
+    """Motor torques plus smoothed friction on the motor axes, as generalized forces.
+
+    Inputs ``motor_torque`` (n) and ``state`` (2n); output
+    ``generalized_force`` = J^T (u - fv y - fc tanh(y / width)), y = J v.
+    """
+
+    class Impl(LeafSystem_[T]):
+        def _construct(self, J, fc, fv, width, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._J = np.asarray(J, dtype=float)
+            self._fc = np.asarray(fc, dtype=float)
+            self._fv = np.asarray(fv, dtype=float)
+            self._width = float(width)
+            n = self._J.shape[0]
+            self.DeclareVectorInputPort("motor_torque", n)
+            self.DeclareVectorInputPort("state", 2 * n)
+            self.DeclareVectorOutputPort("generalized_force", n, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._J, other._fc, other._fv, other._width, converter=converter)
+
+        def _calc(self, context, output):
+            u = self.get_input_port(0).Eval(context)
+            x = self.get_input_port(1).Eval(context)
+            J = self._J
+            n = J.shape[0]
+            v = x[n:]
+            axis = []
+            for j in range(n):
+                y = sum(float(J[j, c]) * v[c] for c in range(n))
+                axis.append(u[j] - float(self._fv[j]) * y - float(self._fc[j]) * tanh(y / self._width))
+            output.SetFromVector(np.array([sum(float(J[j, c]) * axis[j] for j in range(n))
+                                           for c in range(n)]))
+
+    return Impl
+
+
+MotorFriction = MotorFriction_[None]
+
+
+def smooth_diagram(arm, width: float = FRICTION_WIDTH):
+    """(diagram, plant) of ``arm`` with spring and smoothed friction; input 0 = motor torques."""
+    p = arm.params
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(0.0))
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(find_resource("package.xml")))
+    parser.AddModels(str(find_resource(p.urdf)))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
+    plant.Finalize()
+    n = arm.ndof
+    motors = builder.AddSystem(MotorFriction(arm.motor_jacobian, arm.coulomb, arm.viscous, width))
+    adder = builder.AddSystem(Adder(2, n))
+    builder.Connect(plant.get_state_output_port(), motors.get_input_port(1))
+    builder.Connect(motors.get_output_port(0), adder.get_input_port(0))
+    if p.spring is not None:
+        spring = builder.AddSystem(SpringForce(p.spring, arm.motor_jacobian[0]))
+        builder.Connect(plant.get_state_output_port(), spring.get_input_port(0))
+        builder.Connect(spring.get_output_port(0), adder.get_input_port(1))
+    else:
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+        builder.Connect(zero.get_output_port(0), adder.get_input_port(1))
+    builder.Connect(adder.get_output_port(0), plant.get_applied_generalized_force_input_port())
+    # the motors act through MotorFriction (motor 2 drives link 2's absolute angle); the
+    # plant's own actuators only carry the rotor inertia, so their input is zero
+    act = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_actuated_dofs())))
+    builder.Connect(act.get_output_port(0), plant.get_actuation_input_port())
+    builder.ExportInput(motors.get_input_port(0), "motor_torque")
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    return builder.Build(), plant
+
+
+@dataclass
+class CollocationResult:
+    """Outcome of :func:`collocate`."""
+
+    success: bool
+    solver_status: str
+    duration: float  # [s]
+    times: np.ndarray  # knot times (N,)
+    states: np.ndarray  # (N, 2n)
+    inputs: np.ndarray  # (N, n) motor torques at the knots (first-order hold between)
+    knots: int
+    friction_width: float
+    wall_s: float
+    off_limit_share: list  # per motor: share of time with |u| < 0.95 Tmax
+    off_limit_share_any: float  # share of time where any torque is off its limit
+    resim_final_state: np.ndarray | None = None
+    resim_goal_error: float | None = None
+    resim_within_limits: bool | None = None
+    segments: list = field(default_factory=list)  # the 1 ms piecewise-constant hold
+
+    def input_at(self, t):
+        return np.array([np.interp(t, self.times, self.inputs[:, i])
+                         for i in range(self.inputs.shape[1])]).T
+
+
+def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
+              width: float = FRICTION_WIDTH, initial=None, max_iterations: int = 3000,
+              hold_step: float = 1e-3) -> CollocationResult:
+    """Minimum-time trajectory from ``start`` to ``goal`` by DirectCollocation on the plant.
+
+    ``init``: ``"bang-bang"`` starts from the three-switch steering's answer
+    (or ``initial``, a SteerResult), ``"linear"`` from a straight line in
+    state space with zero torque over 0.6 s.
+    """
+    from .arms.simulate import resimulate
+    from .steering.common import goal_distance
+
+    if knots < 5:
+        raise ParameterError(f"need at least 5 knots, got {knots}")
+    if init not in ("bang-bang", "linear"):
+        raise ParameterError(f"unknown --init {init!r}; choose bang-bang or linear")
+    if not width > 0:
+        raise ParameterError(f"friction width must be > 0, got {width}")
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    t0 = time.perf_counter()
+    diagram, _plant = smooth_diagram(arm, width)
+    context = diagram.CreateDefaultContext()
+    n = arm.ndof
+    dircol = DirectCollocation(diagram, context, knots, 1e-4, 0.05,
+                               diagram.get_input_port(0).get_index())
+    prog = dircol.prog()
+    dircol.AddEqualTimeIntervalsConstraints()
+    tmax = arm.torque_limits
+    for k in range(knots):
+        prog.AddBoundingBoxConstraint(-tmax, tmax, dircol.input(k))
+        prog.AddBoundingBoxConstraint(arm.joint_lower, arm.joint_upper, dircol.state(k)[:n])
+    prog.AddBoundingBoxConstraint(start, start, dircol.initial_state())
+    prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
+    dircol.AddFinalCost(dircol.time()[0])
+
+    if init == "bang-bang":
+        res = initial
+        if res is None:
+            from .steering import make_steering
+            res = make_steering(arm, "bang-bang")(start, goal)
+        if not res.success:
+            raise ParameterError("the bang-bang steering found no trajectory to start from; "
+                                 "use --init linear")
+        ts = np.linspace(0.0, res.duration, knots)
+        xs = np.array([[np.interp(t, res.times, res.states[:, i]) for i in range(2 * n)] for t in ts])
+        edges = np.cumsum(res.durations)
+        us = np.array([res.torques[min(np.searchsorted(edges, t, side="right"), len(edges) - 1)]
+                       for t in ts])
+    elif width < LINEAR_STAGE_WIDTH:
+        # from a straight line SNOPT does not converge at a narrow friction width (iteration
+        # limit after 3000 iterations at 0.05 rad/s); it does at 1 rad/s, and from there at any
+        # width: continuation in the width
+        first = collocate(arm, start, goal, init="linear", knots=knots, width=LINEAR_STAGE_WIDTH,
+                          max_iterations=max_iterations, hold_step=hold_step)
+        ts, xs, us = first.times, first.states, first.inputs
+    else:
+        ts = np.linspace(0.0, 0.6, knots)
+        xs = np.array([start + (goal - start) * t / 0.6 for t in ts])
+        us = np.zeros((knots, n))
+    dircol.SetInitialTrajectory(PiecewisePolynomial.FirstOrderHold(ts, us.T),
+                                PiecewisePolynomial.FirstOrderHold(ts, xs.T))
+    solver = SnoptSolver()
+    opts = SolverOptions()
+    opts.SetOption(solver.solver_id(), "Major iterations limit", max_iterations)
+    opts.SetOption(solver.solver_id(), "Major feasibility tolerance", 1e-8)
+    opts.SetOption(solver.solver_id(), "Major optimality tolerance", 1e-6)
+    result = solver.Solve(prog, None, opts)
+    info = int(getattr(result.get_solver_details(), "info", -1))
+    times = dircol.GetSampleTimes(result)
+    X = dircol.GetStateSamples(result).T
+    U = dircol.GetInputSamples(result).T
+    wall = time.perf_counter() - t0
+    duration = float(times[-1])
+    # singular-arc check on a fine grid of the first-order-hold input
+    grid = np.linspace(0.0, duration, 20001)
+    ug = np.array([np.interp(grid, times, U[:, i]) for i in range(n)]).T
+    off = np.abs(ug) < (1.0 - OFF_LIMIT) * tmax
+    out = CollocationResult(
+        success=bool(result.is_success()),
+        solver_status=f"{result.get_solution_result().name} (SNOPT info {info})",
+        duration=duration, times=times, states=X, inputs=U, knots=knots, friction_width=width,
+        wall_s=wall, off_limit_share=[float(v) for v in off.mean(axis=0)],
+        off_limit_share_any=float(off.any(axis=1).mean()))
+    # open-loop re-simulation on the true model: input held constant over hold_step
+    m = max(1, int(np.ceil(duration / hold_step)))
+    edges = np.linspace(0.0, duration, m + 1)
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    segs = [(np.clip(out.input_at(t), -tmax, tmax), float(edges[i + 1] - edges[i]))
+            for i, t in enumerate(mids)]
+    sim = resimulate(arm, start, segs)
+    out.segments = segs
+    out.resim_final_state = sim.final_state
+    out.resim_goal_error = goal_distance(sim.final_state, goal)
+    out.resim_within_limits = bool(arm.within_joint_limits(sim.q_min)
+                                   and arm.within_joint_limits(sim.q_max))
+    return out
