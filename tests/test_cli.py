@@ -66,3 +66,45 @@ def test_bad_input_exit_2_one_line(args, needle):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1, p.stderr
     assert needle in lines[0] and "Traceback" not in p.stderr
+
+
+def test_optimal_ra2_all_json(tmp_path):
+    png = tmp_path / "ra2.png"
+    p = run("optimal", "--arm", "ra2", "--all", "--json", "--plot", str(png))
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["arm"] == "ra2" and out["status"] == "success" and out["verified"] is True
+    assert out["start"] == [-0.88, 0.0, 0.0, 0.0] and out["goal"] == [0.88, 0.0, 0.0, 0.0]
+    assert out["motion"] == "push"
+    assert len(out["segments"]) == 4 and all(len(s["torque"]) == 2 for s in out["segments"])
+    motions = {o["motion"] for o in out["local_optima"]}
+    assert motions == {"push", "pull"}
+    assert all(o["verified"] for o in out["local_optima"])
+    assert out["local_optima"][0]["duration"] == pytest.approx(out["duration"], rel=1e-9)
+    assert png.stat().st_size > 10_000
+
+
+def test_collocate_agrees_with_bang_bang():
+    """Issue 4: collocation and the bang-bang optimum agree within 2 % on the default problem."""
+    p = run("collocate", "--arm", "ra2", "--knots", "41", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["success"] is True
+    assert abs(out["difference_pct"]) <= 2.0
+    assert len(out["off_limit_share"]) == 2 and 0.0 <= out["off_limit_share_any"] <= 1.0
+    assert out["resim_within_limits"] is True
+    assert len(out["times"]) == 41 and out["times"][-1] == pytest.approx(out["duration"])
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["collocate", "--knots", "3"], "--knots"),
+    (["collocate", "--friction-width", "0"], "--friction-width"),
+    (["collocate", "--start", "0", "0"], "needs 4 values"),
+    (["optimal", "--arm", "ra1", "--all"], "--all"),
+    (["optimal", "--arm", "ra2", "--start", "0", "3", "0", "0"], "joint limits"),
+])
+def test_two_dof_bad_input_exit_2(args, needle):
+    p = run(*args)
+    assert p.returncode == 2, p.stdout
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], p.stderr

@@ -22,9 +22,12 @@ solved, every candidate is *screened* by a compiled damped Newton iteration
 on the same equations (coarser step, a few iterations, several starting
 guesses); a candidate is handed to SNOPT only when the screen brings its
 residual below :data:`SCREEN_TOLERANCE`, and the screen's point is the
-program's initial guess.  ``screen=False`` solves all 32 programs with SNOPT
-from the thesis's initial guess (0.1 s each) and is what the screen is
-measured against in ``studies/bench_steering_ra2.py``.
+program's initial guess.  When nothing survives, the screen runs again from
+:data:`FALLBACK_STARTS` seeded random guesses (and, with
+``fallback_snopt=True``, all 32 programs go to SNOPT from the thesis guess).
+``screen=False`` solves all 32 programs with SNOPT from the thesis's initial
+guess (0.1 s each) and is what the screen is measured against in
+``studies/bench_steering_ra2.py``.
 
 Joint limits are checked along every candidate's trajectory (RK4 steps at
 most ``h_max`` apart plus every friction event).  With
@@ -71,6 +74,11 @@ SCREEN_ABORT = (np.array([3, 6, 9, 12]), np.array([0.9, 0.4, 0.1, 3e-3]))
 #: this much of the best solved one [s] (the 10 ms screen's durations are
 #: within about 1e-3 s of the 1 ms solutions; ``all_optima`` solves them all).
 POLISH_MARGIN = 0.01
+#: When the screen from the primary guesses finds nothing, it is run again from
+#: this many seeded random guesses (durations uniform in [0, 0.4] s) before the
+#: call reports failure; ``fallback_snopt=True`` then also solves all 32
+#: programs with SNOPT from the thesis guess.
+FALLBACK_STARTS = 8
 #: The thesis's initial guess for every duration [s] (6.7.2 tables).
 THESIS_GUESS = 0.1
 
@@ -185,7 +193,8 @@ class BangBang2Steering(SteeringBase):
     def __init__(self, arm, screen: bool = True, multistart: int = 0, seed: int = 0,
                  limits_in_program: bool = False, enforce_limits: bool = True,
                  max_iterations: int = 100, feasibility_tolerance: float = 1e-9,
-                 all_optima: bool = False, polish_margin: float = POLISH_MARGIN, **kw):
+                 all_optima: bool = False, polish_margin: float = POLISH_MARGIN,
+                 fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = False, **kw):
         super().__init__(arm, **kw)
         if arm.ndof != 2:
             raise ParameterError("the three-switch steering is for the two-dof arm")
@@ -193,7 +202,11 @@ class BangBang2Steering(SteeringBase):
         self.scale = state_scale(2)
         self.screen = bool(screen)
         self.multistart = int(multistart)
-        self.rng = np.random.default_rng(seed)
+        # fixed, seeded guesses: the same call gives the same answer whatever came before
+        rng = np.random.default_rng(seed)
+        self._multistart_guesses = [rng.uniform(0.0, 0.4, 4) for _ in range(int(multistart))]
+        self._fallback_guesses = [rng.uniform(0.0, 0.4, 4) for _ in range(int(fallback_starts))]
+        self.fallback_snopt = bool(fallback_snopt)
         self.limits_in_program = bool(limits_in_program)
         self.enforce_limits = bool(enforce_limits)
         self.all_optima = bool(all_optima)
@@ -254,15 +267,12 @@ class BangBang2Steering(SteeringBase):
 
     # ----------------------------------------------------------------- guesses
     def guesses(self):
-        """Starting durations: the thesis's 0.1 s each, scaled copies, and random multi-starts."""
-        base = [np.full(4, THESIS_GUESS)]
-        for _ in range(self.multistart):
-            base.append(self.rng.uniform(0.0, 0.4, 4))
-        return base
+        """Starting durations: the thesis's 0.1 s each, then the seeded multi-starts."""
+        return [np.full(4, THESIS_GUESS)] + list(self._multistart_guesses)
 
-    def _screen(self, x_from, x_to, to_rest):
+    def _screen(self, x_from, x_to, to_rest, guesses):
         """Screened starts [(candidate index, durations)], at most one per candidate."""
-        T, R = screen_all(x_from, x_to, self._cand_torques, np.array(self.guesses()), self.fast.P,
+        T, R = screen_all(x_from, x_to, self._cand_torques, np.array(guesses), self.fast.P,
                           SCREEN_H, self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                           SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
                           SCREEN_MAX_STEP)
@@ -274,19 +284,9 @@ class BangBang2Steering(SteeringBase):
                 out.append((c, T[c, g].copy()))
         return out
 
-    # ------------------------------------------------------------------- steer
-    def _steer(self, x_from, x_to):
-        t0 = time.perf_counter()
-        to_rest = bool(np.all(x_to[2:] == 0.0))
-        self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
-        if self.screen:
-            starts = self._screen(x_from, x_to, to_rest)  # (index, guess)
-        else:
-            starts = [(index, g) for index in range(len(self.candidates)) for g in self.guesses()]
-        t_screen = time.perf_counter() - t0
-        # solve the programs, the fastest screened candidates first
-        starts.sort(key=lambda s: float(np.sum(s[1])))
-        tried, found = [], []
+    def _solve(self, starts, x_from, x_to, tried, found):
+        """Solve the programs of ``starts``, fastest screened first; append to tried / found."""
+        starts = sorted(starts, key=lambda s: float(np.sum(s[1])))
         for index, guess in starts:
             if (found and not self.all_optima
                     and float(np.sum(guess)) > found[0][0] + self.polish_margin):
@@ -308,15 +308,43 @@ class BangBang2Steering(SteeringBase):
             if reached and (within or not self.enforce_limits):
                 found.append((float(tv.sum()), index, tv, cand))
                 found.sort(key=lambda f: f[0])
+
+    # ------------------------------------------------------------------- steer
+    def _steer(self, x_from, x_to):
+        t0 = time.perf_counter()
+        to_rest = bool(np.all(x_to[2:] == 0.0))
+        self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
+        tried, found, stages, n_programs = [], [], [], 0
+        t_screen = 0.0
+        if not self.screen:
+            plan = [("snopt", self.guesses())]
+        else:
+            plan = [("screen", self.guesses())]
+            if self._fallback_guesses:
+                plan.append(("screen", self._fallback_guesses))
+            if self.fallback_snopt:
+                plan.append(("snopt", [np.full(4, THESIS_GUESS)]))
+        for kind, guesses in plan:
+            ts = time.perf_counter()
+            if kind == "screen":
+                starts = self._screen(x_from, x_to, to_rest, guesses)
+            else:
+                starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
+            t_screen += time.perf_counter() - ts
+            n_programs += len(starts)
+            stages.append(f"{kind}x{len(guesses)}")
+            self._solve(starts, x_from, x_to, tried, found)
+            if found and not self.all_optima:
+                break
         wall = time.perf_counter() - t0
         info = {"steering": self.name, "solver": "snopt", "candidates": tried, "wall_s": wall,
-                "screen_s": t_screen, "programs_solved": len(starts), "screen": self.screen}
+                "screen_s": t_screen, "programs_solved": n_programs, "screen": self.screen,
+                "stages": stages}
         if not found:
             n_reached = sum(1 for c in tried if c["reached"])
-            status = SteerStatus.INFEASIBLE if (n_reached or not starts or self.screen) \
+            status = SteerStatus.INFEASIBLE if (n_reached or self.screen) \
                 else SteerStatus.SOLVER_FAILURE
             return SteerResult.failure(status, x_from, x_to, **info)
-        found.sort(key=lambda f: f[0])
         _, index, tv, cand = found[0]
         info.update(signs=cand["signs"], switches=cand["switches"],
                     local_optima=[f[3] for f in _distinct(found)])
