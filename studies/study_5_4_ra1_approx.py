@@ -23,6 +23,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iterations", type=int, default=100000)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--arrival-tolerance", type=float, default=1e-3, metavar="RAD",
+                    help="the tracked motion arrives when the link is this close to the goal "
+                         "angle (Coulomb friction can hold it just short; default 1e-3 rad)")
     ap.add_argument("--quick", action="store_true", help="3000 iterations, cutoff 0.5 (smoke test)")
     ap.add_argument("--out", default="results/ch5")
     args = ap.parse_args(argv)
@@ -46,7 +49,7 @@ def main(argv=None):
            "optimum_s": opt.duration, "planned_s": res.duration, "tracked_s": None,
            "tracked_gap_pct": None, "tracked_goal_error": None, "wall_s": wall,
            "vertices": res.vertices, "thesis_tracked_s": 0.3420, "thesis_gap_pct": 3.95,
-           "thesis_wall_h": 12}
+           "thesis_wall_h": 12, "arrival_tolerance_rad": args.arrival_tolerance}
     tr = None
     if res.duration is not None:
         v, _ = p.best_goal()
@@ -55,7 +58,7 @@ def main(argv=None):
             chain.append(v)
             v = p.parent[v]
         times = np.r_[0.0, np.cumsum([float(np.sum(p.edges[u][1])) for u in reversed(chain)])]
-        tr = track_path(arm, res.path, times)
+        tr = track_path(arm, res.path, times, arrival_tolerance=args.arrival_tolerance)
         row.update(tracked_s=tr.duration,
                    tracked_gap_pct=None if tr.duration is None else 100 * (tr.duration / opt.duration - 1),
                    tracked_goal_error=goal_distance(tr.final_state, arm.default_goal))
@@ -67,10 +70,12 @@ def main(argv=None):
     print(f"ra1 approx-analytic steering, {iters} iterations, cutoff {cutoff}, k 500: planned "
           f"{res.duration} s in {wall:.0f} s ({res.vertices} vertices)")
     if tr is not None and tr.duration is None:
-        print(f"  PD tracker (Kp 5, Kd 50): never reached the goal angle; ends at "
+        print(f"  PD tracker (Kp 5, Kd 50): never came within {args.arrival_tolerance:g} rad of "
+              f"the goal angle; ends at "
               f"{np.round(tr.final_state, 4).tolist()}")
     elif tr is not None:
-        print(f"  PD tracker (Kp 5, Kd 50): reaches the goal angle after {tr.duration:.4f} s, "
+        print(f"  PD tracker (Kp 5, Kd 50): within {args.arrival_tolerance:g} rad of the goal "
+              f"angle after {tr.duration:.4f} s, "
               f"{row['tracked_gap_pct']:.2f} % above {opt.duration:.4f} s, with state "
               f"{np.round(tr.final_state, 4).tolist()} (scaled goal error {row['tracked_goal_error']:.3g})")
     print("  thesis: 0.3420 s after tracking, 3.95 % above the optimum, ~12 h")

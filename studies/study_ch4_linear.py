@@ -43,7 +43,9 @@ def run(seed, iterations, neighbors, cutoff, snapshots=()):
         p.step()
         if p.iteration in snapshots:
             r = p.result()
-            snaps[p.iteration] = (r.duration, r.path.tolist())
+            X = p.states[:p.n].copy()
+            snaps[p.iteration] = (r.duration, r.path.tolist(), X.tolist(),
+                                  [int(v) for v in p.parent[:p.n]])
     p.wall_offset = time.perf_counter() - p._t0
     r = p.result()
     return {"seed": seed, "iterations": iterations, "neighbors": neighbors, "cutoff": cutoff,
@@ -66,7 +68,7 @@ def main(argv=None):
     arm = rd.load_arm("linear1")
     opt = rd.make_steering(arm, "analytic")(arm.default_start, arm.default_goal)
 
-    jobs = {"long": [(0, long_iters, 200, 0.5, tuple(k for k in (100, 1000, 3000, 10000) if k <= long_iters))]}
+    jobs = {"long": [(0, long_iters, 200, 0.5, tuple(sorted({k for k in (100, 1000, 3000, 10000) if k <= long_iters} | {long_iters})))]}
     jobs["spread"] = [(s, iters, 200, 0.5, ()) for s in range(runs)]
     for c in (0.2, 1.0):
         jobs[f"cutoff {c}"] = [(s, iters, 200, c, ()) for s in range(runs)]
@@ -127,15 +129,29 @@ def _figures(out, results, long, opt, arm):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 5))
-    ax.plot(opt.states[:, 0], opt.states[:, 1], "g-", lw=3, label=f"analytic {opt.duration:.4f} s")
-    for k, (d, path) in sorted(long["snapshots"].items()):
+    from matplotlib.collections import LineCollection
+
+    snaps = sorted(long["snapshots"].items())
+    cols = 2 if len(snaps) > 1 else 1
+    rows = (len(snaps) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.8 * rows), squeeze=False)
+    for ax, (k, (d, path, X, parent)) in zip(axes.flat, snaps):
+        X = np.array(X)
+        segs = [(X[q], X[v]) for v, q in enumerate(parent) if q >= 0]
+        ax.add_collection(LineCollection(segs, colors="0.6", lw=0.4))
+        ax.plot(X[:, 0], X[:, 1], ".", color="C3", ms=2, label=f"{len(X)} vertices")
+        ax.plot(opt.states[:, 0], opt.states[:, 1], "g-", lw=2.5, label=f"analytic {opt.duration:.4f} s")
         if d is not None:
             path = np.array(path)
-            ax.plot(path[:, 0], path[:, 1], ".-", label=f"after {k} iterations: {d:.4f} s")
-    ax.set_xlabel(r"$\theta$ [rad]"); ax.set_ylabel(r"$\omega$ [rad/s]"); ax.grid(alpha=0.3)
-    ax.legend(fontsize=8); ax.set_title("linear1: best path (tree vertices) over the iterations (Fig. 4.5)")
-    fig.tight_layout(); fig.savefig(os.path.join(out, "fig4_5_paths.png"), dpi=120); plt.close(fig)
+            ax.plot(path[:, 0], path[:, 1], "m.-", lw=2, label=f"best {d:.4f} s")
+        ax.set_title(f"after {k} iterations" + ("" if d is not None else " (goal not reached)"))
+        ax.set_xlabel(r"$\theta$ [rad]"); ax.set_ylabel(r"$\omega$ [rad/s]"); ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    for ax in list(axes.flat)[len(snaps):]:
+        ax.axis("off")
+    fig.suptitle("linear1: RRT* tree (edges as straight lines between their end states) and best "
+                 "path (Fig. 4.5)")
+    fig.tight_layout(); fig.savefig(os.path.join(out, "fig4_5_paths.png"), dpi=110); plt.close(fig)
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), sharey=True)
     for ax, (title, names) in zip(axes, (("spread of 10 runs (Fig. 4.7)", ["spread"]),

@@ -9,8 +9,10 @@ one: a PD law on the current set point (a vertex of the path),
 with Kp = 5, Kd = 50 (thesis values), moving to the next set point when the
 link passes the current set point's angle or when the planned time between
 the set points has elapsed; the trajectory ends when the link reaches the
-last set point's (the goal's) angle, and its remaining speed error is
-reported by the caller.  The real dynamics (spring, friction with the
+last set point's (the goal's) angle, or comes within ``arrival_tolerance``
+of it (Coulomb friction can hold the link a fraction of a milliradian short
+of the goal, where it never "reaches" it exactly), and its remaining speed
+error is reported by the caller.  The real dynamics (spring, friction with the
 sticking rule) are integrated with a fixed-step RK4 of the compiled model.
 """
 
@@ -33,7 +35,7 @@ class TrackResult:
 
 
 def track_path(arm, setpoints, times, kp: float = 5.0, kd: float = 50.0, dt: float = 1e-4,
-               t_extra: float = 0.2) -> TrackResult:
+               t_extra: float = 0.2, arrival_tolerance: float = 0.0) -> TrackResult:
     """Track one-dof ``setpoints`` (m, 2) planned to be reached at ``times`` (m,) [s]."""
     fast = FastArm(arm.params)
     tmax = float(arm.torque_limits[0])
@@ -66,7 +68,8 @@ def track_path(arm, setpoints, times, kp: float = 5.0, kd: float = 50.0, dt: flo
         xs.append(x.copy())
         us.append(u)
         if k == len(sp) - 1:
-            if passed:  # the last set point (the goal) counts only when the link reaches it
+            near = abs(x_new[0] - sp[k, 0]) <= arrival_tolerance
+            if passed or near:  # the goal counts only when the link reaches it (or comes near)
                 done_at = t
                 break
         elif passed or elapsed:
