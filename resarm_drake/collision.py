@@ -1,0 +1,169 @@
+"""Collision checking against round obstacles (thesis 6.4), through Drake's geometry.
+
+An obstacle is a vertical cylinder of radius r centred at (x, y) in the base
+frame (x to the front, y to the right), grown by the safety margin of thesis
+6.4.4 (0.05 m): a configuration collides when any link's collision geometry
+from the URDF comes closer than ``r + margin`` to the centre.  Self-collision
+is the joint limits.
+
+* :class:`DrakeCollisionChecker` is the reference: the MultibodyPlant and
+  SceneGraph of the URDF (the links' capsules) plus one anchored cylinder per
+  obstacle, queried with ``QueryObject.ComputeSignedDistancePairClosestPoints``
+  for every (link, obstacle) pair.
+* :class:`FastCollisionChecker` is the hot-loop version: the same capsules in
+  closed form (segment-to-point distance, thesis Fig. 6.8), compiled with
+  numba, vectorized over many states.  ``tests/test_collision.py`` checks
+  that both agree on 10 000 random configurations and obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .errors import ParameterError
+from .resources import find_resource
+
+#: Safety margin around every obstacle [m] (thesis 6.4.4).
+SAFETY_MARGIN = 0.05
+#: Height of the obstacle cylinders in the Drake model [m] (the arm moves in z = 0).
+CYLINDER_LENGTH = 1.0
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A round obstacle: centre (x, y) [m] in the base frame and radius r [m]."""
+
+    x: float
+    y: float
+    r: float
+
+    def __post_init__(self):
+        if not (math.isfinite(self.x) and math.isfinite(self.y) and math.isfinite(self.r)):
+            raise ParameterError(f"obstacle values must be finite, got {self}")
+        if self.r < 0:
+            raise ParameterError(f"obstacle radius must be >= 0, got {self.r}")
+
+
+def _capsules(params):
+    """Per link: (capsule radius, start and end of its axis along the link's x) [m]."""
+    out = []
+    for link in params.links:
+        rc = float(getattr(link, "collision_radius", 0.001))
+        out.append((rc, rc, link.length - rc))
+    return out
+
+
+class DrakeCollisionChecker:
+    """Signed distances between the URDF's link geometry and the obstacles, by SceneGraph."""
+
+    def __init__(self, arm, obstacles, margin: float = SAFETY_MARGIN):
+        from pydrake.geometry import (Cylinder, GeometryInstance, MakePhongIllustrationProperties,
+                                      ProximityProperties)
+        from pydrake.math import RigidTransform
+        from pydrake.multibody.parsing import Parser
+        from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+        from pydrake.systems.framework import DiagramBuilder
+
+        self.arm = arm
+        self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+        self.margin = float(margin)
+        builder = DiagramBuilder()
+        plant, sg = AddMultibodyPlantSceneGraph(builder, 0.0)
+        parser = Parser(plant)
+        parser.package_map().AddPackageXml(str(find_resource("package.xml")))
+        parser.AddModels(str(find_resource(arm.params.urdf)))
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
+        plant.Finalize()
+        self.obstacle_ids = []
+        for i, o in enumerate(self.obstacles):
+            inst = GeometryInstance(RigidTransform([o.x, o.y, 0.0]),
+                                    Cylinder(o.r + self.margin, CYLINDER_LENGTH), f"obstacle{i}")
+            inst.set_proximity_properties(ProximityProperties())
+            inst.set_illustration_properties(MakePhongIllustrationProperties([0.8, 0.2, 0.2, 1.0]))
+            self.obstacle_ids.append(sg.RegisterAnchoredGeometry(plant.get_source_id(), inst))
+        self.link_ids = []
+        for k in range(arm.ndof):
+            body = plant.GetBodyByName(f"link{k + 1}")
+            self.link_ids.extend(plant.GetCollisionGeometriesForBody(body))
+        self.diagram = builder.Build()
+        self.plant, self.scene_graph = plant, sg
+        self._ctx = self.diagram.CreateDefaultContext()
+        self._pctx = plant.GetMyMutableContextFromRoot(self._ctx)
+        self._sgctx = sg.GetMyContextFromRoot(self._ctx)
+
+    def distance(self, q) -> float:
+        """Smallest signed distance [m] between a link and a grown obstacle (inf if none)."""
+        self.plant.SetPositions(self._pctx, np.asarray(q, dtype=float))
+        query = self.scene_graph.get_query_output_port().Eval(self._sgctx)
+        best = math.inf
+        for a in self.link_ids:
+            for b in self.obstacle_ids:
+                best = min(best, query.ComputeSignedDistancePairClosestPoints(a, b).distance)
+        return best
+
+    def in_collision(self, q) -> bool:
+        return self.distance(q) < 0.0
+
+
+@njit(cache=True)
+def _min_clearance(Q, link_len, cap_r, obs, out):
+    """Clearance [m] of each configuration (rows of Q) to the grown obstacles (rows x, y, R)."""
+    n = Q.shape[0]
+    nl = link_len.shape[0]
+    for i in range(n):
+        bx, by, ang = 0.0, 0.0, 0.0
+        best = 1e300
+        for k in range(nl):
+            ang += Q[i, k]
+            c, s = math.cos(ang), math.sin(ang)
+            ax_, ay_ = bx + cap_r[k] * c, by + cap_r[k] * s  # capsule axis start
+            ex, ey = bx + (link_len[k] - cap_r[k]) * c, by + (link_len[k] - cap_r[k]) * s
+            dx, dy = ex - ax_, ey - ay_
+            dd = dx * dx + dy * dy
+            for j in range(obs.shape[0]):
+                px, py = obs[j, 0] - ax_, obs[j, 1] - ay_
+                t = (px * dx + py * dy) / dd if dd > 0 else 0.0  # eq. 6.16
+                t = min(1.0, max(0.0, t))
+                qx, qy = px - t * dx, py - t * dy
+                d = math.sqrt(qx * qx + qy * qy) - obs[j, 2] - cap_r[k]
+                if d < best:
+                    best = d
+            bx, by = bx + link_len[k] * c, by + link_len[k] * s
+        out[i] = best
+    return out
+
+
+class FastCollisionChecker:
+    """Closed-form clearance of the link capsules to the grown obstacles (numba, vectorized)."""
+
+    def __init__(self, arm, obstacles, margin: float = SAFETY_MARGIN):
+        self.arm = arm
+        self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+        self.margin = float(margin)
+        caps = _capsules(arm.params)
+        self._len = np.array([link.length for link in arm.params.links])
+        self._cap = np.array([c[0] for c in caps])
+        self._obs = np.array([[o.x, o.y, o.r + self.margin] for o in self.obstacles]).reshape(-1, 3)
+
+    def clearance(self, Q) -> np.ndarray:
+        """Signed clearance [m] of each configuration (rows of Q, shape (m, ndof))."""
+        Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float))[:, :self.arm.ndof])
+        out = np.empty(Q.shape[0])
+        if not self.obstacles:
+            out[:] = np.inf
+            return out
+        return _min_clearance(Q, self._len, self._cap, self._obs, out)
+
+    def distance(self, q) -> float:
+        return float(self.clearance(np.asarray(q, dtype=float)[None, :])[0])
+
+    def in_collision(self, q) -> bool:
+        return self.distance(q) < 0.0
+
+    def states_free(self, states) -> bool:
+        """True when no state (rows [q, v]) is in collision."""
+        return bool(len(states) == 0 or np.all(self.clearance(states) >= 0.0))

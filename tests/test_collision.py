@@ -1,0 +1,59 @@
+"""The closed-form collision check agrees with Drake's SceneGraph queries."""
+
+import numpy as np
+import pytest
+
+from resarm_drake.collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
+from resarm_drake.errors import ParameterError
+
+#: Drake's capsule-cylinder signed distance (FCL's GJK; not one of SceneGraph's
+#: exact closed-form pairs) lands above the exact distance by up to 7.0 mm when
+#: the shapes are apart (measured on these 10 000 configurations: 7.0 mm within
+#: 1 cm of contact, 1.8 mm beyond 5 cm); penetration depths agree to 1e-6, and
+#: it never lands below the exact distance, so the closed form is conservative.
+SEPARATED_TOL = 1e-2
+PENETRATION_TOL = 1e-5
+
+
+def test_fast_check_agrees_with_drake_on_10000_configurations(arms):
+    arm = arms["ra2"]
+    rng = np.random.default_rng(7)
+    n_total, n_collide = 0, 0
+    for _ in range(20):  # 20 obstacle sets x 500 configurations
+        obstacles = [Obstacle(*rng.uniform([-0.2, -0.9], [0.9, 0.9]), rng.uniform(0.0, 0.3))
+                     for _ in range(rng.integers(1, 4))]
+        drake = DrakeCollisionChecker(arm, obstacles)
+        fast = FastCollisionChecker(arm, obstacles)
+        Q = rng.uniform(arm.joint_lower, arm.joint_upper, (500, 2))
+        d_fast = fast.clearance(Q)
+        d_drake = np.array([drake.distance(q) for q in Q])
+        assert np.all(d_drake >= d_fast - 1e-9)  # the fast check never calls a colliding state free
+        apart = d_drake > 0
+        assert np.all(np.abs(d_drake - d_fast)[apart] <= SEPARATED_TOL)
+        assert np.all(np.abs(d_drake - d_fast)[~apart] <= PENETRATION_TOL)
+        clear = np.abs(d_fast) > PENETRATION_TOL
+        assert np.array_equal((d_drake < 0)[clear], (d_fast < 0)[clear])
+        n_total += len(Q)
+        n_collide += int((d_drake < 0).sum())
+    assert n_total == 10_000 and 500 < n_collide < 9500  # both outcomes well represented
+
+
+def test_margin_and_known_configurations(arms):
+    arm = arms["ra2"]
+    fast = FastCollisionChecker(arm, [(0.8, 0.0, 0.2)])
+    # stretched straight ahead: the tip at (0.8, 0) is inside the obstacle
+    assert fast.in_collision([0.0, 0.0])
+    # at the default start the arm points away (theta1 = -0.88): clear by far
+    assert not fast.in_collision([-0.88, 0.0])
+    # the 0.05 m margin: a tip 0.22 m from the centre is free without it, not with it
+    q = [0.0, 0.0]
+    f0 = FastCollisionChecker(arm, [(0.8 + 0.22, 0.0, 0.2)], margin=0.0)
+    f5 = FastCollisionChecker(arm, [(0.8 + 0.22, 0.0, 0.2)])
+    assert not f0.in_collision(q) and f5.in_collision(q)
+
+
+def test_bad_obstacles_raise():
+    with pytest.raises(ParameterError):
+        Obstacle(0.8, 0.0, -0.1)
+    with pytest.raises(ParameterError):
+        Obstacle(float("nan"), 0.0, 0.1)
