@@ -90,7 +90,7 @@ def _build_parser():
         "plan", help="RRT* planning between two states (thesis ch. 3-5)",
         description="Grow an RRT* tree from --start towards --goal with a steering function; "
                     "report the best trajectory found and its anytime history.")
-    pl.add_argument("--arm", default="ra1", metavar="{" + ",".join(ONE_DOF_ARMS) + "}")
+    pl.add_argument("--arm", default="ra1", metavar="{" + ",".join(ALL_ARMS) + "}")
     pl.add_argument("--start", nargs="+", type=_finite_float, metavar="X")
     pl.add_argument("--goal", nargs="+", type=_finite_float, metavar="X")
     pl.add_argument("--steering", default=None)
@@ -112,6 +112,17 @@ def _build_parser():
     pl.add_argument("--estimate-margin", type=float, default=None, metavar="S",
                     help="beyond the thesis: skip a steering program whose switch-point estimate "
                          "loses by more than S seconds")
+    pl.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
+                    metavar=("X", "Y", "R"),
+                    help="ra2: a round obstacle, centre (x front, y right) and radius [m]; "
+                         "repeatable (a 0.05 m safety margin is added)")
+    pl.add_argument("--variant", default="standard", choices=("standard", "greedy"),
+                    help="standard RRT* or the greedy variant of thesis 6.6")
+    pl.add_argument("--connect", default="k-nearest", choices=("nearest", "k-nearest"),
+                    help="try the nearest vertex first, or all k nearest (thesis 6.5)")
+    pl.add_argument("--metric", default="euclidean",
+                    choices=("euclidean", "simple-penalty", "complex-penalty"),
+                    help="distance (pseudo)metric of thesis 6.8")
     pl.add_argument("--json", action="store_true", help="print one JSON object")
     pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
     pl.add_argument("--resume", metavar="DIR", help="grow the tree saved in DIR further")
@@ -298,7 +309,6 @@ def cmd_plan(args) -> int:
         raise UsageError(f"--estimate-margin must be >= 0, got {args.estimate_margin}")
     if not args.velocity_weight > 0:
         raise UsageError(f"--velocity-weight must be > 0, got {args.velocity_weight}")
-    _require_one_dof(args.arm, "plan")
 
     def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
         raise KeyboardInterrupt

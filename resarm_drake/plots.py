@@ -210,3 +210,108 @@ def plot_collocation(arm, res, bang_bang, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
+    """Figures of a two-dof RRT* run (thesis Figs. 6.26-6.33); returns their paths.
+
+    ``cspace.png``: the tree and the best path in configuration space with the
+    obstacles' configuration-space regions (grid of the closed-form check);
+    ``motion.png``: states and torques against time and the arm's motion in
+    the workspace with the obstacles; ``cost_history.png``.
+    """
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from matplotlib.collections import LineCollection
+
+    from .collision import FastCollisionChecker
+
+    folder = Path(folder)
+    paths = {}
+    X = planner.states
+    res = planner.result()
+    fig, ax = plt.subplots(figsize=(7.5, 6))
+    if obstacles:
+        fc = FastCollisionChecker(arm, obstacles)
+        g1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 241)
+        g2 = np.linspace(arm.joint_lower[1], arm.joint_upper[1], 241)
+        G1, G2 = np.meshgrid(g1, g2)
+        C = fc.clearance(np.c_[G1.ravel(), G2.ravel()]).reshape(G1.shape)
+        ax.contourf(G1, G2, C < 0, levels=[0.5, 1.5], colors=["0.75"])
+        ax.plot([], [], "s", color="0.75", label="obstacle (+ margin) in C-space")
+    segs = [[X[p][:2], X[v][:2]] for v, p in enumerate(planner.parent) if p >= 0]
+    ax.add_collection(LineCollection(segs, colors="C0", linewidths=0.3, alpha=0.5))
+    ax.plot(X[:, 0], X[:, 1], ".", color="C0", ms=2, label=f"{planner.n} vertices")
+    if optimum is not None and optimum.success:
+        ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g--", lw=1.5,
+                label=f"optimum without obstacles {optimum.duration:.4f} s")
+    if check is not None:
+        sim = check["simulation"]
+        ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2.5, label=f"best {res.duration:.4f} s")
+    ax.plot(*planner.start[:2], "bs", label="start")
+    ax.plot(*planner.goal[:2], "r*", ms=12, label="goal")
+    ax.set_xlim(arm.joint_lower[0], arm.joint_upper[0])
+    ax.set_ylim(arm.joint_lower[1], arm.joint_upper[1])
+    ax.set_xlabel(r"$\theta_1$ [rad]")
+    ax.set_ylabel(r"$\theta_2$ [rad]")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{arm.name}: RRT* after {planner.iteration} iterations (configuration space)")
+    fig.tight_layout()
+    paths["cspace"] = str(folder / "cspace.png")
+    fig.savefig(paths["cspace"], dpi=110)
+    plt.close(fig)
+
+    if check is not None:
+        sim = check["simulation"]
+        segs = res.segments
+        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=res.duration,
+                             durations=np.array([d for _, d in segs]),
+                             torques=np.array([np.atleast_1d(t) for t, _ in segs]))
+        paths["motion"] = str(folder / "motion.png")
+        plot_motion_2dof(arm, tr, paths["motion"], title=f"{arm.name}: best path {res.duration:.4f} s")
+        _workspace_obstacles(arm, tr, obstacles, str(folder / "workspace.png"))
+        paths["workspace"] = str(folder / "workspace.png")
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if res.history:
+        h = np.array(res.history)
+        ax.step(h[:, 0], h[:, 2], where="post", label="best found")
+    if optimum is not None and optimum.success:
+        ax.axhline(optimum.duration, color="r", label=f"optimum without obstacles {optimum.duration:.4f} s")
+    ax.set_xlabel("wall time [s]")
+    ax.set_ylabel("trajectory duration [s]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("best cost over time")
+    fig.tight_layout()
+    paths["cost"] = str(folder / "cost_history.png")
+    fig.savefig(paths["cost"], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def _workspace_obstacles(arm, tr, obstacles, path):
+    """The arm's motion in the workspace with the obstacles and their safety margins."""
+    from .collision import SAFETY_MARGIN
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    tips = np.array([arm.link_points(s[:2]) for s in tr.states])
+    for o in obstacles:
+        ax.add_patch(plt.Circle((o.y, o.x), o.r, color="C3", alpha=0.6))
+        ax.add_patch(plt.Circle((o.y, o.x), o.r + SAFETY_MARGIN, color="C3", alpha=0.2))
+    picks = np.unique(np.linspace(0, len(tips) - 1, 14).astype(int))
+    for n, i in enumerate(picks):
+        a = 0.25 + 0.75 * n / max(1, len(picks) - 1)
+        ax.plot(tips[i][:, 1], tips[i][:, 0], "k-o", lw=2, ms=3, alpha=a)
+    ax.plot(tips[:, 1, 1], tips[:, 1, 0], "C0-", lw=1, label="elbow")
+    ax.plot(tips[:, 2, 1], tips[:, 2, 0], "C3-", lw=1, label="end effector")
+    ax.set_aspect("equal")
+    ax.set_xlabel("y [m] (right)")
+    ax.set_ylabel("x [m] (front)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"workspace motion, {tr.duration:.4f} s (darker = later)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

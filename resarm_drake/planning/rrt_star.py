@@ -45,6 +45,8 @@ class RRTStarSettings:
     seed: int = 0  # the random seed; the same seed gives the same tree
     informed: bool = False  # once a solution exists, sample only states that could improve it
     estimate_margin: float | None = None  # skip a steer call whose estimate loses by this [s]
+    variant: str = "standard"  # "standard" (Algorithms 1-2) or "greedy" (thesis 6.6)
+    connect: str = "k-nearest"  # "nearest": the nearest vertex first (6.5), or all k nearest
 
     def __post_init__(self):
         if self.iterations is None and self.time_budget is None:
@@ -59,6 +61,10 @@ class RRTStarSettings:
             raise ParameterError(f"cutoff must be > 0, got {self.cutoff}")
         if not 0.0 <= self.goal_bias <= 1.0:
             raise ParameterError(f"goal bias must lie in [0, 1], got {self.goal_bias}")
+        if self.variant not in ("standard", "greedy"):
+            raise ParameterError(f"variant must be 'standard' or 'greedy', got {self.variant!r}")
+        if self.connect not in ("nearest", "k-nearest"):
+            raise ParameterError(f"connect must be 'nearest' or 'k-nearest', got {self.connect!r}")
 
 
 @dataclass
@@ -143,14 +149,26 @@ class RRTStar:
         return res
 
     def step(self):
-        """One RRT* iteration (sample, choose parent, add, rewire)."""
+        """One RRT* iteration (sample, choose parent, add, rewire).
+
+        Variants (settings): ``connect="nearest"`` tries the nearest vertex
+        first and drops the sample when that fails (thesis 6.5, approach 1);
+        ``variant="greedy"`` (thesis 6.6) samples without goal bias and
+        without cutoff, tries the start first and keeps it as the parent when
+        that succeeds (no choose-parent), and tries the goal from every new
+        vertex.
+        """
         s = self.settings
+        greedy = s.variant == "greedy"
         self.iteration += 1
-        x_rand, is_goal = self._sample()
+        if greedy:
+            x_rand, is_goal = self.sampler.sample_uniform(1)[0], False
+        else:
+            x_rand, is_goal = self._sample()
         if x_rand is None:
             return
         d = self.metric(self.states, x_rand)
-        within = np.flatnonzero(d <= s.cutoff)
+        within = np.flatnonzero(d <= (np.inf if greedy else s.cutoff))
         if within.size == 0:
             self.counters["samples_beyond_cutoff"] += 1
             return
@@ -159,6 +177,18 @@ class RRTStar:
         lb = self.steer.time_lower_bound(self.states[near], x_rand)
         order = np.argsort(costs + lb)
         best = None
+        if greedy:
+            res0 = self._connect(0, x_rand)
+            if res0 is not None:
+                best = (res0.duration, 0, res0)
+                order = []  # the start is the parent: no choose-parent
+        elif s.connect == "nearest":
+            v0 = int(near[0])
+            res0 = self._connect(v0, x_rand)
+            if res0 is None:
+                return  # the nearest vertex cannot reach the sample: drop it
+            best = (self.cost[v0] + res0.duration, v0, res0)
+            order = [i for i in order if int(near[i]) != v0]
         for i in order:
             v = int(near[i])
             if best is not None and costs[i] + lb[i] >= best[0]:
@@ -180,8 +210,25 @@ class RRTStar:
         new = self._add_vertex(x_new, v_par, c_new, edge)
         if self.metric(x_new[None, :], self.goal)[0] <= s.goal_tolerance:
             self.goal_vertices.append(new)
+        elif greedy:
+            self._try_goal(new)
         self._rewire(new, near)
         self._record()
+
+    def _try_goal(self, v):
+        """Greedy variant: steer from vertex v to the goal; add a goal vertex if it succeeds."""
+        _, best = self.best_goal()
+        lb = float(self.steer.time_lower_bound(self._X[v], self.goal[None, :])[0])
+        if best is not None and self.cost[v] + lb >= best:
+            return
+        self.counters["goal_attempts"] = self.counters.get("goal_attempts", 0) + 1
+        res = self._connect(v, self.goal)
+        if res is None:
+            return
+        x_g = self.goal.copy() if self.steer.exact_connections else res.final_state.copy()
+        g = self._add_vertex(x_g, v, self.cost[v] + res.duration, (res.torques, res.durations))
+        self.goal_vertices.append(g)
+        self.counters["goal_successes"] = self.counters.get("goal_successes", 0) + 1
 
     def _estimate_loses(self, v, x, budget) -> bool:
         """True if the steering's cheap estimate from v to x exceeds ``budget`` by the margin."""
@@ -241,8 +288,13 @@ class RRTStar:
             u = stack.pop()
             for c in self.children[u]:
                 torques, durations = self.edges[c]
-                xc, lo, hi = self.steer.propagate(new_state[u], torques, durations)
-                if not self.validity.edge_valid(np.zeros((0, xc.size)), lo, hi):
+                if getattr(self.validity, "needs_states", False):  # obstacles: check the states
+                    xc, lo, hi, xs = self.steer.propagate(new_state[u], torques, durations,
+                                                          with_states=True)
+                else:
+                    xc, lo, hi = self.steer.propagate(new_state[u], torques, durations)
+                    xs = np.zeros((0, xc.size))
+                if not self.validity.edge_valid(xs, lo, hi):
                     return None
                 new_state[c] = xc
                 updates.append((c, xc))

@@ -9,22 +9,27 @@ from pathlib import Path
 import numpy as np
 
 from .checkpoint import load_tree, save_tree
-from .metrics import ScaledEuclidean
+from .metrics import make_metric
 from .rrt_star import RRTStar, RRTStarSettings
 from .sampling import BoxSampler
-from .validity import JointLimitValidity
+from .validity import JointLimitValidity, ObstacleValidity
 
 SETTINGS_FILE = "settings.json"
 RESULT_FILE = "result.json"
 
 
-def build_planner(arm, steer, start, goal, settings: RRTStarSettings, region, velocity_weight):
-    """An RRT* on ``arm`` with the thesis's sampler, metric and joint-limit validity."""
+def build_planner(arm, steer, start, goal, settings: RRTStarSettings, region, velocity_weight,
+                  metric: str = "euclidean", obstacles=(), penalty=(1.5, 1.5)):
+    """An RRT* on ``arm``: box sampler, the named metric, joint limits (and obstacles)."""
     rng = np.random.default_rng(settings.seed)
     sampler = BoxSampler(region[0], region[1], goal, settings.goal_bias, rng)
-    metric = ScaledEuclidean(arm.ndof, velocity_weight)
-    validity = JointLimitValidity(arm.joint_lower, arm.joint_upper)
-    return RRTStar(start, goal, steer, metric, sampler, validity, settings)
+    omega_max = np.maximum(np.abs(region[0][arm.ndof:]), np.abs(region[1][arm.ndof:]))
+    metric_fn = make_metric(metric, arm.ndof, velocity_weight, penalty, omega_max)
+    if obstacles:
+        validity = ObstacleValidity(arm, obstacles)
+    else:
+        validity = JointLimitValidity(arm.joint_lower, arm.joint_upper)
+    return RRTStar(start, goal, steer, metric_fn, sampler, validity, settings)
 
 
 def default_region(arm):
@@ -44,7 +49,8 @@ def plan_from_cli(args, parse_state, usage_error):
             raise usage_error(f"--resume: no {SETTINGS_FILE} in {folder}")
         saved = json.loads((folder / SETTINGS_FILE).read_text())
         for key in ("arm", "start", "goal", "steering", "neighbors", "cutoff", "goal_bias",
-                    "velocity_weight", "region", "seed", "informed", "estimate_margin"):
+                    "velocity_weight", "region", "seed", "informed", "estimate_margin",
+                    "obstacle", "variant", "connect", "metric"):
             if key in saved:
                 setattr(args, key, saved[key])
         args.out = args.out or str(folder)
@@ -64,18 +70,36 @@ def plan_from_cli(args, parse_state, usage_error):
     for what, x in (("start", start), ("goal", goal)):
         if np.any(x < region[0]) or np.any(x > region[1]):
             raise usage_error(f"the {what} state {x.tolist()} lies outside the sampling region")
-    steer = make_steering(arm, args.steering)
+    from ..collision import FastCollisionChecker, Obstacle
+
+    obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
+    if obstacles and arm.ndof != 2:
+        raise usage_error("--obstacle applies to the two-dof arm (ra2)")
+    if obstacles:
+        fc = FastCollisionChecker(arm, obstacles)
+        for what, x in (("start", start), ("goal", goal)):
+            if fc.in_collision(x[:arm.ndof]):
+                raise usage_error(f"the {what} state collides with an obstacle (radius + "
+                                  f"{fc.margin} m safety margin)")
+    # the two-dof steering's multi-start fallback would make every failing connection attempt
+    # (most of them) several times slower; the planner does without it
+    options = {"fallback_starts": 0} if arm.ndof == 2 else {}
+    steer = make_steering(arm, args.steering, **options)
     settings = RRTStarSettings(iterations=args.iterations, time_budget=args.time_budget,
                                neighbors=args.neighbors, cutoff=args.cutoff,
                                goal_bias=args.goal_bias, seed=args.seed,
                                informed=bool(args.informed),
-                               estimate_margin=args.estimate_margin)
-    planner = build_planner(arm, steer, start, goal, settings, region, args.velocity_weight)
+                               estimate_margin=args.estimate_margin,
+                               variant=args.variant, connect=args.connect)
+    planner = build_planner(arm, steer, start, goal, settings, region, args.velocity_weight,
+                            args.metric, obstacles)
     record = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
               "steering": steer.name, "neighbors": args.neighbors, "cutoff": args.cutoff,
               "goal_bias": args.goal_bias, "velocity_weight": args.velocity_weight,
               "region": np.column_stack(region).ravel().tolist(), "seed": args.seed,
-              "informed": bool(args.informed), "estimate_margin": args.estimate_margin}
+              "informed": bool(args.informed), "estimate_margin": args.estimate_margin,
+              "obstacle": [[o.x, o.y, o.r] for o in obstacles], "variant": args.variant,
+              "connect": args.connect, "metric": args.metric}
     out_dir = Path(args.out) if args.out else None
     if saved is not None:
         load_tree(planner, args.resume)
@@ -103,13 +127,21 @@ def plan_from_cli(args, parse_state, usage_error):
     except KeyboardInterrupt:
         interrupted = True
     sys.stderr.write("\n")
-    check = _verify(arm, planner)
+    check = _verify(arm, planner, obstacles)
     out = _report(planner, record, optimum, arm, check)
     out["interrupted"] = interrupted
+    if arm.ndof == 2 and planner.result().segments:
+        from ..motion import classify_motion
+        sim = check["simulation"]
+        out["motion"] = classify_motion(sim.times, sim.states)
     if out_dir is not None:
         (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
-        from ..plots import plot_plan_1dof
-        out["figures"] = plot_plan_1dof(arm, steer, planner, optimum, check, out_dir)
+        if arm.ndof == 1:
+            from ..plots import plot_plan_1dof
+            out["figures"] = plot_plan_1dof(arm, steer, planner, optimum, check, out_dir)
+        else:
+            from ..plots import plot_plan_2dof
+            out["figures"] = plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles)
         (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
         out["out"] = str(out_dir)
     approximate = steer.name == "approx-analytic"  # its edges live in the approximate model
@@ -118,8 +150,8 @@ def plan_from_cli(args, parse_state, usage_error):
     return out, ok
 
 
-def _verify(arm, planner):
-    """Independent re-simulation of the best trajectory (DOP853 on the plant)."""
+def _verify(arm, planner, obstacles=()):
+    """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry)."""
     from ..steering.verify import check_segments
 
     res = planner.result()
@@ -128,7 +160,7 @@ def _verify(arm, planner):
     # the goal vertex is within goal_tolerance; the re-simulation of the whole path may
     # add the compiled integrator's error (< 1e-7 per edge, H_MAX) on top
     return check_segments(arm, planner.start, planner.goal, res.segments,
-                          planner.settings.goal_tolerance + 1e-6)
+                          planner.settings.goal_tolerance + 1e-6, obstacles=list(obstacles))
 
 
 def _report(planner, record, optimum, arm, check):
@@ -146,6 +178,8 @@ def _report(planner, record, optimum, arm, check):
         "steer_successes": res.counters["steer_successes"],
         "rewire_attempts": res.counters["rewire_attempts"],
         "rewire_successes": res.counters["rewire_successes"],
+        "goal_attempts": res.counters.get("goal_attempts", 0),
+        "goal_successes": res.counters.get("goal_successes", 0),
         "wall_s": res.wall_s,
         "goal_tolerance": planner.settings.goal_tolerance,
         "optimum": optimum.duration if optimum.success else None,
@@ -157,6 +191,8 @@ def _report(planner, record, optimum, arm, check):
         out["verified"] = check["verified"]
         out["resim_goal_error"] = check["resim_goal_error"]
         out["resim_final_state"] = check["simulation"].final_state.tolist()
+        out["collision_free"] = check["collision_free"]
+        out["min_clearance_m"] = check["min_clearance_m"]
     return out
 
 

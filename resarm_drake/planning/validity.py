@@ -22,3 +22,28 @@ class JointLimitValidity:
             lo = np.minimum(lo, q_min)
             hi = np.maximum(hi, q_max)
         return bool(np.all(lo >= self.lower - self.tol) and np.all(hi <= self.upper + self.tol))
+
+
+class ObstacleValidity(JointLimitValidity):
+    """Joint limits plus no collision with the obstacles at any sampled state of the edge.
+
+    The steering's states are at most 1 ms apart (its RK4 steps and friction
+    events); the 0.05 m safety margin of thesis 6.4.4 covers the motion between
+    samples (the tip moves at most 0.8 m x 30 rad/s x 1 ms = 2.4 cm).
+    The check is the closed form of :class:`~resarm_drake.collision.FastCollisionChecker`
+    (tested equal to Drake's SceneGraph queries).
+    """
+
+    needs_states = True
+
+    def __init__(self, arm, obstacles, margin=None, tol: float = 1e-9):
+        from ..collision import SAFETY_MARGIN, FastCollisionChecker
+        super().__init__(arm.joint_lower, arm.joint_upper, tol)
+        self.checker = FastCollisionChecker(arm, obstacles,
+                                            SAFETY_MARGIN if margin is None else margin)
+        self.obstacles = self.checker.obstacles
+
+    def edge_valid(self, states, q_min=None, q_max=None) -> bool:
+        if not super().edge_valid(states, q_min, q_max):
+            return False
+        return self.checker.states_free(states)

@@ -98,10 +98,13 @@ class SteeringBase:
         """A cheap estimate of the steering time; the default is the admissible bound."""
         return float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
 
-    def propagate(self, x_from, torques, durations):
-        """Re-apply an edge's controls from another start: (end state, q_min, q_max)."""
-        xf, _g, lo, hi, _t, _x = self.simulate(x_from, np.asarray(torques, dtype=float),
-                                               np.asarray(durations, dtype=float))
+    def propagate(self, x_from, torques, durations, with_states: bool = False):
+        """Re-apply an edge's controls from another start: (end state, q_min, q_max[, states])."""
+        xf, _g, lo, hi, _t, xs = self.simulate(x_from, np.asarray(torques, dtype=float),
+                                               np.asarray(durations, dtype=float),
+                                               record=with_states)
+        if with_states:
+            return xf, np.atleast_1d(lo), np.atleast_1d(hi), xs
         return xf, np.atleast_1d(lo), np.atleast_1d(hi)
 
     def __call__(self, x_from, x_to) -> SteerResult:

@@ -6,18 +6,30 @@ from ..arms.simulate import resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
 
-def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANCE) -> dict:
+def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANCE,
+                   obstacles=None) -> dict:
     """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
 
-    Returns ``verified`` (end within ``tolerance`` of ``x_to`` and joint limits
-    respected), ``resim_goal_error``, ``within_joint_limits`` and the
-    :class:`~resarm_drake.arms.simulate.Simulation` as ``simulation``.
+    Returns ``verified`` (end within ``tolerance`` of ``x_to``, joint limits
+    respected and, with ``obstacles``, no collision), ``resim_goal_error``,
+    ``within_joint_limits``, ``collision_free`` and the
+    :class:`~resarm_drake.arms.simulate.Simulation` as ``simulation``.  With
+    obstacles the re-simulation takes steps of at most 1 ms and every state is
+    checked with Drake's SceneGraph (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
     """
-    sim = resimulate(arm, x_from, segments)
+    sim = resimulate(arm, x_from, segments, max_step=1e-3 if obstacles else 0.01)
     err = goal_distance(sim.final_state, x_to)
     within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
-    return {"verified": bool(err <= tolerance and within), "tolerance": tolerance,
-            "resim_goal_error": err, "within_joint_limits": bool(within), "simulation": sim}
+    free = True
+    clearance = None
+    if obstacles:
+        from ..collision import DrakeCollisionChecker
+        drake = DrakeCollisionChecker(arm, obstacles)
+        clearance = min(drake.distance(x[:arm.ndof]) for x in sim.states)
+        free = bool(clearance >= 0.0)
+    return {"verified": bool(err <= tolerance and within and free), "tolerance": tolerance,
+            "resim_goal_error": err, "within_joint_limits": bool(within),
+            "collision_free": free, "min_clearance_m": clearance, "simulation": sim}
 
 
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
