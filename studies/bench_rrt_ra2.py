@@ -1,0 +1,124 @@
+"""Two-dof RRT* benchmark: time to come near the bang-bang optimum, and obstacle runs (thesis 6.9).
+
+Without obstacles: for each seed, the wall time at which the best path first
+comes within 2.5 % and 1 % of the three-switch bang-bang optimum of our model
+(``resarm optimal --arm ra2``), with the simple-penalty metric, region
++-9 / +-11 rad/s, k = 50 and the greedy variant of thesis 6.6 by default
+(``--variant standard`` uses cutoff 1.0 and goal bias 10 %, the 6.9 settings).
+With each of the four obstacles of thesis 6.9 (radius 0.2 m + the 0.05 m
+margin, region omega1 in [-5, 12], omega2 in [-14, 14]): the best time after
+10 and 30 minutes (or after the budget given), re-simulated on the plant at
+1 ms and checked with Drake's geometry, and push / pull.
+
+Runs are Dask jobs (:func:`resarm_drake.sweep.run_sweep`): a LocalCluster of
+one worker per core, or ``--scheduler ADDRESS``.  Each finished run is
+appended to ``<out>/bench_rrt_ra2.jsonl`` as it arrives.
+
+Thesis: 2.32 % above its optimum after 43 h (k = 100; 0.5934 s with k = 50);
+with obstacles 0.9209 / 0.6416 / 0.7513 s for (0.8, 0) / (0.9, 0) / (0.8, 0.2),
+(0.8, -0.2) not reported.  Targets: within 2.5 % in <= 15 min median; each
+obstacle case faster than the thesis within 30 min.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+OBSTACLES = {"(0.8, 0)": (0.8, 0.0, 0.2), "(0.9, 0)": (0.9, 0.0, 0.2),
+             "(0.8, 0.2)": (0.8, 0.2, 0.2), "(0.8, -0.2)": (0.8, -0.2, 0.2)}
+THESIS_OBSTACLE = {"(0.8, 0)": 0.9209, "(0.9, 0)": 0.6416, "(0.8, 0.2)": 0.7513, "(0.8, -0.2)": None}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--budget", type=float, default=900.0, help="per run without obstacles [s]")
+    ap.add_argument("--obstacle-budget", type=float, default=1800.0, help="per obstacle run [s]")
+    ap.add_argument("--obstacle-seeds", type=int, default=None, help="default: --seeds")
+    ap.add_argument("--neighbors", type=int, default=50)
+    ap.add_argument("--variant", default="greedy", choices=("standard", "greedy"),
+                    help="planner variant (default greedy, thesis 6.6: it reaches the goal "
+                         "region first; 'standard' with the 6.9 settings is study_6_9)")
+    ap.add_argument("--cases", nargs="+", default=["free", *OBSTACLES],
+                    help="'free' and/or obstacle names")
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--quick", action="store_true", help="1 seed, 10 s, no obstacle + one")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.seeds, args.budget, args.obstacle_budget = 1, 10.0, 10.0
+        args.cases = ["free", "(0.9, 0)"]
+    oseeds = args.seeds if args.obstacle_seeds is None else args.obstacle_seeds
+
+    import resarm_drake as rd
+    from resarm_drake.planning.jobs import best_at, plan_ra2, time_to
+    from resarm_drake.sweep import run_sweep
+
+    arm = rd.load_arm("ra2")
+    opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
+    jobs, names = [], []
+    for case in args.cases:
+        if case == "free":
+            for s in range(args.seeds):
+                jobs.append((s, args.budget, (), args.neighbors, 1.0, "simple-penalty",
+                             args.variant))
+                names.append(("free", s))
+        else:
+            for s in range(oseeds):
+                jobs.append((s, args.obstacle_budget, (OBSTACLES[case],), args.neighbors, 1.0,
+                             "simple-penalty", args.variant))
+                names.append((case, s))
+    os.makedirs(args.out, exist_ok=True)
+    log = os.path.join(args.out, "bench_rrt_ra2.jsonl")
+    print(f"# ra2 RRT* ({args.variant}), k {args.neighbors}, simple-penalty, cutoff 1.0 (not used "
+          f"by greedy); optimum {opt:.6f} s; "
+          f"{len(jobs)} runs on Dask; log {log}", flush=True)
+    t0 = time.perf_counter()
+
+    def done(i, r):
+        case, s = names[i]
+        r["case"] = case
+        with open(log, "a") as f:
+            f.write(json.dumps(r) + "\n")
+        b = r["best_s"]
+        print(f"  [{time.perf_counter() - t0:6.0f} s] {case} seed {s}: best "
+              f"{'-' if b is None else f'{b:.4f} s ({100 * (b / opt - 1):+.2f} %)'}, "
+              f"{r['vertices']} vertices, {r['iterations']} iterations, steer "
+              f"{r['counters']['steer_successes']}/{r['counters']['steer_calls']}, "
+              f"verified {r.get('verified')}, {r.get('motion', '')}", flush=True)
+
+    results = run_sweep(plan_ra2, jobs, scheduler=args.scheduler, workers=args.workers,
+                        on_result=done)
+    print("\n# without obstacles (thesis: 2.32 % after 43 h)")
+    free = [r for r, (c, _s) in zip(results, names) if c == "free"]
+    if free:
+        t25 = [time_to(r["history"], 1.025 * opt) for r in free]
+        t10 = [time_to(r["history"], 1.01 * opt) for r in free]
+        for r, a, b in zip(free, t25, t10):
+            print(f"  seed {r['seed']}: best {r['best_s']}, t(2.5 %) {a}, t(1 %) {b} s "
+                  f"(budget {r['budget_s']:.0f} s)")
+
+        def med(v):
+            # runs that never got there count as longer than the budget
+            w = sorted(x if x is not None else np.inf for x in v)
+            return w[len(w) // 2]
+        print(f"  median t(2.5 %) {med(t25)} s, median t(1 %) {med(t10)} s (target <= 900 s)")
+    print("\n# obstacles (thesis 0.9209 / 0.6416 / 0.7513 s / not reported)")
+    for case in OBSTACLES:
+        rs = [r for r, (c, _s) in zip(results, names) if c == case]
+        for r in rs:
+            b10 = best_at(r["history"], 600.0)
+            print(f"  {case} seed {r['seed']}: best after 10 min {b10}, after "
+                  f"{r['budget_s'] / 60:.0f} min {r['best_s']} ({r.get('motion', '-')}, "
+                  f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
+                  f"{THESIS_OBSTACLE[case]}")
+
+
+if __name__ == "__main__":
+    main()
