@@ -1,0 +1,145 @@
+"""Thesis 6.8: which (pseudo)metric picks neighbours the steering can connect from.
+
+A 2000-vertex tree of reachable states is grown from the default start by
+random extension (a random vertex, a random bang-bang control for 0.05-0.2 s,
+kept when it stays within the joint limits and the region +-9 / +-11 rad/s;
+seeded).  20 further reachable states are the targets.  For each target each
+metric returns its 50 nearest vertices, and the three-switch bang-bang
+steering (joint limits enforced) is called from each of them.  Reported per
+metric: the success rate and the mean duration of the successful
+connections (Figs. 6.19-6.21; thesis: Euclidean 77.9 %, simple penalty
+79.3 %, complex penalty 77.6 %).
+
+Metrics: scaled Euclidean with velocity weights 0.01, 0.05, 0.1, 0.2, 0.5, 1;
+the complex penalty with maximum factors 1.5/1.5, 2/2, 2.5/2.5, 3/3, 2/1.5,
+1.5/2 (velocity weight 0.1); the simple penalty (velocity weight 0.1).
+Targets run as Dask jobs.  Writes ``<out>/study_6_8.csv`` and a PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+WEIGHTS = (0.01, 0.05, 0.1, 0.2, 0.5, 1.0)
+FACTORS = ((1.5, 1.5), (2.0, 2.0), (2.5, 2.5), (3.0, 3.0), (2.0, 1.5), (1.5, 2.0))
+THESIS = {"euclidean": 77.9, "simple-penalty": 79.3, "complex-penalty": 77.6}
+REGION = (np.array([-np.pi / 3, -130 * np.pi / 180, -9.0, -11.0]),
+          np.array([np.pi / 3, 130 * np.pi / 180, 9.0, 11.0]))
+
+
+def grow_states(n, seed):
+    """n reachable states by random extension from the default start (see the docstring)."""
+    import resarm_drake as rd
+    from resarm_drake.arms.fast import FastArm
+
+    arm = rd.load_arm("ra2")
+    fast = FastArm(arm.params)
+    rng = np.random.default_rng(seed)
+    X = [arm.default_start.copy()]
+    while len(X) < n:
+        x0 = X[rng.integers(len(X))]
+        tq = rng.choice([-1.0, 1.0], (1, 2)) * arm.torque_limits
+        xf, _g, lo, hi, _t, _x = fast.simulate(x0, tq, [rng.uniform(0.05, 0.2)])
+        if (np.all(lo >= arm.joint_lower) and np.all(hi <= arm.joint_upper)
+                and np.all(xf >= REGION[0]) and np.all(xf <= REGION[1])):
+            X.append(xf)
+    return np.array(X)
+
+
+def metric_list():
+    out = [(f"euclidean w={w:g}", "euclidean", w, None) for w in WEIGHTS]
+    out += [("simple-penalty", "simple-penalty", 0.1, None)]
+    out += [(f"complex-penalty {a:g}/{b:g}", "complex-penalty", 0.1, (a, b)) for a, b in FACTORS]
+    return out
+
+
+def one_target(X, target, k):
+    """Steer from each metric's k nearest vertices to ``target``: {label: (successes, costs)}."""
+    import resarm_drake as rd
+    from resarm_drake.planning.metrics import make_metric
+
+    arm = rd.load_arm("ra2")
+    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0)
+    omega_max = np.maximum(np.abs(REGION[0][2:]), np.abs(REGION[1][2:]))
+    cache = {}
+    out = {}
+    for label, name, w, fac in metric_list():
+        m = make_metric(name, 2, w, fac or (1.5, 1.5), omega_max)
+        d = m(X, target)
+        idx = [i for i in np.argsort(d)[:k] if np.isfinite(d[i])]
+        ok, costs = 0, []
+        for i in idx:
+            if i not in cache:
+                r = steer(X[i], target)
+                cache[i] = r.duration if r.success else None
+            if cache[i] is not None:
+                ok += 1
+                costs.append(cache[i])
+        out[label] = (ok, len(idx), costs)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--vertices", type=int, default=2000)
+    ap.add_argument("--targets", type=int, default=20)
+    ap.add_argument("--neighbors", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--out", default="results/study_6_8")
+    ap.add_argument("--quick", action="store_true", help="300 vertices, 2 targets, 8 neighbours")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.vertices, args.targets, args.neighbors = 300, 2, 8
+    from resarm_drake.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    S = grow_states(args.vertices + args.targets, args.seed)
+    X, targets = S[:args.vertices], S[args.vertices:]
+    print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
+          flush=True)
+    res = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
+                    on_result=lambda i, r: print(f"  target {i} done", flush=True))
+    rows = []
+    for label, name, w, fac in metric_list():
+        ok = sum(r[label][0] for r in res)
+        tried = sum(r[label][1] for r in res)
+        costs = [c for r in res for c in r[label][2]]
+        rows.append({"metric": label, "attempts": tried, "successes": ok,
+                     "success_pct": 100 * ok / tried if tried else float("nan"),
+                     "mean_cost_s": float(np.mean(costs)) if costs else float("nan"),
+                     "thesis_best_of_kind_pct": THESIS.get(name, "")})
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "study_6_8.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"{'metric':26s} {'attempts':>8s} {'success %':>9s} {'mean cost [s]':>13s} "
+          f"{'thesis %':>8s}  (thesis: its best setting of each kind)")
+    for r in rows:
+        print(f"{r['metric']:26s} {r['attempts']:8d} {r['success_pct']:9.1f} {r['mean_cost_s']:13.4f} "
+              f"{str(r['thesis_best_of_kind_pct']):>8s}")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(1, 2, figsize=(13, 4))
+    labels = [r["metric"] for r in rows]
+    ax[0].bar(labels, [r["success_pct"] for r in rows])
+    ax[0].set_title("steering success from the 50 nearest [%] (Figs. 6.19-6.21)")
+    ax[1].bar(labels, [r["mean_cost_s"] for r in rows])
+    ax[1].set_title("mean duration of the connections [s]")
+    for a in ax:
+        a.tick_params(axis="x", rotation=70)
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "study_6_8.png"), dpi=110)
+    plt.close(fig)
+    print(f"wrote {args.out} ({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

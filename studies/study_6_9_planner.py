@@ -1,0 +1,117 @@
+"""Thesis 6.5, 6.6 and 6.9: the two-dof RRT* variants and the final settings, with obstacles.
+
+Every run plans ra2 from [-0.88, 0, 0, 0] to [0.88, 0, 0, 0] for a wall-clock
+budget (the thesis ran 1 h to 43 h per result); runs are Dask jobs
+(:func:`resarm_drake.sweep.run_sweep`) and each finished run is appended to
+``<out>/study_6_9.jsonl``.  The best path of every run is re-simulated on
+the plant at 1 ms steps, checked with Drake's geometry, and called push or
+pull.  Rows (ours beside the thesis):
+
+* 6.5  standard RRT*, Euclidean metric, k 50, cutoff 1, goal bias 10 %:
+  connect to the nearest first vs to all k nearest; vertices added per hour
+  (thesis 119 vs 135) and the best found (thesis 0.9019 s after 1 h with
+  k-nearest, 0.9364 s after 5000 iterations / 32 h).
+* 6.6  greedy RRT* (thesis 0.606 s, steering success 4.08 %).
+* 6.9  simple-penalty metric, region +-9 / +-11 rad/s, cutoff 1.0, k 50 and
+  100 (thesis success 18.5 % / 27.3 %, best 0.5934 / 0.5682 s in 43 h),
+  then the four obstacles with region omega1 in [-5, 12], omega2 in
+  [-14, 14] (thesis 0.9209 / 0.6416 / 0.7513 s / not reported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+
+OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.0, 0.2), 0.6416),
+             "(0.8, 0.2)": ((0.8, 0.2, 0.2), 0.7513), "(0.8, -0.2)": ((0.8, -0.2, 0.2), None)}
+FULL_REGION = None  # joint limits x the velocity bounds +-15 / +-20 (6.5, 6.6)
+
+
+def runs(budget):
+    """(label, thesis note, plan_ra2 keyword arguments) of every row."""
+    import numpy as np
+    lo = (-np.pi / 3, -130 * np.pi / 180, -15.0, -20.0)
+    hi = (np.pi / 3, 130 * np.pi / 180, 15.0, 20.0)
+    wide = (lo, hi)
+    out = [
+        ("6.5 nearest first", "119 vertices/h, no path in 1 h",
+         dict(metric="euclidean", connect="nearest", region=wide)),
+        ("6.5 k-nearest", "135 vertices/h, 0.9019 s after 1 h",
+         dict(metric="euclidean", connect="k-nearest", region=wide)),
+        ("6.6 greedy", "0.606 s, steering success 4.08 %",
+         dict(metric="euclidean", variant="greedy", region=wide)),
+        ("6.9 k 50", "success 18.5 %, 0.5934 s", dict(neighbors=50)),
+        ("6.9 k 100", "success 27.3 %, 0.5682 s (2.32 %) in 43 h", dict(neighbors=100)),
+    ]
+    for name, (obs, thesis) in OBSTACLES.items():
+        out.append((f"6.9 obstacle {name}", f"{thesis} s" if thesis else "not reported",
+                    dict(neighbors=50, obstacles=(obs,))))
+    return [(label, note, dict(kw, seed=0, budget_s=budget)) for label, note, kw in out]
+
+
+def _job(kw):
+    from resarm_drake.planning.jobs import plan_ra2
+    return plan_ra2(**kw)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=float, default=600.0, help="wall-clock budget per run [s]")
+    ap.add_argument("--only", nargs="+", default=None, help="row labels to run (prefix match)")
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--out", default="results/study_6_9")
+    ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
+    args = ap.parse_args(argv)
+    todo = runs(8.0 if args.quick else args.budget)
+    if args.quick:
+        todo = [todo[1], todo[2], todo[5]]
+    if args.only:
+        todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
+    import resarm_drake as rd
+    from resarm_drake.sweep import run_sweep
+
+    arm = rd.load_arm("ra2")
+    opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
+    os.makedirs(args.out, exist_ok=True)
+    log = os.path.join(args.out, "study_6_9.jsonl")
+    print(f"# {len(todo)} runs of {todo[0][2]['budget_s']:.0f} s; optimum of our model {opt:.6f} s",
+          flush=True)
+
+    def done(i, r):
+        r["label"] = todo[i][0]
+        with open(log, "a") as f:
+            f.write(json.dumps(r) + "\n")
+        print(f"  {todo[i][0]}: best {r['best_s']}, {r['vertices']} vertices", flush=True)
+
+    results = run_sweep(_job, [(kw,) for _l, _n, kw in todo], args.scheduler, on_result=done)
+    rows = []
+    for (label, note, kw), r in zip(todo, results):
+        c = r["counters"]
+        b = r["best_s"]
+        rows.append({"run": label, "budget_s": kw["budget_s"], "best_s": b,
+                     "above_optimum_pct": None if b is None else 100 * (b / opt - 1),
+                     "vertices": r["vertices"], "vertices_per_hour": 3600 * r["vertices"] / r["wall_s"],
+                     "iterations": r["iterations"],
+                     "steer_success_pct": 100 * c["steer_successes"] / max(1, c["steer_calls"]),
+                     "rewire_success_pct": 100 * c["rewire_successes"] / max(1, c["rewire_attempts"]),
+                     "motion": r.get("motion"), "verified": r.get("verified"),
+                     "collision_free": r.get("collision_free"), "thesis": note})
+    with open(os.path.join(args.out, "study_6_9.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\n{'run':24s} {'best [s]':>9s} {'+% opt':>7s} {'vert/h':>8s} {'steer %':>7s} "
+          f"{'motion':>6s}  thesis")
+    for r in rows:
+        b = "-" if r["best_s"] is None else f"{r['best_s']:.4f}"
+        pct = "-" if r["above_optimum_pct"] is None else f"{r['above_optimum_pct']:.2f}"
+        print(f"{r['run']:24s} {b:>9s} {pct:>7s} {r['vertices_per_hour']:8.0f} "
+              f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s}  {r['thesis']}")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
