@@ -26,8 +26,13 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
     """Run ``fn(*job)`` for each job on Dask; results in job order."""
     from distributed import Client, LocalCluster, as_completed
 
+    import warnings
+
     jobs = list(jobs)
     cluster = None
+    # a second LocalCluster on this machine moves to free ports and says so; not an error
+    warnings.filterwarnings("ignore", message=".*Port .* is already in use.*")
+    warnings.filterwarnings("ignore", message=".*already have a cluster running.*")
     if scheduler:
         client = Client(scheduler)
     else:
