@@ -152,3 +152,23 @@ def test_classify_motion_on_synthetic_paths():
     assert classify_motion(t, push) == "push"
     assert classify_motion(t, pull) == "pull"
     assert classify_motion(t, pull[::-1]) == "push"  # moving back with theta2 < 0 leads
+
+
+def test_forward_kinematics_matches_drake_frames(arms):
+    """Elbow and end effector (eqs. 6.10-6.13) equal the plant's link frames."""
+    arm = arms["ra2"]
+    plant = arm.plant
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        q = rng.uniform(arm.joint_lower, arm.joint_upper)
+        plant.SetPositions(ctx, q)
+        pts = arm.link_points(q)
+        elbow = plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("link2")).translation()
+        tip = plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("link2")).multiply([0.4, 0, 0])
+        np.testing.assert_allclose(pts[1], elbow[:2], atol=1e-12)
+        np.testing.assert_allclose(pts[2], tip[:2], atol=1e-12)
+        l1, l2 = 0.4, 0.4
+        np.testing.assert_allclose(pts[2], [l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]),
+                                            l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])],
+                                   atol=1e-12)
