@@ -139,10 +139,20 @@ class RRTStar:
         return False
 
     # ----------------------------------------------------------------- one step
-    def _connect(self, v, x):
-        """Steer from vertex v to x; the edge if it succeeds and is valid."""
+    def _connect(self, v, x, budget=None):
+        """Steer from vertex v to x; the edge if it succeeds and is valid.
+
+        ``budget``: the edge is only useful if shorter than this [s]; a
+        steering function with ``accepts_budget`` may then give up early
+        (it reports no trajectory rather than a longer one).
+        """
         self.counters["steer_calls"] += 1
-        res = self.steer(self._X[v], x)
+        if budget is not None and getattr(self.steer, "accepts_budget", False):
+            res = self.steer(self._X[v], x, max_duration=budget)
+            if res.info.get("beyond_budget"):
+                self.counters["beyond_budget"] = self.counters.get("beyond_budget", 0) + 1
+        else:
+            res = self.steer(self._X[v], x)
         if not res.success or not self.validity.edge_valid(res.states):
             return None
         self.counters["steer_successes"] += 1
@@ -196,7 +206,7 @@ class RRTStar:
                 break
             if best is not None and self._estimate_loses(v, x_rand, best[0] - costs[i]):
                 continue
-            res = self._connect(v, x_rand)
+            res = self._connect(v, x_rand, None if best is None else best[0] - costs[i])
             if res is None:
                 continue
             c = self.cost[v] + res.duration
@@ -222,7 +232,7 @@ class RRTStar:
         if best is not None and self.cost[v] + lb >= best:
             return
         self.counters["goal_attempts"] = self.counters.get("goal_attempts", 0) + 1
-        res = self._connect(v, self.goal)
+        res = self._connect(v, self.goal, None if best is None else best - self.cost[v])
         if res is None:
             return
         x_g = self.goal.copy() if self.steer.exact_connections else res.final_state.copy()
@@ -252,7 +262,7 @@ class RRTStar:
             if self._estimate_loses(new, self._X[w], self.cost[w] - c_new):
                 continue
             self.counters["rewire_attempts"] += 1
-            res = self._connect(new, self._X[w])
+            res = self._connect(new, self._X[w], self.cost[w] - c_new)
             if res is None or c_new + res.duration >= self.cost[w] - 1e-12:
                 continue
             x_w = self._X[w].copy() if self.steer.exact_connections else res.final_state.copy()

@@ -79,6 +79,8 @@ POLISH_MARGIN = 0.01
 #: call reports failure; ``fallback_snopt=True`` then also solves all 32
 #: programs with SNOPT from the thesis guess.
 FALLBACK_STARTS = 8
+#: Slack on a caller's duration budget when dropping screened candidates [s].
+BUDGET_SLACK = 1e-3
 #: The thesis's initial guess for every duration [s] (6.7.2 tables).
 THESIS_GUESS = 0.1
 
@@ -189,6 +191,7 @@ class BangBang2Steering(SteeringBase):
     """32-candidate three-switch bang-bang steering for ``ra2``, SNOPT through Drake."""
 
     name = "bang-bang"
+    accepts_budget = True
 
     def __init__(self, arm, screen: bool = True, multistart: int = 0, seed: int = 0,
                  limits_in_program: bool = False, enforce_limits: bool = True,
@@ -310,7 +313,7 @@ class BangBang2Steering(SteeringBase):
                 found.sort(key=lambda f: f[0])
 
     # ------------------------------------------------------------------- steer
-    def _steer(self, x_from, x_to):
+    def _steer(self, x_from, x_to, max_duration=None):
         t0 = time.perf_counter()
         to_rest = bool(np.all(x_to[2:] == 0.0))
         self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
@@ -331,6 +334,18 @@ class BangBang2Steering(SteeringBase):
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
+            if max_duration is not None and kind == "screen":
+                # the screen's durations are within ~1e-6 s of the solved ones (measured): a
+                # candidate screened longer than the caller's budget cannot be of use
+                keep = [st for st in starts if float(np.sum(st[1])) <= max_duration + BUDGET_SLACK]
+                beyond = len(starts) - len(keep)
+                starts = keep
+                if not starts and beyond:
+                    stages.append(f"{kind}x{len(guesses)}")
+                    wall = time.perf_counter() - t0
+                    return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to,
+                                               steering=self.name, beyond_budget=True,
+                                               wall_s=wall, screen_s=t_screen, stages=stages)
             n_programs += len(starts)
             stages.append(f"{kind}x{len(guesses)}")
             self._solve(starts, x_from, x_to, tried, found)

@@ -107,14 +107,24 @@ class SteeringBase:
             return xf, np.atleast_1d(lo), np.atleast_1d(hi), xs
         return xf, np.atleast_1d(lo), np.atleast_1d(hi)
 
-    def __call__(self, x_from, x_to) -> SteerResult:
-        """Steer from ``x_from`` to ``x_to``; raises InvalidStateError on bad input."""
+    #: Whether ``__call__`` takes ``max_duration`` (give up on trajectories longer than it).
+    accepts_budget = False
+
+    def __call__(self, x_from, x_to, max_duration=None) -> SteerResult:
+        """Steer from ``x_from`` to ``x_to``; raises InvalidStateError on bad input.
+
+        ``max_duration`` [s], for steering functions with ``accepts_budget``:
+        a trajectory longer than it is of no use to the caller, and the
+        steering may stop early and report none (``info["beyond_budget"]``).
+        """
         if self.check_bounds:
             a = self.arm.check_state(x_from, "start state")
             b = self.arm.check_state(x_to, "goal state")
         else:
             a = np.asarray(x_from, dtype=float).reshape(-1)
             b = np.asarray(x_to, dtype=float).reshape(-1)
+        if max_duration is not None and self.accepts_budget:
+            return self._steer(a, b, max_duration=float(max_duration))
         return self._steer(a, b)
 
     steer = __call__
