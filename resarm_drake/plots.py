@@ -95,12 +95,18 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     fig.savefig(paths["tree"], dpi=120)
     plt.close(fig)
 
+    paths["cost"] = _plot_cost_history(res, optimum, str(folder / "cost_history.png"), "optimum")
+    return paths
+
+
+def _plot_cost_history(res, optimum, path, label):
+    """Best cost against wall time (thesis Fig. 4.6 / 6.11b), the reference as a line."""
     fig, ax = plt.subplots(figsize=(7, 4))
     if res.history:
         h = np.array(res.history)
         ax.step(h[:, 0], h[:, 2], where="post", label="best found")
-    if optimum.success:
-        ax.axhline(optimum.duration, color="r", label=f"optimum {optimum.duration:.4f} s")
+    if optimum is not None and optimum.success:
+        ax.axhline(optimum.duration, color="r", label=f"{label} {optimum.duration:.4f} s")
     ax.set_xlabel("wall time [s]")
     ax.set_ylabel("trajectory duration [s]")
     ax.set_xscale("log")
@@ -108,10 +114,9 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     ax.legend()
     ax.set_title("best cost over time")
     fig.tight_layout()
-    paths["cost"] = str(folder / "cost_history.png")
-    fig.savefig(paths["cost"], dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)
-    return paths
+    return path
 
 
 def plot_motion_2dof(arm, result, path, title=None, others=()):
@@ -274,21 +279,8 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
         _workspace_obstacles(arm, tr, obstacles, str(folder / "workspace.png"))
         paths["workspace"] = str(folder / "workspace.png")
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    if res.history:
-        h = np.array(res.history)
-        ax.step(h[:, 0], h[:, 2], where="post", label="best found")
-    if optimum is not None and optimum.success:
-        ax.axhline(optimum.duration, color="r", label=f"optimum without obstacles {optimum.duration:.4f} s")
-    ax.set_xlabel("wall time [s]")
-    ax.set_ylabel("trajectory duration [s]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title("best cost over time")
-    fig.tight_layout()
-    paths["cost"] = str(folder / "cost_history.png")
-    fig.savefig(paths["cost"], dpi=110)
-    plt.close(fig)
+    paths["cost"] = _plot_cost_history(res, optimum, str(folder / "cost_history.png"),
+                                       "optimum without obstacles")
     return paths
 
 

@@ -113,7 +113,7 @@ def main(argv=None):
     for case in OBSTACLES:
         rs = [r for r, (c, _s) in zip(results, names) if c == case]
         for r in rs:
-            b10 = best_at(r["history"], 600.0)
+            b10 = best_at(r["history"], 600.0) if r["budget_s"] >= 600 else "n/a (budget < 10 min)"
             print(f"  {case} seed {r['seed']}: best after 10 min {b10}, after "
                   f"{r['budget_s'] / 60:.0f} min {r['best_s']} ({r.get('motion', '-')}, "
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "

@@ -347,6 +347,18 @@ def _saltation(x, u, mode_old, mode_new, P, j):
 
 
 @njit(cache=True)
+def _track_extrema(x, seg, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0):
+    """Update the joint extrema with state x (segment ``seg``, partial Phi there)."""
+    for jj in range(2):
+        if x[jj] < qmin[jj]:
+            qmin[jj] = x[jj]
+            ext_seg[jj], ext_phi[jj], ext_f0[jj] = seg, Phi, 0.0
+        if x[jj] > qmax[jj]:
+            qmax[jj] = x[jj]
+            ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = seg, Phi, 0.0
+
+
+@njit(cache=True)
 def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True):
     """Integrate piecewise-constant motor torques on the two-dof arm.
 
@@ -454,25 +466,13 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
                 n_events += 1
                 t_seg += tau
                 left -= tau
-                for jj in range(2):
-                    if x[jj] < qmin[jj]:
-                        qmin[jj] = x[jj]
-                        ext_seg[jj], ext_phi[jj], ext_f0[jj] = i, Phi, 0.0
-                    if x[jj] > qmax[jj]:
-                        qmax[jj] = x[jj]
-                        ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = i, Phi, 0.0
+                _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
                 if record and k < cap:
                     times[k], states[k] = t_now + t_seg, x
                     k += 1
                 if left <= 1e-15:
                     left = 0.0
-            for jj in range(2):
-                if x[jj] < qmin[jj]:
-                    qmin[jj] = x[jj]
-                    ext_seg[jj], ext_phi[jj], ext_f0[jj] = i, Phi, 0.0
-                if x[jj] > qmax[jj]:
-                    qmax[jj] = x[jj]
-                    ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = i, Phi, 0.0
+            _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
             if record and k < cap:
                 times[k], states[k] = t_now + h * (s + 1), x
                 k += 1
