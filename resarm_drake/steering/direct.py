@@ -10,7 +10,8 @@ residual being zero and the torque limits, solved by SNOPT.  Gradients are
 forward differences of the compiled integrator (21 variables); the
 integration step is the study's ``h`` (0.01 or 0.001 s).  A PWL control is
 integrated as a piecewise-constant hold of the linear interpolation at
-``round(0.1 / h)`` sub-intervals per interval, each at its midpoint value.
+:data:`PWL_HOLD` sub-intervals per interval, each at its midpoint value
+(the integration step is ``h`` either way).
 
 This is a comparison baseline: it is slower than the bang-bang steering by
 orders of magnitude, as the thesis found.
@@ -31,6 +32,8 @@ from .result import SteerResult, SteerStatus
 
 T_BOUNDS = (0.01, 0.2)
 FD_STEP = 1e-7
+#: Piecewise-constant hold steps per interval of a piecewise-linear control.
+PWL_HOLD = 10
 
 
 class PiecewiseControlSteering(SteeringBase):
@@ -51,7 +54,7 @@ class PiecewiseControlSteering(SteeringBase):
         self.rng = np.random.default_rng(seed)
         self.scale = state_scale(2)
         self.tmax = np.asarray(arm.torque_limits, dtype=float)
-        self.nsub = max(1, int(round(0.1 / h))) if kind == "linear" else 1
+        self.nsub = PWL_HOLD if kind == "linear" else 1
         self.solver = SnoptSolver()
         self.options = SolverOptions()
         sid = self.solver.solver_id()
