@@ -90,7 +90,8 @@ def main(argv=None):
     ap.add_argument("--targets", type=int, default=20)
     ap.add_argument("--neighbors", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
+    ap.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     ap.add_argument("--out", default="results/study_6_8")
     ap.add_argument("--quick", action="store_true", help="300 vertices, 2 targets, 8 neighbours")
     args = ap.parse_args(argv)
@@ -104,7 +105,7 @@ def main(argv=None):
     print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
           flush=True)
     res = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
-                    on_result=lambda i, r: print(f"  target {i} done", flush=True))
+                    args.workers, on_result=lambda i, r: print(f"  target {i} done", flush=True))
     rows = []
     for label, name, w, fac in metric_list():
         ok = sum(r[label][0] for r in res)

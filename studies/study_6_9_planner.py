@@ -61,7 +61,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=600.0, help="wall-clock budget per run [s]")
     ap.add_argument("--only", nargs="+", default=None, help="row labels to run (prefix match)")
-    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
+    ap.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     ap.add_argument("--out", default="results/study_6_9")
     ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
     args = ap.parse_args(argv)
@@ -86,7 +87,8 @@ def main(argv=None):
             f.write(json.dumps(r) + "\n")
         print(f"  {todo[i][0]}: best {r['best_s']}, {r['vertices']} vertices", flush=True)
 
-    results = run_sweep(_job, [(kw,) for _l, _n, kw in todo], args.scheduler, on_result=done)
+    results = run_sweep(_job, [(kw,) for _l, _n, kw in todo], args.scheduler, args.workers,
+                        on_result=done)
     rows = []
     for (label, note, kw), r in zip(todo, results):
         c = r["counters"]
