@@ -143,13 +143,22 @@ def write(path, rows):
 
 
 def plot(rows_a, rows_c, path):
+    """Fig. 6.13 (duration, success, time per method) and Fig. 6.15 (joint-limit crossing)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 4, figsize=(16, 3.8))
-    names = [r["method"] for r in rows_a]
-    ax[0].bar(names, [r["mean_duration_s"] for r in rows_a])
-    ax[0].set_title("mean duration [s] (pairs all solved)")
+    names = [r["method"] for r in rows_a if r["method"] in THESIS_COMPARE]
+    sub = [r for r in rows_a if r["method"] == "BB (PW subset)"]
+    main_rows = [r for r in rows_a if r["method"] in THESIS_COMPARE]
+    ax[0].bar(names, [r["mean_duration_s"] for r in main_rows])
+    if sub:
+        ax[0].axhline(sub[0]["mean_duration_s"], color="k", ls="--", lw=1,
+                      label="BB on the PWC/PWL pairs")
+        ax[0].legend(fontsize=7, loc="lower right")
+    ax[0].set_title(f"mean duration [s] (BB: {main_rows[0]['pairs']} pairs, PW: "
+                    f"{main_rows[-1]['pairs']})")
+    rows_a = main_rows
     ax[1].bar(names, [r["success_pct"] for r in rows_a])
     ax[1].set_title("success [%]")
     ax[2].bar(names, [r["mean_wall_s"] for r in rows_a])
@@ -207,7 +216,7 @@ def main(argv=None):
     print(f"# part C: joint-limit crossing, {args.limit_pairs} pairs per set")
     rows_c = part_c(arm, args.limit_pairs, args.seed)
     write(os.path.join(args.out, "study_6_7_limits.csv"), rows_c)
-    plot([r for r in rows_a if r["method"] in THESIS_COMPARE], rows_c,
+    plot(rows_a, rows_c,
          os.path.join(args.out, "study_6_7.png"))
     print(f"# table (ours beside the thesis)\n{'method':15s} {'success %':>9s} {'thesis':>7s} "
           f"{'mean T [s]':>10s} {'s/pair':>9s} {'thesis s/pair':>13s}")
