@@ -283,10 +283,7 @@ def _local_optima(arm, steer, start, goal, best) -> list:
     from .steering.verify import verify
     out = []
     for cand in best.info.get("local_optima", []):
-        index = next(i for i, c in enumerate(steer.candidates)
-                     if c[0] == cand["signs"] and c[1] == cand["switches"])
-        res = steer.make_result(start, goal, steer.candidates[index][2],
-                                np.array(cand["durations"]), dict(cand))
+        res = steer.candidate_result(start, goal, cand)
         check = verify(arm, res)
         entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
                  "segments": res.segments_json(), "verified": bool(check["verified"]),

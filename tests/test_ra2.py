@@ -93,10 +93,7 @@ def test_ra2_default_push_and_pull(default_all):
     optima = res.info["local_optima"]
     motions = []
     for cand in optima:
-        idx = next(i for i, c in enumerate(steer.candidates)
-                   if (c[0], c[1]) == (cand["signs"], cand["switches"]))
-        r = steer.make_result(arm.default_start, arm.default_goal, steer.candidates[idx][2],
-                              np.array(cand["durations"]), {})
+        r = steer.candidate_result(arm.default_start, arm.default_goal, cand)
         assert verify(arm, r)["verified"]
         motions.append((r.duration, classify_motion(r.times, r.states)))
     kinds = [m for _, m in motions]

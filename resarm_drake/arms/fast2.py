@@ -325,14 +325,13 @@ def _project_rest(x, P, j):
 @njit(cache=True)
 def _saltation(x, u, mode_old, mode_new, P, j):
     """Saltation matrix at an event of axis j from ``mode_old`` to ``mode_new``."""
-    fm, _A, _l, dlam = _field2(x, u, mode_old, P)
+    fm, _A, lam, dlam = _field2(x, u, mode_old, P)
     fp, _A2, _l2, _d2 = _field2(x, u, mode_new, P)
     J = motor_jacobian(P)
     grad = np.zeros(4)
     if mode_old[j] != 0:
         grad[2], grad[3] = J[j, 0], J[j, 1]
     else:
-        _f, _A3, lam, _d3 = _field2(x, u, mode_old, P)
         s = 1.0 if lam[j] >= 0.0 else -1.0
         for c in range(4):
             grad[c] = s * dlam[j, c]

@@ -204,7 +204,6 @@ class BangBang2Steering(SteeringBase):
         self.tmax = np.asarray(arm.torque_limits, dtype=float)
         self.scale = state_scale(2)
         self.screen = bool(screen)
-        self.multistart = int(multistart)
         # fixed, seeded guesses: the same call gives the same answer whatever came before
         rng = np.random.default_rng(seed)
         self._multistart_guesses = [rng.uniform(0.0, 0.4, 4) for _ in range(int(multistart))]
@@ -365,10 +364,12 @@ class BangBang2Steering(SteeringBase):
                     local_optima=[f[3] for f in _distinct(found)])
         return self.make_result(x_from, x_to, self.candidates[index][2], tv, info)
 
-    def local_optima(self, x_from, x_to):
-        """Every distinct successful candidate of one call, fastest first (for ``--all``)."""
-        res = self(x_from, x_to)
-        return res, res.info.get("local_optima", [])
+    def candidate_result(self, x_from, x_to, cand) -> SteerResult:
+        """The trajectory of one entry of ``info["local_optima"]`` (or ``"candidates"``)."""
+        index = next(i for i, c in enumerate(self.candidates)
+                     if (c[0], c[1]) == (cand["signs"], cand["switches"]))
+        return self.make_result(np.asarray(x_from, dtype=float), np.asarray(x_to, dtype=float),
+                                self.candidates[index][2], np.array(cand["durations"]), dict(cand))
 
 
 def _distinct(found, tol=1e-6):
