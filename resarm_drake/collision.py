@@ -25,7 +25,6 @@ import numpy as np
 from numba import njit
 
 from .errors import ParameterError
-from .resources import find_resource
 
 #: Safety margin around every obstacle [m] (thesis 6.4.4).
 SAFETY_MARGIN = 0.05
@@ -64,20 +63,17 @@ class DrakeCollisionChecker:
         from pydrake.geometry import (Cylinder, GeometryInstance, MakePhongIllustrationProperties,
                                       ProximityProperties)
         from pydrake.math import RigidTransform
-        from pydrake.multibody.parsing import Parser
         from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
         from pydrake.systems.framework import DiagramBuilder
+
+        from .arms.model import add_arm_to_plant
 
         self.arm = arm
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
         self.margin = float(margin)
         builder = DiagramBuilder()
         plant, sg = AddMultibodyPlantSceneGraph(builder, 0.0)
-        parser = Parser(plant)
-        parser.package_map().AddPackageXml(str(find_resource("package.xml")))
-        parser.AddModels(str(find_resource(arm.params.urdf)))
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
-        plant.Finalize()
+        add_arm_to_plant(plant, arm.params)
         self.obstacle_ids = []
         for i, o in enumerate(self.obstacles):
             inst = GeometryInstance(RigidTransform([o.x, o.y, 0.0]),

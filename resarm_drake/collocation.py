@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.math import tanh
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import DirectCollocation
 from pydrake.solvers import SnoptSolver, SolverOptions
@@ -36,7 +35,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from .errors import ParameterError
-from .resources import find_resource
+from .arms.model import add_arm_to_plant
 from .arms.spring import SpringForce
 
 #: Width of the smoothed Coulomb friction tanh(y / width) [rad/s].
@@ -96,11 +95,7 @@ def smooth_diagram(arm, width: float = FRICTION_WIDTH):
     p = arm.params
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(0.0))
-    parser = Parser(plant)
-    parser.package_map().AddPackageXml(str(find_resource("package.xml")))
-    parser.AddModels(str(find_resource(p.urdf)))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
-    plant.Finalize()
+    add_arm_to_plant(plant, p)
     n = arm.ndof
     motors = builder.AddSystem(MotorFriction(arm.motor_jacobian, arm.coulomb, arm.viscous, width))
     adder = builder.AddSystem(Adder(2, n))

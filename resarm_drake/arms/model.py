@@ -31,6 +31,20 @@ from .params import ARMS, ArmParams
 from .spring import SpringForce, spring_torque
 
 
+def add_arm_to_plant(plant, params: ArmParams):
+    """Parse the arm's URDF into ``plant``, weld its base to the world and finalize the plant.
+
+    Returns the model instance.  Every plant of an arm (the model, the
+    collocation diagram, the collision checker) is built by this function.
+    """
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(find_resource("package.xml")))
+    (instance,) = parser.AddModels(str(find_resource(params.urdf)))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
+    plant.Finalize()
+    return instance
+
+
 class ArmModel:
     """One arm: its MultibodyPlant (from URDF) and everything steering needs.
 
@@ -63,11 +77,7 @@ class ArmModel:
         self.nx = 2 * self.ndof
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-        parser = Parser(plant)
-        parser.package_map().AddPackageXml(str(find_resource("package.xml")))
-        (self.model_instance,) = parser.AddModels(str(find_resource(params.urdf)))
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
-        plant.Finalize()
+        self.model_instance = add_arm_to_plant(plant, params)
         self.plant, self.scene_graph = plant, scene_graph
         self.motor_jacobian = np.array(params.motor_jacobian, dtype=float)
         self.spring_system = None
