@@ -29,9 +29,10 @@ import time
 
 import numpy as np
 
-OBSTACLES = {"(0.8, 0)": (0.8, 0.0, 0.2), "(0.9, 0)": (0.9, 0.0, 0.2),
-             "(0.8, 0.2)": (0.8, 0.2, 0.2), "(0.8, -0.2)": (0.8, -0.2, 0.2)}
-THESIS_OBSTACLE = {"(0.8, 0)": 0.9209, "(0.9, 0)": 0.6416, "(0.8, 0.2)": 0.7513, "(0.8, -0.2)": None}
+from resarm_drake.planning.jobs import THESIS_OBSTACLES
+
+OBSTACLES = {name: obs for name, (obs, _t) in THESIS_OBSTACLES.items()}
+THESIS_OBSTACLE = {name: t for name, (_o, t) in THESIS_OBSTACLES.items()}
 
 
 def main(argv=None):

@@ -25,17 +25,15 @@ import csv
 import json
 import os
 
-OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.0, 0.2), 0.6416),
-             "(0.8, 0.2)": ((0.8, 0.2, 0.2), 0.7513), "(0.8, -0.2)": ((0.8, -0.2, 0.2), None)}
-FULL_REGION = None  # joint limits x the velocity bounds +-15 / +-20 (6.5, 6.6)
+from resarm_drake.planning.jobs import THESIS_OBSTACLES as OBSTACLES
 
 
 def runs(budget):
     """(label, thesis note, plan_ra2 keyword arguments) of every row."""
-    import numpy as np
-    lo = (-np.pi / 3, -130 * np.pi / 180, -15.0, -20.0)
-    hi = (np.pi / 3, 130 * np.pi / 180, 15.0, 20.0)
-    wide = (lo, hi)
+    import resarm_drake as rd
+    from resarm_drake.planning import default_region
+
+    wide = default_region(rd.load_arm("ra2"))  # joint limits x the velocity bounds +-15 / +-20
     out = [
         ("6.5 nearest first", "119 vertices/h, no path in 1 h",
          dict(metric="euclidean", connect="nearest", region=wide)),

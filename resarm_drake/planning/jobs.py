@@ -11,6 +11,10 @@ import numpy as np
 REGION_FREE = ((-np.pi / 3, -130 * np.pi / 180, -9.0, -11.0), (np.pi / 3, 130 * np.pi / 180, 9.0, 11.0))
 REGION_OBSTACLES = ((-np.pi / 3, -130 * np.pi / 180, -5.0, -14.0),
                     (np.pi / 3, 130 * np.pi / 180, 12.0, 14.0))
+#: The obstacle cases of thesis 6.9 (centre x, y and radius [m], before the 0.05 m margin)
+#: with the thesis's best time [s] (None: not reported).
+THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.0, 0.2), 0.6416),
+                    "(0.8, 0.2)": ((0.8, 0.2, 0.2), 0.7513), "(0.8, -0.2)": ((0.8, -0.2, 0.2), None)}
 
 
 def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff: float = 1.0,
@@ -25,7 +29,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     from resarm_drake.collision import Obstacle
     from resarm_drake.motion import classify_motion
     from resarm_drake.planning import RRTStarSettings, build_planner
-    from resarm_drake.steering.verify import check_segments
+    from resarm_drake.planning.runner import verify_plan
 
     arm = rd.load_arm("ra2")
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
@@ -47,9 +51,8 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
            "iterations": res.iterations, "vertices": res.vertices, "wall_s": wall,
            "counters": res.counters, "segments": [[np.atleast_1d(t).tolist(), d]
                                                   for t, d in res.segments]}
-    if res.segments:
-        chk = check_segments(arm, arm.default_start, arm.default_goal, res.segments,
-                             s.goal_tolerance + 1e-6, obstacles=obstacles)
+    chk = verify_plan(arm, p, obstacles)
+    if chk is not None:
         out.update(verified=chk["verified"], collision_free=chk["collision_free"],
                    min_clearance_m=chk["min_clearance_m"],
                    motion=classify_motion(chk["simulation"].times, chk["simulation"].states))

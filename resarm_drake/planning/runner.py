@@ -127,7 +127,7 @@ def plan_from_cli(args, parse_state, usage_error):
     except KeyboardInterrupt:
         interrupted = True
     sys.stderr.write("\n")
-    check = _verify(arm, planner, obstacles)
+    check = verify_plan(arm, planner, obstacles)
     out = _report(planner, record, optimum, arm, check)
     out["interrupted"] = interrupted
     if arm.ndof == 2 and planner.result().segments:
@@ -150,8 +150,11 @@ def plan_from_cli(args, parse_state, usage_error):
     return out, ok
 
 
-def _verify(arm, planner, obstacles=()):
-    """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry)."""
+def verify_plan(arm, planner, obstacles=()):
+    """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry).
+
+    Returns :func:`~resarm_drake.steering.verify.check_segments`'s dict, or None without a path.
+    """
     from ..steering.verify import check_segments
 
     res = planner.result()
@@ -196,4 +199,4 @@ def _report(planner, record, optimum, arm, check):
     return out
 
 
-__all__ = ["build_planner", "default_region", "plan_from_cli"]
+__all__ = ["build_planner", "default_region", "plan_from_cli", "verify_plan"]
