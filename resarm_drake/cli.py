@@ -43,6 +43,17 @@ def _finite_float(text):
     return value
 
 
+def _add_problem_args(parser, default_arm):
+    """--arm, --start and --goal, the same for every command."""
+    parser.add_argument("--arm", default=default_arm, metavar="{" + ",".join(ALL_ARMS) + "}",
+                        help=f"arm model (default {default_arm})")
+    parser.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
+                        help="start state: angles [rad] then speeds [rad/s] (default -0.88 0, "
+                             "ra2: -0.88 0 0 0)")
+    parser.add_argument("--goal", nargs="+", type=_finite_float, metavar="X",
+                        help="goal state (default 0.88 0, ra2: 0.88 0 0 0)")
+
+
 def _build_parser():
     parser = _Parser(prog="resarm", description="Time-optimal trajectories of the Resonating Arm.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -52,13 +63,7 @@ def _build_parser():
         description="Compute the time-optimal trajectory from --start to --goal with one "
                     "steering function, re-simulate it with an accurate independent integrator "
                     "and report it.  Default problem: [-0.88, 0] -> [0.88, 0].")
-    opt.add_argument("--arm", default="ra1", metavar="{" + ",".join(ALL_ARMS) + "}",
-                     help="arm model (default ra1)")
-    opt.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
-                     help="start state: angles [rad] then speeds [rad/s] (default -0.88 0, "
-                          "ra2: -0.88 0 0 0)")
-    opt.add_argument("--goal", nargs="+", type=_finite_float, metavar="X",
-                     help="goal state (default 0.88 0, ra2: 0.88 0 0 0)")
+    _add_problem_args(opt, "ra1")
     opt.add_argument("--all", action="store_true",
                      help="ra2: report every feasible local optimum found (push and pull)")
     opt.add_argument("--steering", default=None,
@@ -73,10 +78,7 @@ def _build_parser():
         description="Minimum-time trajectory by Drake DirectCollocation on the plant with the "
                     "spring and a smoothed Coulomb friction; compared with the bang-bang optimum "
                     "and re-simulated open loop on the true non-smooth model.")
-    co.add_argument("--arm", default="ra2", metavar="{" + ",".join(ALL_ARMS) + "}",
-                    help="arm model (default ra2)")
-    co.add_argument("--start", nargs="+", type=_finite_float, metavar="X")
-    co.add_argument("--goal", nargs="+", type=_finite_float, metavar="X")
+    _add_problem_args(co, "ra2")
     co.add_argument("--init", default="bang-bang", choices=("bang-bang", "linear"),
                     help="initial trajectory: the bang-bang optimum or a straight line")
     co.add_argument("--knots", type=int, default=None, metavar="N", help="knot points (default 61)")
@@ -90,9 +92,7 @@ def _build_parser():
         "plan", help="RRT* planning between two states (thesis ch. 3-5)",
         description="Grow an RRT* tree from --start towards --goal with a steering function; "
                     "report the best trajectory found and its anytime history.")
-    pl.add_argument("--arm", default="ra1", metavar="{" + ",".join(ALL_ARMS) + "}")
-    pl.add_argument("--start", nargs="+", type=_finite_float, metavar="X")
-    pl.add_argument("--goal", nargs="+", type=_finite_float, metavar="X")
+    _add_problem_args(pl, "ra1")
     pl.add_argument("--steering", default=None)
     budget = pl.add_mutually_exclusive_group()
     budget.add_argument("--iterations", type=int, help="number of iterations")
