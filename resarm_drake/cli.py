@@ -112,6 +112,9 @@ def _build_parser():
     pl.add_argument("--estimate-margin", type=float, default=None, metavar="S",
                     help="beyond the thesis: skip a steering program whose switch-point estimate "
                          "loses by more than S seconds")
+    pl.add_argument("--path-bias", type=float, default=0.0, metavar="P",
+                    help="beyond the thesis: once a solution exists, draw this share of the "
+                         "samples near the best path (default 0: uniform, as the thesis)")
     pl.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
                     metavar=("X", "Y", "R"),
                     help="ra2: a round obstacle, centre (x front, y right) and radius [m]; "

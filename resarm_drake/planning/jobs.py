@@ -19,7 +19,8 @@ THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.
 
 def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff: float = 1.0,
              metric: str = "simple-penalty", variant: str = "standard", connect: str = "k-nearest",
-             goal_bias: float = 0.1, region=None, iterations=None, velocity_weight: float = 0.1):
+             goal_bias: float = 0.1, region=None, iterations=None, velocity_weight: float = 0.1,
+             path_bias: float = 0.0):
     """Plan ra2 from the default start to the default goal; returns a JSON-ready dict.
 
     The best path is re-simulated on the plant (DOP853, 1 ms steps) and, with
@@ -39,7 +40,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     region = (np.asarray(region[0], float), np.asarray(region[1], float))
     s = RRTStarSettings(iterations=iterations, time_budget=None if iterations else budget_s,
                         neighbors=neighbors, cutoff=cutoff, goal_bias=goal_bias, seed=seed,
-                        variant=variant, connect=connect)
+                        variant=variant, connect=connect, path_bias=path_bias)
     p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, velocity_weight,
                       metric, obstacles)
     t0 = time.perf_counter()
@@ -47,7 +48,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     wall = time.perf_counter() - t0
     out = {"seed": seed, "budget_s": budget_s, "obstacles": [[o.x, o.y, o.r] for o in obstacles],
            "neighbors": neighbors, "cutoff": cutoff, "metric": metric, "variant": variant,
-           "connect": connect, "best_s": res.duration, "history": res.history,
+           "connect": connect, "path_bias": path_bias, "best_s": res.duration, "history": res.history,
            "iterations": res.iterations, "vertices": res.vertices, "wall_s": wall,
            "counters": res.counters, "segments": [[np.atleast_1d(t).tolist(), d]
                                                   for t, d in res.segments]}

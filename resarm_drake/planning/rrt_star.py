@@ -47,6 +47,7 @@ class RRTStarSettings:
     estimate_margin: float | None = None  # skip a steer call whose estimate loses by this [s]
     variant: str = "standard"  # "standard" (Algorithms 1-2) or "greedy" (thesis 6.6)
     connect: str = "k-nearest"  # "nearest": the nearest vertex first (6.5), or all k nearest
+    path_bias: float = 0.0  # once a solution exists, this share of samples lies near the best path
 
     def __post_init__(self):
         if self.iterations is None and self.time_budget is None:
@@ -65,6 +66,8 @@ class RRTStarSettings:
             raise ParameterError(f"variant must be 'standard' or 'greedy', got {self.variant!r}")
         if self.connect not in ("nearest", "k-nearest"):
             raise ParameterError(f"connect must be 'nearest' or 'k-nearest', got {self.connect!r}")
+        if not 0.0 <= self.path_bias < 1.0:
+            raise ParameterError(f"path bias must lie in [0, 1), got {self.path_bias}")
 
 
 @dataclass
@@ -102,6 +105,7 @@ class RRTStar:
         self.goal_vertices = []
         self.iteration = 0
         self.history = []
+        self._path_states = (None, None)  # (best cost, states along the best path) cache
         self.wall_offset = 0.0  # wall time of earlier runs when resumed
         self.counters = {"steer_calls": 0, "steer_successes": 0, "rewire_attempts": 0,
                          "rewire_successes": 0, "samples_beyond_cutoff": 0, "pruned_by_bound": 0}
@@ -171,7 +175,9 @@ class RRTStar:
         s = self.settings
         greedy = s.variant == "greedy"
         self.iteration += 1
-        if greedy:
+        if s.path_bias > 0 and self.goal_vertices and self.rng.random() < s.path_bias:
+            x_rand, is_goal = self._sample_near_path(), False
+        elif greedy:
             x_rand, is_goal = self.sampler.sample_uniform(1)[0], False
         else:
             x_rand, is_goal = self._sample()
@@ -331,6 +337,54 @@ class RRTStar:
         self.counters["informed_rejections"] = self.counters.get("informed_rejections", 0) + 1
         return None, False
 
+    #: Noise scales of path-biased samples, as shares of the sampling region's width: drawn
+    #: log-uniformly between these (a scale-free local search around the best path).
+    PATH_NOISE = (1e-4, 0.1)
+
+    def _best_path_states(self):
+        """States along the best path (its edges re-applied with their recorded states), cached."""
+        _, c = self.best_goal()
+        if self._path_states[0] == c:
+            return self._path_states[1]
+        xs, x = [self.start[None, :]], self.start
+        for u in self._best_chain():
+            torques, durations = self.edges[u]
+            _xf, _lo, _hi, st = self.steer.propagate(x, torques, durations, with_states=True)
+            xs.append(np.atleast_2d(st))
+            x = self._X[u]
+            xs.append(x[None, :])
+        states = np.vstack(xs)
+        self._path_states = (c, states)
+        return states
+
+    def _best_chain(self):
+        v, _ = self.best_goal()
+        chain = []
+        while v is not None and v > 0:
+            chain.append(v)
+            v = self.parent[v]
+        return chain[::-1]
+
+    def _sample_near_path(self):
+        """A state near the best path (path-biased sampling, beyond the thesis).
+
+        A state along the best trajectory, moved by Gaussian noise whose scale
+        is drawn log-uniformly from :attr:`PATH_NOISE` times the region's
+        width, redrawn until it lies in the sampling region (uniform after 20
+        tries).  The rest of the samples stay uniform, so every part of the
+        region keeps being sampled (asymptotic optimality is kept).
+        """
+        states = self._best_path_states()
+        lo, hi = self.sampler.lower, self.sampler.upper
+        a, b = np.log10(self.PATH_NOISE[0]), np.log10(self.PATH_NOISE[1])
+        self.counters["path_samples"] = self.counters.get("path_samples", 0) + 1
+        for _ in range(20):
+            x = states[self.rng.integers(len(states))]
+            x = x + self.rng.normal(size=x.size) * 10 ** self.rng.uniform(a, b) * (hi - lo)
+            if np.all(x >= lo) and np.all(x <= hi):
+                return x
+        return self.sampler.sample_uniform(1)[0]
+
     def _record(self):
         _, c = self.best_goal()
         if c is not None and (not self.history or c < self.history[-1][2] - 1e-12):
@@ -371,11 +425,7 @@ class RRTStar:
         v, c = self.best_goal()
         segs, path = [], [self._X[0].copy()]
         if v is not None:
-            chain = []
-            while v > 0:
-                chain.append(v)
-                v = self.parent[v]
-            for u in reversed(chain):
+            for u in self._best_chain():
                 torques, durations = self.edges[u]
                 segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
                 path.append(self._X[u].copy())

@@ -50,7 +50,7 @@ def plan_from_cli(args, parse_state, usage_error):
         saved = json.loads((folder / SETTINGS_FILE).read_text())
         for key in ("arm", "start", "goal", "steering", "neighbors", "cutoff", "goal_bias",
                     "velocity_weight", "region", "seed", "informed", "estimate_margin",
-                    "obstacle", "variant", "connect", "metric"):
+                    "obstacle", "variant", "connect", "metric", "path_bias"):
             if key in saved:
                 setattr(args, key, saved[key])
         args.out = args.out or str(folder)
@@ -90,7 +90,8 @@ def plan_from_cli(args, parse_state, usage_error):
                                goal_bias=args.goal_bias, seed=args.seed,
                                informed=bool(args.informed),
                                estimate_margin=args.estimate_margin,
-                               variant=args.variant, connect=args.connect)
+                               variant=args.variant, connect=args.connect,
+                               path_bias=args.path_bias)
     planner = build_planner(arm, steer, start, goal, settings, region, args.velocity_weight,
                             args.metric, obstacles)
     record = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
@@ -99,7 +100,8 @@ def plan_from_cli(args, parse_state, usage_error):
               "region": np.column_stack(region).ravel().tolist(), "seed": args.seed,
               "informed": bool(args.informed), "estimate_margin": args.estimate_margin,
               "obstacle": [[o.x, o.y, o.r] for o in obstacles], "variant": args.variant,
-              "connect": args.connect, "metric": args.metric}
+              "connect": args.connect, "metric": args.metric,
+              "path_bias": args.path_bias}
     out_dir = Path(args.out) if args.out else None
     if saved is not None:
         load_tree(planner, args.resume)
