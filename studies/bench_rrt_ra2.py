@@ -4,7 +4,9 @@ Without obstacles: for each seed, the wall time at which the best path first
 comes within 2.5 % and 1 % of the three-switch bang-bang optimum of our model
 (``resarm optimal --arm ra2``), with the simple-penalty metric, region
 +-9 / +-11 rad/s, k = 50 and the greedy variant of thesis 6.6 by default
-(``--variant standard`` uses cutoff 1.0 and goal bias 10 %, the 6.9 settings).
+(``--variant standard`` uses cutoff 1.0 and goal bias 10 %, the 6.9 settings)
+and, beyond the thesis, half of the samples drawn near the best path once one
+exists (``--path-bias 0.5``; ``--path-bias 0`` samples uniformly, as the thesis).
 With each of the four obstacles of thesis 6.9 (radius 0.2 m + the 0.05 m
 margin, region omega1 in [-5, 12], omega2 in [-14, 14]): the best time after
 10 and 30 minutes (or after the budget given), re-simulated on the plant at
@@ -39,12 +41,17 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--budget", type=float, default=900.0, help="per run without obstacles [s]")
-    ap.add_argument("--obstacle-budget", type=float, default=1800.0, help="per obstacle run [s]")
+    ap.add_argument("--obstacle-budget", type=float, nargs="+", default=[1800.0],
+                    help="per obstacle run [s]; several values: one per seed (e.g. 1800 600 600 "
+                         "runs seed 0 for 30 min and seeds 1, 2 for 10)")
     ap.add_argument("--obstacle-seeds", type=int, default=None, help="default: --seeds")
     ap.add_argument("--neighbors", type=int, default=50)
     ap.add_argument("--variant", default="greedy", choices=("standard", "greedy"),
                     help="planner variant (default greedy, thesis 6.6: it reaches the goal "
                          "region first; 'standard' with the 6.9 settings is study_6_9)")
+    ap.add_argument("--path-bias", type=float, default=0.5,
+                    help="share of samples near the best path once one exists (0: the thesis's "
+                         "uniform sampling)")
     ap.add_argument("--cases", nargs="+", default=["free", *OBSTACLES],
                     help="'free' and/or obstacle names")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
@@ -53,16 +60,38 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="1 seed, 10 s, no obstacle + one")
     args = ap.parse_args(argv)
     if args.quick:
-        args.seeds, args.budget, args.obstacle_budget = 1, 10.0, 10.0
+        args.seeds, args.budget, args.obstacle_budget = 1, 10.0, [10.0]
         args.cases = ["free", "(0.9, 0)"]
     oseeds = args.seeds if args.obstacle_seeds is None else args.obstacle_seeds
+    if len(args.obstacle_budget) == 1:
+        args.obstacle_budget = args.obstacle_budget * oseeds
+    elif len(args.obstacle_budget) != oseeds:
+        ap.error(f"--obstacle-budget: give one value or one per seed ({oseeds})")
+
+    import functools
 
     import resarm_drake as rd
+    from resarm_drake.collision import Obstacle
     from resarm_drake.planning.jobs import best_at, plan_ra2, time_to
+    from resarm_drake.steering.verify import check_segments
     from resarm_drake.sweep import run_sweep
 
     arm = rd.load_arm("ra2")
-    opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
+    steer = rd.make_steering(arm, "bang-bang", all_optima=True)
+    free_opt = steer(arm.default_start, arm.default_goal)
+    opt = free_opt.duration
+    # reference: the unobstructed local optima (push and pull) that clear each obstacle; if the
+    # global one does, it is the optimum with that obstacle too
+    local = sorted((steer.candidate_result(arm.default_start, arm.default_goal, c)
+                    for c in free_opt.info["local_optima"]), key=lambda r: r.duration)
+    clear_ref = {}
+    for case in args.cases:
+        if case != "free":
+            obs = [Obstacle(*OBSTACLES[case])]
+            clear_ref[case] = next(
+                (round(r.duration, 6) for r in local
+                 if check_segments(arm, arm.default_start, arm.default_goal, r.segments,
+                                   1e-5, obstacles=obs)["verified"]), None)
     jobs, names = [], []
     for case in args.cases:
         if case == "free":
@@ -72,13 +101,16 @@ def main(argv=None):
                 names.append(("free", s))
         else:
             for s in range(oseeds):
-                jobs.append((s, args.obstacle_budget, (OBSTACLES[case],), args.neighbors, 1.0,
+                jobs.append((s, args.obstacle_budget[s], (OBSTACLES[case],), args.neighbors, 1.0,
                              "simple-penalty", args.variant))
                 names.append((case, s))
+    # longest runs first: two workers then finish together instead of one long run at the end
+    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][1])
+    jobs, names = [jobs[i] for i in order], [names[i] for i in order]
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_rrt_ra2.jsonl")
     print(f"# ra2 RRT* ({args.variant}), k {args.neighbors}, simple-penalty, cutoff 1.0 (not used "
-          f"by greedy); optimum {opt:.6f} s; "
+          f"by greedy), path bias {args.path_bias}; optimum {opt:.6f} s; "
           f"{len(jobs)} runs on Dask; log {log}", flush=True)
     t0 = time.perf_counter()
 
@@ -94,8 +126,10 @@ def main(argv=None):
               f"{r['counters']['steer_successes']}/{r['counters']['steer_calls']}, "
               f"verified {r.get('verified')}, {r.get('motion', '')}", flush=True)
 
-    results = run_sweep(plan_ra2, jobs, scheduler=args.scheduler, workers=args.workers,
-                        on_result=done)
+    for case, ref in clear_ref.items():
+        print(f"# {case}: fastest unobstructed bang-bang optimum clear of it: {ref} s", flush=True)
+    results = run_sweep(functools.partial(plan_ra2, path_bias=args.path_bias), jobs,
+                        scheduler=args.scheduler, workers=args.workers, on_result=done)
     print("\n# without obstacles (thesis: 2.32 % after 43 h)")
     free = [r for r, (c, _s) in zip(results, names) if c == "free"]
     if free:
@@ -118,7 +152,8 @@ def main(argv=None):
             print(f"  {case} seed {r['seed']}: best after 10 min {b10}, after "
                   f"{r['budget_s'] / 60:.0f} min {r['best_s']} ({r.get('motion', '-')}, "
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
-                  f"{THESIS_OBSTACLE[case]}")
+                  f"{THESIS_OBSTACLE[case]}; unobstructed optimum clear of it "
+                  f"{clear_ref.get(case)}")
 
 
 if __name__ == "__main__":

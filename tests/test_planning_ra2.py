@@ -41,11 +41,13 @@ def test_complex_penalty_multiplies_wrong_side_only():
     assert 1.0 < r <= 4.0
 
 
-@pytest.fixture(scope="module")
-def greedy_run(arms):
+@pytest.fixture(scope="module", params=[0.0, 0.5], ids=["uniform", "path-bias"])
+def greedy_run(arms, request):
+    """Greedy runs with the obstacle: uniform samples, and half of them near the best path."""
     arm = arms["ra2"]
     steer = rd.make_steering(arm, "bang-bang", fallback_starts=0)
-    s = RRTStarSettings(iterations=40, neighbors=10, seed=1, variant="greedy")
+    s = RRTStarSettings(iterations=40, neighbors=10, seed=1, variant="greedy",
+                        path_bias=request.param)
     p = build_planner(arm, steer, arm.default_start, arm.default_goal, s,
                       (np.array(REGION_OBSTACLES[0]), np.array(REGION_OBSTACLES[1])), 0.1,
                       "simple-penalty", [OBSTACLE])

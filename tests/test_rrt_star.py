@@ -11,14 +11,17 @@ import resarm_drake as rd
 from resarm_drake.planning import RRTStarSettings, build_planner, default_region
 from resarm_drake.steering.common import goal_distance
 
-CASES = {"linear1": dict(iterations=400, neighbors=50), "ra1": dict(iterations=250, neighbors=30)}
+#: case -> (arm, settings); the last one draws half its samples near the best path
+CASES = {"linear1": ("linear1", dict(iterations=400, neighbors=50)),
+         "ra1": ("ra1", dict(iterations=250, neighbors=30)),
+         "linear1-path-bias": ("linear1", dict(iterations=400, neighbors=50, path_bias=0.5))}
 
 
 @pytest.fixture(scope="module")
 def planners(arms):
     out = {}
-    for name, kw in CASES.items():
-        arm = arms[name]
+    for name, (arm_name, kw) in CASES.items():
+        arm = arms[arm_name]
         steer = rd.make_steering(arm)
         settings = RRTStarSettings(cutoff=0.5, goal_bias=0.1, seed=3, **kw)
         p = build_planner(arm, steer, arm.default_start, arm.default_goal, settings,
@@ -69,9 +72,10 @@ def test_returned_trajectory_reaches_goal_and_resimulates(planners, arms, name):
     assert np.allclose(res.path[0], p.start)
     assert goal_distance(res.path[-1], p.goal) <= p.settings.goal_tolerance
     from resarm_drake.arms.simulate import resimulate
-    sim = resimulate(arms[name], p.start, res.segments)
+    arm = arms[CASES[name][0]]
+    sim = resimulate(arm, p.start, res.segments)
     assert goal_distance(sim.final_state, res.path[-1]) <= 1e-6  # integrator error bound
-    assert arms[name].within_joint_limits(sim.q_min) and arms[name].within_joint_limits(sim.q_max)
+    assert arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
     assert res.duration >= steer(p.start, p.goal).duration - 1e-9  # never beats the optimum
 
 
@@ -89,7 +93,8 @@ def test_same_seed_same_tree(arms):
 
 @pytest.mark.parametrize("kw, needle", [
     (dict(neighbors=0), "neighbors"), (dict(cutoff=0.0), "cutoff"), (dict(goal_bias=1.5), "goal bias"),
-    (dict(time_budget=-1.0), "time budget"), (dict(iterations=None), "iteration count")])
+    (dict(time_budget=-1.0), "time budget"), (dict(iterations=None), "iteration count"),
+    (dict(path_bias=1.0), "path bias")])
 def test_bad_settings_raise(kw, needle):
     with pytest.raises(rd.ParameterError, match=needle):
         RRTStarSettings(**kw)
@@ -120,6 +125,7 @@ def test_plan_cli_json_out_and_resume(tmp_path):
     (["--iterations", "10", "--neighbors", "0"], "neighbors"),
     (["--iterations", "10", "--cutoff", "-1"], "cutoff"),
     (["--iterations", "10", "--goal-bias", "2"], "goal bias"),
+    (["--iterations", "10", "--path-bias", "-0.1"], "path bias"),
     (["--time-budget", "0"], "time budget"),
     (["--iterations", "0"], "iterations"),
     (["--iterations", "10", "--region", "-0.5", "0.5", "-5", "5"], "outside the sampling region"),
@@ -155,3 +161,28 @@ def test_informed_sampling_keeps_properties_and_only_draws_useful_states(arms):
     assert all(b <= a for a, b in zip(costs, costs[1:]))
     for v in range(1, p.n):
         assert p.cost[v] == pytest.approx(p.cost[p.parent[v]] + float(np.sum(p.edges[v][1])), abs=1e-9)
+
+
+def test_path_bias_draws_near_the_best_path_and_is_seeded(arms):
+    """Path-biased samples lie in the region; their share and spread follow the settings."""
+    arm = arms["linear1"]
+    trees = []
+    for _ in range(2):
+        s = RRTStarSettings(iterations=300, neighbors=30, seed=9, path_bias=0.5)
+        p = build_planner(arm, rd.make_steering(arm), arm.default_start, arm.default_goal, s,
+                          default_region(arm), 0.1)
+        p.run()
+        trees.append((p.states.copy(), list(p.parent)))
+    assert np.array_equal(trees[0][0], trees[1][0]) and trees[0][1] == trees[1][1]
+    states = p._best_path_states()
+    lo, hi = p.sampler.lower, p.sampler.upper
+    draws = np.array([p._sample_near_path() for _ in range(2000)])
+    assert np.all(draws >= lo) and np.all(draws <= hi)
+    # distance to the nearest path state, in region widths: the noise scale is at most
+    # PATH_NOISE[1] per component, so nearly all draws lie within 3 of those scales
+    gap = np.min(np.linalg.norm((draws[:, None, :] - states[None]) / (hi - lo), axis=2), axis=1)
+    assert np.mean(gap <= 3 * np.sqrt(draws.shape[1]) * p.PATH_NOISE[1]) > 0.99
+    uniform = p.sampler.sample_uniform(2000)
+    gap_u = np.min(np.linalg.norm((uniform[:, None, :] - states[None]) / (hi - lo), axis=2), axis=1)
+    assert np.median(gap) < 0.5 * np.median(gap_u)
+    assert p.counters["path_samples"] > 0
