@@ -286,13 +286,22 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
 
 def _workspace_obstacles(arm, tr, obstacles, path):
     """The arm's motion in the workspace with the obstacles and their safety margins."""
-    from .collision import SAFETY_MARGIN
     fig, ax = plt.subplots(figsize=(6.5, 6))
+    _draw_workspace(ax, arm, tr, obstacles)
+    ax.set_title(f"workspace motion, {tr.duration:.4f} s (darker = later)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _draw_workspace(ax, arm, tr, obstacles, frames: int = 14):
+    """Arm poses along ``tr.states`` (darker = later), elbow and tip paths, obstacles + margins."""
+    from .collision import SAFETY_MARGIN
     tips = np.array([arm.link_points(s[:2]) for s in tr.states])
     for o in obstacles:
         ax.add_patch(plt.Circle((o.y, o.x), o.r, color="C3", alpha=0.6))
         ax.add_patch(plt.Circle((o.y, o.x), o.r + SAFETY_MARGIN, color="C3", alpha=0.2))
-    picks = np.unique(np.linspace(0, len(tips) - 1, 14).astype(int))
+    picks = np.unique(np.linspace(0, len(tips) - 1, frames).astype(int))
     for n, i in enumerate(picks):
         a = 0.25 + 0.75 * n / max(1, len(picks) - 1)
         ax.plot(tips[i][:, 1], tips[i][:, 0], "k-o", lw=2, ms=3, alpha=a)
@@ -303,7 +312,52 @@ def _workspace_obstacles(arm, tr, obstacles, path):
     ax.set_ylabel("x [m] (front)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"workspace motion, {tr.duration:.4f} s (darker = later)")
+
+
+def plot_bench_ra2(arm, cases, optimum, path):
+    """The ra2 planner benchmark: best cost over time per case and seed, and each case's best path.
+
+    ``cases``: ``{name: (obstacles, thesis_best or None, [run dict, ...])}`` with the
+    run dicts of :func:`resarm_drake.planning.jobs.plan_ra2`.  Top row: best
+    cost against wall time (one line per seed; the thesis's 43-hour result
+    dashed, the optimum without obstacles dotted).  Bottom row: the best
+    run's path re-simulated on the plant (1 ms steps) in the workspace.
+    """
+    from types import SimpleNamespace
+
+    from .arms.simulate import resimulate
+
+    n = len(cases)
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n, 8.2), squeeze=False)
+    for j, (name, (obstacles, thesis, runs)) in enumerate(cases.items()):
+        ax = axes[0, j]
+        for r in runs:
+            if r["history"]:
+                h = np.array(r["history"])
+                w = np.r_[h[:, 0], r["wall_s"]]
+                ax.step(w, np.r_[h[:, 2], h[-1, 2]], where="post", label=f"seed {r['seed']}")
+        if thesis is not None:
+            ax.axhline(thesis, color="k", ls="--", lw=1, label=f"thesis {thesis:.4f} s (43 h)")
+        ax.axhline(optimum, color="r", ls=":", lw=1, label=f"no obstacle {optimum:.4f} s")
+        ax.set_xscale("log")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("best duration [s]")
+        ax.set_title(name)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+        done = [r for r in runs if r["best_s"] is not None]
+        ax = axes[1, j]
+        if not done:
+            ax.set_axis_off()
+            continue
+        best = min(done, key=lambda r: r["best_s"])
+        segs = [(np.asarray(t, dtype=float), float(d)) for t, d in best["segments"]]
+        sim = resimulate(arm, arm.default_start, segs, max_step=1e-3)
+        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=best["best_s"])
+        _draw_workspace(ax, arm, tr, obstacles, frames=10)
+        ax.set_title(f"best {best['best_s']:.4f} s, {best.get('motion', '')} (seed {best['seed']})",
+                     fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
+    return path

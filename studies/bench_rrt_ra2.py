@@ -57,6 +57,8 @@ def main(argv=None):
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", default="results")
+    ap.add_argument("--from-log", default=None, metavar="JSONL",
+                    help="no runs: summarize and plot the runs saved in this log")
     ap.add_argument("--quick", action="store_true", help="1 seed, 10 s, no obstacle + one")
     args = ap.parse_args(argv)
     if args.quick:
@@ -128,8 +130,13 @@ def main(argv=None):
 
     for case, ref in clear_ref.items():
         print(f"# {case}: fastest unobstructed bang-bang optimum clear of it: {ref} s", flush=True)
-    results = run_sweep(functools.partial(plan_ra2, path_bias=args.path_bias), jobs,
-                        scheduler=args.scheduler, workers=args.workers, on_result=done)
+    if args.from_log:
+        with open(args.from_log) as f:
+            results = [json.loads(line) for line in f if line.strip()]
+        names = [(r["case"], r["seed"]) for r in results]
+    else:
+        results = run_sweep(functools.partial(plan_ra2, path_bias=args.path_bias), jobs,
+                            scheduler=args.scheduler, workers=args.workers, on_result=done)
     print("\n# without obstacles (thesis: 2.32 % after 43 h)")
     free = [r for r, (c, _s) in zip(results, names) if c == "free"]
     if free:
@@ -154,6 +161,14 @@ def main(argv=None):
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
                   f"{THESIS_OBSTACLE[case]}; unobstructed optimum clear of it "
                   f"{clear_ref.get(case)}")
+    from resarm_drake.plots import plot_bench_ra2
+    cases = {}
+    for case in [c for c in ["free", *OBSTACLES] if c in {n for n, _s in names}]:
+        obs = [] if case == "free" else [Obstacle(*OBSTACLES[case])]
+        thesis = 0.5682 if case == "free" else THESIS_OBSTACLE[case]
+        cases[case] = (obs, thesis, [r for r, (c, _s) in zip(results, names) if c == case])
+    fig = plot_bench_ra2(arm, cases, opt, os.path.join(args.out, "bench_rrt_ra2.png"))
+    print(f"\n# figure {fig}")
 
 
 if __name__ == "__main__":
