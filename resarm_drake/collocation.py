@@ -137,6 +137,8 @@ class CollocationResult:
     resim_goal_error: float | None = None
     resim_within_limits: bool | None = None
     segments: list = field(default_factory=list)  # the 1 ms piecewise-constant hold
+    min_clearance_m: float | None = None  # with obstacles: along the collocation's own
+    # cubic state trajectory at 1 ms, by Drake's geometry (not the open-loop re-simulation)
 
     def input_at(self, t):
         return np.array([np.interp(t, self.times, self.inputs[:, i])
@@ -145,12 +147,16 @@ class CollocationResult:
 
 def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
               width: float = FRICTION_WIDTH, initial=None, max_iterations: int = 3000,
-              hold_step: float = 1e-3) -> CollocationResult:
+              hold_step: float = 1e-3, obstacles=()) -> CollocationResult:
     """Minimum-time trajectory from ``start`` to ``goal`` by DirectCollocation on the plant.
 
     ``init``: ``"bang-bang"`` starts from the three-switch steering's answer
-    (or ``initial``, a SteerResult), ``"linear"`` from a straight line in
-    state space with zero torque over 0.6 s.
+    (or ``initial``: anything with ``success``, ``duration``, ``times``,
+    ``states``, ``durations`` and ``torques``, e.g. a SteerResult or a
+    planner's path), ``"linear"`` from a straight line in state space with
+    zero torque over 0.6 s.  ``obstacles``: round obstacles (grown by the
+    safety margin) kept clear at every knot (:func:`obstacle_constraints`);
+    between knots the result's ``min_clearance_m`` tells.
     """
     from .arms.simulate import resimulate
     from .steering.common import goal_distance
@@ -178,6 +184,8 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     prog.AddBoundingBoxConstraint(start, start, dircol.initial_state())
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])
+    for formula in obstacle_constraints(arm, dircol.state()[:n], obstacles):
+        dircol.AddConstraintToAllKnotPoints(formula)
 
     if init == "bang-bang":
         res = initial
@@ -197,7 +205,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         # limit after 3000 iterations at 0.05 rad/s); it does at 1 rad/s, and from there at any
         # width: continuation in the width
         first = collocate(arm, start, goal, init="linear", knots=knots, width=LINEAR_STAGE_WIDTH,
-                          max_iterations=max_iterations, hold_step=hold_step)
+                          max_iterations=max_iterations, hold_step=hold_step, obstacles=obstacles)
         ts, xs, us = first.times, first.states, first.inputs
     else:
         ts = np.linspace(0.0, 0.6, knots)
@@ -239,4 +247,59 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     out.resim_goal_error = goal_distance(sim.final_state, goal)
     out.resim_within_limits = bool(arm.within_joint_limits(sim.q_min)
                                    and arm.within_joint_limits(sim.q_max))
+    if obstacles:
+        from .collision import DrakeCollisionChecker
+        traj = dircol.ReconstructStateTrajectory(result)
+        drake = DrakeCollisionChecker(arm, obstacles)
+        grid = np.linspace(0.0, duration, max(2, int(np.ceil(duration / 1e-3)) + 1))
+        out.min_clearance_m = float(min(drake.distance(traj.value(t).ravel()[:n]) for t in grid))
+    return out
+
+
+def initial_from_segments(arm, x0, segments):
+    """A collocation start from piecewise-constant torques (e.g. a planner's path), re-simulated."""
+    from types import SimpleNamespace
+
+    from .arms.simulate import resimulate
+
+    segs = [(np.atleast_1d(np.asarray(t, dtype=float)), float(d)) for t, d in segments]
+    sim = resimulate(arm, np.asarray(x0, dtype=float), segs, max_step=1e-3)
+    durations = np.array([d for _, d in segs])
+    return SimpleNamespace(success=True, duration=float(durations.sum()), times=sim.times,
+                           states=sim.states, durations=durations,
+                           torques=np.array([t for t, _ in segs]))
+
+
+#: Points per link at which :func:`obstacle_constraints` keeps the obstacles clear.
+OBSTACLE_POINTS = 9
+
+
+def obstacle_constraints(arm, q, obstacles, points: int = OBSTACLE_POINTS):
+    """Symbolic clearance constraints of the link capsules to the grown obstacles at angles ``q``.
+
+    Each capsule's axis is sampled at ``points`` points; each must stay
+    ``r + margin + capsule radius + delta`` from the obstacle's centre, where
+    delta = s^2 / (8 rho) is the most a chord of length s (the point spacing)
+    can dip into a circle of radius rho: so the whole axis, and the capsule,
+    is clear when the points are (the same geometry as
+    :class:`~resarm_drake.collision.FastCollisionChecker`).
+    """
+    from pydrake.symbolic import cos, sin
+
+    from .collision import SAFETY_MARGIN, Obstacle, _capsules
+
+    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+    out = []
+    bx, by, angle = 0.0, 0.0, 0.0
+    for k, (link, (rc, a, b)) in enumerate(zip(arm.params.links, _capsules(arm.params))):
+        angle = angle + q[k]
+        c, s_ = cos(angle), sin(angle)
+        spacing = (b - a) / (points - 1)
+        for o in obstacles:
+            rho = o.r + SAFETY_MARGIN + rc
+            rho += spacing ** 2 / (8.0 * rho)
+            for t in np.linspace(a, b, points):
+                px, py = bx + t * c, by + t * s_
+                out.append((px - o.x) ** 2 + (py - o.y) ** 2 >= rho ** 2)
+        bx, by = bx + link.length * c, by + link.length * s_
     return out

@@ -37,6 +37,40 @@ OBSTACLES = {name: obs for name, (obs, _t) in THESIS_OBSTACLES.items()}
 THESIS_OBSTACLE = {name: t for name, (_o, t) in THESIS_OBSTACLES.items()}
 
 
+#: Settings of the collocation cross-check with an obstacle (resarm collocate's defaults).
+COLLOCATION_KNOTS, COLLOCATION_WIDTH = 61, 0.05
+
+
+def collocation_refs(arm, obstacles, runs, local):
+    """Independent check of an obstacle result: minimum-time DirectCollocation with the obstacle.
+
+    Started from the planner's best path and from each unobstructed local
+    optimum (push / pull); returns {start: "duration s (clearance mm)"} for
+    the converged ones.  The collocation model smooths the friction and keeps
+    the obstacle clear at the knots only (its ``min_clearance_m`` is measured
+    along its own trajectory at 1 ms), so it is a cross-check of the
+    planner's local optimality, not a verified trajectory.
+    """
+    from resarm_drake.collocation import collocate, initial_from_segments
+    from resarm_drake.motion import classify_motion
+
+    starts = {}
+    done = [r for r in runs if r["best_s"] is not None]
+    if done:
+        best = min(done, key=lambda r: r["best_s"])
+        starts[f"planner path {best['best_s']:.4f} s"] = initial_from_segments(
+            arm, arm.default_start, best["segments"])
+    for r in local:
+        starts[f"{classify_motion(r.times, r.states)} optimum {r.duration:.4f} s"] = r
+    out = {}
+    for label, init in starts.items():
+        c = collocate(arm, arm.default_start, arm.default_goal, initial=init,
+                      knots=COLLOCATION_KNOTS, width=COLLOCATION_WIDTH, obstacles=obstacles)
+        out[label] = (f"{c.duration:.4f} s ({1e3 * c.min_clearance_m:.1f} mm)" if c.success
+                      else f"not converged ({c.solver_status})")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
@@ -59,6 +93,8 @@ def main(argv=None):
     ap.add_argument("--out", default="results")
     ap.add_argument("--from-log", default=None, metavar="JSONL",
                     help="no runs: summarize and plot the runs saved in this log")
+    ap.add_argument("--no-collocation", action="store_true",
+                    help="skip the collocation cross-check of the obstacle results")
     ap.add_argument("--quick", action="store_true", help="1 seed, 10 s, no obstacle + one")
     args = ap.parse_args(argv)
     if args.quick:
@@ -161,6 +197,13 @@ def main(argv=None):
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
                   f"{THESIS_OBSTACLE[case]}; unobstructed optimum clear of it "
                   f"{clear_ref.get(case)}")
+        if rs and not args.no_collocation:
+            # --quick: from the planner's path only (the smoke test's time)
+            refs = collocation_refs(arm, [Obstacle(*OBSTACLES[case])], rs,
+                                    [] if args.quick else local)
+            print(f"  {case} collocation ({COLLOCATION_KNOTS} knots, friction width "
+                  f"{COLLOCATION_WIDTH} rad/s, obstacle kept clear at the knots) from "
+                  + ", ".join(f"{k}: {v}" for k, v in refs.items()), flush=True)
     from resarm_drake.plots import plot_bench_ra2
     cases = {}
     for case in [c for c in ["free", *OBSTACLES] if c in {n for n, _s in names}]:

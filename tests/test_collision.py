@@ -57,3 +57,44 @@ def test_bad_obstacles_raise():
         Obstacle(0.8, 0.0, -0.1)
     with pytest.raises(ParameterError):
         Obstacle(float("nan"), 0.0, 0.1)
+
+
+def test_collocation_obstacle_constraints_are_conservative(arms):
+    """The knot constraints of the collocation imply clearance by the closed form."""
+    from pydrake.symbolic import Variable
+
+    from resarm_drake.collocation import obstacle_constraints
+
+    arm = arms["ra2"]
+    rng = np.random.default_rng(4)
+    obstacles = [Obstacle(0.8, 0.0, 0.2), Obstacle(0.3, -0.5, 0.1)]
+    q = [Variable("q1"), Variable("q2")]
+    formulas = obstacle_constraints(arm, np.array(q), obstacles)
+    fast = FastCollisionChecker(arm, obstacles)
+    Q = rng.uniform(arm.joint_lower, arm.joint_upper, size=(3000, 2))
+    clear = fast.clearance(Q)
+    held = np.array([all(f.Evaluate({q[0]: a, q[1]: b}) for f in formulas)
+                     for a, b in Q])
+    assert np.all(clear[held] >= 0.0)  # constraints hold -> no collision
+    # and they give up little: the chord allowance s^2 / (8 rho) is below 2 mm here
+    assert np.all(held[clear >= 2e-3])
+    assert held.any() and (~held).any()
+
+
+def test_collocation_around_an_obstacle(arms):
+    """Minimum-time collocation keeps the obstacle clear and is slower than without it."""
+    import resarm_drake as rd
+    from resarm_drake.collocation import collocate
+
+    arm = arms["ra2"]
+    obstacle = Obstacle(0.8, 0.0, 0.2)  # blocks both unobstructed optima (the bench's reference)
+    free = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    assert not FastCollisionChecker(arm, [obstacle]).states_free(free.states)
+    res = collocate(arm, arm.default_start, arm.default_goal, initial=free, knots=41,
+                    obstacles=[obstacle])
+    assert res.success, res.solver_status
+    assert res.duration > free.duration
+    fast = FastCollisionChecker(arm, [obstacle])
+    assert np.all(fast.clearance(res.states) >= 0.0)  # at the knots, exactly
+    # between the knots the cubic trajectory may dip; on 41 knots it stays within 1 cm
+    assert res.min_clearance_m > -0.01
