@@ -155,7 +155,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     ``states``, ``durations`` and ``torques``, e.g. a SteerResult or a
     planner's path), ``"linear"`` from a straight line in state space with
     zero torque over 0.6 s.  ``obstacles``: round obstacles (grown by the
-    safety margin) kept clear at every knot (:func:`obstacle_constraints`);
+    safety margin) kept clear at every knot (:func:`obstacle_clearance`);
     between knots the result's ``min_clearance_m`` tells.
     """
     from .arms.simulate import resimulate
@@ -184,8 +184,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     prog.AddBoundingBoxConstraint(start, start, dircol.initial_state())
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])
-    for formula in obstacle_constraints(arm, dircol.state()[:n], obstacles):
-        dircol.AddConstraintToAllKnotPoints(formula)
+    if obstacles:
+        for k in range(knots):
+            _add_obstacle_constraints(prog, arm, dircol.state(k)[:n], obstacles)
 
     if init == "bang-bang":
         res = initial
@@ -270,36 +271,58 @@ def initial_from_segments(arm, x0, segments):
                            torques=np.array([t for t, _ in segs]))
 
 
-#: Points per link at which :func:`obstacle_constraints` keeps the obstacles clear.
+#: Points per link at which :func:`obstacle_clearance` keeps the obstacles clear.
 OBSTACLE_POINTS = 9
 
 
-def obstacle_constraints(arm, q, obstacles, points: int = OBSTACLE_POINTS):
-    """Symbolic clearance constraints of the link capsules to the grown obstacles at angles ``q``.
+def obstacle_clearance(arm, q, obstacles, points: int = OBSTACLE_POINTS):
+    """Squared-distance margins of points on the link capsules' axes, and their Jacobian in q.
 
-    Each capsule's axis is sampled at ``points`` points; each must stay
-    ``r + margin + capsule radius + delta`` from the obstacle's centre, where
-    delta = s^2 / (8 rho) is the most a chord of length s (the point spacing)
-    can dip into a circle of radius rho: so the whole axis, and the capsule,
-    is clear when the points are (the same geometry as
-    :class:`~resarm_drake.collision.FastCollisionChecker`).
+    Each capsule's axis is sampled at ``points`` points; point i on link k
+    with obstacle o gives g = |p_i(q) - c_o|^2 - rho^2, with rho = r + margin
+    + capsule radius + delta, where delta = s^2 / (8 rho0) is the most a chord
+    of length s (the point spacing) can dip into a circle of radius rho0: so
+    g >= 0 at every point means the whole axis, hence the capsule, is clear
+    (the geometry of :class:`~resarm_drake.collision.FastCollisionChecker`).
+    Returns (g (P,), dg/dq (P, ndof)).
     """
-    from pydrake.symbolic import cos, sin
-
     from .collision import SAFETY_MARGIN, Obstacle, _capsules
 
+    q = np.asarray(q, dtype=float)
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    out = []
-    bx, by, angle = 0.0, 0.0, 0.0
+    centres = np.array([[o.x, o.y] for o in obstacles]).reshape(-1, 2)
+    g, J = [], []
+    base = np.zeros(2)
+    dbase = np.zeros((2, q.size))  # d base / dq
+    angle = 0.0
     for k, (link, (rc, a, b)) in enumerate(zip(arm.params.links, _capsules(arm.params))):
-        angle = angle + q[k]
-        c, s_ = cos(angle), sin(angle)
+        angle += q[k]
+        u = np.array([np.cos(angle), np.sin(angle)])
+        du = np.zeros((2, q.size))
+        du[:, : k + 1] = np.array([-u[1], u[0]])[:, None]  # the link's angle is q1 + ... + qk
+        ts = np.linspace(a, b, points)
         spacing = (b - a) / (points - 1)
-        for o in obstacles:
-            rho = o.r + SAFETY_MARGIN + rc
-            rho += spacing ** 2 / (8.0 * rho)
-            for t in np.linspace(a, b, points):
-                px, py = bx + t * c, by + t * s_
-                out.append((px - o.x) ** 2 + (py - o.y) ** 2 >= rho ** 2)
-        bx, by = bx + link.length * c, by + link.length * s_
-    return out
+        rho0 = np.array([o.r for o in obstacles]) + SAFETY_MARGIN + rc
+        rho = rho0 + spacing ** 2 / (8.0 * rho0)
+        d = base[None, None, :] + ts[None, :, None] * u - centres[:, None, :]  # (obs, pts, 2)
+        g.append((np.sum(d * d, axis=2) - rho[:, None] ** 2).ravel())
+        dp = dbase[None, :, :] + ts[:, None, None] * du[None, :, :]  # (pts, 2, ndof)
+        J.append(2.0 * np.einsum("opi,pij->opj", d, dp).reshape(-1, q.size))
+        base = base + link.length * u
+        dbase = dbase + link.length * du
+    return np.concatenate(g), np.vstack(J)
+
+
+def _add_obstacle_constraints(prog, arm, q_vars, obstacles):
+    """g(q) >= 0 of :func:`obstacle_clearance` on the knot's angles, with its exact gradient."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    def clearance(q):
+        if q.dtype == object:  # AutoDiffXd: chain rule through the closed-form Jacobian
+            qv = ExtractValue(q).ravel()
+            g, J = obstacle_clearance(arm, qv, obstacles)
+            return InitializeAutoDiff(g, J @ ExtractGradient(q)).ravel()
+        return obstacle_clearance(arm, q, obstacles)[0]
+
+    m = obstacle_clearance(arm, np.zeros(len(q_vars)), obstacles)[0].size
+    prog.AddConstraint(clearance, np.zeros(m), np.full(m, np.inf), q_vars)

@@ -44,13 +44,13 @@ COLLOCATION_KNOTS, COLLOCATION_WIDTH = 61, 0.05
 def collocation_refs(arm, obstacles, runs, local):
     """Independent check of an obstacle result: minimum-time DirectCollocation with the obstacle.
 
-    Started from the planner's best path and from each unobstructed local
-    optimum (push / pull); returns {start: "duration s (clearance mm)"} for
-    the converged ones.  The collocation model smooths the friction and keeps
+    Started from the planner's best path and, when the obstacle blocks it,
+    from the unobstructed optimum (``local[0]``); returns {start: summary}.  The collocation model smooths the friction and keeps
     the obstacle clear at the knots only (its ``min_clearance_m`` is measured
     along its own trajectory at 1 ms), so it is a cross-check of the
     planner's local optimality, not a verified trajectory.
     """
+    from resarm_drake.collision import FastCollisionChecker
     from resarm_drake.collocation import collocate, initial_from_segments
     from resarm_drake.motion import classify_motion
 
@@ -60,13 +60,18 @@ def collocation_refs(arm, obstacles, runs, local):
         best = min(done, key=lambda r: r["best_s"])
         starts[f"planner path {best['best_s']:.4f} s"] = initial_from_segments(
             arm, arm.default_start, best["segments"])
-    for r in local:
-        starts[f"{classify_motion(r.times, r.states)} optimum {r.duration:.4f} s"] = r
+    # and the fastest unobstructed optimum when the obstacle blocks it (another way around)
+    fast = FastCollisionChecker(arm, obstacles)
+    for r in local[:1]:
+        if not fast.states_free(r.states):
+            starts[f"unobstructed {classify_motion(r.times, r.states)} optimum "
+                   f"{r.duration:.4f} s"] = r
     out = {}
     for label, init in starts.items():
         c = collocate(arm, arm.default_start, arm.default_goal, initial=init,
                       knots=COLLOCATION_KNOTS, width=COLLOCATION_WIDTH, obstacles=obstacles)
-        out[label] = (f"{c.duration:.4f} s ({1e3 * c.min_clearance_m:.1f} mm)" if c.success
+        out[label] = (f"{c.duration:.4f} s, {classify_motion(c.times, c.states)}, clearance "
+                      f"{1e3 * c.min_clearance_m:.1f} mm, {c.wall_s:.0f} s" if c.success
                       else f"not converged ({c.solver_status})")
     return out
 
@@ -203,7 +208,8 @@ def main(argv=None):
                                     [] if args.quick else local)
             print(f"  {case} collocation ({COLLOCATION_KNOTS} knots, friction width "
                   f"{COLLOCATION_WIDTH} rad/s, obstacle kept clear at the knots) from "
-                  + ", ".join(f"{k}: {v}" for k, v in refs.items()), flush=True)
+                  + ("; ".join(f"{k}: {v}" for k, v in refs.items()) or "- (no path to start "
+                     "from; the unobstructed optimum is clear)"), flush=True)
     from resarm_drake.plots import plot_bench_ra2
     cases = {}
     for case in [c for c in ["free", *OBSTACLES] if c in {n for n, _s in names}]:

@@ -60,25 +60,26 @@ def test_bad_obstacles_raise():
 
 
 def test_collocation_obstacle_constraints_are_conservative(arms):
-    """The knot constraints of the collocation imply clearance by the closed form."""
-    from pydrake.symbolic import Variable
-
-    from resarm_drake.collocation import obstacle_constraints
+    """The knot constraints of the collocation imply clearance by the closed form; exact gradient."""
+    from resarm_drake.collocation import obstacle_clearance
 
     arm = arms["ra2"]
     rng = np.random.default_rng(4)
     obstacles = [Obstacle(0.8, 0.0, 0.2), Obstacle(0.3, -0.5, 0.1)]
-    q = [Variable("q1"), Variable("q2")]
-    formulas = obstacle_constraints(arm, np.array(q), obstacles)
     fast = FastCollisionChecker(arm, obstacles)
     Q = rng.uniform(arm.joint_lower, arm.joint_upper, size=(3000, 2))
     clear = fast.clearance(Q)
-    held = np.array([all(f.Evaluate({q[0]: a, q[1]: b}) for f in formulas)
-                     for a, b in Q])
+    held = np.array([np.all(obstacle_clearance(arm, q, obstacles)[0] >= 0.0) for q in Q])
     assert np.all(clear[held] >= 0.0)  # constraints hold -> no collision
     # and they give up little: the chord allowance s^2 / (8 rho) is below 2 mm here
     assert np.all(held[clear >= 2e-3])
     assert held.any() and (~held).any()
+    for q in Q[:20]:  # the Jacobian against central differences (step 1e-6: error ~1e-9)
+        _g, J = obstacle_clearance(arm, q, obstacles)
+        fd = np.column_stack([(obstacle_clearance(arm, q + e, obstacles)[0]
+                               - obstacle_clearance(arm, q - e, obstacles)[0]) / 2e-6
+                              for e in np.eye(2) * 1e-6])
+        np.testing.assert_allclose(J, fd, atol=1e-7)
 
 
 def test_collocation_around_an_obstacle(arms):
@@ -87,14 +88,18 @@ def test_collocation_around_an_obstacle(arms):
     from resarm_drake.collocation import collocate
 
     arm = arms["ra2"]
-    obstacle = Obstacle(0.8, 0.0, 0.2)  # blocks both unobstructed optima (the bench's reference)
+    obstacle = Obstacle(0.9, 0.0, 0.23)  # the unobstructed optimum cuts ~6 mm into its margin
     free = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
-    assert not FastCollisionChecker(arm, [obstacle]).states_free(free.states)
+    fast = FastCollisionChecker(arm, [obstacle])
+    assert not fast.states_free(free.states)
     res = collocate(arm, arm.default_start, arm.default_goal, initial=free, knots=41,
                     obstacles=[obstacle])
     assert res.success, res.solver_status
     assert res.duration > free.duration
-    fast = FastCollisionChecker(arm, [obstacle])
     assert np.all(fast.clearance(res.states) >= 0.0)  # at the knots, exactly
-    # between the knots the cubic trajectory may dip; on 41 knots it stays within 1 cm
-    assert res.min_clearance_m > -0.01
+    # between knots the trajectory is not constrained: a straight chord of the largest point
+    # travel l between knots would dip at most l^2 / (8 rho) into the grown obstacle
+    pts = np.array([arm.link_points(x[:2]) for x in res.states])
+    travel = np.max(np.linalg.norm(np.diff(pts, axis=0), axis=2))
+    rho = obstacle.r + 0.05
+    assert res.min_clearance_m >= -travel ** 2 / (8 * rho)
