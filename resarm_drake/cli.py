@@ -12,6 +12,7 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +85,13 @@ def _build_parser():
     co.add_argument("--knots", type=int, default=None, metavar="N", help="knot points (default 61)")
     co.add_argument("--friction-width", type=float, default=None, metavar="W",
                     help="smoothing width of tanh(y / W) Coulomb friction [rad/s] (default 0.05)")
+    co.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
+                    metavar=("X", "Y", "R"),
+                    help="a round obstacle kept clear at every knot (centre x front, y right, "
+                         "radius [m], + 0.05 m margin); repeatable")
+    co.add_argument("--init-from", metavar="RESULT.json",
+                    help="start from the segments of a saved result (e.g. resarm plan's "
+                         "result.json) instead of the bang-bang optimum")
     co.add_argument("--json", action="store_true", help="print one JSON object")
     co.add_argument("--plot", metavar="FILE.png", help="draw states and torques against time")
     co.set_defaults(func=cmd_collocate)
@@ -237,9 +245,17 @@ def cmd_collocate(args) -> int:
         raise UsageError(f"--friction-width must be > 0, got {width}")
     if args.plot and not args.plot.lower().endswith(".png"):
         raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
+    from .collision import Obstacle, endpoint_conflict
+
+    obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
+    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
+        raise UsageError(msg)
     bb = make_steering(arm, "bang-bang")(start, goal)
-    res = collocate(arm, start, goal, init=args.init, knots=knots, width=width,
-                    initial=bb if bb.success else None)
+    initial = bb if bb.success else None
+    if args.init_from:
+        initial = _initial_from_file(arm, args.init_from, start)
+    res = collocate(arm, start, goal, init="bang-bang" if args.init_from else args.init,
+                    knots=knots, width=width, initial=initial, obstacles=obstacles)
     bb_t = bb.duration if bb.success else None
     out = {
         "arm": arm.name, "start": start.tolist(), "goal": goal.tolist(), "init": args.init,
@@ -251,6 +267,8 @@ def cmd_collocate(args) -> int:
         "resim_goal_error": res.resim_goal_error, "resim_within_limits": res.resim_within_limits,
         "resim_final_state": res.resim_final_state.tolist(), "wall_s": res.wall_s,
         "times": res.times.tolist(), "states": res.states.tolist(), "inputs": res.inputs.tolist(),
+        "obstacles": [[o.x, o.y, o.r] for o in obstacles], "init_from": args.init_from,
+        "min_clearance_m": res.min_clearance_m,
     }
     if args.plot:
         from .plots import plot_collocation
@@ -267,11 +285,32 @@ def cmd_collocate(args) -> int:
         print("singular-arc check: torque more than 5 % inside its limit for "
               f"{100 * res.off_limit_share[0]:.1f} % (motor 1), {100 * res.off_limit_share[-1]:.1f} % "
               f"(motor 2), {100 * res.off_limit_share_any:.1f} % (either) of the time")
+        if obstacles:
+            print(f"obstacles kept clear at the knots; clearance along the collocation "
+                  f"trajectory (1 ms, Drake): {1e3 * res.min_clearance_m:.2f} mm")
         print(f"open-loop re-simulation on the non-smooth model (1 ms hold): goal error "
               f"{res.resim_goal_error:.3g} (scaled), within joint limits: {res.resim_within_limits}")
         if "plot" in out:
             print(f"plot: {out['plot']}")
     return EXIT_OK if res.success else EXIT_FAILED
+
+
+def _initial_from_file(arm, path, start):
+    """The re-simulated segments of a saved result (``segments``: [{torque, duration}, ...])."""
+    from .collocation import initial_from_segments
+
+    try:
+        data = json.loads(Path(path).read_text())
+        segs = [(np.asarray(s["torque"], dtype=float), float(s["duration"]))
+                for s in data["segments"]]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UsageError(f"--init-from {path}: no readable 'segments' ({exc})") from exc
+    if not segs or any(t.size != arm.ndof or not d >= 0 for t, d in segs):
+        raise UsageError(f"--init-from {path}: needs segments of {arm.ndof} torques and a "
+                         "duration >= 0 each")
+    if "start" in data and not np.allclose(data["start"], start):
+        raise UsageError(f"--init-from {path}: its start {data['start']} is not {start.tolist()}")
+    return initial_from_segments(arm, start, segs)
 
 
 def _two_dof_summary(result) -> dict:

@@ -56,6 +56,16 @@ def _capsules(params):
     return out
 
 
+def endpoint_conflict(arm, obstacles, start, goal):
+    """A message if the start or goal configuration collides with an obstacle, else None."""
+    fc = FastCollisionChecker(arm, obstacles)
+    for what, x in (("start", start), ("goal", goal)):
+        if fc.in_collision(np.asarray(x, dtype=float)[:arm.ndof]):
+            return (f"the {what} state collides with an obstacle (radius + {fc.margin} m "
+                    "safety margin)")
+    return None
+
+
 class DrakeCollisionChecker:
     """Signed distances between the URDF's link geometry and the obstacles, by SceneGraph."""
 

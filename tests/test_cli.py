@@ -100,6 +100,9 @@ def test_collocate_agrees_with_bang_bang():
     (["collocate", "--knots", "3"], "--knots"),
     (["collocate", "--friction-width", "0"], "--friction-width"),
     (["collocate", "--start", "0", "0"], "needs 4 values"),
+    (["collocate", "--obstacle", "0.5", "-0.6", "0.05"], "start state collides"),
+    (["collocate", "--obstacle", "0.9", "0", "-0.1"], "radius must be >= 0"),
+    (["collocate", "--init-from", "no_such_result.json"], "--init-from"),
     (["optimal", "--arm", "ra1", "--all"], "--all"),
     (["optimal", "--arm", "ra2", "--start", "0", "3", "0", "0"], "joint limits"),
 ])
@@ -108,3 +111,21 @@ def test_two_dof_bad_input_exit_2(args, needle):
     assert p.returncode == 2, p.stdout
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], p.stderr
+
+
+def test_collocate_around_an_obstacle_json():
+    """An obstacle the unobstructed optimum cuts into: cleared at the knots, and slower."""
+    p = run("collocate", "--knots", "41", "--obstacle", "0.9", "0", "0.23", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["success"] and out["obstacles"] == [[0.9, 0.0, 0.23]]
+    assert out["duration"] > out["bang_bang_duration"]
+    # the knots are clear (test_collision checks that the knot constraints imply it); between
+    # knots a straight chord of the largest point travel l would dip at most l^2 / (8 rho)
+    import numpy as np
+
+    import resarm_drake as rd
+    arm = rd.load_arm("ra2")
+    pts = np.array([arm.link_points(x[:2]) for x in out["states"]])
+    travel = np.max(np.linalg.norm(np.diff(pts, axis=0), axis=2))
+    assert out["min_clearance_m"] >= -travel ** 2 / (8 * (0.23 + 0.05))

@@ -70,17 +70,13 @@ def plan_from_cli(args, parse_state, usage_error):
     for what, x in (("start", start), ("goal", goal)):
         if np.any(x < region[0]) or np.any(x > region[1]):
             raise usage_error(f"the {what} state {x.tolist()} lies outside the sampling region")
-    from ..collision import FastCollisionChecker, Obstacle
+    from ..collision import Obstacle, endpoint_conflict
 
     obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
     if obstacles and arm.ndof != 2:
         raise usage_error("--obstacle applies to the two-dof arm (ra2)")
-    if obstacles:
-        fc = FastCollisionChecker(arm, obstacles)
-        for what, x in (("start", start), ("goal", goal)):
-            if fc.in_collision(x[:arm.ndof]):
-                raise usage_error(f"the {what} state collides with an obstacle (radius + "
-                                  f"{fc.margin} m safety margin)")
+    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
+        raise usage_error(msg)
     # the two-dof steering's multi-start fallback would make every failing connection attempt
     # (most of them) several times slower; the planner does without it
     options = {"fallback_starts": 0} if arm.ndof == 2 else {}
