@@ -185,8 +185,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])
     if obstacles:
+        geometry = _obstacle_geometry(arm, obstacles)
         for k in range(knots):
-            _add_obstacle_constraints(prog, arm, dircol.state(k)[:n], obstacles)
+            _add_obstacle_constraints(prog, geometry, dircol.state(k)[:n])
 
     if init == "bang-bang":
         res = initial
@@ -286,43 +287,57 @@ def obstacle_clearance(arm, q, obstacles, points: int = OBSTACLE_POINTS):
     (the geometry of :class:`~resarm_drake.collision.FastCollisionChecker`).
     Returns (g (P,), dg/dq (P, ndof)).
     """
+    return _clearance(_obstacle_geometry(arm, obstacles, points), q)
+
+
+def _obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
+    """Per link: (length, points along the capsule axis, grown radii rho (obs,), centres (obs, 2))."""
     from .collision import SAFETY_MARGIN, Obstacle, _capsules
 
-    q = np.asarray(q, dtype=float)
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
     centres = np.array([[o.x, o.y] for o in obstacles]).reshape(-1, 2)
+    out = []
+    for link, (rc, a, b) in zip(arm.params.links, _capsules(arm.params)):
+        spacing = (b - a) / (points - 1)
+        rho0 = np.array([o.r for o in obstacles]) + SAFETY_MARGIN + rc
+        out.append((link.length, np.linspace(a, b, points), rho0 + spacing ** 2 / (8.0 * rho0),
+                    centres))
+    return out
+
+
+def _clearance(geometry, q):
+    """(g, dg/dq) of :func:`obstacle_clearance` for precomputed :func:`_obstacle_geometry`."""
+    q = np.asarray(q, dtype=float)
     g, J = [], []
     base = np.zeros(2)
     dbase = np.zeros((2, q.size))  # d base / dq
     angle = 0.0
-    for k, (link, (rc, a, b)) in enumerate(zip(arm.params.links, _capsules(arm.params))):
+    for k, (length, ts, rho, centres) in enumerate(geometry):
         angle += q[k]
         u = np.array([np.cos(angle), np.sin(angle)])
         du = np.zeros((2, q.size))
         du[:, : k + 1] = np.array([-u[1], u[0]])[:, None]  # the link's angle is q1 + ... + qk
-        ts = np.linspace(a, b, points)
-        spacing = (b - a) / (points - 1)
-        rho0 = np.array([o.r for o in obstacles]) + SAFETY_MARGIN + rc
-        rho = rho0 + spacing ** 2 / (8.0 * rho0)
         d = base[None, None, :] + ts[None, :, None] * u - centres[:, None, :]  # (obs, pts, 2)
         g.append((np.sum(d * d, axis=2) - rho[:, None] ** 2).ravel())
         dp = dbase[None, :, :] + ts[:, None, None] * du[None, :, :]  # (pts, 2, ndof)
         J.append(2.0 * np.einsum("opi,pij->opj", d, dp).reshape(-1, q.size))
-        base = base + link.length * u
-        dbase = dbase + link.length * du
+        base = base + length * u
+        dbase = dbase + length * du
     return np.concatenate(g), np.vstack(J)
 
 
-def _add_obstacle_constraints(prog, arm, q_vars, obstacles):
-    """g(q) >= 0 of :func:`obstacle_clearance` on the knot's angles, with its exact gradient."""
+def _add_obstacle_constraints(prog, geometry, q_vars):
+    """g(q) >= 0 of :func:`obstacle_clearance` on the knot's angles, with its exact gradient.
+
+    ``geometry``: :func:`_obstacle_geometry`, built once rather than in every evaluation.
+    """
     from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
     def clearance(q):
         if q.dtype == object:  # AutoDiffXd: chain rule through the closed-form Jacobian
-            qv = ExtractValue(q).ravel()
-            g, J = obstacle_clearance(arm, qv, obstacles)
+            g, J = _clearance(geometry, ExtractValue(q).ravel())
             return InitializeAutoDiff(g, J @ ExtractGradient(q)).ravel()
-        return obstacle_clearance(arm, q, obstacles)[0]
+        return _clearance(geometry, q)[0]
 
-    m = obstacle_clearance(arm, np.zeros(len(q_vars)), obstacles)[0].size
+    m = _clearance(geometry, np.zeros(len(q_vars)))[0].size
     prog.AddConstraint(clearance, np.zeros(m), np.full(m, np.inf), q_vars)
