@@ -41,16 +41,16 @@ THESIS_OBSTACLE = {name: t for name, (_o, t) in THESIS_OBSTACLES.items()}
 COLLOCATION_KNOTS, COLLOCATION_WIDTH = 61, 0.05
 
 
-def collocation_refs(arm, obstacles, runs, local):
+def collocation_refs(arm, obstacles, runs, blocked=None):
     """Independent check of an obstacle result: minimum-time DirectCollocation with the obstacle.
 
-    Started from the planner's best path and, when the obstacle blocks it,
-    from the unobstructed optimum (``local[0]``); returns {start: summary}.  The collocation model smooths the friction and keeps
-    the obstacle clear at the knots only (its ``min_clearance_m`` is measured
-    along its own trajectory at 1 ms), so it is a cross-check of the
-    planner's local optimality, not a verified trajectory.
+    Started from the planner's best path and from ``blocked``, the
+    unobstructed optimum when the obstacle blocks it (another way around);
+    returns {start: summary}.  The collocation model smooths the friction
+    and keeps the obstacle clear at the knots only (its ``min_clearance_m``
+    is measured along its own trajectory at 1 ms), so it is a cross-check of
+    the planner's local optimality, not a verified trajectory.
     """
-    from resarm_drake.collision import FastCollisionChecker
     from resarm_drake.collocation import collocate, initial_from_segments
     from resarm_drake.motion import classify_motion
 
@@ -60,12 +60,9 @@ def collocation_refs(arm, obstacles, runs, local):
         best = min(done, key=lambda r: r["best_s"])
         starts[f"planner path {best['best_s']:.4f} s"] = initial_from_segments(
             arm, arm.default_start, best["segments"])
-    # and the fastest unobstructed optimum when the obstacle blocks it (another way around)
-    fast = FastCollisionChecker(arm, obstacles)
-    for r in local[:1]:
-        if not fast.states_free(r.states):
-            starts[f"unobstructed {classify_motion(r.times, r.states)} optimum "
-                   f"{r.duration:.4f} s"] = r
+    if blocked is not None:
+        starts[f"unobstructed {classify_motion(blocked.times, blocked.states)} optimum "
+               f"{blocked.duration:.4f} s"] = blocked
     out = {}
     for label, init in starts.items():
         c = collocate(arm, arm.default_start, arm.default_goal, initial=init,
@@ -127,14 +124,20 @@ def main(argv=None):
     # global one does, it is the optimum with that obstacle too
     local = sorted((steer.candidate_result(arm.default_start, arm.default_goal, c)
                     for c in free_opt.info["local_optima"]), key=lambda r: r.duration)
-    clear_ref = {}
+    def clears(r, obs):
+        return check_segments(arm, arm.default_start, arm.default_goal, r.segments, 1e-5,
+                              obstacles=obs)["verified"]
+
+    clear_ref, blocked = {}, {}  # blocked: the global unobstructed optimum, if the case blocks it
     for case in args.cases:
         if case != "free":
             obs = [Obstacle(*OBSTACLES[case])]
-            clear_ref[case] = next(
-                (round(r.duration, 6) for r in local
-                 if check_segments(arm, arm.default_start, arm.default_goal, r.segments,
-                                   1e-5, obstacles=obs)["verified"]), None)
+            if clears(local[0], obs):
+                blocked[case], clear_ref[case] = None, round(local[0].duration, 6)
+            else:
+                blocked[case] = local[0]
+                clear_ref[case] = next((round(r.duration, 6) for r in local[1:]
+                                        if clears(r, obs)), None)
     jobs, names = [], []
     for case in args.cases:
         if case == "free":
@@ -205,7 +208,7 @@ def main(argv=None):
         if rs and not args.no_collocation:
             # --quick: from the planner's path only (the smoke test's time)
             refs = collocation_refs(arm, [Obstacle(*OBSTACLES[case])], rs,
-                                    [] if args.quick else local)
+                                    None if args.quick else blocked[case])
             print(f"  {case} collocation ({COLLOCATION_KNOTS} knots, friction width "
                   f"{COLLOCATION_WIDTH} rad/s, obstacle kept clear at the knots) from "
                   + ("; ".join(f"{k}: {v}" for k, v in refs.items()) or "- (no path to start "
