@@ -20,10 +20,12 @@ from .errors import (
                      UnknownArmError,
                      UnknownSteeringError,
 )
+from .planning import PlannerConfig, plan
+from .polish import polish
 from .steering import SteerResult, SteerStatus, make_steering
 
 __version__ = "0.1.0"
 
 __all__ = ["ArmModel", "InvalidStateError", "ParameterError", "ResarmError", "SteerResult",
            "SteerStatus", "UnknownArmError", "UnknownSteeringError", "load_arm",
-           "make_steering"]
+           "make_steering", "PlannerConfig", "plan", "polish"]

@@ -32,8 +32,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
+class _ArmAction(argparse.Action):
+    """Store --arm and remember that it was given (a scene file's arm yields to it)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        namespace.arm = values
+        namespace.arm_given = True
+
+
 class UsageError(ResarmError):
     """A command-line setting is invalid."""
+
+
+def _cutoff(text):
+    if text.strip().lower() in ("none", "inf", "off"):
+        return math.inf
+    value = _finite_float(text)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
 
 
 def _finite_float(text):
@@ -47,7 +64,8 @@ def _finite_float(text):
 def _add_problem_args(parser, default_arm):
     """--arm, --start and --goal, the same for every command."""
     parser.add_argument("--arm", default=default_arm, metavar="{" + ",".join(ALL_ARMS) + "}",
-                        help=f"arm model (default {default_arm})")
+                        action=_ArmAction, help=f"arm model (default {default_arm})")
+    parser.set_defaults(arm_given=False)
     parser.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
                         help="start state: angles [rad] then speeds [rad/s] (default -0.88 0, "
                              "ra2: -0.88 0 0 0)")
@@ -97,43 +115,60 @@ def _build_parser():
     co.set_defaults(func=cmd_collocate)
 
     pl = sub.add_parser(
-        "plan", help="RRT* planning between two states (thesis ch. 3-5)",
-        description="Grow an RRT* tree from --start towards --goal with a steering function; "
-                    "report the best trajectory found and its anytime history.")
+        "plan", help="RRT* planning between two states, polished to a verified local optimum",
+        description="Grow an RRT* tree from --start towards --goal, polish the best path of each "
+                    "homotopy class to a local optimum on the true model, and report the best "
+                    "verified trajectory.  With no flag the arm's measured best settings are used "
+                    "(--show-settings prints them); --preset NAME runs a thesis settings table.")
     _add_problem_args(pl, "ra1")
+    pl.add_argument("--scene", metavar="FILE.yaml",
+                    help="problem and settings from a YAML file (arm, start, goal, obstacles, "
+                         "preset, settings); flags given on the command line override it")
+    pl.add_argument("--preset", default=None, metavar="NAME",
+                    help="a thesis settings table: thesis-4.4, thesis-5.5, thesis-6.5, thesis-6.6, "
+                         "thesis-6.9c, thesis-6.9d (default: the measured best settings per arm)")
+    pl.add_argument("--show-settings", action="store_true",
+                    help="print the resolved settings as JSON and exit")
     pl.add_argument("--steering", default=None)
     budget = pl.add_mutually_exclusive_group()
     budget.add_argument("--iterations", type=int, help="number of iterations")
-    budget.add_argument("--time-budget", type=float, metavar="S", help="wall-clock budget [s]")
-    pl.add_argument("--neighbors", type=int, default=200, metavar="K", help="k nearest (default 200)")
-    pl.add_argument("--cutoff", type=float, default=0.5, metavar="D", help="cutoff distance (0.5)")
-    pl.add_argument("--goal-bias", type=float, default=0.1, metavar="P", help="goal sampling (0.1)")
-    pl.add_argument("--velocity-weight", type=float, default=0.1, metavar="W",
+    budget.add_argument("--time-budget", type=float, metavar="S",
+                        help="wall-clock budget [s] (default: ra2 60, ra1 30, linear1 5)")
+    pl.add_argument("--neighbors", type=int, default=None, metavar="K", help="k nearest (default 50)")
+    pl.add_argument("--cutoff", type=_cutoff, default=None, metavar="D",
+                    help="cutoff distance, or 'none' (default none)")
+    pl.add_argument("--goal-bias", type=float, default=None, metavar="P",
+                    help="goal sampling of the standard variant (0.1)")
+    pl.add_argument("--velocity-weight", type=float, default=None, metavar="W",
                     help="velocity weight of the metric, eq. 4.28 (0.1)")
     pl.add_argument("--region", nargs="+", type=_finite_float, metavar="V",
                     help="sampling region: lower then upper bound of every state component "
-                         "(default: joint limits x +-12.5 rad/s)")
-    pl.add_argument("--seed", type=int, default=0)
-    pl.add_argument("--informed", action="store_true",
+                         "(default: joint limits x +-12.5 rad/s; ra2 x +-12 / +-15 rad/s)")
+    pl.add_argument("--seed", type=int, default=None)
+    pl.add_argument("--informed", action="store_true", default=None,
                     help="beyond the thesis: once a solution exists, sample only states whose "
                          "admissible time bound start -> x -> goal beats it (informed RRT*)")
     pl.add_argument("--estimate-margin", type=float, default=None, metavar="S",
                     help="beyond the thesis: skip a steering program whose switch-point estimate "
                          "loses by more than S seconds")
-    pl.add_argument("--path-bias", type=float, default=0.0, metavar="P",
-                    help="beyond the thesis: once a solution exists, draw this share of the "
-                         "samples near the best path (default 0: uniform, as the thesis)")
+    pl.add_argument("--path-bias", type=float, default=None, metavar="P",
+                    help="beyond the thesis: once a path exists, draw this share of the samples "
+                         "near the best path (default 0.5; 0: uniform, as the thesis)")
     pl.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
                     metavar=("X", "Y", "R"),
                     help="ra2: a round obstacle, centre (x front, y right) and radius [m]; "
                          "repeatable (a 0.05 m safety margin is added)")
-    pl.add_argument("--variant", default="standard", choices=("standard", "greedy"),
-                    help="standard RRT* or the greedy variant of thesis 6.6")
-    pl.add_argument("--connect", default="k-nearest", choices=("nearest", "k-nearest"),
+    pl.add_argument("--variant", default=None, choices=("standard", "greedy"),
+                    help="standard RRT* or the greedy variant of thesis 6.6 (default greedy)")
+    pl.add_argument("--connect", default=None, choices=("nearest", "k-nearest"),
                     help="try the nearest vertex first, or all k nearest (thesis 6.5)")
-    pl.add_argument("--metric", default="euclidean",
+    pl.add_argument("--metric", default=None,
                     choices=("euclidean", "simple-penalty", "complex-penalty"),
-                    help="distance (pseudo)metric of thesis 6.8")
+                    help="distance (pseudo)metric of thesis 6.8 (default: ra2 simple-penalty)")
+    pl.add_argument("--polish", default=None, choices=("on", "off"),
+                    help="polish the best path of each class to a verified local optimum (on)")
+    pl.add_argument("--all-classes", action="store_true",
+                    help="print the best polished path of every homotopy class, best first")
     pl.add_argument("--json", action="store_true", help="print one JSON object")
     pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
     pl.add_argument("--resume", metavar="DIR", help="grow the tree saved in DIR further")
@@ -336,36 +371,145 @@ def _local_optima(arm, steer, start, goal, best) -> list:
     return out
 
 
+#: PlannerConfig fields that ``resarm plan`` flags set (flag value None: not given).
+_PLAN_FIELDS = ("steering", "iterations", "time_budget", "neighbors", "cutoff", "goal_bias",
+                "velocity_weight", "seed", "informed", "estimate_margin", "path_bias", "variant",
+                "connect", "metric")
+
+
+def _load_scene(path):
+    """A scene file: {arm, start, goal, obstacles: [[x, y, r], ...], preset, settings: {...}}."""
+    import yaml
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise UsageError(f"--scene {path}: cannot read it ({exc})") from exc
+    if not isinstance(data, dict):
+        raise UsageError(f"--scene {path}: expected a mapping of arm, start, goal, obstacles, "
+                         "preset, settings")
+    unknown = set(data) - {"arm", "start", "goal", "obstacles", "preset", "settings"}
+    if unknown:
+        raise UsageError(f"--scene {path}: unknown keys {', '.join(sorted(unknown))}")
+    obs = data.get("obstacles") or []
+    if not isinstance(obs, list) or any(not isinstance(o, (list, tuple)) or len(o) != 3
+                                        for o in obs):
+        raise UsageError(f"--scene {path}: obstacles must be a list of [x, y, r]")
+    settings = data.get("settings") or {}
+    if not isinstance(settings, dict):
+        raise UsageError(f"--scene {path}: settings must be a mapping")
+    return data, settings
+
+
+def plan_request(args):
+    """(arm name, start, goal, obstacles, preset, settings) of ``resarm plan``'s flags and scene."""
+    scene, scene_settings = ({}, {}) if not args.scene else _load_scene(args.scene)
+    arm = args.arm if args.arm_given else scene.get("arm", args.arm)
+    start = args.start if args.start is not None else scene.get("start")
+    goal = args.goal if args.goal is not None else scene.get("goal")
+    obstacles = args.obstacle if args.obstacle else scene.get("obstacles") or []
+    preset = args.preset or scene.get("preset")
+    if preset and not args.arm_given and "arm" not in scene:
+        from .planning.presets import preset_config
+        arm = preset_config(preset)[0]  # a preset names its arm
+    settings = dict(scene_settings)
+    for key in _PLAN_FIELDS:
+        v = getattr(args, key)
+        if v is not None:
+            settings[key] = v
+            if key in ("iterations", "time_budget"):
+                settings.pop("time_budget" if key == "iterations" else "iterations", None)
+    if args.polish is not None:
+        settings["polish"] = args.polish == "on"
+    if args.region is not None:
+        settings["region"] = args.region
+    return arm, start, goal, [tuple(map(float, o)) for o in obstacles], preset, settings
+
+
 def cmd_plan(args) -> int:
     import signal
 
-    from .planning import plan_from_cli
+    from .arms import load_arm
+    from .planning.api import load_settings, plan, resolve_config
 
-    if args.iterations is None and args.time_budget is None:
-        raise UsageError("give --iterations N or --time-budget S")
-    # the RRT* settings check their own ranges (ParameterError -> exit 2, one line)
-    if args.estimate_margin is not None and not args.estimate_margin >= 0:
-        raise UsageError(f"--estimate-margin must be >= 0, got {args.estimate_margin}")
-    if not args.velocity_weight > 0:
-        raise UsageError(f"--velocity-weight must be > 0, got {args.velocity_weight}")
+    arm_name, start, goal, obstacles, preset, settings = plan_request(args)
+    if args.resume:
+        saved = load_settings(args.resume)
+        extra = [k for k in settings if k not in ("iterations", "time_budget")]
+        if extra or obstacles or start is not None or goal is not None or preset:
+            raise UsageError("--resume takes the run's own problem and settings; only "
+                             "--iterations / --time-budget may be given with it")
+        arm = load_arm(saved["arm"])
+        from .planning.presets import PlannerConfig
+        config = PlannerConfig.from_json(saved["config"])
+        if settings:
+            config = config.replace(**{"iterations": None, "time_budget": None, **settings})
+    else:
+        arm = load_arm(arm_name)
+        if start is not None:
+            start = _state(arm, start, None, "start")
+        if goal is not None:
+            goal = _state(arm, goal, None, "goal")
+        region = settings.pop("region", None)
+        if region is not None:
+            r = np.asarray(region, dtype=float)
+            if r.size != 2 * arm.nx:
+                raise UsageError(f"--region needs {2 * arm.nx} values (lower and upper bound of "
+                                 f"{' '.join(arm.state_names())}), got {r.size}")
+            if r.ndim == 1:
+                settings["region"] = (tuple(r[0::2]), tuple(r[1::2]))
+            else:
+                settings["region"] = (tuple(r[0]), tuple(r[1]))
+        config = resolve_config(arm.name, preset, **settings)
+    if args.show_settings:
+        print(json.dumps(config.to_json(), indent=1))
+        return EXIT_OK
+    if args.out and not args.resume and Path(args.out, "settings.json").exists():
+        raise UsageError(f"--out {args.out} holds an earlier run; use --resume {args.out} to grow "
+                         "it or another folder")
 
     def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
         raise KeyboardInterrupt
     signal.signal(signal.SIGTERM, _term)
-    out, ok = plan_from_cli(args, _state, UsageError)
+    if args.resume:
+        out = plan(arm, resume=args.resume, progress=True,
+                   **{k: getattr(config, k) for k in ("iterations", "time_budget")})
+    else:
+        out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True)
+    ok = out.pop("ok")
+    if not args.all_classes:
+        classes = out.get("classes", [])
+        out["classes"] = [{k: c[k] for k in ("class", "duration", "source")} for c in classes]
     if args.json:
         print(json.dumps(out))
     else:
-        d = out["duration"]
-        print(f"arm {out['arm']}, steering {out['steering']}: {out['status']}, "
-              f"best {'-' if d is None else f'{d:.6f} s'} after {out['iterations']} iterations, "
-              f"{out['vertices']} vertices, {out['wall_s']:.1f} s")
-        if out.get("optimum"):
-            print(f"standalone optimum {out['optimum']:.6f} s; best is "
-                  f"{100 * (d / out['optimum'] - 1):.2f} % above" if d else "")
-        if out.get("out"):
-            print(f"results in {out['out']}")
+        _print_plan(out, args.all_classes)
     return EXIT_OK if ok else EXIT_FAILED
+
+
+def _print_plan(out, all_classes):
+    d = out["duration"]
+    p = out["planned"]
+    pd = p.get("duration")
+    print(f"arm {out['arm']}, steering {out['steering']}, settings {out['settings']['preset']}: "
+          f"{out['status']}, best {'-' if d is None else f'{d:.6f} s'}"
+          f"{' (verified)' if out.get('verified') else ''}"
+          f"{'' if not out.get('class') else ', ' + out['class']}")
+    print(f"  tree: {'-' if pd is None else f'{pd:.6f} s'} after {out['iterations']} iterations, "
+          f"{out['vertices']} vertices, {out['planner_wall_s']:.1f} s"
+          f"{'' if pd is None else (', verified' if p.get('verified') else ', NOT verified')}")
+    if "polished" in out:
+        q = out["polished"]
+        print(f"  polished: {q['duration']:.6f} s ({q['class']}, from {q['source']})")
+    if out.get("optimum"):
+        print(f"  unobstructed optimum {out['optimum']:.6f} s"
+              + (f"; best is {100 * (d / out['optimum'] - 1):+.2f} %" if d else ""))
+    if all_classes:
+        for c in out.get("classes", []):
+            print(f"    class {c['class']}: {c['duration']:.6f} s ({c['source']})")
+    if out.get("min_clearance_m") is not None:
+        print(f"  clearance {1e3 * out['min_clearance_m']:.2f} mm (Drake, 1 ms re-simulation)")
+    if out.get("out"):
+        print(f"results in {out['out']}")
 
 
 def _print_summary(out, result):

@@ -358,8 +358,12 @@ def _track_extrema(x, seg, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0):
 
 
 @njit(cache=True)
-def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True):
-    """Integrate piecewise-constant motor torques on the two-dof arm.
+def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi):
+    """:func:`simulate_2dof`; with ``rec_phi`` (and ``record``) also each recorded sample's
+    segment and partial transition matrix (from its segment's start), the per-segment
+    transition matrices and end fields (for :func:`simulate_2dof_sensitivity`).
+
+    Integrate piecewise-constant motor torques on the two-dof arm.
 
     Parameters
     ----------
@@ -404,6 +408,9 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
             cap += int(math.ceil(durations[i] / h_max)) + 16
     times = np.zeros(cap if record else 0)
     states = np.zeros((cap if record else 0, 4))
+    ncap = cap if (record and rec_phi) else 0
+    rec_seg = np.full(ncap, -1, dtype=np.int64)
+    rec_Phi = np.zeros((ncap, 4, 4))
     k = 0
     if record:
         states[0] = x
@@ -468,12 +475,16 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
                 _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
                 if record and k < cap:
                     times[k], states[k] = t_now + t_seg, x
+                    if rec_phi:
+                        rec_seg[k], rec_Phi[k] = i, Phi
                     k += 1
                 if left <= 1e-15:
                     left = 0.0
             _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
             if record and k < cap:
                 times[k], states[k] = t_now + h * (s + 1), x
+                if rec_phi:
+                    rec_seg[k], rec_Phi[k] = i, Phi
                 k += 1
         t_now += T
         seg_phi[i] = Phi
@@ -496,4 +507,69 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
                 g = Bq @ seg_f[i]
                 ext_grad[e, i] = g[jj]
                 Bq = Bq @ seg_phi[i]
-    return x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events
+    return (x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events,
+            rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f)
+
+
+@njit(cache=True)
+def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True):
+    """Integrate piecewise-constant motor torques on the two-dof arm.
+
+    Parameters
+    ----------
+    x0 : (4,) start state [q1, q2, w1, w2].
+    torques : (m, 2) motor torques of each segment [Nm].
+    durations : (m,) segment durations [s], >= 0.
+    P : packed parameters (:func:`resarm_drake.arms.fast.pack_params`).
+    h_max : largest RK4 step [s].
+    record : store every step and event when True.
+    smooth_end : in the last :data:`SMOOTH_END_WINDOW` seconds of the last
+        segment keep a slipping mode through a zero crossing of its speed (an
+        optimizer steering to rest meets those switches exactly at its
+        solution; the extension is smooth there).  Re-check with False.
+    with_phi : propagate the state-transition matrix (gradients); False is
+        about three times cheaper for plain propagation.
+
+    Returns
+    -------
+    xf : (4,) end state.
+    grad : (4, m) d xf / d duration_i (zeros unless ``with_phi``).
+    qmin, qmax : (2,) joint extrema over steps and events.
+    ext_grad : (4, m) derivatives of [qmin1, qmin2, qmax1, qmax2] w.r.t. the durations.
+    times, states : recorded samples (empty unless ``record``).
+    n_events : number of friction events.
+    """
+    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False)
+    return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]
+
+
+@njit(cache=True)
+def simulate_2dof_sensitivity(x0, torques, durations, P, h_max, smooth_end=False):
+    """Recorded samples with their derivatives with respect to the segment durations.
+
+    Returns (xf, grad, times (k,), states (k, 4), seg (k,), dstates (k, 4, m)):
+    ``seg[j]`` is the segment sample j lies in (-1 for the start state) and
+    ``dstates[j, :, i]`` the derivative of sample j with respect to duration i,
+    the sample held at its offset within its segment (envelope theorem: an
+    extremum of a smooth function of the state over a segment moves with the
+    earlier durations only).  The last sample of a segment moves with that
+    segment's own duration too (d x / d t_i = f there).  Samples are at most
+    ``h_max`` apart, plus every friction event.
+    """
+    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, True, smooth_end, True, True)
+    xf, grad, times, states = r[0], r[1], r[5], r[6]
+    seg, Phis, seg_phi, seg_f = r[8], r[9], r[10], r[11]
+    k = states.shape[0]
+    m = torques.shape[0]
+    dX = np.zeros((k, 4, m))
+    for j in range(k):
+        i = seg[j]
+        if i < 0:
+            continue
+        if j == k - 1 or seg[j + 1] != i:
+            dX[j, :, i] = seg_f[i]  # the segment's end state moves with its own duration
+        V = Phis[j].copy()
+        for jj in range(i - 1, -1, -1):
+            dX[j, :, jj] = V @ seg_f[jj]
+            V = V @ seg_phi[jj]
+    return xf, grad, times, states, seg, dX

@@ -17,7 +17,12 @@ THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.
                     "(0.8, 0.2)": ((0.8, 0.2, 0.2), 0.7513), "(0.8, -0.2)": ((0.8, -0.2, 0.2), None)}
 
 
-def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff: float = 1.0,
+#: ``plan_ra2(cutoff=...)`` default: 1.0 for the standard variant (thesis 6.5, 6.9), none
+#: for greedy (6.6; its earlier behaviour here, when greedy ignored the cutoff).
+AUTO = "auto"
+
+
+def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff=AUTO,
              metric: str = "simple-penalty", variant: str = "standard", connect: str = "k-nearest",
              goal_bias: float = 0.1, region=None, iterations=None, velocity_weight: float = 0.1,
              path_bias: float = 0.0):
@@ -38,6 +43,8 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     if region is None:
         region = REGION_OBSTACLES if obstacles else REGION_FREE
     region = (np.asarray(region[0], float), np.asarray(region[1], float))
+    if cutoff == AUTO:
+        cutoff = None if variant == "greedy" else 1.0
     s = RRTStarSettings(iterations=iterations, time_budget=None if iterations else budget_s,
                         neighbors=neighbors, cutoff=cutoff, goal_bias=goal_bias, seed=seed,
                         variant=variant, connect=connect, path_bias=path_bias)

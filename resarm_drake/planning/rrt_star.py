@@ -39,7 +39,7 @@ class RRTStarSettings:
     iterations: int | None = 1000  # stop after this many iterations (None: no limit)
     time_budget: float | None = None  # stop after this many seconds of wall time
     neighbors: int = 200  # k nearest neighbours tried in choose-parent and rewire
-    cutoff: float = 0.5  # no connection attempts beyond this metric distance
+    cutoff: float | None = 0.5  # no connection attempts beyond this metric distance (None: none)
     goal_bias: float = 0.1  # probability of sampling the goal while it is not in the tree
     goal_tolerance: float = 1e-4  # a vertex this close to the goal (metric) is a goal vertex
     seed: int = 0  # the random seed; the same seed gives the same tree
@@ -58,8 +58,8 @@ class RRTStarSettings:
             raise ParameterError(f"time budget must be > 0 s, got {self.time_budget}")
         if self.neighbors < 1:
             raise ParameterError(f"neighbors must be >= 1, got {self.neighbors}")
-        if not self.cutoff > 0:
-            raise ParameterError(f"cutoff must be > 0, got {self.cutoff}")
+        if self.cutoff is not None and not self.cutoff > 0:
+            raise ParameterError(f"cutoff must be > 0 (or None), got {self.cutoff}")
         if not 0.0 <= self.goal_bias <= 1.0:
             raise ParameterError(f"goal bias must lie in [0, 1], got {self.goal_bias}")
         if self.variant not in ("standard", "greedy"):
@@ -106,6 +106,9 @@ class RRTStar:
         self.iteration = 0
         self.history = []
         self._path_states = (None, None)  # (best cost, states along the best path) cache
+        #: States of paths found outside the tree (e.g. polished local optima): path-biased
+        #: samples are drawn near them too, so the tree grows towards their classes.
+        self.guides = None
         self.wall_offset = 0.0  # wall time of earlier runs when resumed
         self.counters = {"steer_calls": 0, "steer_successes": 0, "rewire_attempts": 0,
                          "rewire_successes": 0, "samples_beyond_cutoff": 0, "pruned_by_bound": 0}
@@ -167,15 +170,18 @@ class RRTStar:
 
         Variants (settings): ``connect="nearest"`` tries the nearest vertex
         first and drops the sample when that fails (thesis 6.5, approach 1);
-        ``variant="greedy"`` (thesis 6.6) samples without goal bias and
-        without cutoff, tries the start first and keeps it as the parent when
-        that succeeds (no choose-parent), and tries the goal from every new
-        vertex.
+        ``variant="greedy"`` (thesis 6.6) samples without goal bias, tries
+        the start first and keeps it as the parent when that succeeds (no
+        choose-parent), and tries the goal from every new vertex.  The cutoff
+        applies to every attempt (the start, the neighbours and the goal);
+        ``cutoff=None`` is the thesis's greedy run without one (6.6), a cutoff
+        its final configuration (6.9, greedy + cutoff 1.0).
         """
         s = self.settings
         greedy = s.variant == "greedy"
         self.iteration += 1
-        if s.path_bias > 0 and self.goal_vertices and self.rng.random() < s.path_bias:
+        if (s.path_bias > 0 and (self.goal_vertices or self.guides is not None)
+                and self.rng.random() < s.path_bias):
             x_rand, is_goal = self._sample_near_path(), False
         elif greedy:
             x_rand, is_goal = self.sampler.sample_uniform(1)[0], False
@@ -184,7 +190,8 @@ class RRTStar:
         if x_rand is None:
             return
         d = self.metric(self.states, x_rand)
-        within = np.flatnonzero(d <= (np.inf if greedy else s.cutoff))
+        cutoff = np.inf if s.cutoff is None else s.cutoff
+        within = np.flatnonzero(d <= cutoff)
         if within.size == 0:
             self.counters["samples_beyond_cutoff"] += 1
             return
@@ -193,7 +200,7 @@ class RRTStar:
         lb = self.steer.time_lower_bound(self.states[near], x_rand)
         order = np.argsort(costs + lb)
         best = None
-        if greedy:
+        if greedy and d[0] <= cutoff:
             res0 = self._connect(0, x_rand)
             if res0 is not None:
                 best = (res0.duration, 0, res0)
@@ -234,6 +241,9 @@ class RRTStar:
     def _try_goal(self, v):
         """Greedy variant: steer from vertex v to the goal; add a goal vertex if it succeeds."""
         _, best = self.best_goal()
+        if self.settings.cutoff is not None and \
+                self.metric(self._X[v][None, :], self.goal)[0] > self.settings.cutoff:
+            return  # the goal lies beyond the cutoff distance
         lb = float(self.steer.time_lower_bound(self._X[v], self.goal[None, :])[0])
         if best is not None and self.cost[v] + lb >= best:
             return
@@ -374,7 +384,9 @@ class RRTStar:
         tries).  The rest of the samples stay uniform, so every part of the
         region keeps being sampled (asymptotic optimality is kept).
         """
-        states = self._best_path_states()
+        states = self._best_path_states() if self.goal_vertices else None
+        if self.guides is not None:
+            states = self.guides if states is None else np.vstack([states, self.guides])
         lo, hi = self.sampler.lower, self.sampler.upper
         a, b = np.log10(self.PATH_NOISE[0]), np.log10(self.PATH_NOISE[1])
         self.counters["path_samples"] = self.counters.get("path_samples", 0) + 1
@@ -420,6 +432,21 @@ class RRTStar:
             if checkpoint:
                 checkpoint(self)
         return self.result()
+
+    def goal_paths(self, limit: int = 200) -> list:
+        """[(cost, segments)] of the ``limit`` cheapest goal vertices' paths, cheapest first."""
+        out = []
+        for g in sorted(self.goal_vertices, key=lambda i: self.cost[i])[:limit]:
+            chain, v = [], g
+            while v > 0:
+                chain.append(v)
+                v = self.parent[v]
+            segs = []
+            for u in chain[::-1]:
+                torques, durations = self.edges[u]
+                segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
+            out.append((self.cost[g], segs))
+        return out
 
     def result(self) -> PlanResult:
         v, c = self.best_goal()

@@ -1,0 +1,350 @@
+"""``plan()``: one planning run from Python, with the same defaults as ``resarm plan``.
+
+A run is: the problem (arm, start, goal, obstacles), a
+:class:`~resarm_drake.planning.presets.PlannerConfig` (the per-arm defaults,
+a thesis preset, or either with changes), then
+
+1. with polish on, the seeds: the steering's direct start -> goal answer
+   (verified, it is the optimum when nothing is in the way), and around
+   obstacles every unobstructed local optimum (push and pull) and a
+   collocation from a straight line snapped to bang-bang, each polished
+   around the obstacles (:mod:`resarm_drake.polish`);
+2. RRT* for the budget left, its path-biased samples drawn near the best
+   tree path and near the best polished one; whenever the tree's best path
+   improves it is polished (anytime, at most a quarter of the wall time);
+3. at the end the best tree path of each homotopy class (push / pull, side
+   of each obstacle) is polished;
+4. the reported path is the best *verified* one: re-simulated on the plant
+   (DOP853, 1 ms steps with obstacles) and checked with Drake's geometry.
+
+The result is a JSON-ready dict: ``duration`` / ``segments`` of the best
+verified path, ``planned`` (the tree's own best), ``polished`` (the best
+polished path, with its class and source), ``classes`` (best per class,
+fastest first), ``collocation`` (where it ran), ``settings`` (the resolved
+configuration) and the run's counters.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from .presets import PlannerConfig, default_config, preset_config
+
+SETTINGS_FILE = "settings.json"
+RESULT_FILE = "result.json"
+#: settings.json format: the problem and the planner configuration.
+SETTINGS_VERSION = 2
+
+
+def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig | None = None,
+                   **changes) -> PlannerConfig:
+    """The configuration of a run: ``base`` or the preset or the arm's defaults, with changes."""
+    if base is None:
+        if preset is not None:
+            preset_arm, base = preset_config(preset)
+            if preset_arm != arm_name:
+                raise ParameterError(f"preset {preset!r} is for arm {preset_arm}, not {arm_name}")
+        else:
+            base = default_config(arm_name)
+    changes = {k: v for k, v in changes.items() if v is not None}  # None: not given
+    if changes.get("cutoff") == math.inf:
+        changes["cutoff"] = None  # an infinite cutoff is none
+    if ("iterations" in changes) != ("time_budget" in changes):
+        # one budget given: it replaces the other
+        if "iterations" in changes:
+            changes.setdefault("time_budget", None)
+        else:
+            changes.setdefault("iterations", None)
+    if not changes:
+        return base
+    custom = base.replace(**changes)
+    changed = sorted(k for k in changes if getattr(custom, k) != getattr(base, k))
+    if not changed:
+        return base
+    return custom.replace(preset=f"{base.preset} (changed: {', '.join(changed)})")
+
+
+def region_of(arm, config: PlannerConfig):
+    from .runner import default_region
+    if config.region is None:
+        return default_region(arm)
+    lo, hi = (np.asarray(b, dtype=float) for b in config.region)
+    if lo.size != arm.nx:
+        raise ParameterError(f"region needs {arm.nx} lower and upper bounds "
+                             f"({' '.join(arm.state_names())}), got {lo.size}")
+    return lo, hi
+
+
+def _segments_json(segments):
+    return [{"torque": [float(v) for v in np.atleast_1d(t)], "duration": float(d)}
+            for t, d in segments]
+
+
+def _check_json(check):
+    if not check:
+        return {}
+    return {k: check.get(k) for k in ("verified", "resim_goal_error", "within_joint_limits",
+                                      "collision_free", "min_clearance_m", "tolerance")}
+
+
+def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
+         preset: str | None = None, out_dir=None, resume=None, progress: bool = False,
+         all_classes: bool = True, **settings) -> dict:
+    """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
+
+    ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``) or an ArmModel.
+    ``config`` / ``preset`` / ``settings``: the configuration (default: the
+    arm's measured defaults); keyword settings are PlannerConfig fields.
+    ``out_dir``: write ``settings.json``, ``result.json``, the tree
+    checkpoints and the figures there.  ``resume``: a folder of an earlier run
+    whose tree grows on (its problem and configuration are used).
+    Returns the result dict; raises a ResarmError on bad input.
+    """
+    from ..arms import load_arm
+    from ..collision import Obstacle, endpoint_conflict
+    from ..steering import make_steering
+    from .checkpoint import load_tree, save_tree
+    from .runner import build_planner, verify_plan
+
+    saved = None
+    if resume is not None:
+        saved = load_settings(resume)
+        arm = saved["arm"]
+        start, goal, obstacles = saved["start"], saved["goal"], saved["obstacles"]
+        config = PlannerConfig.from_json(saved["config"])
+        budget = {k: v for k, v in settings.items() if k in ("iterations", "time_budget")}
+        if budget:  # a resumed run may get a new budget, nothing else
+            config = config.replace(**{"iterations": None, "time_budget": None, **budget})
+        out_dir = out_dir or resume
+    if isinstance(arm, str):
+        arm = load_arm(arm)
+    if config is None:
+        config = resolve_config(arm.name, preset, **settings)
+    elif settings and saved is None:
+        config = resolve_config(arm.name, base=config, **settings)
+    start = arm.default_start.copy() if start is None else arm.check_state(start, "start state")
+    goal = arm.default_goal.copy() if goal is None else arm.check_state(goal, "goal state")
+    region = region_of(arm, config)
+    for what, x in (("start", start), ("goal", goal)):
+        if np.any(x < region[0]) or np.any(x > region[1]):
+            raise ParameterError(f"the {what} state {x.tolist()} lies outside the sampling region")
+    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in (obstacles or [])]
+    if obstacles and arm.ndof != 2:
+        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
+    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
+        raise ParameterError(msg)
+
+    t_run = time.perf_counter()
+    # the two-dof steering's multi-start fallback would make every failing connection attempt
+    # (most of them) several times slower; the planner does without it
+    options = {"fallback_starts": 0} if arm.ndof == 2 else {}
+    steer = make_steering(arm, config.steering, **options)
+    if getattr(steer, "approximate", False) or steer.name == "approx-analytic":
+        if config.polish:
+            config = config.replace(polish=False)  # its edges live in the approximate model
+    problem = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
+               "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
+    out_dir = Path(out_dir) if out_dir else None
+    if out_dir is not None and saved is None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / SETTINGS_FILE).write_text(json.dumps(
+            {"version": SETTINGS_VERSION, "problem": problem, "config": config.to_json()},
+            indent=1))
+
+    def say(msg):
+        if progress:
+            sys.stderr.write(f"\r[resarm plan] {msg}\n")
+            sys.stderr.flush()
+
+    optimum = steer(start, goal)
+    polisher = None
+    collocation = None
+    if config.polish:
+        from .polishing import Polisher
+        polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max)
+        if optimum.success:
+            from ..steering.verify import check_segments
+            chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
+                                 obstacles=obstacles)
+            chk.pop("simulation", None)
+            if chk["verified"]:
+                polisher.add_verified(optimum.segments, "direct steering", chk)
+        if obstacles and arm.ndof == 2:
+            say("polishing the unobstructed local optima around the obstacles ...")
+            polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw))
+            say("collocation from a straight line around the obstacles ...")
+            collocation = polisher.seed_collocation()
+        b = polisher.best()
+        if b is not None:
+            say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
+    seed_wall = time.perf_counter() - t_run
+
+    rrt = config.rrt_settings()
+    if rrt.time_budget is not None and saved is None:
+        # the seeds' time counts against the run's budget (the planner gets at least 10 %)
+        rrt = type(rrt)(**{**rrt.__dict__,
+                           "time_budget": max(0.1 * rrt.time_budget, rrt.time_budget - seed_wall)})
+    planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
+                            config.metric, obstacles)
+    if saved is not None:
+        load_tree(planner, resume)
+
+    def guide():
+        b = polisher.best() if polisher else None
+        if b is None:
+            return
+        tq = np.array([np.atleast_1d(t) for t, _d in b["segments"]], dtype=float)
+        du = np.array([d for _t, d in b["segments"]])
+        *_r, xs = steer.fast.simulate(start, tq if arm.ndof == 2 else tq.ravel(), du,
+                                      h_max=steer.h_max, record=True)
+        planner.guides = np.asarray(xs)
+
+    guide()
+    state = {"polished_cost": None, "last": time.perf_counter()}
+
+    def on_progress(p):
+        _, c = p.best_goal()
+        if polisher is not None and c is not None and c != state["polished_cost"]:
+            elapsed = time.perf_counter() - t_run
+            if polisher.wall_s <= 0.25 * elapsed:
+                state["polished_cost"] = c
+                polisher.polish_path(p.result().segments, "tree (anytime)")
+                guide()
+        if progress:
+            best = "-" if c is None else f"{c:.5f} s"
+            b = polisher.best() if polisher else None
+            pol = "" if b is None else f"  polished {b['duration']:.5f} s"
+            sys.stderr.write(f"\r[resarm plan] iteration {p.iteration}  vertices {p.n}  "
+                             f"tree {best}{pol}  steer {p.counters['steer_successes']}/"
+                             f"{p.counters['steer_calls']}   ")
+            sys.stderr.flush()
+
+    def checkpoint(p):
+        if out_dir is not None:
+            save_tree(p, out_dir)
+
+    interrupted = False
+    try:
+        planner.run(progress=on_progress, checkpoint=checkpoint)
+    except KeyboardInterrupt:
+        interrupted = True
+    if progress:
+        sys.stderr.write("\n")
+
+    # the tree's own best, verified independently
+    check = verify_plan(arm, planner, obstacles)
+    tree = planner.result()
+    if polisher is not None and not interrupted:
+        # the best tree path of each class, polished
+        seen = {}
+        for cost, segs in planner.goal_paths():
+            label = polisher.classify(segs)
+            if label not in seen:
+                seen[label] = (cost, segs)
+        for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:6]:
+            polisher.polish_path(segs, f"tree, best of class {label}")
+    if polisher is not None and tree.segments and check is not None and check["verified"]:
+        polisher.add_verified(tree.segments, "tree", {k: v for k, v in check.items()
+                                                      if k != "simulation"})
+
+    out = dict(problem)
+    out.update({
+        "steering": steer.name, "settings": config.to_json(),
+        "iterations": tree.iterations, "vertices": tree.vertices,
+        "history": tree.history, "wall_s": time.perf_counter() - t_run,
+        "planner_wall_s": tree.wall_s, "seed_wall_s": seed_wall,
+        "goal_tolerance": planner.settings.goal_tolerance,
+        "optimum": optimum.duration if optimum.success else None,
+        "interrupted": interrupted,
+    })
+    for k in ("steer_calls", "steer_successes", "rewire_attempts", "rewire_successes",
+              "goal_attempts", "goal_successes"):
+        out[k] = tree.counters.get(k, 0)
+    planned = {"status": tree.status, "duration": tree.duration,
+               "segments": _segments_json(tree.segments),
+               "final_state": tree.path[-1].tolist() if tree.segments else None}
+    if check is not None:
+        planned.update(_check_json(check))
+        planned["resim_final_state"] = check["simulation"].final_state.tolist()
+        if arm.ndof == 2:
+            from ..motion import classify_motion
+            sim = check["simulation"]
+            planned["class"] = polisher.classify(tree.segments) if polisher else \
+                classify_motion(sim.times, sim.states)
+    out["planned"] = planned
+    best = polisher.best() if polisher else None
+    if best is not None:
+        out["polished"] = {"duration": best["duration"], "class": best["class"],
+                           "source": best["source"], "segments": _segments_json(best["segments"]),
+                           **_check_json(best["check"])}
+        if all_classes:
+            out["classes"] = [{"class": e["class"], "duration": e["duration"],
+                               "source": e["source"], "segments": _segments_json(e["segments"]),
+                               **_check_json(e["check"])} for e in polisher.ranked()]
+        out["polish_log"] = polisher.log
+        out["polish_wall_s"] = polisher.wall_s
+    if collocation is not None:
+        out["collocation"] = collocation
+    # the reported path: the best verified one
+    if best is not None:
+        out.update(status="success", duration=best["duration"],
+                   segments=_segments_json(best["segments"]), verified=True,
+                   source=best["source"], **{k: v for k, v in _check_json(best["check"]).items()
+                                            if k != "verified"})
+        if arm.ndof == 2:
+            out["motion"] = best["class"].split()[0]
+            out["class"] = best["class"]
+    else:
+        out.update(status=tree.status, duration=tree.duration, segments=planned["segments"],
+                   verified=bool(check and check["verified"]), source="tree")
+        if check is not None:
+            out.update({k: v for k, v in _check_json(check).items() if k != "verified"})
+            if arm.ndof == 2:
+                out["motion"] = planned["class"].split()[0]
+    approximate = steer.name == "approx-analytic"
+    out["approximate"] = approximate
+    if out_dir is not None:
+        (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
+        out["figures"] = _figures(arm, steer, planner, optimum, check, out_dir, obstacles,
+                                  best)
+        (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
+        out["out"] = str(out_dir)
+    out["ok"] = out["status"] == "success" and (bool(out.get("verified")) or approximate)
+    return out
+
+
+def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best):
+    if arm.ndof == 1:
+        from ..plots import plot_plan_1dof
+        return plot_plan_1dof(arm, steer, planner, optimum, check, out_dir)
+    from ..plots import plot_plan_2dof
+    return plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles)
+
+
+def load_settings(folder) -> dict:
+    """The problem and configuration of a run folder (``settings.json``)."""
+    from ..collision import Obstacle
+    path = Path(folder) / SETTINGS_FILE
+    if not path.is_file():
+        raise ParameterError(f"--resume: no {SETTINGS_FILE} in {folder}")
+    try:
+        data = json.loads(path.read_text())
+        problem = data["problem"]
+        return {"arm": problem["arm"], "start": np.asarray(problem["start"], dtype=float),
+                "goal": np.asarray(problem["goal"], dtype=float),
+                "obstacles": [Obstacle(*o) for o in problem["obstacles"]],
+                "config": data["config"]}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ParameterError(f"--resume: {path} is not a settings file of this version "
+                             f"({exc})") from exc
+
+
+__all__ = ["RESULT_FILE", "SETTINGS_FILE", "load_settings", "plan", "resolve_config"]
+

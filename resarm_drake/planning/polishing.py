@@ -1,0 +1,154 @@
+"""Homotopy classes of planned paths and the polish step of a planning run.
+
+A two-dof path's *class* is its motion (push or pull, thesis 6.3.3) and, for
+each obstacle, the side on which the end effector passes it: the sign of the
+angle the end effector sweeps around the obstacle's centre (``+`` from the
+x axis, to the front, towards the y axis, to the right).  Two paths of one
+class can be deformed into each other without crossing an obstacle (for the
+end effector) and with the same leading link.
+
+:class:`Polisher` keeps the best verified path of every class, from the
+planner's tree and from seeds (the unobstructed local optima of the
+32-candidate steering, and collocations snapped to bang-bang), each polished
+to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..polish import polish, segments_duration, snap_to_bang_bang
+
+#: Classes whose best tree path is polished at the end of a run (best first).
+MAX_CLASSES = 6
+#: Share of the wall time the anytime polish may use while the planner runs.
+ANYTIME_SHARE = 0.25
+
+
+def end_effector(arm, Q) -> np.ndarray:
+    """End-effector positions (x front, y right) [m] of configurations Q (m, ndof)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))[:, :arm.ndof]
+    ang = np.cumsum(Q, axis=1)
+    L = np.array([link.length for link in arm.params.links])
+    return np.column_stack([np.cos(ang) @ L, np.sin(ang) @ L])
+
+
+def winding_sign(points, centre) -> str:
+    """'+' or '-': the sign of the angle a planar path sweeps around ``centre``."""
+    p = np.asarray(points, dtype=float) - np.asarray(centre, dtype=float)[None, :]
+    ang = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+    return "+" if ang[-1] - ang[0] >= 0 else "-"
+
+
+def path_class(arm, times, states, obstacles=()) -> str:
+    """The homotopy class label of a trajectory, e.g. ``"push (0.8,0):+"``."""
+    if arm.ndof != 2:
+        return "one-dof"
+    from ..motion import classify_motion
+    label = classify_motion(times, states)
+    ee = end_effector(arm, states)
+    for o in obstacles:
+        label += f" ({o.x:g},{o.y:g}):{winding_sign(ee, (o.x, o.y))}"
+    return label
+
+
+class Polisher:
+    """Best verified path per class of one planning problem; polishes what it is given."""
+
+    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3):
+        from ..arms.fast import FastArm
+        self.arm = arm
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        self.obstacles = list(obstacles)
+        self.fast = fast or FastArm(arm.params)
+        self.h_max = h_max
+        self.classes = {}  # label -> entry dict (the best verified path of that class)
+        self.log = []  # every polish: source, class, planned and polished durations, wall
+        self.wall_s = 0.0
+
+    def classify(self, segments) -> str:
+        tq = np.array([np.atleast_1d(t) for t, _d in segments], dtype=float)
+        du = np.array([d for _t, d in segments], dtype=float)
+        _xf, _g, _lo, _hi, t, xs = self.fast.simulate(self.start, tq.reshape(len(du), -1)
+                                                      if self.arm.ndof == 2 else tq.ravel(), du,
+                                                      h_max=self.h_max, record=True)
+        return path_class(self.arm, t, xs, self.obstacles)
+
+    def best(self):
+        """The fastest entry over all classes (None before the first verified path)."""
+        if not self.classes:
+            return None
+        return min(self.classes.values(), key=lambda e: e["duration"])
+
+    def ranked(self) -> list:
+        return sorted(self.classes.values(), key=lambda e: e["duration"])
+
+    def _offer(self, label, duration, segments, source, planned, check):
+        cur = self.classes.get(label)
+        if cur is None or duration < cur["duration"] - 1e-12:
+            self.classes[label] = {"class": label, "duration": float(duration),
+                                   "segments": [(np.atleast_1d(t).copy(), float(d))
+                                                for t, d in segments],
+                                   "source": source, "planned": planned, "check": check}
+            return True
+        return False
+
+    def polish_path(self, segments, source: str, feasible_input: bool = True):
+        """Polish one path; keep it if it is the best of its class.  Returns the PolishResult."""
+        t0 = time.perf_counter()
+        res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
+                     fast=self.fast, feasible_input=feasible_input)
+        planned = segments_duration(segments)
+        label = None
+        if res.status == "improved":
+            label = self.classify(res.segments)
+            self._offer(label, res.duration, res.segments, source, planned if feasible_input
+                        else None, res.check)
+        wall = time.perf_counter() - t0
+        self.wall_s += wall
+        self.log.append({"source": source, "class": label, "input_s": planned,
+                         "polished_s": res.duration if res.status == "improved" else None,
+                         "status": res.status, "wall_s": wall})
+        return res
+
+    def add_verified(self, segments, source: str, check: dict):
+        """Record an already verified path (e.g. the planner's) without polishing it."""
+        label = self.classify(segments)
+        self._offer(label, segments_duration(segments), segments, source,
+                    segments_duration(segments), check)
+        return label
+
+    # ------------------------------------------------------------------ seeds
+    def seed_free_optima(self, steer_factory):
+        """Polish every unobstructed local optimum of the steering (push and pull) as a seed."""
+        steer = steer_factory(all_optima=True, multistart=16)
+        res = steer(self.start, self.goal)
+        if not res.success:
+            return 0
+        n = 0
+        for cand in res.info.get("local_optima", []):
+            r = steer.candidate_result(self.start, self.goal, cand)
+            self.polish_path(r.segments, f"unobstructed optimum {cand['signs']} "
+                                         f"{cand['switches']}", feasible_input=False)
+            n += 1
+        return n
+
+    def seed_collocation(self):
+        """A collocation from a straight line around the obstacles, snapped to bang-bang, polished."""
+        from ..collocation import collocate
+        t0 = time.perf_counter()
+        col = collocate(self.arm, self.start, self.goal, init="linear", obstacles=self.obstacles)
+        entry = {"duration": col.duration, "success": col.success, "status": col.solver_status,
+                 "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
+        if col.success and math.isfinite(col.duration):
+            segs = snap_to_bang_bang(col.times, col.inputs, self.arm.torque_limits)
+            r = self.polish_path(segs, "collocation (linear start), snapped", feasible_input=False)
+            entry["snapped_polished_s"] = r.duration if r.status == "improved" else None
+        return entry
+
+
+__all__ = ["MAX_CLASSES", "Polisher", "end_effector", "path_class", "winding_sign"]

@@ -1,0 +1,181 @@
+"""Planner configurations: the measured defaults per arm and the thesis's settings as presets.
+
+A :class:`PlannerConfig` is every setting of one ``resarm plan`` run that is
+not the problem itself (arm, start, goal, obstacles): steering, budget, RRT*
+settings, metric, sampling region and whether the best path is polished.
+It has one JSON form (``to_json`` / ``from_json``), the one that
+``resarm plan --show-settings`` prints and every result records.
+
+* :func:`default_config` gives, per arm, the settings that measured best
+  here (``README.md``, "Planning defaults"; ``studies/bench_defaults.py``).
+* :data:`PRESETS` are the thesis's settings tables, each exactly the table
+  of its section (thesis 4.4, 5.5, 6.5, 6.6 and runs c / d of 6.9).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+#: Sampling regions [q1, q2, w1, w2] lower / upper of thesis 6.9.
+_PI3 = math.pi / 3
+_Q2 = 130 * math.pi / 180
+REGION_6_9_FREE = ((-_PI3, -_Q2, -9.0, -11.0), (_PI3, _Q2, 9.0, 11.0))
+REGION_6_9_OBSTACLES = ((-_PI3, -_Q2, -5.0, -14.0), (_PI3, _Q2, 12.0, 14.0))
+#: Thesis 6.5 / 6.6 / 6.9a: the joint limits x the largest speeds random controls reach.
+REGION_6_5 = ((-_PI3, -_Q2, -15.0, -20.0), (_PI3, _Q2, 15.0, 20.0))
+#: One-dof sampling domain of thesis 4.4 / 5.5: [-pi/3, pi/3] x [-12.5, 12.5].
+REGION_1DOF = ((-_PI3, -12.5), (_PI3, 12.5))
+#: Default two-dof region: the joint limits x +-12 / +-15 rad/s.  It covers the
+#: unobstructed optimum's peak speeds in our model (7.71 / 12.02 rad/s), which the
+#: thesis's +-9 / +-11 does not, with room for the faster detours around obstacles.
+REGION_RA2 = ((-_PI3, -_Q2, -12.0, -15.0), (_PI3, _Q2, 12.0, 15.0))
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Every setting of a planning run besides the problem (arm, start, goal, obstacles)."""
+
+    steering: str | None = None  # None: the arm's default steering
+    iterations: int | None = None
+    time_budget: float | None = 60.0  # wall-clock seconds
+    neighbors: int = 50
+    cutoff: float | None = None  # None: no cutoff distance
+    goal_bias: float = 0.1
+    velocity_weight: float = 0.1
+    region: tuple | None = None  # ((lower...), (upper...)); None: joint limits x speed bounds
+    metric: str = "euclidean"
+    variant: str = "greedy"
+    connect: str = "k-nearest"
+    path_bias: float = 0.5
+    informed: bool = False
+    estimate_margin: float | None = None
+    polish: bool = True  # polish the best path of each class to a verified local optimum
+    seed: int = 0
+    preset: str | None = None  # the preset (or "default") this configuration came from
+
+    def __post_init__(self):
+        for name in ("neighbors",):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise ParameterError(f"{name} must be an integer, got {v!r}")
+        if self.iterations is not None and (isinstance(self.iterations, bool)
+                                            or not isinstance(self.iterations, (int, np.integer))):
+            raise ParameterError(f"iterations must be an integer, got {self.iterations!r}")
+        for name in ("time_budget", "cutoff", "goal_bias", "velocity_weight", "path_bias",
+                     "estimate_margin"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ParameterError(f"{name.replace('_', ' ')} must be a finite number, got {v!r}")
+        if not self.velocity_weight > 0:
+            raise ParameterError(f"velocity weight must be > 0, got {self.velocity_weight}")
+        if self.estimate_margin is not None and self.estimate_margin < 0:
+            raise ParameterError(f"estimate margin must be >= 0, got {self.estimate_margin}")
+        if self.metric not in ("euclidean", "simple-penalty", "complex-penalty"):
+            raise ParameterError(f"unknown metric {self.metric!r}")
+        if self.region is not None:
+            lo, hi = (np.asarray(b, dtype=float) for b in self.region)
+            if lo.shape != hi.shape or not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)):
+                raise ParameterError("region: finite lower and upper bounds of equal length")
+            if np.any(lo >= hi):
+                raise ParameterError("region: every lower bound must be below its upper bound")
+            object.__setattr__(self, "region", (tuple(map(float, lo)), tuple(map(float, hi))))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
+                or self.seed < 0:
+            raise ParameterError(f"seed must be an integer >= 0, got {self.seed!r}")
+        self.rrt_settings()  # the RRT* settings check their own ranges
+
+    def rrt_settings(self):
+        from .rrt_star import RRTStarSettings
+        return RRTStarSettings(iterations=self.iterations, time_budget=self.time_budget,
+                               neighbors=int(self.neighbors), cutoff=self.cutoff,
+                               goal_bias=self.goal_bias, seed=int(self.seed),
+                               informed=self.informed, estimate_margin=self.estimate_margin,
+                               variant=self.variant, connect=self.connect,
+                               path_bias=self.path_bias)
+
+    def replace(self, **changes) -> PlannerConfig:
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> dict:
+        d = dataclasses.asdict(self)
+        if self.region is not None:
+            d["region"] = [list(self.region[0]), list(self.region[1])]
+        return d
+
+    @classmethod
+    def from_json(cls, data: dict) -> PlannerConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ParameterError(f"unknown planner settings: {', '.join(sorted(unknown))}")
+        d = dict(data)
+        if d.get("region") is not None:
+            d["region"] = (tuple(d["region"][0]), tuple(d["region"][1]))
+        return cls(**d)
+
+
+def default_config(arm_name: str) -> PlannerConfig:
+    """The settings that measured best on each arm (see the module docstring)."""
+    if arm_name == "ra2":
+        return PlannerConfig(time_budget=60.0, neighbors=50, cutoff=None, metric="simple-penalty",
+                             variant="greedy", path_bias=0.5, region=REGION_RA2, preset="default")
+    if arm_name in ("ra1", "linear1"):
+        return PlannerConfig(time_budget=30.0 if arm_name == "ra1" else 5.0, neighbors=50,
+                             cutoff=None, metric="euclidean", variant="greedy", path_bias=0.5,
+                             region=REGION_1DOF, preset="default")
+    raise ParameterError(f"no planner defaults for arm {arm_name!r}")
+
+
+#: The thesis's settings tables, exactly (arm, PlannerConfig).  Budgets are the
+#: tables' iteration counts (6.5's "1 hour" is a wall-clock budget).  The thesis's
+#: planner had no polish step, so the presets turn it off.
+PRESETS = {
+    # 4.4.3 (linear arm, analytic steering): 10 000 iterations, k 200, cutoff 0.5, goal 10 %
+    "thesis-4.4": ("linear1", PlannerConfig(
+        steering="analytic", iterations=10000, time_budget=None, neighbors=200, cutoff=0.5,
+        goal_bias=0.1, region=REGION_1DOF, variant="standard", path_bias=0.0, polish=False,
+        preset="thesis-4.4")),
+    # 5.5.3 (ra1, numerical bang-bang steering): the same table
+    "thesis-5.5": ("ra1", PlannerConfig(
+        steering="bang-bang", iterations=10000, time_budget=None, neighbors=200, cutoff=0.5,
+        goal_bias=0.1, region=REGION_1DOF, variant="standard", path_bias=0.0, polish=False,
+        preset="thesis-5.5")),
+    # 6.5.2 (ra2, standard RRT*, k-nearest approach): 1 hour, k 50, cutoff 1, goal 10 %
+    "thesis-6.5": ("ra2", PlannerConfig(
+        steering="bang-bang", iterations=None, time_budget=3600.0, neighbors=50, cutoff=1.0,
+        goal_bias=0.1, region=REGION_6_5, variant="standard", connect="k-nearest",
+        path_bias=0.0, polish=False, preset="thesis-6.5")),
+    # 6.6.2 (greedy RRT*): 1000 iterations, k 50, no goal sampling and no cutoff
+    "thesis-6.6": ("ra2", PlannerConfig(
+        steering="bang-bang", iterations=1000, time_budget=None, neighbors=50, cutoff=None,
+        goal_bias=0.0, region=REGION_6_5, variant="greedy", path_bias=0.0, polish=False,
+        preset="thesis-6.6")),
+    # 6.9.3 run c: greedy, simple penalty (6.8), velocity weight 0.01 (6.8.3), 5000
+    # iterations, k 50, region +-9 / +-11, cutoff 1.0
+    "thesis-6.9c": ("ra2", PlannerConfig(
+        steering="bang-bang", iterations=5000, time_budget=None, neighbors=50, cutoff=1.0,
+        goal_bias=0.0, velocity_weight=0.01, region=REGION_6_9_FREE, metric="simple-penalty",
+        variant="greedy", path_bias=0.0, polish=False, preset="thesis-6.9c")),
+    # 6.9.3 run d (the final configuration): as c with k 100
+    "thesis-6.9d": ("ra2", PlannerConfig(
+        steering="bang-bang", iterations=5000, time_budget=None, neighbors=100, cutoff=1.0,
+        goal_bias=0.0, velocity_weight=0.01, region=REGION_6_9_FREE, metric="simple-penalty",
+        variant="greedy", path_bias=0.0, polish=False, preset="thesis-6.9d")),
+}
+
+
+def preset_config(name: str) -> tuple[str, PlannerConfig]:
+    """(arm, PlannerConfig) of a thesis preset; ParameterError for an unknown name."""
+    if name not in PRESETS:
+        raise ParameterError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+__all__ = ["PRESETS", "REGION_6_5", "REGION_6_9_FREE", "REGION_6_9_OBSTACLES", "REGION_RA2",
+           "PlannerConfig", "default_config", "preset_config"]

@@ -1,0 +1,434 @@
+"""Polish: from a planned path to a verified local optimum on the true model (beyond the thesis).
+
+A planned path is a chain of bang-bang edges: a list of segments (torque
+vector, duration).  :func:`polish` keeps the torques and optimizes the
+durations with one Drake ``MathematicalProgram`` solved by SNOPT:
+
+    minimize   sum_i t_i
+    subject to W (x(t) - x_goal) = 0                     (goal, eq. 4.28 weights)
+               q_lower + m_q <= min / max of q over each segment <= q_upper - m_q
+               min over each segment of the clearance to each obstacle >= m_c
+               0 <= t_i <= T_MAX
+
+with x(t) from the compiled integrator (friction modes, events, saltation)
+and exact gradients: the two-dof samples carry their derivatives with respect
+to the durations (:func:`resarm_drake.arms.fast2.simulate_2dof_sensitivity`),
+the clearance of the link capsules to each obstacle is differentiated in
+closed form, and the extremum over a segment is taken with the envelope
+theorem (the gradient of the sample where it is attained).  The margins
+m_q (1e-4 rad) and m_c (1e-4 m) cover what can happen between two samples at
+most ``h_max`` (1 ms) apart.
+
+Around the solve: consecutive segments with the same torque are merged and
+zero-length ones dropped, then solved again; where an obstacle constraint is
+active inside a segment, that segment is split there and two zero-length
+segments (each motor's torque flipped) are inserted, so that the program may
+add a switch the planner's path did not have.  A result is reported only
+after it is re-simulated independently on the MultibodyPlant (DOP853, 1 ms
+steps) to the goal, within the joint limits and, with obstacles, clear of
+every obstacle by Drake's SceneGraph (:func:`resarm_drake.steering.verify.check_segments`).
+The polished duration is never above the planned one: when no candidate
+verifies shorter, the planned path is returned unchanged (status
+``not_improved``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .errors import ParameterError
+
+#: Margin kept from the joint limits inside the program [rad] (between-sample rounding).
+JOINT_MARGIN = 1e-4
+#: Margin kept from every grown obstacle inside the program [m]: between two samples 1 ms
+#: apart the capsule clearance can dip by at most (v h)^2 / (8 rho) ~ 2e-5 m at 6 m/s.
+CLEARANCE_MARGIN = 1e-4
+#: Longest segment the program may choose [s].
+T_MAX = 2.0
+#: A segment shorter than this after a solve is dropped [s].
+ZERO_SEGMENT = 1e-7
+#: Goal tolerance a polished path must meet in the re-simulation (scaled metric).
+POLISH_TOLERANCE = 1e-5
+#: An obstacle constraint within this much of its margin is active [m] (insert a switch there).
+ACTIVE_TOL = 1e-5
+
+
+@dataclass
+class PolishResult:
+    """Outcome of :func:`polish`: the best verified segments and how they were obtained."""
+
+    status: str  # "improved", "not_improved" (the input is returned) or "failed"
+    duration: float | None  # the returned path's duration [s]
+    segments: list  # [(torque array, duration), ...]
+    initial_duration: float | None
+    verified: bool = False
+    check: dict = field(default_factory=dict)  # check_segments' dict without the simulation
+    rounds: list = field(default_factory=list)  # [(what, duration or None, solver status)]
+    wall_s: float = 0.0
+
+    @property
+    def improved(self) -> bool:
+        return self.status == "improved"
+
+
+# ------------------------------------------------------------------ clearance
+@njit(cache=True)
+def clearance_and_gradient(q, link_len, cap_r, ox, oy, rho):
+    """Clearance [m] of the link capsules to one grown obstacle and its gradient in q.
+
+    The capsule of link k has its axis from ``cap_r[k]`` to ``link_len[k] - cap_r[k]``
+    along the link; the clearance is the smallest axis-to-centre distance minus
+    ``rho + cap_r[k]`` over the links (same closed form as
+    :class:`resarm_drake.collision.FastCollisionChecker`).
+    """
+    nl = link_len.shape[0]
+    best = 1e300
+    g = np.zeros(nl)
+    bx, by, ang = 0.0, 0.0, 0.0
+    # derivatives of the link base point with respect to the angles
+    dbx = np.zeros(nl)
+    dby = np.zeros(nl)
+    for k in range(nl):
+        ang += q[k]
+        c, s = math.cos(ang), math.sin(ang)
+        ra, rb = cap_r[k], link_len[k] - cap_r[k]
+        ax_, ay_ = bx + ra * c, by + ra * s
+        ex, ey = bx + rb * c, by + rb * s
+        dx, dy = ex - ax_, ey - ay_
+        dd = dx * dx + dy * dy
+        px, py = ox - ax_, oy - ay_
+        t = (px * dx + py * dy) / dd if dd > 0 else 0.0
+        t = min(1.0, max(0.0, t))
+        qx, qy = px - t * dx, py - t * dy  # centre minus the closest axis point
+        dist = math.sqrt(qx * qx + qy * qy)
+        d = dist - rho - cap_r[k]
+        if d < best:
+            best = d
+            g[:] = 0.0
+            if dist > 0:
+                nx_, ny_ = -qx / dist, -qy / dist  # d(dist)/d(closest point)
+                r = ra + t * (rb - ra)  # the closest point lies r along link k from its base
+                for j in range(nl):
+                    # closest point = base_k + r (cos ang_k, sin ang_k); ang_k depends on q_j, j<=k
+                    cx, cy = dbx[j], dby[j]
+                    if j <= k:
+                        cx += -r * s
+                        cy += r * c
+                    g[j] = nx_ * cx + ny_ * cy
+        # base of the next link and its derivatives
+        for j in range(nl):
+            if j <= k:
+                dbx[j] += -link_len[k] * s
+                dby[j] += link_len[k] * c
+        bx, by = bx + link_len[k] * c, by + link_len[k] * s
+    return best, g
+
+
+@njit(cache=True)
+def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi):
+    """Per segment: the smallest clearance to each obstacle and the joint extrema, with gradients.
+
+    The samples of segment i are its own plus the state where it starts (the
+    last sample before it), so a zero-length segment is judged at its start.
+    Returns (values (m, n_obs + 4), gradients (m, n_obs + 4, m), argmin sample (m, n_obs)):
+    columns are the clearances, then q1 - qlo1, q2 - qlo2 (minima), qhi1 - q1, qhi2 - q2 (maxima).
+    """
+    k = states.shape[0]
+    no = obs.shape[0]
+    nl = link_len.shape[0]
+    nc = no + 2 * nl
+    val = np.full((m, nc), 1e300)
+    grad = np.zeros((m, nc, m))
+    arg = np.zeros((m, no), dtype=np.int64)
+    first = np.full(m, -1, dtype=np.int64)
+    for j in range(k):
+        i = seg[j]
+        if i >= 0 and first[i] < 0:
+            first[i] = j
+    prev = 0
+    for i in range(m):
+        j0 = first[i] - 1 if first[i] >= 0 else prev
+        j1 = j0
+        if first[i] >= 0:
+            j1 = first[i]
+            while j1 + 1 < k and seg[j1 + 1] == i:
+                j1 += 1
+            prev = j1
+        for j in range(j0, j1 + 1):
+            q = states[j, :nl]
+            for o in range(no):
+                d, g = clearance_and_gradient(q, link_len, cap_r, obs[o, 0], obs[o, 1], obs[o, 2])
+                if d < val[i, o]:
+                    val[i, o] = d
+                    arg[i, o] = j
+                    for v in range(m):
+                        acc = 0.0
+                        for a in range(nl):
+                            acc += g[a] * dX[j, a, v]
+                        grad[i, o, v] = acc
+            for a in range(nl):
+                lo = states[j, a] - qlo[a]
+                if lo < val[i, no + a]:
+                    val[i, no + a] = lo
+                    for v in range(m):
+                        grad[i, no + a, v] = dX[j, a, v]
+                hi = qhi[a] - states[j, a]
+                if hi < val[i, no + nl + a]:
+                    val[i, no + nl + a] = hi
+                    for v in range(m):
+                        grad[i, no + nl + a, v] = -dX[j, a, v]
+    return val, grad, arg
+
+
+# --------------------------------------------------------------------- segments
+def simplify_segments(segments, zero: float = ZERO_SEGMENT):
+    """Drop segments shorter than ``zero`` and merge neighbours with the same torque."""
+    out = []
+    for t, d in segments:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if d < zero:
+            continue
+        if out and np.array_equal(out[-1][0], t):
+            out[-1] = (out[-1][0], out[-1][1] + float(d))
+        else:
+            out.append((t.copy(), float(d)))
+    return out
+
+
+def segments_duration(segments) -> float:
+    return float(sum(d for _t, d in segments))
+
+
+class _Program:
+    """The duration program for one torque sequence (two-dof: obstacles and joint limits)."""
+
+    def __init__(self, arm, fast, start, goal, torques, obstacles, h_max, max_iterations):
+        from pydrake.solvers import MathematicalProgram
+
+        from .collision import SAFETY_MARGIN, _capsules
+        from .steering.common import state_scale
+        from .steering.solvers import snopt_options
+
+        self.arm, self.fast = arm, fast
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        self.torques = np.ascontiguousarray(np.asarray(torques, dtype=float).reshape(len(torques), -1))
+        self.m = len(self.torques)
+        self.h_max = h_max
+        self.W = state_scale(arm.ndof)
+        self.to_rest = bool(np.all(self.goal[arm.ndof:] == 0.0))
+        caps = _capsules(arm.params)
+        self.link_len = np.array([lk.length for lk in arm.params.links])
+        self.cap_r = np.array([c[0] for c in caps])
+        self.obs = np.array([[o.x, o.y, o.r + SAFETY_MARGIN] for o in obstacles]).reshape(-1, 3)
+        self.qlo = np.asarray(arm.joint_lower, dtype=float) + JOINT_MARGIN
+        self.qhi = np.asarray(arm.joint_upper, dtype=float) - JOINT_MARGIN
+        self.no = self.obs.shape[0]
+        self._cache = (None, None)
+        prog = MathematicalProgram()
+        t = prog.NewContinuousVariables(self.m, "t")
+        prog.AddBoundingBoxConstraint(0.0, T_MAX, t)
+        prog.AddLinearCost(np.ones(self.m), 0.0, t)
+        n = arm.nx
+        prog.AddConstraint(self._goal, np.zeros(n), np.zeros(n), t, description="goal")
+        nc = self.m * (self.no + 2 * arm.ndof) if arm.ndof == 2 else 2
+        lo = np.full(nc, CLEARANCE_MARGIN if arm.ndof == 2 else 0.0)
+        if arm.ndof == 2:
+            lo = lo.reshape(self.m, -1)
+            lo[:, self.no:] = 0.0
+            lo = lo.ravel()
+        prog.AddConstraint(self._paths, lo, np.full(nc, np.inf), t,
+                           description="joint limits and obstacles along the path")
+        self.prog, self.t = prog, t
+        self.options = snopt_options(max_iterations=max_iterations)
+
+    # evaluation (value and exact Jacobian), cached per duration vector
+    def _eval(self, tv):
+        key = tv.tobytes()
+        if self._cache[0] == key:
+            return self._cache[1]
+        if self.arm.ndof == 2:
+            from .arms.fast2 import simulate_2dof_sensitivity
+            xf, grad, _T, X, seg, dX = simulate_2dof_sensitivity(
+                self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
+            val, g, _arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
+                                              self.obs, self.qlo, self.qhi)
+            pv, pg = val.reshape(-1), g.reshape(-1, self.m)
+        else:
+            xf, grad, lo, hi, _t, _x = self.fast.simulate(self.start, self.torques.reshape(-1), tv,
+                                                          h_max=self.h_max, smooth_end=self.to_rest)
+            # one-dof extrema: values only (the limits rarely bind; the re-simulation checks)
+            pv = np.array([float(np.min(lo)) - self.qlo[0], self.qhi[0] - float(np.max(hi))])
+            pg = np.zeros((2, self.m))
+        out = (self.W * (xf - self.goal), self.W[:, None] * grad, pv, pg)
+        self._cache = (key, out)
+        return out
+
+    def _wrap(self, t, which):
+        from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+        if t.dtype == object:
+            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_MAX)
+            r = self._eval(tv)
+            return InitializeAutoDiff(r[which], r[which + 1] @ ExtractGradient(t)).reshape(-1)
+        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_MAX)
+        return self._eval(tv)[which]
+
+    def _goal(self, t):
+        return self._wrap(t, 0)
+
+    def _paths(self, t):
+        return self._wrap(t, 2)
+
+    def solve(self, t0):
+        from pydrake.solvers import SnoptSolver
+        res = SnoptSolver().Solve(self.prog, np.asarray(t0, dtype=float), self.options)
+        tv = np.clip(res.GetSolution(self.t), 0.0, T_MAX)
+        return tv, str(res.get_solution_result())
+
+    def active_splits(self, tv):
+        """(segment, offset [s]) of every obstacle constraint active inside a segment."""
+        if self.arm.ndof != 2 or not self.no:
+            return []
+        from .arms.fast2 import simulate_2dof_sensitivity
+        _xf, _g, T, X, seg, dX = simulate_2dof_sensitivity(
+            self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
+        val, _gr, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
+                                           self.obs, self.qlo, self.qhi)
+        starts = np.concatenate([[0.0], np.cumsum(tv)])
+        out = []
+        for i in range(self.m):
+            for o in range(self.no):
+                if val[i, o] <= CLEARANCE_MARGIN + ACTIVE_TOL:
+                    off = float(T[arg[i, o]] - starts[i])
+                    if 1e-4 < off < tv[i] - 1e-4:
+                        out.append((i, off))
+        return out
+
+
+def _split(segments, splits, tmax):
+    """Insert, at each (segment, offset), two zero-length segments with one motor flipped each."""
+    out = []
+    by_seg = {}
+    for i, off in splits:
+        by_seg.setdefault(i, []).append(off)
+    for i, (t, d) in enumerate(segments):
+        offs = sorted(set(by_seg.get(i, [])))
+        last = 0.0
+        for off in offs:
+            out.append((t.copy(), off - last))
+            for j in range(t.size):
+                f = t.copy()
+                f[j] = -f[j] if f[j] != 0 else tmax[j]
+                out.append((f, 0.0))
+            last = off
+        out.append((t.copy(), d - last))
+    return out
+
+
+def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
+           max_iterations: int = 300, rounds: int = 3, verify: bool = True,
+           tolerance: float = POLISH_TOLERANCE, fast=None,
+           feasible_input: bool = True) -> PolishResult:
+    """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
+
+    Returns a :class:`PolishResult` whose ``segments`` are re-simulated and
+    verified (see the module docstring).  With ``feasible_input`` (a planned,
+    verified path) the result is never longer than the input; with False
+    (a seed that may collide or miss the goal, e.g. an unobstructed optimum or
+    a snapped collocation) any verified result counts, and ``not_improved``
+    means none was found.
+    """
+    from .arms.fast import FastArm
+    from .collision import Obstacle
+    from .steering.verify import check_segments
+
+    t_wall = time.perf_counter()
+    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+    if obstacles and arm.ndof != 2:
+        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    segments = [(np.atleast_1d(np.asarray(t, dtype=float)), float(d)) for t, d in segments]
+    if not segments:
+        raise ParameterError("polish needs a path of at least one segment")
+    if any(t.size != arm.ndof or not (math.isfinite(d) and d >= 0) for t, d in segments):
+        raise ParameterError(f"every segment needs {arm.ndof} torques and a finite duration >= 0")
+    fast = fast or FastArm(arm.params)
+    tmax = np.asarray(arm.torque_limits, dtype=float)
+    initial = segments_duration(segments)
+    log = []
+
+    def solve(segs, what):
+        prog = _Program(arm, fast, start, goal, [t for t, _d in segs], obstacles, h_max,
+                        max_iterations)
+        tv, status = prog.solve([d for _t, d in segs])
+        new = [(t, float(d)) for (t, _d), d in zip(segs, tv)]
+        return prog, tv, new, status
+
+    def check(segs):
+        c = check_segments(arm, start, goal, segs, tolerance, obstacles=obstacles)
+        c.pop("simulation", None)
+        return c
+
+    best = None  # (duration, segments, check)
+    current = simplify_segments(segments)
+    for r in range(rounds):
+        prog, tv, new, status = solve(current, f"round {r + 1}")
+        simple = simplify_segments(new)
+        if simple and len(simple) != len(new):  # structure changed: solve once more
+            prog, tv, new, status = solve(simple, f"round {r + 1} merged")
+            simple = simplify_segments(new)
+        dur = segments_duration(simple)
+        ok = None
+        shorter = dur < initial - 1e-9 or not feasible_input
+        if simple and shorter and (best is None or dur < best[0] - 1e-9):
+            c = check(simple) if verify else {"verified": True}
+            ok = bool(c["verified"])
+            if ok:
+                best = (dur, simple, c)
+        log.append({"round": r + 1, "segments_in": len(current), "segments_out": len(simple),
+                    "duration": dur, "solver_status": status, "verified": ok})
+        splits = prog.active_splits(tv)
+        if not splits:
+            break
+        current = _split(new, splits, tmax)  # add a switch where an obstacle binds
+    wall = time.perf_counter() - t_wall
+    if best is None:
+        if not feasible_input:
+            return PolishResult("failed", None, [], initial, False, {}, log, wall)
+        return PolishResult("not_improved", initial, segments, initial, False, {}, log, wall)
+    return PolishResult("improved", best[0], best[1], initial, True, best[2], log, wall)
+
+
+__all__ = ["PolishResult", "clearance_and_gradient", "polish", "simplify_segments",
+           "snap_to_bang_bang"]
+
+
+def snap_to_bang_bang(times, inputs, tmax, grid_step: float = 1e-4):
+    """Bang-bang segments with the switching structure of a smooth input (e.g. a collocation's).
+
+    Each motor's torque becomes ``sign(u) * Tmax`` of its first-order-hold
+    input sampled every ``grid_step``; a segment ends where either sign flips.
+    """
+    times = np.asarray(times, dtype=float)
+    inputs = np.asarray(inputs, dtype=float).reshape(len(times), -1)
+    tmax = np.asarray(tmax, dtype=float)
+    grid = np.arange(times[0], times[-1], grid_step)
+    if grid.size == 0:
+        raise ParameterError("snap_to_bang_bang needs a trajectory of positive duration")
+    u = np.column_stack([np.interp(grid, times, inputs[:, j]) for j in range(inputs.shape[1])])
+    signs = np.where(u >= 0.0, 1.0, -1.0)
+    segs = []
+    t_prev = float(times[0])
+    for k in range(1, grid.size):
+        if np.any(signs[k] != signs[k - 1]):
+            t_sw = 0.5 * (grid[k] + grid[k - 1])
+            segs.append((signs[k - 1] * tmax, t_sw - t_prev))
+            t_prev = t_sw
+    segs.append((signs[-1] * tmax, float(times[-1]) - t_prev))
+    return simplify_segments(segs)
