@@ -25,34 +25,39 @@ import csv
 import json
 import os
 
-from resarm_drake.planning.jobs import THESIS_OBSTACLES as OBSTACLES
+from resarm_drake.planning.jobs import THESIS_OBSTACLES as OBSTACLES  # noqa: I001
 
 
 def runs(budget):
-    """(label, thesis note, plan_ra2 keyword arguments) of every row."""
-    import resarm_drake as rd
-    from resarm_drake.planning import default_region
-
-    wide = default_region(rd.load_arm("ra2"))  # joint limits x the velocity bounds +-15 / +-20
+    """(label, thesis note, plan keyword arguments) of every row: the thesis presets."""
+    from resarm_drake.planning.presets import REGION_6_9_OBSTACLES
     out = [
         ("6.5 nearest first", "119 vertices/h, no path in 1 h",
-         dict(metric="euclidean", connect="nearest", region=wide)),
-        ("6.5 k-nearest", "135 vertices/h, 0.9019 s after 1 h",
-         dict(metric="euclidean", connect="k-nearest", region=wide)),
-        ("6.6 greedy", "0.606 s, steering success 4.08 %",
-         dict(metric="euclidean", variant="greedy", region=wide)),
-        ("6.9 k 50", "success 18.5 %, 0.5934 s", dict(neighbors=50)),
-        ("6.9 k 100", "success 27.3 %, 0.5682 s (2.32 %) in 43 h", dict(neighbors=100)),
+         dict(preset="thesis-6.5", connect="nearest")),
+        ("6.5 k-nearest", "135 vertices/h, 0.9019 s after 1 h", dict(preset="thesis-6.5")),
+        ("6.6 greedy", "0.606 s, steering success 4.08 %", dict(preset="thesis-6.6")),
+        ("6.9 k 50 (run c)", "success 27.3 %, 0.5934 s", dict(preset="thesis-6.9c")),
+        ("6.9 k 100 (run d)", "success 22.1 %, 0.5682 s (2.32 %) in 43 h",
+         dict(preset="thesis-6.9d")),
     ]
     for name, (obs, thesis) in OBSTACLES.items():
         out.append((f"6.9 obstacle {name}", f"{thesis} s" if thesis else "not reported",
-                    dict(neighbors=50, obstacles=(obs,))))
-    return [(label, note, dict(kw, seed=0, budget_s=budget)) for label, note, kw in out]
+                    dict(preset="thesis-6.9d", region=REGION_6_9_OBSTACLES, obstacles=(obs,))))
+    # the presets' iteration counts are the thesis's; here every row gets the same wall budget
+    return [(label, note, dict(kw, seed=0, time_budget=budget)) for label, note, kw in out]
 
 
 def _job(kw):
-    from resarm_drake.planning.jobs import plan_ra2
-    return plan_ra2(**kw)
+    import resarm_drake as rd
+    kw = dict(kw)
+    obstacles = kw.pop("obstacles", ())
+    out = rd.plan("ra2", None, None, obstacles, **kw)
+    counters = {k: out[k] for k in ("steer_calls", "steer_successes", "rewire_attempts",
+                                    "rewire_successes")}
+    return {"best_s": out["duration"], "vertices": out["vertices"], "iterations": out["iterations"],
+            "wall_s": out["planner_wall_s"], "counters": counters, "motion": out.get("motion"),
+            "verified": out.get("verified"), "collision_free": out.get("collision_free"),
+            "history": out["history"], "settings": out["settings"]}
 
 
 def main(argv=None):
@@ -76,7 +81,7 @@ def main(argv=None):
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "study_6_9.jsonl")
-    print(f"# {len(todo)} runs of {todo[0][2]['budget_s']:.0f} s; optimum of our model {opt:.6f} s",
+    print(f"# {len(todo)} runs of {todo[0][2]['time_budget']:.0f} s; optimum of our model {opt:.6f} s",
           flush=True)
 
     def done(i, r):
@@ -91,7 +96,7 @@ def main(argv=None):
     for (label, note, kw), r in zip(todo, results):
         c = r["counters"]
         b = r["best_s"]
-        rows.append({"run": label, "budget_s": kw["budget_s"], "best_s": b,
+        rows.append({"run": label, "budget_s": kw["time_budget"], "best_s": b,
                      "above_optimum_pct": None if b is None else 100 * (b / opt - 1),
                      "vertices": r["vertices"], "vertices_per_hour": 3600 * r["vertices"] / r["wall_s"],
                      "iterations": r["iterations"],

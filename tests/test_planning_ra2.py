@@ -46,7 +46,7 @@ def greedy_run(arms, request):
     """Greedy runs with the obstacle: uniform samples, and half of them near the best path."""
     arm = arms["ra2"]
     steer = rd.make_steering(arm, "bang-bang", fallback_starts=0)
-    s = RRTStarSettings(iterations=40, neighbors=10, seed=1, variant="greedy",
+    s = RRTStarSettings(iterations=40, neighbors=10, seed=1, variant="greedy", cutoff=None,
                         path_bias=request.param)
     p = build_planner(arm, steer, arm.default_start, arm.default_goal, s,
                       (np.array(REGION_OBSTACLES[0]), np.array(REGION_OBSTACLES[1])), 0.1,
@@ -93,20 +93,24 @@ def run(*args):
                           capture_output=True, text=True, timeout=300)
 
 
-def test_plan_ra2_json_with_obstacle(tmp_path):
-    p = run("plan", "--arm", "ra2", "--iterations", "15", "--neighbors", "8", "--variant",
-            "greedy", "--metric", "simple-penalty", "--obstacle", "0.9", "0", "0.2",
+def test_plan_ra2_json_with_obstacle_tree_only(tmp_path):
+    """Polish off: the tree's own best is the answer; the settings are recorded."""
+    p = run("plan", "--arm", "ra2", "--iterations", "40", "--neighbors", "10", "--seed", "1",
+            "--polish", "off", "--obstacle", "0.9", "0", "0.2",
             "--region", "-1.0472", "1.0472", "-2.2689", "2.2689", "-5", "12", "-14", "14",
             "--json", "--out", str(tmp_path))
-    assert p.returncode in (0, 1), p.stderr
+    assert p.returncode == 0, p.stderr  # seed 1 reaches the goal within 40 greedy iterations
     out = json.loads(p.stdout)
-    assert out["arm"] == "ra2" and out["obstacle"] == [[0.9, 0.0, 0.2]]
-    assert out["variant"] == "greedy" and out["metric"] == "simple-penalty"
+    assert out["arm"] == "ra2" and out["obstacles"] == [[0.9, 0.0, 0.2]]
+    assert out["settings"]["variant"] == "greedy" and out["settings"]["metric"] == "simple-penalty"
+    assert out["settings"]["polish"] is False and "polished" not in out
     for key in ("segments", "history", "steer_calls", "rewire_attempts", "goal_attempts"):
         assert key in out
-    if out["status"] == "success":
-        assert out["verified"] and out["collision_free"] and out["motion"] in ("push", "pull")
-        assert (tmp_path / "cspace.png").exists() and (tmp_path / "workspace.png").exists()
+    assert out["verified"] and out["collision_free"] and out["motion"] in ("push", "pull")
+    assert out["duration"] == out["planned"]["duration"]
+    assert (tmp_path / "cspace.png").exists() and (tmp_path / "workspace.png").exists()
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["settings"] == out["settings"]
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -107,7 +107,8 @@ def _cli(*args):
 
 def test_plan_cli_json_out_and_resume(tmp_path):
     out = tmp_path / "run"
-    p = _cli("--arm", "linear1", "--iterations", "300", "--neighbors", "30", "--out", str(out), "--json")
+    p = _cli("--arm", "linear1", "--iterations", "300", "--neighbors", "30", "--polish", "off",
+             "--out", str(out), "--json")
     assert p.returncode == 0, p.stderr
     first = json.loads(p.stdout)
     for key in ("arm", "status", "duration", "segments", "history", "iterations", "vertices",
@@ -119,6 +120,12 @@ def test_plan_cli_json_out_and_resume(tmp_path):
     second = json.loads(p.stdout)
     assert second["iterations"] == 500 and second["vertices"] >= first["vertices"]
     assert second["duration"] <= first["duration"] + 1e-12
+    # the resumed run keeps the original settings
+    shown = [json.loads(_cli(*a, "--show-settings").stdout) for a in (
+        ("--arm", "linear1", "--iterations", "300", "--neighbors", "30", "--polish", "off"),
+        ("--resume", str(out), "--iterations", "300"))]
+    assert shown[0] == shown[1] == first["settings"]
+    assert _cli("--arm", "linear1", "--out", str(out), "--iterations", "5").returncode == 2
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -129,7 +136,8 @@ def test_plan_cli_json_out_and_resume(tmp_path):
     (["--time-budget", "0"], "time budget"),
     (["--iterations", "0"], "iterations"),
     (["--iterations", "10", "--region", "-0.5", "0.5", "-5", "5"], "outside the sampling region"),
-    ([], "--iterations"),
+    (["--preset", "thesis-9.9"], "unknown preset"),
+    (["--preset", "thesis-6.9d", "--arm", "ra1"], "is for arm ra2"),
 ])
 def test_plan_bad_settings_exit_2(args, needle):
     p = _cli("--arm", "ra1", *args)

@@ -169,6 +169,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     if config.polish:
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max)
+        polisher.t0 = t_run
         if optimum.success:
             from ..steering.verify import check_segments
             chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
@@ -289,6 +290,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
                                "source": e["source"], "segments": _segments_json(e["segments"]),
                                **_check_json(e["check"])} for e in polisher.ranked()]
         out["polish_log"] = polisher.log
+        out["timeline"] = polisher.timeline
         out["polish_wall_s"] = polisher.wall_s
     if collocation is not None:
         out["collocation"] = collocation

@@ -69,6 +69,9 @@ class Polisher:
         self.classes = {}  # label -> entry dict (the best verified path of that class)
         self.log = []  # every polish: source, class, planned and polished durations, wall
         self.wall_s = 0.0
+        self.t0 = time.perf_counter()  # the run's start, for the timeline
+        #: [wall since t0 [s], duration [s], source] each time the best verified path improves
+        self.timeline = []
 
     def classify(self, segments) -> str:
         tq = np.array([np.atleast_1d(t) for t, _d in segments], dtype=float)
@@ -89,6 +92,9 @@ class Polisher:
 
     def _offer(self, label, duration, segments, source, planned, check):
         cur = self.classes.get(label)
+        b = self.best()
+        if b is None or duration < b["duration"] - 1e-12:
+            self.timeline.append([time.perf_counter() - self.t0, float(duration), source])
         if cur is None or duration < cur["duration"] - 1e-12:
             self.classes[label] = {"class": label, "duration": float(duration),
                                    "segments": [(np.atleast_1d(t).copy(), float(d))

@@ -1,0 +1,191 @@
+"""Planning with the default settings only: every case, every seed, planned and polished.
+
+Each run is ``resarm_drake.plan(arm, start, goal, obstacles, seed=s, time_budget=B)``
+with nothing else set: the per-arm defaults of
+:func:`resarm_drake.planning.presets.default_config` (greedy RRT*, k 50,
+path bias 0.5, ra2: simple penalty and the +-12 / +-15 rad/s region, polish
+on).  Runs are Dask jobs (one worker per core); each finished run is appended
+to ``<out>/bench_defaults.jsonl``.
+
+Cases: the unobstructed problems of the three arms (reference: the steering's
+optimum, exact for linear1, the 32-candidate bang-bang optimum for ra2), the
+thesis's 6.9 obstacles, and obstacle cases of our own, on the default and on
+other start / goal states.  For every obstacle case the script says whether it
+*binds*: whether any unobstructed local optimum (push or pull) already clears
+it, in which case that optimum is also the answer with the obstacle.  The
+reference of an obstacle case is the best verified local optimum known for it:
+the fastest verified path over all seeds of this run and an independent
+collocation from a straight line (snapped to bang-bang and polished).
+
+Per run it prints the time at which the best *verified* path (the timeline of
+the polished paths; every entry re-simulated on the plant and checked with
+Drake's geometry) first came within 1 % / 0.5 % / 0.2 % / 0.1 % of the
+reference, the best at 60 s and at the end, the tree's own best (planned),
+the class and the source of the final answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+import numpy as np
+
+#: (name, arm, start, goal, obstacles [(x, y, r)], budget [s]); None: the arm's defaults.
+FREE = [("linear1 free", "linear1", None, None, [], 5.0),
+        ("ra1 free", "ra1", None, None, [], 30.0),
+        ("ra2 free", "ra2", None, None, [], 30.0)]
+OBSTACLES = [
+    ("ra2 (0.8, 0)", "ra2", None, None, [(0.8, 0.0, 0.2)], 120.0),
+    ("ra2 (0.9, 0)", "ra2", None, None, [(0.9, 0.0, 0.2)], 120.0),
+    ("ra2 (0.8, 0.2)", "ra2", None, None, [(0.8, 0.2, 0.2)], 120.0),
+    ("ra2 (0.8, -0.2)", "ra2", None, None, [(0.8, -0.2, 0.2)], 120.0),
+    # our own: a small obstacle on the free push optimum's path, and a two-obstacle scene
+    # on other start and goal states
+    ("ra2 (0.6, 0.1, 0.1)", "ra2", None, None, [(0.6, 0.1, 0.1)], 120.0),
+    ("ra2 two obstacles, other states", "ra2", [-0.5, 0.3, 0, 0], [0.7, -0.4, 0, 0],
+     [(0.75, 0.1, 0.1), (0.2, 0.75, 0.1)], 120.0),
+]
+THESIS = {"ra2 (0.8, 0)": "0.9209 s after 43 h", "ra2 (0.9, 0)": "0.6416 s",
+          "ra2 (0.8, 0.2)": "0.7513 s", "ra2 (0.8, -0.2)": "not reported",
+          "ra2 free": "0.5682 s (+2.32 % of its 0.5553 s) after 43 h",
+          "ra1 free": "0.3316 s (+0.78 %) after 100 h", "linear1 free": "+1 % after ~1 h (4.5)"}
+MARKS = (0.01, 0.005, 0.002, 0.001)
+
+
+def _job(name, arm, start, goal, obstacles, budget, seed):
+    import resarm_drake as rd
+    out = rd.plan(arm, start, goal, obstacles, seed=seed, time_budget=budget)
+    keep = ("arm", "start", "goal", "obstacles", "duration", "verified", "class", "source",
+            "timeline", "optimum", "iterations", "vertices", "wall_s", "seed_wall_s",
+            "collocation", "min_clearance_m", "history")
+    r = {k: out.get(k) for k in keep}
+    r.update(name=name, seed=seed, budget=budget, settings=out["settings"],
+             planned=out["planned"].get("duration"),
+             planned_verified=out["planned"].get("verified"),
+             classes=[{k: c[k] for k in ("class", "duration", "source")}
+                      for c in out.get("classes", [])])
+    return r
+
+
+def binding(arm_name, start, goal, obstacles):
+    """Which unobstructed local optima clear the obstacles: [(duration, motion, clears)]."""
+    import resarm_drake as rd
+    from resarm_drake.collision import Obstacle
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm(arm_name)
+    s = rd.make_steering(arm, "bang-bang", all_optima=True, multistart=16)
+    start = arm.default_start if start is None else np.asarray(start, float)
+    goal = arm.default_goal if goal is None else np.asarray(goal, float)
+    res = s(start, goal)
+    out = []
+    for c in res.info.get("local_optima", []):
+        r = s.candidate_result(start, goal, c)
+        chk = check_segments(arm, start, goal, r.segments, 1e-5,
+                             obstacles=[Obstacle(*o) for o in obstacles])
+        from resarm_drake.motion import classify_motion
+        out.append((r.duration, classify_motion(r.times, r.states), bool(chk["collision_free"])))
+    return out
+
+
+def first_within(timeline, ref, frac):
+    for t, d, _src in timeline or []:
+        if d <= ref * (1 + frac) + 1e-12:
+            return t
+    return None
+
+
+def best_by(timeline, t_max):
+    vals = [d for t, d, _s in timeline or [] if t <= t_max]
+    return min(vals) if vals else None
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--only", nargs="+", default=None, help="case names to run (prefix match)")
+    ap.add_argument("--budget", type=float, default=None, help="override every case's budget [s]")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--out", default="results/bench_defaults")
+    ap.add_argument("--from-log", default=None, help="summarize a saved JSONL instead of running")
+    ap.add_argument("--quick", action="store_true", help="linear1 and ra2 free, one seed, 5 s")
+    args = ap.parse_args(argv)
+    cases = FREE + OBSTACLES
+    if args.quick:
+        cases = [(n, a, s, g, o, 5.0) for n, a, s, g, o, _b in (FREE[0], FREE[2])]
+        args.seeds = [0]
+    if args.only:
+        cases = [c for c in cases if any(c[0].startswith(p) for p in args.only)]
+    if args.budget:
+        cases = [c[:5] + (args.budget,) for c in cases]
+    os.makedirs(args.out, exist_ok=True)
+    log = os.path.join(args.out, "bench_defaults.jsonl")
+    if args.from_log:
+        results = [json.loads(line) for line in open(args.from_log)]
+    else:
+        from resarm_drake.sweep import run_sweep
+        jobs = [c + (s,) for c in sorted(cases, key=lambda c: -c[5]) for s in args.seeds]
+        print(f"# {len(jobs)} runs, default settings only", flush=True)
+
+        def done(i, r):
+            with open(log, "a") as f:
+                f.write(json.dumps(r) + "\n")
+            print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})",
+                  flush=True)
+        results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done)
+    summarize(results, cases, args.out)
+
+
+def summarize(results, cases, out):
+    by = {}
+    for r in results:
+        by.setdefault(r["name"], []).append(r)
+    lines = []
+    for name, _arm, start, goal, obstacles, budget in cases:
+        runs = sorted(by.get(name, []), key=lambda r: r["seed"])
+        if not runs:
+            continue
+        arm = runs[0]["arm"]
+        if obstacles:
+            col = [r["collocation"] for r in runs if r.get("collocation")]
+            known = [r["duration"] for r in runs if r["verified"]]
+            ref = min(known) if known else None
+            lines.append(f"\n## {name}  (budget {budget:.0f} s; thesis {THESIS.get(name, '-')})")
+            opt = binding(arm, start, goal, obstacles)
+            for d, motion, clears in opt:
+                lines.append(f"   unobstructed {motion} optimum {d:.6f} s "
+                             f"{'clears the obstacles' if clears else 'is blocked'}")
+            binds = not any(c for _d, _m, c in opt)
+            lines.append(f"   the obstacles {'bind (block every unobstructed optimum)' if binds else 'do not bind: the fastest clear optimum is the answer'}")
+            if col:
+                lines.append(f"   collocation (straight-line start, smoothed friction): "
+                             f"{col[0]['duration']:.6f} s, snapped + polished "
+                             f"{col[0].get('snapped_polished_s')}")
+            lines.append(f"   reference: best verified over the seeds {ref}")
+        else:
+            ref = runs[0]["optimum"]
+            lines.append(f"\n## {name}  (budget {budget:.0f} s; reference: the steering's optimum "
+                         f"{ref:.6f} s; thesis {THESIS.get(name, '-')})")
+        lines.append(f"   {'seed':>4s} {'to 1%':>7s} {'0.5%':>7s} {'0.2%':>7s} {'0.1%':>7s} "
+                     f"{'@60s':>9s} {'final':>9s} {'gap %':>7s} {'planned':>9s} {'tree gap':>8s}"
+                     "  class / source")
+        for r in runs:
+            tl = r.get("timeline") or []
+            marks = [first_within(tl, ref, f) for f in MARKS] if ref else [None] * 4
+            b60 = best_by(tl, 60.0)
+            gap = None if r["duration"] is None or not ref else 100 * (r["duration"] / ref - 1)
+            tg = None if r["planned"] is None or not ref else 100 * (r["planned"] / ref - 1)
+            fmt = (lambda v, w=7, p=1: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}s}")
+            lines.append(f"   {r['seed']:>4d} {''.join(fmt(m) + ' ' for m in marks)}"
+                         f"{fmt(b60, 9, 5)} {fmt(r['duration'], 9, 5)} {fmt(gap, 7, 3)} "
+                         f"{fmt(r['planned'], 9, 5)} {fmt(tg, 8, 2)}  {r['class']} / {r['source']}")
+    text = "\n".join(lines)
+    print(text)
+    with open(os.path.join(out, "bench_defaults.txt"), "w") as f:
+        f.write(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
