@@ -359,35 +359,10 @@ def _track_extrema(x, seg, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0):
 
 @njit(cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi):
-    """:func:`simulate_2dof`; with ``rec_phi`` (and ``record``) also each recorded sample's
-    segment and partial transition matrix (from its segment's start), the per-segment
-    transition matrices and end fields (for :func:`simulate_2dof_sensitivity`).
-
-    Integrate piecewise-constant motor torques on the two-dof arm.
-
-    Parameters
-    ----------
-    x0 : (4,) start state [q1, q2, w1, w2].
-    torques : (m, 2) motor torques of each segment [Nm].
-    durations : (m,) segment durations [s], >= 0.
-    P : packed parameters (:func:`resarm_drake.arms.fast.pack_params`).
-    h_max : largest RK4 step [s].
-    record : store every step and event when True.
-    smooth_end : in the last :data:`SMOOTH_END_WINDOW` seconds of the last
-        segment keep a slipping mode through a zero crossing of its speed (an
-        optimizer steering to rest meets those switches exactly at its
-        solution; the extension is smooth there).  Re-check with False.
-    with_phi : propagate the state-transition matrix (gradients); False is
-        about three times cheaper for plain propagation.
-
-    Returns
-    -------
-    xf : (4,) end state.
-    grad : (4, m) d xf / d duration_i (zeros unless ``with_phi``).
-    qmin, qmax : (2,) joint extrema over steps and events.
-    ext_grad : (4, m) derivatives of [qmin1, qmin2, qmax1, qmax2] w.r.t. the durations.
-    times, states : recorded samples (empty unless ``record``).
-    n_events : number of friction events.
+    """:func:`simulate_2dof` (same arguments and first eight outputs); with ``rec_phi``
+    (and ``record``) also each recorded sample's segment and partial transition matrix
+    (from its segment's start), the per-segment transition matrices and end fields, for
+    :func:`simulate_2dof_sensitivity`.
     """
     m = torques.shape[0]
     x = x0.copy()
