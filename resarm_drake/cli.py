@@ -470,11 +470,22 @@ def cmd_plan(args) -> int:
     def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
         raise KeyboardInterrupt
     signal.signal(signal.SIGTERM, _term)
-    if args.resume:
-        out = plan(arm, resume=args.resume, progress=True,
-                   **{k: getattr(config, k) for k in ("iterations", "time_budget")})
-    else:
-        out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True)
+    # SNOPT writes some messages straight to file descriptor 1; during the run it points at
+    # stderr so that stdout carries only the answer (one JSON object with --json)
+    import os
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        if args.resume:
+            out = plan(arm, resume=args.resume, progress=True,
+                       **{k: getattr(config, k) for k in ("iterations", "time_budget")})
+        else:
+            out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True)
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved_fd, 1)
+        os.close(saved_fd)
     ok = out.pop("ok")
     if not args.all_classes:
         classes = out.get("classes", [])

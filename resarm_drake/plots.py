@@ -217,8 +217,12 @@ def plot_collocation(arm, res, bang_bang, path):
     plt.close(fig)
 
 
-def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
+def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=None):
     """Figures of a two-dof RRT* run (thesis Figs. 6.26-6.33); returns their paths.
+
+    ``reported``: (label, simulation, segments, duration) of the reported path
+    when it is not the tree's (the polished one); it is drawn in configuration
+    space beside the tree's best, and ``motion.png`` / ``workspace.png`` show it.
 
     ``cspace.png``: the tree and the best path in configuration space with the
     obstacles' configuration-space regions (grid of the closed-form check);
@@ -253,7 +257,11 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
                 label=f"optimum without obstacles {optimum.duration:.4f} s")
     if check is not None:
         sim = check["simulation"]
-        ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2.5, label=f"best {res.duration:.4f} s")
+        ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2.5,
+                label=f"tree's best {res.duration:.4f} s")
+    if reported is not None:
+        ax.plot(reported[1].states[:, 0], reported[1].states[:, 1], "-", color="C1", lw=2.5,
+                label=f"{reported[0]} {reported[3]:.4f} s")
     ax.plot(*planner.start[:2], "bs", label="start")
     ax.plot(*planner.goal[:2], "r*", ms=12, label="goal")
     ax.set_xlim(arm.joint_lower[0], arm.joint_upper[0])
@@ -268,14 +276,16 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=()):
     fig.savefig(paths["cspace"], dpi=110)
     plt.close(fig)
 
-    if check is not None:
-        sim = check["simulation"]
-        segs = res.segments
-        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=res.duration,
+    if check is not None or reported is not None:
+        if reported is not None:
+            name, sim, segs, dur = reported
+        else:
+            name, sim, segs, dur = "best path", check["simulation"], res.segments, res.duration
+        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=dur,
                              durations=np.array([d for _, d in segs]),
                              torques=np.array([np.atleast_1d(t) for t, _ in segs]))
         paths["motion"] = str(folder / "motion.png")
-        plot_motion_2dof(arm, tr, paths["motion"], title=f"{arm.name}: best path {res.duration:.4f} s")
+        plot_motion_2dof(arm, tr, paths["motion"], title=f"{arm.name}: {name} {dur:.4f} s")
         _workspace_obstacles(arm, tr, obstacles, str(folder / "workspace.png"))
         paths["workspace"] = str(folder / "workspace.png")
 

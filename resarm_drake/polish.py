@@ -310,8 +310,16 @@ class _Program:
         return out
 
 
-def _split(segments, splits, tmax):
-    """Insert, at each (segment, offset), two zero-length segments with one motor flipped each."""
+#: Which motors an inserted switch flips: motor 1, motor 2, or both (the opposite corner).
+SWITCH_KINDS = ((0,), (1,), (0, 1))
+
+
+def _split(segments, splits, tmax, flip=(0, 1)):
+    """At each (segment, offset), split the segment and insert a zero-length segment.
+
+    The inserted segment's torque is the segment's own with the motors in ``flip``
+    reversed (a switch the program may grow).
+    """
     out = []
     by_seg = {}
     for i, off in splits:
@@ -321,10 +329,10 @@ def _split(segments, splits, tmax):
         last = 0.0
         for off in offs:
             out.append((t.copy(), off - last))
-            for j in range(t.size):
-                f = t.copy()
+            f = t.copy()
+            for j in flip:
                 f[j] = -f[j] if f[j] != 0 else tmax[j]
-                out.append((f, 0.0))
+            out.append((f, 0.0))
             last = off
         out.append((t.copy(), d - last))
     return out
@@ -376,27 +384,34 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
         return c
 
     best = None  # (duration, segments, check)
-    current = simplify_segments(segments)
+    frontier = [simplify_segments(segments)]
     for r in range(rounds):
-        prog, tv, new, status = solve(current, f"round {r + 1}")
-        simple = simplify_segments(new)
-        if simple and len(simple) != len(new):  # structure changed: solve once more
-            prog, tv, new, status = solve(simple, f"round {r + 1} merged")
+        tried = []
+        for current in frontier:
+            prog, tv, new, status = solve(current, f"round {r + 1}")
             simple = simplify_segments(new)
-        dur = segments_duration(simple)
-        ok = None
-        shorter = dur < initial - 1e-9 or not feasible_input
-        if simple and shorter and (best is None or dur < best[0] - 1e-9):
-            c = check(simple) if verify else {"verified": True}
-            ok = bool(c["verified"])
-            if ok:
-                best = (dur, simple, c)
-        log.append({"round": r + 1, "segments_in": len(current), "segments_out": len(simple),
-                    "duration": dur, "solver_status": status, "verified": ok})
+            if simple and len(simple) != len(new):  # structure changed: solve once more
+                prog, tv, new, status = solve(simple, f"round {r + 1} merged")
+                simple = simplify_segments(new)
+            dur = segments_duration(simple)
+            ok = None
+            shorter = dur < initial - 1e-9 or not feasible_input
+            if simple and shorter and (best is None or dur < best[0] - 1e-9):
+                c = check(simple) if verify else {"verified": True}
+                ok = bool(c["verified"])
+                if ok:
+                    best = (dur, simple, c)
+            log.append({"round": r + 1, "segments_in": len(current),
+                        "segments_out": len(simple), "duration": dur,
+                        "solver_status": status, "verified": ok})
+            tried.append((ok is not False and "Found" in status, -dur, prog, tv, new))
+        # go on from the best solved candidate: add a switch where an obstacle binds
+        tried.sort(key=lambda c: (c[0], c[1]), reverse=True)
+        _ok, _d, prog, tv, new = tried[0]
         splits = prog.active_splits(tv)
         if not splits:
             break
-        current = _split(new, splits, tmax)  # add a switch where an obstacle binds
+        frontier = [_split(new, splits, tmax, kind) for kind in SWITCH_KINDS]
     wall = time.perf_counter() - t_wall
     if best is None:
         if not feasible_input:

@@ -326,8 +326,13 @@ def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best):
     if arm.ndof == 1:
         from ..plots import plot_plan_1dof
         return plot_plan_1dof(arm, steer, planner, optimum, check, out_dir)
+    from ..arms.simulate import resimulate
     from ..plots import plot_plan_2dof
-    return plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles)
+    reported = None
+    if best is not None and best["source"] != "tree":
+        sim = resimulate(arm, planner.start, best["segments"], max_step=1e-3)
+        reported = (f"reported ({best['class']})", sim, best["segments"], best["duration"])
+    return plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles, reported)
 
 
 def load_settings(folder) -> dict:

@@ -24,6 +24,8 @@ from ..polish import polish, segments_duration, snap_to_bang_bang
 
 #: Classes whose best tree path is polished at the end of a run (best first).
 MAX_CLASSES = 6
+#: A snapped collocation with more segments than this is not polished.
+MAX_SNAPPED_SEGMENTS = 16
 #: Share of the wall time the anytime polish may use while the planner runs.
 ANYTIME_SHARE = 0.25
 
@@ -150,8 +152,12 @@ class Polisher:
         col = collocate(self.arm, self.start, self.goal, init="linear", obstacles=self.obstacles)
         entry = {"duration": col.duration, "success": col.success, "status": col.solver_status,
                  "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
-        if col.success and math.isfinite(col.duration):
-            segs = snap_to_bang_bang(col.times, col.inputs, self.arm.torque_limits)
+        segs = (snap_to_bang_bang(col.times, col.inputs, self.arm.torque_limits)
+                if col.success and math.isfinite(col.duration) else [])
+        entry["snapped_segments"] = len(segs)
+        # a collocation that chatters (many sign changes) is a poor local optimum to start
+        # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing
+        if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
             r = self.polish_path(segs, "collocation (linear start), snapped", feasible_input=False)
             entry["snapped_polished_s"] = r.duration if r.status == "improved" else None
         return entry
