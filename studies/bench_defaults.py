@@ -11,8 +11,9 @@ Cases: the unobstructed problems of the three arms (reference: the steering's
 optimum, exact for linear1, the 32-candidate bang-bang optimum for ra2), the
 thesis's 6.9 obstacles, and obstacle cases of our own, on the default and on
 other start / goal states.  For every obstacle case the script says whether it
-*binds*: whether any unobstructed local optimum (push or pull) already clears
-it, in which case that optimum is also the answer with the obstacle.  The
+*binds*: whether the fastest unobstructed local optimum already clears it
+(then it is also the answer with the obstacle), or only a slower one (an upper
+bound), or none.  The
 reference of an obstacle case is the best verified local optimum known for it:
 the fastest verified path over all seeds of this run and an independent
 collocation from a straight line (snapped to bang-bang and polished).
@@ -157,8 +158,14 @@ def summarize(results, cases, out):
             for d, motion, clears in opt:
                 lines.append(f"   unobstructed {motion} optimum {d:.6f} s "
                              f"{'clears the obstacles' if clears else 'is blocked'}")
-            binds = not any(c for _d, _m, c in opt)
-            lines.append(f"   the obstacles {'bind (block every unobstructed optimum)' if binds else 'do not bind: the fastest clear optimum is the answer'}")
+            if opt and opt[0][2]:
+                verdict = "do not bind: the fastest unobstructed optimum clears them and is the answer"
+            elif any(c for _d, _m, c in opt):
+                verdict = ("block the fastest unobstructed optimum; a slower one clears them "
+                           "(an upper bound on the answer)")
+            else:
+                verdict = "bind: they block every unobstructed local optimum"
+            lines.append(f"   the obstacles {verdict}")
             if col:
                 lines.append(f"   collocation (straight-line start, smoothed friction): "
                              f"{col[0]['duration']:.6f} s, snapped + polished "
