@@ -429,7 +429,7 @@ def cmd_plan(args) -> int:
     import signal
 
     from .arms import load_arm
-    from .planning.api import load_settings, plan, resolve_config
+    from .planning.api import load_settings, plan, resolve_config, resumed_config
 
     arm_name, start, goal, obstacles, preset, settings = plan_request(args)
     if args.resume:
@@ -439,10 +439,7 @@ def cmd_plan(args) -> int:
             raise UsageError("--resume takes the run's own problem and settings; only "
                              "--iterations / --time-budget may be given with it")
         arm = load_arm(saved["arm"])
-        from .planning.presets import PlannerConfig
-        config = PlannerConfig.from_json(saved["config"])
-        if settings:
-            config = config.replace(**{"iterations": None, "time_budget": None, **settings})
+        config = resumed_config(saved, **settings)
     else:
         arm = load_arm(arm_name)
         if start is not None:

@@ -42,6 +42,7 @@ import numpy as np
 from numba import njit
 
 from .errors import ParameterError
+from .steering.solvers import autodiff_constraint, snopt_options
 
 #: Margin kept from the joint limits inside the program [rad] (between-sample rounding).
 JOINT_MARGIN = 1e-4
@@ -212,7 +213,6 @@ class _Program:
 
         from .collision import SAFETY_MARGIN, _capsules
         from .steering.common import state_scale
-        from .steering.solvers import snopt_options
 
         self.arm, self.fast = arm, fast
         self.start = np.asarray(start, dtype=float)
@@ -236,16 +236,22 @@ class _Program:
         prog.AddLinearCost(np.ones(self.m), 0.0, t)
         n = arm.nx
         prog.AddConstraint(self._goal, np.zeros(n), np.zeros(n), t, description="goal")
-        nc = self.m * (self.no + 2 * arm.ndof) if arm.ndof == 2 else 2
-        lo = np.full(nc, CLEARANCE_MARGIN if arm.ndof == 2 else 0.0)
-        if arm.ndof == 2:
-            lo = lo.reshape(self.m, -1)
-            lo[:, self.no:] = 0.0
-            lo = lo.ravel()
-        prog.AddConstraint(self._paths, lo, np.full(nc, np.inf), t,
+        # two-dof, per segment: the clearance to each obstacle, then the four joint margins
+        lo = (np.tile(np.r_[np.full(self.no, CLEARANCE_MARGIN), np.zeros(2 * arm.ndof)], self.m)
+              if arm.ndof == 2 else np.zeros(2))
+        prog.AddConstraint(self._paths, lo, np.full(lo.size, np.inf), t,
                            description="joint limits and obstacles along the path")
         self.prog, self.t = prog, t
         self.options = snopt_options(max_iterations=max_iterations)
+
+    def _envelopes(self, tv):
+        """Two-dof: (xf, d xf / d t, sample times, per-segment envelopes, gradients, argmins)."""
+        from .arms.fast2 import simulate_2dof_sensitivity
+        xf, grad, T, X, seg, dX = simulate_2dof_sensitivity(
+            self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
+        val, g, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
+                                         self.obs, self.qlo, self.qhi)
+        return xf, grad, T, val, g, arg
 
     # evaluation (value and exact Jacobian), cached per duration vector
     def _eval(self, tv):
@@ -253,11 +259,7 @@ class _Program:
         if self._cache[0] == key:
             return self._cache[1]
         if self.arm.ndof == 2:
-            from .arms.fast2 import simulate_2dof_sensitivity
-            xf, grad, _T, X, seg, dX = simulate_2dof_sensitivity(
-                self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
-            val, g, _arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
-                                              self.obs, self.qlo, self.qhi)
+            xf, grad, _T, val, g, _arg = self._envelopes(tv)
             pv, pg = val.reshape(-1), g.reshape(-1, self.m)
         else:
             xf, grad, lo, hi, _t, _x = self.fast.simulate(self.start, self.torques.reshape(-1), tv,
@@ -269,20 +271,11 @@ class _Program:
         self._cache = (key, out)
         return out
 
-    def _wrap(self, t, which):
-        from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-        if t.dtype == object:
-            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_MAX)
-            r = self._eval(tv)
-            return InitializeAutoDiff(r[which], r[which + 1] @ ExtractGradient(t)).reshape(-1)
-        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_MAX)
-        return self._eval(tv)[which]
-
     def _goal(self, t):
-        return self._wrap(t, 0)
+        return autodiff_constraint(t, lambda tv: self._eval(tv)[0:2], 0.0, T_MAX)
 
     def _paths(self, t):
-        return self._wrap(t, 2)
+        return autodiff_constraint(t, lambda tv: self._eval(tv)[2:4], 0.0, T_MAX)
 
     def solve(self, t0):
         from pydrake.solvers import SnoptSolver
@@ -294,11 +287,7 @@ class _Program:
         """(segment, offset [s]) of every obstacle constraint active inside a segment."""
         if self.arm.ndof != 2 or not self.no:
             return []
-        from .arms.fast2 import simulate_2dof_sensitivity
-        _xf, _g, T, X, seg, dX = simulate_2dof_sensitivity(
-            self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
-        val, _gr, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
-                                           self.obs, self.qlo, self.qhi)
+        _xf, _g, T, val, _gr, arg = self._envelopes(tv)
         starts = np.concatenate([[0.0], np.cumsum(tv)])
         out = []
         for i in range(self.m):
@@ -371,7 +360,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     initial = segments_duration(segments)
     log = []
 
-    def solve(segs, what):
+    def solve(segs):
         prog = _Program(arm, fast, start, goal, [t for t, _d in segs], obstacles, h_max,
                         max_iterations)
         tv, status = prog.solve([d for _t, d in segs])
@@ -388,10 +377,10 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     for r in range(rounds):
         tried = []
         for current in frontier:
-            prog, tv, new, status = solve(current, f"round {r + 1}")
+            prog, tv, new, status = solve(current)
             simple = simplify_segments(new)
             if simple and len(simple) != len(new):  # structure changed: solve once more
-                prog, tv, new, status = solve(simple, f"round {r + 1} merged")
+                prog, tv, new, status = solve(simple)
                 simple = simplify_segments(new)
             dur = segments_duration(simple)
             ok = None

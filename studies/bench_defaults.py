@@ -74,6 +74,7 @@ def binding(arm_name, start, goal, obstacles):
     """Which unobstructed local optima clear the obstacles: [(duration, motion, clears)]."""
     import resarm_drake as rd
     from resarm_drake.collision import Obstacle
+    from resarm_drake.motion import classify_motion
     from resarm_drake.steering.verify import check_segments
     arm = rd.load_arm(arm_name)
     s = rd.make_steering(arm, "bang-bang", all_optima=True, multistart=16)
@@ -85,7 +86,6 @@ def binding(arm_name, start, goal, obstacles):
         r = s.candidate_result(start, goal, c)
         chk = check_segments(arm, start, goal, r.segments, 1e-5,
                              obstacles=[Obstacle(*o) for o in obstacles])
-        from resarm_drake.motion import classify_motion
         out.append((r.duration, classify_motion(r.times, r.states), bool(chk["collision_free"])))
     return out
 

@@ -26,6 +26,7 @@ configuration) and the run's counters.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
@@ -56,12 +57,11 @@ def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig
     changes = {k: v for k, v in changes.items() if v is not None}  # None: not given
     if changes.get("cutoff") == math.inf:
         changes["cutoff"] = None  # an infinite cutoff is none
-    if ("iterations" in changes) != ("time_budget" in changes):
-        # one budget given: it replaces the other
-        if "iterations" in changes:
-            changes.setdefault("time_budget", None)
-        else:
-            changes.setdefault("iterations", None)
+    # one budget given: it replaces the other
+    if "iterations" in changes:
+        changes.setdefault("time_budget", None)
+    if "time_budget" in changes:
+        changes.setdefault("iterations", None)
     if not changes:
         return base
     custom = base.replace(**changes)
@@ -69,6 +69,20 @@ def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig
     if not changed:
         return base
     return custom.replace(preset=f"{base.preset} (changed: {', '.join(changed)})")
+
+
+def resumed_config(saved: dict, iterations=None, time_budget=None, **others) -> PlannerConfig:
+    """The configuration of a resumed run (:func:`load_settings`), with a new budget if given.
+
+    A resumed run keeps its problem and settings; only the budget may change.
+    """
+    if others:
+        raise ParameterError("a resumed run takes its own settings; only iterations / "
+                             f"time_budget may be given, not {', '.join(sorted(others))}")
+    config = PlannerConfig.from_json(saved["config"])
+    if iterations is None and time_budget is None:
+        return config
+    return config.replace(iterations=iterations, time_budget=time_budget)
 
 
 def region_of(arm, config: PlannerConfig):
@@ -118,10 +132,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         saved = load_settings(resume)
         arm = saved["arm"]
         start, goal, obstacles = saved["start"], saved["goal"], saved["obstacles"]
-        config = PlannerConfig.from_json(saved["config"])
-        budget = {k: v for k, v in settings.items() if k in ("iterations", "time_budget")}
-        if budget:  # a resumed run may get a new budget, nothing else
-            config = config.replace(**{"iterations": None, "time_budget": None, **budget})
+        config = resumed_config(saved, **settings)
         out_dir = out_dir or resume
     if isinstance(arm, str):
         arm = load_arm(arm)
@@ -146,9 +157,9 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     # (most of them) several times slower; the planner does without it
     options = {"fallback_starts": 0} if arm.ndof == 2 else {}
     steer = make_steering(arm, config.steering, **options)
-    if getattr(steer, "approximate", False) or steer.name == "approx-analytic":
-        if config.polish:
-            config = config.replace(polish=False)  # its edges live in the approximate model
+    approximate = steer.name == "approx-analytic"  # its edges live in the approximate model
+    if approximate and config.polish:
+        config = config.replace(polish=False)
     problem = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
                "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
     out_dir = Path(out_dir) if out_dir else None
@@ -168,8 +179,8 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     collocation = None
     if config.polish:
         from .polishing import Polisher
-        polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max)
-        polisher.t0 = t_run
+        polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
+                            t0=t_run)
         if optimum.success:
             from ..steering.verify import check_segments
             chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
@@ -190,8 +201,8 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     rrt = config.rrt_settings()
     if rrt.time_budget is not None and saved is None:
         # the seeds' time counts against the run's budget (the planner gets at least 10 %)
-        rrt = type(rrt)(**{**rrt.__dict__,
-                           "time_budget": max(0.1 * rrt.time_budget, rrt.time_budget - seed_wall)})
+        rrt = dataclasses.replace(
+            rrt, time_budget=max(0.1 * rrt.time_budget, rrt.time_budget - seed_wall))
     planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
                             config.metric, obstacles)
     if saved is not None:
@@ -199,16 +210,11 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
 
     def guide():
         b = polisher.best() if polisher else None
-        if b is None:
-            return
-        tq = np.array([np.atleast_1d(t) for t, _d in b["segments"]], dtype=float)
-        du = np.array([d for _t, d in b["segments"]])
-        *_r, xs = steer.fast.simulate(start, tq if arm.ndof == 2 else tq.ravel(), du,
-                                      h_max=steer.h_max, record=True)
-        planner.guides = np.asarray(xs)
+        if b is not None:
+            planner.guides = np.asarray(polisher.trajectory(b["segments"])[1])
 
     guide()
-    state = {"polished_cost": None, "last": time.perf_counter()}
+    state = {"polished_cost": None}
 
     def on_progress(p):
         _, c = p.best_goal()
@@ -243,13 +249,14 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     check = verify_plan(arm, planner, obstacles)
     tree = planner.result()
     if polisher is not None and not interrupted:
+        from .polishing import MAX_CLASSES
         # the best tree path of each class, polished
         seen = {}
         for cost, segs in planner.goal_paths():
             label = polisher.classify(segs)
             if label not in seen:
                 seen[label] = (cost, segs)
-        for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:6]:
+        for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:MAX_CLASSES]:
             polisher.polish_path(segs, f"tree, best of class {label}")
     if polisher is not None and tree.segments and check is not None and check["verified"]:
         polisher.add_verified(tree.segments, "tree", {k: v for k, v in check.items()
@@ -275,10 +282,9 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         planned.update(_check_json(check))
         planned["resim_final_state"] = check["simulation"].final_state.tolist()
         if arm.ndof == 2:
-            from ..motion import classify_motion
+            from .polishing import path_class
             sim = check["simulation"]
-            planned["class"] = polisher.classify(tree.segments) if polisher else \
-                classify_motion(sim.times, sim.states)
+            planned["class"] = path_class(arm, sim.times, sim.states, obstacles)
     out["planned"] = planned
     best = polisher.best() if polisher else None
     if best is not None:
@@ -310,7 +316,6 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             out.update({k: v for k, v in _check_json(check).items() if k != "verified"})
             if arm.ndof == 2:
                 out["motion"] = planned["class"].split()[0]
-    approximate = steer.name == "approx-analytic"
     out["approximate"] = approximate
     if out_dir is not None:
         (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
@@ -353,5 +358,6 @@ def load_settings(folder) -> dict:
                              f"({exc})") from exc
 
 
-__all__ = ["RESULT_FILE", "SETTINGS_FILE", "load_settings", "plan", "resolve_config"]
+__all__ = ["RESULT_FILE", "SETTINGS_FILE", "load_settings", "plan", "resolve_config",
+           "resumed_config"]
 

@@ -60,7 +60,7 @@ def path_class(arm, times, states, obstacles=()) -> str:
 class Polisher:
     """Best verified path per class of one planning problem; polishes what it is given."""
 
-    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3):
+    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None):
         from ..arms.fast import FastArm
         self.arm = arm
         self.start = np.asarray(start, dtype=float)
@@ -71,17 +71,19 @@ class Polisher:
         self.classes = {}  # label -> entry dict (the best verified path of that class)
         self.log = []  # every polish: source, class, planned and polished durations, wall
         self.wall_s = 0.0
-        self.t0 = time.perf_counter()  # the run's start, for the timeline
+        self.t0 = time.perf_counter() if t0 is None else t0  # the run's start, for the timeline
         #: [wall since t0 [s], duration [s], source] each time the best verified path improves
         self.timeline = []
 
-    def classify(self, segments) -> str:
+    def trajectory(self, segments):
+        """(times, states) of ``segments`` from the start, by the compiled integrator."""
         tq = np.array([np.atleast_1d(t) for t, _d in segments], dtype=float)
         du = np.array([d for _t, d in segments], dtype=float)
-        _xf, _g, _lo, _hi, t, xs = self.fast.simulate(self.start, tq.reshape(len(du), -1)
-                                                      if self.arm.ndof == 2 else tq.ravel(), du,
-                                                      h_max=self.h_max, record=True)
-        return path_class(self.arm, t, xs, self.obstacles)
+        *_r, t, xs = self.fast.simulate(self.start, tq, du, h_max=self.h_max, record=True)
+        return t, xs
+
+    def classify(self, segments) -> str:
+        return path_class(self.arm, *self.trajectory(segments), self.obstacles)
 
     def best(self):
         """The fastest entry over all classes (None before the first verified path)."""
@@ -102,8 +104,6 @@ class Polisher:
                                    "segments": [(np.atleast_1d(t).copy(), float(d))
                                                 for t, d in segments],
                                    "source": source, "planned": planned, "check": check}
-            return True
-        return False
 
     def polish_path(self, segments, source: str, feasible_input: bool = True):
         """Polish one path; keep it if it is the best of its class.  Returns the PolishResult."""

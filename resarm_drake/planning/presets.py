@@ -60,13 +60,12 @@ class PlannerConfig:
     preset: str | None = None  # the preset (or "default") this configuration came from
 
     def __post_init__(self):
-        for name in ("neighbors",):
+        for name in ("neighbors", "iterations"):
             v = getattr(self, name)
+            if v is None and name == "iterations":
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
                 raise ParameterError(f"{name} must be an integer, got {v!r}")
-        if self.iterations is not None and (isinstance(self.iterations, bool)
-                                            or not isinstance(self.iterations, (int, np.integer))):
-            raise ParameterError(f"iterations must be an integer, got {self.iterations!r}")
         for name in ("time_budget", "cutoff", "goal_bias", "velocity_weight", "path_bias",
                      "estimate_margin"):
             v = getattr(self, name)

@@ -367,13 +367,24 @@ class RRTStar:
         self._path_states = (c, states)
         return states
 
-    def _best_chain(self):
-        v, _ = self.best_goal()
+    def _chain(self, v):
+        """The vertices from the start (excluded) to vertex v, in order."""
         chain = []
         while v is not None and v > 0:
             chain.append(v)
             v = self.parent[v]
         return chain[::-1]
+
+    def _best_chain(self):
+        return self._chain(self.best_goal()[0])
+
+    def _chain_segments(self, chain):
+        """The controls [(torque, duration), ...] along a chain of vertices."""
+        segs = []
+        for u in chain:
+            torques, durations = self.edges[u]
+            segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
+        return segs
 
     def _sample_near_path(self):
         """A state near the best path (path-biased sampling, beyond the thesis).
@@ -435,27 +446,14 @@ class RRTStar:
 
     def goal_paths(self, limit: int = 200) -> list:
         """[(cost, segments)] of the ``limit`` cheapest goal vertices' paths, cheapest first."""
-        out = []
-        for g in sorted(self.goal_vertices, key=lambda i: self.cost[i])[:limit]:
-            chain, v = [], g
-            while v > 0:
-                chain.append(v)
-                v = self.parent[v]
-            segs = []
-            for u in chain[::-1]:
-                torques, durations = self.edges[u]
-                segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
-            out.append((self.cost[g], segs))
-        return out
+        return [(self.cost[g], self._chain_segments(self._chain(g)))
+                for g in sorted(self.goal_vertices, key=lambda i: self.cost[i])[:limit]]
 
     def result(self) -> PlanResult:
         v, c = self.best_goal()
-        segs, path = [], [self._X[0].copy()]
-        if v is not None:
-            for u in self._best_chain():
-                torques, durations = self.edges[u]
-                segs += [(np.asarray(t).copy(), float(d)) for t, d in zip(torques, durations)]
-                path.append(self._X[u].copy())
+        chain = self._chain(v)
+        segs = self._chain_segments(chain)
+        path = [self._X[0].copy()] + [self._X[u].copy() for u in chain]
         return PlanResult("success" if c is not None else "no_solution", c, segs, np.array(path),
                           [list(h) for h in self.history], self.iteration, self.n,
                           dict(self.counters), self.wall_offset)
