@@ -19,6 +19,8 @@ import numpy as np
 from .errors import ResarmError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+#: ``resarm plan`` stopped by Ctrl-C / SIGTERM; its best path so far is printed and saved.
+EXIT_INTERRUPTED = 130
 ONE_DOF_ARMS = ("linear1", "ra1")
 ALL_ARMS = ("linear1", "ra1", "ra2")
 #: Random initial guesses per candidate with `resarm optimal --all` (seeded).
@@ -426,8 +428,6 @@ def plan_request(args):
 
 
 def cmd_plan(args) -> int:
-    import signal
-
     from .arms import load_arm
     from .planning.api import load_settings, plan, resolve_config, resumed_config
 
@@ -464,9 +464,7 @@ def cmd_plan(args) -> int:
         raise UsageError(f"--out {args.out} holds an earlier run; use --resume {args.out} to grow "
                          "it or another folder")
 
-    def _term(signum, frame):  # SIGTERM ends the run like Ctrl-C: checkpoint, then exit
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, _term)
+    # Ctrl-C and SIGTERM: plan() stops at the next iteration boundary, verifies and reports
     # SNOPT writes some messages straight to file descriptor 1; during the run it points at
     # stderr so that stdout carries only the answer (one JSON object with --json)
     import os
@@ -491,6 +489,8 @@ def cmd_plan(args) -> int:
         print(json.dumps(out))
     else:
         _print_plan(out, args.all_classes)
+    if out["interrupted"]:
+        return EXIT_INTERRUPTED
     return EXIT_OK if ok else EXIT_FAILED
 
 
@@ -565,7 +565,7 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("resarm: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -330,7 +330,7 @@ def _split(segments, splits, tmax, flip=(0, 1)):
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            max_iterations: int = 300, rounds: int = 3, verify: bool = True,
            tolerance: float = POLISH_TOLERANCE, fast=None,
-           feasible_input: bool = True) -> PolishResult:
+           feasible_input: bool = True, should_stop=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
 
     Returns a :class:`PolishResult` whose ``segments`` are re-simulated and
@@ -338,7 +338,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     verified path) the result is never longer than the input; with False
     (a seed that may collide or miss the goal, e.g. an unobstructed optimum or
     a snapped collocation) any verified result counts, and ``not_improved``
-    means none was found.
+    means none was found.  ``should_stop()`` is asked before every round after the
+    first (an interrupt flag): True ends the polish with what it has.
     """
     from .arms.fast import FastArm
     from .collision import Obstacle
@@ -375,6 +376,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     best = None  # (duration, segments, check)
     frontier = [simplify_segments(segments)]
     for r in range(rounds):
+        if r > 0 and should_stop is not None and should_stop():
+            break
         tried = []
         for current in frontier:
             prog, tv, new, status = solve(current)

@@ -197,14 +197,14 @@ def test_scene_file_two_obstacles_other_states(tmp_path):
     scene = tmp_path / "scene.yaml"
     scene.write_text("arm: ra2\nstart: [-0.5, 0.3, 0, 0]\ngoal: [0.7, -0.4, 0, 0]\n"
                      "obstacles:\n  - [0.75, 0.1, 0.1]\n  - [0.2, 0.75, 0.1]\n"
-                     "settings:\n  time_budget: 15\n  seed: 3\n")
+                     "settings:\n  iterations: 40\n  seed: 3\n")
     p = subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", "--scene", str(scene),
                         "--json", "--all-classes"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["start"] == [-0.5, 0.3, 0, 0] and out["goal"] == [0.7, -0.4, 0, 0]
     assert out["obstacles"] == [[0.75, 0.1, 0.1], [0.2, 0.75, 0.1]]
-    assert out["settings"]["time_budget"] == 15 and out["settings"]["seed"] == 3
+    assert out["settings"]["iterations"] == 40 and out["settings"]["seed"] == 3
     assert out["verified"] and out["collision_free"]
     # independent re-check of the reported path: plant re-simulation and Drake geometry
     arm = rd.load_arm("ra2")
@@ -213,7 +213,34 @@ def test_scene_file_two_obstacles_other_states(tmp_path):
     assert goal_distance(sim.final_state, np.array(out["goal"])) <= 1e-4 + 1e-6
     drake = DrakeCollisionChecker(arm, [Obstacle(*o) for o in out["obstacles"]])
     assert min(drake.distance(x[:2]) for x in sim.states) >= 0.0
-    if out["planned"]["duration"] is not None:
-        assert out["duration"] <= out["planned"]["duration"] + 1e-12
+    # seed 3 reaches the goal within 40 greedy iterations; the reported path is never slower
+    assert out["planned"]["verified"]
+    assert out["duration"] <= out["planned"]["duration"] + 1e-12
     assert out["classes"][0]["duration"] == out["duration"]
     assert all(a["duration"] <= b["duration"] for a, b in zip(out["classes"], out["classes"][1:]))
+
+
+def test_ctrl_c_stops_cleanly_with_the_answer_saved(tmp_path):
+    """SIGINT (twice) during a long plan: exit 130, one JSON answer, result.json, no traceback."""
+    import signal
+    import time
+    err = tmp_path / "stderr.txt"
+    with open(err, "w") as ferr:
+        p = subprocess.Popen([sys.executable, "-m", "resarm_drake.cli", "plan", "--arm", "ra1",
+                              "--time-budget", "300", "--out", str(tmp_path / "run"), "--json"],
+                             stdout=subprocess.PIPE, stderr=ferr, text=True)
+        t0 = time.monotonic()
+        while "iteration" not in err.read_text() and time.monotonic() - t0 < 120:
+            time.sleep(0.2)
+        assert "iteration" in err.read_text(), "the planner started"
+        p.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+        p.send_signal(signal.SIGINT)  # a second Ctrl-C while it verifies
+        stdout, _ = p.communicate(timeout=120)
+    assert p.returncode == 130
+    assert "Traceback" not in err.read_text()
+    out = json.loads(stdout)
+    assert out["interrupted"] is True and out["verified"] and out["status"] == "success"
+    saved = json.loads((tmp_path / "run" / "result.json").read_text())
+    assert saved["duration"] == out["duration"] and saved["interrupted"] is True
+    assert (tmp_path / "run" / "tree.npz").is_file()

@@ -123,9 +123,6 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     """
     from ..arms import load_arm
     from ..collision import Obstacle, endpoint_conflict
-    from ..steering import make_steering
-    from .checkpoint import load_tree, save_tree
-    from .runner import build_planner, verify_plan
 
     saved = None
     if resume is not None:
@@ -151,6 +148,56 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         raise ParameterError("obstacles apply to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise ParameterError(msg)
+
+    with _InterruptFlag() as stop:
+        return _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir,
+                    progress, all_classes, stop)
+
+
+class _InterruptFlag:
+    """Ctrl-C (SIGINT) and SIGTERM set a flag for the run's duration instead of raising.
+
+    The run checks it between planner iterations and between polish steps, so an
+    interrupt never lands inside a SNOPT callback (where it would surface as a
+    RuntimeError); the run then verifies and reports its best path as usual.  A
+    second interrupt during that verification is absorbed the same way.  Outside
+    the main thread (e.g. a Dask worker) signals stay as they are.
+    """
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self):
+        self.set = False
+        self._old = {}
+
+    def __call__(self) -> bool:
+        return self.set
+
+    def _handler(self, signum, frame):
+        self.set = True
+
+    def __enter__(self):
+        import signal
+        import threading
+        if threading.current_thread() is threading.main_thread():
+            for name in self.SIGNALS:
+                sig = getattr(signal, name)
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+
+def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, progress,
+         all_classes, stop):
+    """The body of :func:`plan` on a validated problem (see the module docstring)."""
+    from ..steering import make_steering
+    from .checkpoint import load_tree, save_tree
+    from .runner import build_planner, verify_plan
 
     t_run = time.perf_counter()
     # the two-dof steering's multi-start fallback would make every failing connection attempt
@@ -180,7 +227,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     if config.polish:
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
-                            t0=t_run)
+                            t0=t_run, should_stop=stop)
         if optimum.success:
             from ..steering.verify import check_segments
             chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
@@ -188,11 +235,12 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             chk.pop("simulation", None)
             if chk["verified"]:
                 polisher.add_verified(optimum.segments, "direct steering", chk)
-        if obstacles and arm.ndof == 2:
+        if obstacles and arm.ndof == 2 and not stop():
             say("polishing the unobstructed local optima around the obstacles ...")
             polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw))
-            say("collocation from a straight line around the obstacles ...")
-            collocation = polisher.seed_collocation()
+            if not stop():
+                say("collocation from a straight line around the obstacles ...")
+                collocation = polisher.seed_collocation()
         b = polisher.best()
         if b is not None:
             say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
@@ -218,7 +266,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
 
     def on_progress(p):
         _, c = p.best_goal()
-        if polisher is not None and c is not None and c != state["polished_cost"]:
+        if polisher is not None and c is not None and c != state["polished_cost"] and not stop():
             elapsed = time.perf_counter() - t_run
             if polisher.wall_s <= 0.25 * elapsed:
                 state["polished_cost"] = c
@@ -237,11 +285,10 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         if out_dir is not None:
             save_tree(p, out_dir)
 
-    interrupted = False
-    try:
-        planner.run(progress=on_progress, checkpoint=checkpoint)
-    except KeyboardInterrupt:
-        interrupted = True
+    planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop)
+    interrupted = stop()
+    if interrupted:
+        say("interrupted: verifying and saving the best path so far")
     if progress:
         sys.stderr.write("\n")
 

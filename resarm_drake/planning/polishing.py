@@ -60,7 +60,8 @@ def path_class(arm, times, states, obstacles=()) -> str:
 class Polisher:
     """Best verified path per class of one planning problem; polishes what it is given."""
 
-    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None):
+    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None,
+                 should_stop=None):
         from ..arms.fast import FastArm
         self.arm = arm
         self.start = np.asarray(start, dtype=float)
@@ -72,6 +73,8 @@ class Polisher:
         self.log = []  # every polish: source, class, planned and polished durations, wall
         self.wall_s = 0.0
         self.t0 = time.perf_counter() if t0 is None else t0  # the run's start, for the timeline
+        #: asked between polish steps (an interrupt flag); True skips what is left
+        self.should_stop = should_stop or (lambda: False)
         #: [wall since t0 [s], duration [s], source] each time the best verified path improves
         self.timeline = []
 
@@ -109,7 +112,8 @@ class Polisher:
         """Polish one path; keep it if it is the best of its class.  Returns the PolishResult."""
         t0 = time.perf_counter()
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
-                     fast=self.fast, feasible_input=feasible_input)
+                     fast=self.fast, feasible_input=feasible_input,
+                     should_stop=self.should_stop)
         planned = segments_duration(segments)
         label = None
         if res.status == "improved":
@@ -139,6 +143,8 @@ class Polisher:
             return 0
         n = 0
         for cand in res.info.get("local_optima", []):
+            if self.should_stop():
+                break
             r = steer.candidate_result(self.start, self.goal, cand)
             self.polish_path(r.segments, f"unobstructed optimum {cand['signs']} "
                                          f"{cand['switches']}", feasible_input=False)

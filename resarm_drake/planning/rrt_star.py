@@ -414,11 +414,14 @@ class RRTStar:
             self.history.append([self.wall_offset + time.perf_counter() - self._t0, self.iteration, c])
 
     # ---------------------------------------------------------------------- run
-    def run(self, progress=None, checkpoint=None, checkpoint_every: float = 30.0) -> PlanResult:
+    def run(self, progress=None, checkpoint=None, checkpoint_every: float = 30.0,
+            should_stop=None) -> PlanResult:
         """Iterate until the iteration count or the time budget is spent.
 
         ``progress(planner)`` is called about every second; ``checkpoint(planner)``
         every ``checkpoint_every`` seconds and at the end (also on Ctrl-C).
+        ``should_stop()`` is asked before every iteration: True ends the run there
+        (an interrupt as a flag, never raised inside a solver callback).
         """
         s = self.settings
         self._t0 = time.perf_counter()
@@ -426,6 +429,8 @@ class RRTStar:
         start_iter = self.iteration
         try:
             while True:
+                if should_stop is not None and should_stop():
+                    break
                 if s.iterations is not None and self.iteration - start_iter >= s.iterations:
                     break
                 now = time.perf_counter()
