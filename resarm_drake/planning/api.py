@@ -5,10 +5,12 @@ A run is: the problem (arm, start, goal, obstacles), a
 a thesis preset, or either with changes), then
 
 1. with polish on, the seeds: the steering's direct start -> goal answer
-   (verified, it is the optimum when nothing is in the way), and around
-   obstacles every unobstructed local optimum (push and pull) and a
-   collocation from a straight line snapped to bang-bang, each polished
-   around the obstacles (:mod:`resarm_drake.polish`);
+   (verified, it is the optimum when nothing is in the way, and then also
+   with the obstacles, which add no faster path); otherwise, around the
+   obstacles, every unobstructed local optimum (push and pull) and a
+   collocation from a straight line (in a second process while the planner
+   runs, ended with the run) snapped to bang-bang, each polished around the
+   obstacles (:mod:`resarm_drake.polish`);
 2. RRT* for the budget left, its path-biased samples drawn near the best
    tree path and near the best polished one; whenever the tree's best path
    improves it is polished (anytime, at most a quarter of the wall time);
@@ -224,23 +226,28 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
     optimum = steer(start, goal)
     polisher = None
     collocation = None
+    background = None
     if config.polish:
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
                             t0=t_run, should_stop=stop)
+        direct_ok = False
         if optimum.success:
             from ..steering.verify import check_segments
             chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
                                  obstacles=obstacles)
             chk.pop("simulation", None)
-            if chk["verified"]:
+            direct_ok = bool(chk["verified"])
+            if direct_ok:
                 polisher.add_verified(optimum.segments, "direct steering", chk)
-        if obstacles and arm.ndof == 2 and not stop():
+        # when the unobstructed optimum clears the obstacles, no path around them is faster:
+        # the obstacle seeds are skipped
+        if obstacles and arm.ndof == 2 and not direct_ok and not stop():
+            from .polishing import BackgroundCollocation
+            say("collocation from a straight line around the obstacles (second process) ...")
+            background = BackgroundCollocation(arm, start, goal, obstacles)
             say("polishing the unobstructed local optima around the obstacles ...")
             polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw))
-            if not stop():
-                say("collocation from a straight line around the obstacles ...")
-                collocation = polisher.seed_collocation()
         b = polisher.best()
         if b is not None:
             say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
@@ -265,6 +272,12 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
     state = {"polished_cost": None}
 
     def on_progress(p):
+        nonlocal collocation
+        if background is not None and collocation is None and not stop():
+            collocation = background.poll()
+            if collocation is not None:
+                polisher.seed_snapped(collocation)
+                guide()
         _, c = p.best_goal()
         if polisher is not None and c is not None and c != state["polished_cost"] and not stop():
             elapsed = time.perf_counter() - t_run
@@ -285,7 +298,15 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
         if out_dir is not None:
             save_tree(p, out_dir)
 
-    planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop)
+    try:
+        planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop)
+    finally:
+        if background is not None and collocation is None:
+            collocation = background.poll()  # done at the very end?
+            if collocation is not None and not stop():
+                polisher.seed_snapped(collocation)
+            elif collocation is None:
+                collocation = background.close()
     interrupted = stop()
     if interrupted:
         say("interrupted: verifying and saving the best path so far")
@@ -346,7 +367,7 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
         out["timeline"] = polisher.timeline
         out["polish_wall_s"] = polisher.wall_s
     if collocation is not None:
-        out["collocation"] = collocation
+        out["collocation"] = {k: v for k, v in collocation.items() if k != "segments"}
     # the reported path: the best verified one
     if best is not None:
         out.update(status="success", duration=best["duration"],

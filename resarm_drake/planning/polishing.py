@@ -9,7 +9,8 @@ end effector) and with the same leading link.
 
 :class:`Polisher` keeps the best verified path of every class, from the
 planner's tree and from seeds (the unobstructed local optima of the
-32-candidate steering, and collocations snapped to bang-bang), each polished
+32-candidate steering, and a collocation snapped to bang-bang, computed in a
+second process while the planner runs), each polished
 to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
 """
 
@@ -151,16 +152,9 @@ class Polisher:
             n += 1
         return n
 
-    def seed_collocation(self):
-        """A collocation from a straight line around the obstacles, snapped to bang-bang, polished."""
-        from ..collocation import collocate
-        t0 = time.perf_counter()
-        col = collocate(self.arm, self.start, self.goal, init="linear", obstacles=self.obstacles)
-        entry = {"duration": col.duration, "success": col.success, "status": col.solver_status,
-                 "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
-        segs = (snap_to_bang_bang(col.times, col.inputs, self.arm.torque_limits)
-                if col.success and math.isfinite(col.duration) else [])
-        entry["snapped_segments"] = len(segs)
+    def seed_snapped(self, entry: dict):
+        """Polish the snapped collocation of :func:`collocation_seed` (if it is usable)."""
+        segs = [(np.asarray(t, dtype=float), float(d)) for t, d in entry.get("segments", [])]
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing
         if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
@@ -169,4 +163,84 @@ class Polisher:
         return entry
 
 
-__all__ = ["MAX_CLASSES", "Polisher", "end_effector", "path_class", "winding_sign"]
+def collocation_seed(arm, start, goal, obstacles) -> dict:
+    """A collocation from a straight line around the obstacles, snapped to bang-bang.
+
+    Returns a JSON-ready dict: the collocation's duration, status, wall time and
+    clearance, and ``segments`` ([[torques], duration], ...) of its bang-bang snap.
+    """
+    from ..collocation import collocate
+    t0 = time.perf_counter()
+    col = collocate(arm, start, goal, init="linear", obstacles=obstacles)
+    entry = {"duration": col.duration, "success": col.success, "status": col.solver_status,
+             "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
+    segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
+            if col.success and math.isfinite(col.duration) else [])
+    entry["snapped_segments"] = len(segs)
+    entry["segments"] = [[np.atleast_1d(t).tolist(), float(d)] for t, d in segs]
+    return entry
+
+
+def _collocation_process(arm_name, start, goal, obstacles, queue):
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends this process
+    from ..arms import load_arm
+    from ..collision import Obstacle
+    try:
+        entry = collocation_seed(load_arm(arm_name), np.asarray(start), np.asarray(goal),
+                                 [Obstacle(*o) for o in obstacles])
+    except Exception as exc:  # reported to the parent, which carries on without the seed
+        entry = {"success": False, "status": f"failed: {exc}", "segments": []}
+    queue.put(entry)
+
+
+class BackgroundCollocation:
+    """:func:`collocation_seed` in a second process, while the planner uses this one.
+
+    Its time is bounded by the run: :meth:`close` ends it when the run is over.
+    Where no child process can be started (a daemonic worker), it runs at once, inline.
+    """
+
+    def __init__(self, arm, start, goal, obstacles):
+        import multiprocessing
+        self.result = None
+        self.t0 = time.perf_counter()
+        ctx = multiprocessing.get_context("spawn")
+        self._queue = ctx.Queue()
+        self._proc = ctx.Process(
+            target=_collocation_process, daemon=True,
+            args=(arm.name, list(map(float, start)), list(map(float, goal)),
+                  [[o.x, o.y, o.r] for o in obstacles], self._queue))
+        try:
+            self._proc.start()
+        except AssertionError:  # "daemonic processes are not allowed to have children"
+            self._proc = None
+            self.result = collocation_seed(arm, start, goal, obstacles)
+
+    def poll(self):
+        """The seed's dict once it is ready (once), else None."""
+        if self._proc is None:
+            r, self.result = self.result, None
+            return r
+        import queue
+        try:
+            r = self._queue.get_nowait()
+        except queue.Empty:
+            return None
+        self._proc.join(timeout=5)
+        self._proc = None
+        return r
+
+    def close(self):
+        """End the process if it still runs; a dict saying so, else None."""
+        if self._proc is None or not self._proc.is_alive():
+            return None
+        self._proc.terminate()
+        self._proc.join(timeout=5)
+        self._proc = None
+        return {"success": False, "status": "not finished when the run ended",
+                "wall_s": time.perf_counter() - self.t0, "segments": []}
+
+
+__all__ = ["MAX_CLASSES", "BackgroundCollocation", "Polisher", "collocation_seed",
+           "end_effector", "path_class", "winding_sign"]
