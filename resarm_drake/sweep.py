@@ -36,7 +36,11 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
     if scheduler:
         client = Client(scheduler)
     else:
+        import dask
         n = workers or os.cpu_count() or 1
+        # non-daemonic workers, so that a job may start a process of its own (plan()'s
+        # collocation seed runs in a second process while its planner runs)
+        dask.config.set({"distributed.worker.daemon": False})
         cluster = LocalCluster(n_workers=min(n, max(1, len(jobs))), threads_per_worker=1,
                                processes=True, dashboard_address=None, silence_logs=40)
         client = Client(cluster)
