@@ -25,6 +25,8 @@ from ..polish import polish, segments_duration, snap_to_bang_bang
 
 #: Classes whose best tree path is polished at the end of a run (best first).
 MAX_CLASSES = 6
+#: Obstacle radii, as shares of their own, at which the unobstructed optima are polished in turn.
+GROWTH = (0.25, 0.5, 0.75, 1.0)
 #: A snapped collocation with more segments than this is not polished.
 MAX_SNAPPED_SEGMENTS = 16
 #: Share of the wall time the anytime polish may use while the planner runs.
@@ -137,18 +139,35 @@ class Polisher:
 
     # ------------------------------------------------------------------ seeds
     def seed_free_optima(self, steer_factory):
-        """Polish every unobstructed local optimum of the steering (push and pull) as a seed."""
+        """Polish every unobstructed local optimum of the steering (push and pull) as a seed.
+
+        By continuation in the obstacles' size (:data:`GROWTH`): each optimum is
+        polished around the obstacles at a quarter of their radius, the result
+        around them at half, and so on up to their full size.  Polished at full size
+        at once, an optimum that runs through a small obstacle does not come clear
+        (measured on (0.6, 0.1, 0.1): SNOPT fails from all three optima); grown, the
+        push optimum does (0.5571 s).
+        """
+        from ..collision import Obstacle
         steer = steer_factory(all_optima=True, multistart=16)
         res = steer(self.start, self.goal)
         if not res.success:
             return 0
         n = 0
         for cand in res.info.get("local_optima", []):
-            if self.should_stop():
-                break
-            r = steer.candidate_result(self.start, self.goal, cand)
-            self.polish_path(r.segments, f"unobstructed optimum {cand['signs']} "
-                                         f"{cand['switches']}", feasible_input=False)
+            segs = steer.candidate_result(self.start, self.goal, cand).segments
+            for f in GROWTH[:-1]:
+                if self.should_stop():
+                    return n
+                grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
+                r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
+                           fast=self.fast, feasible_input=False, should_stop=self.should_stop)
+                if r.status != "improved":
+                    break
+                segs = r.segments
+            else:
+                self.polish_path(segs, f"unobstructed optimum {cand['signs']} "
+                                       f"{cand['switches']}, obstacles grown", feasible_input=False)
             n += 1
         return n
 
