@@ -150,7 +150,8 @@ def summarize(results, cases, out):
             continue
         arm = runs[0]["arm"]
         if obstacles:
-            col = [r["collocation"] for r in runs if r.get("collocation")]
+            col = [r["collocation"] for r in runs
+                   if r.get("collocation") and r["collocation"].get("duration") is not None]
             known = [r["duration"] for r in runs if r["verified"]]
             ref = min(known) if known else None
             lines.append(f"\n## {name}  (budget {budget:.0f} s; thesis {THESIS.get(name, '-')})")
