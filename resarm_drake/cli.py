@@ -8,8 +8,10 @@ it is feasible.  Bad input exits with code 2 and a one-line message.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -17,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ResarmError
+from .files import strict_json
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 #: ``resarm plan`` stopped by Ctrl-C / SIGTERM; its best path so far is printed and saved.
@@ -25,6 +28,8 @@ ONE_DOF_ARMS = ("linear1", "ra1")
 ALL_ARMS = ("linear1", "ra1", "ra2")
 #: Random initial guesses per candidate with `resarm optimal --all` (seeded).
 ALL_MULTISTART = 16
+#: Longest segment of an --init-from file [s]: every motion of these arms takes under 2 s.
+MAX_SEGMENT_DURATION = 100.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -60,7 +65,23 @@ def _finite_float(text):
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
     return value
+
+
+def _integer(text):
+    try:
+        return int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+#: Range of --friction-width [rad/s]: the default smoothing is 0.05; above 1 rad/s the
+#: smoothed friction no longer resembles Coulomb friction at the arm's speeds.
+FRICTION_WIDTH_RANGE = (0.0, 1.0)
+#: Range of --knots.
+KNOTS_RANGE = (5, 2000)
 
 
 def _add_problem_args(parser, default_arm):
@@ -102,9 +123,11 @@ def _build_parser():
     _add_problem_args(co, "ra2")
     co.add_argument("--init", default="bang-bang", choices=("bang-bang", "linear"),
                     help="initial trajectory: the bang-bang optimum or a straight line")
-    co.add_argument("--knots", type=int, default=None, metavar="N", help="knot points (default 61)")
-    co.add_argument("--friction-width", type=float, default=None, metavar="W",
-                    help="smoothing width of tanh(y / W) Coulomb friction [rad/s] (default 0.05)")
+    co.add_argument("--knots", type=_integer, default=None, metavar="N",
+                    help=f"knot points (default 61, {KNOTS_RANGE[0]} to {KNOTS_RANGE[1]})")
+    co.add_argument("--friction-width", type=_finite_float, default=None, metavar="W",
+                    help="smoothing width of tanh(y / W) Coulomb friction [rad/s] (default "
+                         "0.05, at most 1)")
     co.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
                     metavar=("X", "Y", "R"),
                     help="a round obstacle kept clear at every knot (centre x front, y right, "
@@ -133,27 +156,27 @@ def _build_parser():
                     help="print the resolved settings as JSON and exit")
     pl.add_argument("--steering", default=None)
     budget = pl.add_mutually_exclusive_group()
-    budget.add_argument("--iterations", type=int, help="number of iterations")
-    budget.add_argument("--time-budget", type=float, metavar="S",
+    budget.add_argument("--iterations", type=_integer, help="number of iterations")
+    budget.add_argument("--time-budget", type=_finite_float, metavar="S",
                         help="wall-clock budget [s] (default: ra2 60, ra1 30, linear1 5)")
-    pl.add_argument("--neighbors", type=int, default=None, metavar="K", help="k nearest (default 50)")
+    pl.add_argument("--neighbors", type=_integer, default=None, metavar="K", help="k nearest (default 50)")
     pl.add_argument("--cutoff", type=_cutoff, default=None, metavar="D",
                     help="cutoff distance, or 'none' (default none)")
-    pl.add_argument("--goal-bias", type=float, default=None, metavar="P",
+    pl.add_argument("--goal-bias", type=_finite_float, default=None, metavar="P",
                     help="goal sampling of the standard variant (0.1)")
-    pl.add_argument("--velocity-weight", type=float, default=None, metavar="W",
+    pl.add_argument("--velocity-weight", type=_finite_float, default=None, metavar="W",
                     help="velocity weight of the metric, eq. 4.28 (0.1)")
     pl.add_argument("--region", nargs="+", type=_finite_float, metavar="V",
                     help="sampling region: lower then upper bound of every state component "
                          "(default: joint limits x +-12.5 rad/s; ra2 x +-12 / +-15 rad/s)")
-    pl.add_argument("--seed", type=int, default=None)
+    pl.add_argument("--seed", type=_integer, default=None, help="random seed >= 0 (default 0)")
     pl.add_argument("--informed", action="store_true", default=None,
                     help="beyond the thesis: once a solution exists, sample only states whose "
                          "admissible time bound start -> x -> goal beats it (informed RRT*)")
-    pl.add_argument("--estimate-margin", type=float, default=None, metavar="S",
+    pl.add_argument("--estimate-margin", type=_finite_float, default=None, metavar="S",
                     help="beyond the thesis: skip a steering program whose switch-point estimate "
                          "loses by more than S seconds")
-    pl.add_argument("--path-bias", type=float, default=None, metavar="P",
+    pl.add_argument("--path-bias", type=_finite_float, default=None, metavar="P",
                     help="beyond the thesis: once a path exists, draw this share of the samples "
                          "near the best path (default 0.5; 0: uniform, as the thesis)")
     pl.add_argument("--obstacle", nargs=3, type=_finite_float, action="append",
@@ -173,6 +196,11 @@ def _build_parser():
                     help="print the best polished path of every homotopy class, best first")
     pl.add_argument("--json", action="store_true", help="print one JSON object")
     pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
+    pl.add_argument("--overwrite", action="store_true",
+                    help="with --out: replace the run that the folder holds")
+    pl.add_argument("--checkpoint-every", type=_finite_float, default=None, metavar="S",
+                    help="seconds between tree checkpoints in --out (default 30; the first "
+                         "comes with the first solution)")
     pl.add_argument("--resume", metavar="DIR", help="grow the tree saved in DIR further")
     pl.set_defaults(func=cmd_plan)
     return parser
@@ -209,8 +237,7 @@ def cmd_optimal(args) -> int:
     # --all: the thesis guess plus random starts, and every screened candidate solved
     options = {"all_optima": True, "multistart": ALL_MULTISTART} if args.all else {}
     steer = make_steering(arm, args.steering, **options)
-    if args.plot and not args.plot.lower().endswith(".png"):
-        raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
+    _check_plot(args.plot)
     t0 = time.perf_counter()
     steer(start, goal)  # first call loads the compiled kernels; time the second
     startup = time.perf_counter() - t0
@@ -257,7 +284,7 @@ def cmd_optimal(args) -> int:
     for o in out.get("local_optima", []):
         o.pop("_result", None)
     if args.json:
-        print(json.dumps(out))
+        print(strict_json(out))
     else:
         _print_summary(out, result)
     # an exact steering's answer must survive the independent re-simulation; the
@@ -276,12 +303,12 @@ def cmd_collocate(args) -> int:
     goal = _state(arm, args.goal, arm.default_goal, "goal")
     knots = KNOTS if args.knots is None else args.knots
     width = FRICTION_WIDTH if args.friction_width is None else args.friction_width
-    if knots < 5:
-        raise UsageError(f"--knots must be >= 5, got {knots}")
-    if not width > 0:
-        raise UsageError(f"--friction-width must be > 0, got {width}")
-    if args.plot and not args.plot.lower().endswith(".png"):
-        raise UsageError(f"--plot needs a .png file name, got {args.plot!r}")
+    if not KNOTS_RANGE[0] <= knots <= KNOTS_RANGE[1]:
+        raise UsageError(f"--knots must lie in [{KNOTS_RANGE[0]}, {KNOTS_RANGE[1]}], got {knots}")
+    if not FRICTION_WIDTH_RANGE[0] < width <= FRICTION_WIDTH_RANGE[1]:
+        raise UsageError(f"--friction-width must lie in ({FRICTION_WIDTH_RANGE[0]:g}, "
+                         f"{FRICTION_WIDTH_RANGE[1]:g}] rad/s, got {width:g}")
+    _check_plot(args.plot)
     from .collision import Obstacle, endpoint_conflict
 
     obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
@@ -312,7 +339,7 @@ def cmd_collocate(args) -> int:
         plot_collocation(arm, res, bb if bb.success else None, args.plot)
         out["plot"] = args.plot
     if args.json:
-        print(json.dumps(out))
+        print(strict_json(out))
     else:
         print(f"arm {arm.name}: collocation ({knots} knots, init {args.init}, friction width "
               f"{width:g} rad/s): {res.solver_status}, {res.duration:.6f} s in {res.wall_s:.1f} s")
@@ -332,20 +359,35 @@ def cmd_collocate(args) -> int:
     return EXIT_OK if res.success else EXIT_FAILED
 
 
+def _check_plot(path):
+    """--plot: a .png file that can be written (checked before the work starts)."""
+    if path:
+        from .files import check_writable_file
+        check_writable_file(path, "--plot", suffix=".png")
+
+
 def _initial_from_file(arm, path, start):
     """The re-simulated segments of a saved result (``segments``: [{torque, duration}, ...])."""
     from .collocation import initial_from_segments
 
     try:
         data = json.loads(Path(path).read_text())
+        if not isinstance(data, dict):
+            raise TypeError("not a JSON object")
         segs = [(np.asarray(s["torque"], dtype=float), float(s["duration"]))
                 for s in data["segments"]]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise UsageError(f"--init-from {path}: no readable 'segments' ({exc})") from exc
-    if not segs or any(t.size != arm.ndof or not d >= 0 for t, d in segs):
-        raise UsageError(f"--init-from {path}: needs segments of {arm.ndof} torques and a "
-                         "duration >= 0 each")
-    if "start" in data and not np.allclose(data["start"], start):
+    if not segs or any(t.size != arm.ndof or not (0 <= d <= MAX_SEGMENT_DURATION)
+                       or not np.all(np.isfinite(t)) for t, d in segs):
+        raise UsageError(f"--init-from {path}: needs segments of {arm.ndof} finite torques and "
+                         f"a duration in [0, {MAX_SEGMENT_DURATION:g}] s each")
+    try:
+        other_start = None if "start" not in data else np.asarray(data["start"], dtype=float)
+    except (TypeError, ValueError):
+        raise UsageError(f"--init-from {path}: its 'start' is not a state") from None
+    if other_start is not None and (other_start.shape != start.shape
+                                    or not np.allclose(other_start, start)):
         raise UsageError(f"--init-from {path}: its start {data['start']} is not {start.tolist()}")
     return initial_from_segments(arm, start, segs)
 
@@ -435,6 +477,8 @@ def cmd_plan(args) -> int:
     if args.resume:
         saved = load_settings(args.resume)
         extra = [k for k in settings if k not in ("iterations", "time_budget")]
+        if args.out or args.overwrite:
+            raise UsageError("--resume DIR writes to DIR; --out / --overwrite do not go with it")
         if extra or obstacles or start is not None or goal is not None or preset:
             raise UsageError("--resume takes the run's own problem and settings; only "
                              "--iterations / --time-budget may be given with it")
@@ -458,35 +502,29 @@ def cmd_plan(args) -> int:
                 settings["region"] = (tuple(r[0]), tuple(r[1]))
         config = resolve_config(arm.name, preset, **settings)
     if args.show_settings:
-        print(json.dumps(config.to_json(), indent=1))
+        print(strict_json(config.to_json(), indent=1))
         return EXIT_OK
-    if args.out and not args.resume and Path(args.out, "settings.json").exists():
-        raise UsageError(f"--out {args.out} holds an earlier run; use --resume {args.out} to grow "
-                         "it or another folder")
+    if args.overwrite and not args.out:
+        raise UsageError("--overwrite goes with --out DIR")
+    if args.checkpoint_every is not None and not (args.out or args.resume):
+        raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
+    io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
 
     # Ctrl-C and SIGTERM: plan() stops at the next iteration boundary, verifies and reports
-    # SNOPT writes some messages straight to file descriptor 1; during the run it points at
-    # stderr so that stdout carries only the answer (one JSON object with --json)
-    import os
-    sys.stdout.flush()
-    saved_fd = os.dup(1)
-    os.dup2(2, 1)
-    try:
-        if args.resume:
-            out = plan(arm, resume=args.resume, progress=True,
-                       **{k: getattr(config, k) for k in ("iterations", "time_budget")})
-        else:
-            out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True)
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved_fd, 1)
-        os.close(saved_fd)
+    # (exit 130); once it has returned, further interrupts are ignored until the answer is out
+    if args.resume:
+        out = plan(arm, resume=args.resume, progress=True, **io,
+                   **{k: getattr(config, k) for k in ("iterations", "time_budget")})
+    else:
+        out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True,
+                   overwrite=args.overwrite, **io)
+    _ignore_interrupts()
     ok = out.pop("ok")
     if not args.all_classes:
         classes = out.get("classes", [])
         out["classes"] = [{k: c[k] for k in ("class", "duration", "source")} for c in classes]
     if args.json:
-        print(json.dumps(out))
+        print(strict_json(out))
     else:
         _print_plan(out, args.all_classes)
     if out["interrupted"]:
@@ -555,17 +593,93 @@ def _print_summary(out, result):
         print(f"plot: {out['plot']}")
 
 
+class _Interrupted(Exception):
+    """Ctrl-C or SIGTERM outside a planning run (which handles them itself)."""
+
+
+def _raise_interrupt(signum, frame):
+    _raise_interrupt.seen = True
+    raise KeyboardInterrupt
+
+
+_raise_interrupt.seen = False
+
+
+def _interrupts_raise():
+    """Ctrl-C and SIGTERM raise KeyboardInterrupt (SIGTERM too: one documented exit code)."""
+    import signal
+    _raise_interrupt.seen = False
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _raise_interrupt)
+
+
+def _ignore_interrupts():
+    """After a run has stopped: finish writing its answer whatever comes."""
+    import signal
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _solver_output_to_stderr():
+    """SNOPT writes some messages straight to file descriptor 1: point it at stderr, so that
+    stdout carries only the answer (one JSON object with --json); Python's own stdout keeps
+    writing to the real stdout."""
+    sys.stdout.flush()
+    try:
+        uses_fd1 = sys.stdout.fileno() == 1
+    except (AttributeError, OSError, ValueError):
+        uses_fd1 = False
+    try:
+        saved = os.dup(1)
+    except OSError:  # no stdout at all
+        yield
+        return
+    os.dup2(2, 1)
+    old = sys.stdout
+    if uses_fd1:
+        sys.stdout = open(saved, "w", closefd=False, encoding=old.encoding or "utf-8")
+    try:
+        yield
+    finally:
+        try:
+            sys.stdout.flush()
+        finally:
+            if uses_fd1:
+                sys.stdout = old
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
 def main(argv=None) -> int:
+    """Run one command; exit codes: 0 done, 1 no verified answer, 2 bad input (one line on
+    stderr), 130 interrupted (``plan`` prints and saves its best path first)."""
     parser = _build_parser()
     args = parser.parse_args(argv)
+    import threading
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        _interrupts_raise()
     try:
-        return args.func(args)
+        with _solver_output_to_stderr():
+            return args.func(args)
     except ResarmError as exc:
         print(f"resarm: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("resarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except RuntimeError as exc:
+        # a KeyboardInterrupt raised inside a SNOPT callback comes back as a RuntimeError
+        if _raise_interrupt.seen or "KeyboardInterrupt" in str(exc):
+            print("resarm: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        raise
+    finally:
+        if main_thread:
+            import signal
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -30,6 +30,9 @@ from .errors import ParameterError
 SAFETY_MARGIN = 0.05
 #: Height of the obstacle cylinders in the Drake model [m] (the arm moves in z = 0).
 CYLINDER_LENGTH = 1.0
+#: Largest |x|, |y| and r of an obstacle [m]: the arm reaches about 0.6 m; beyond this the
+#: geometry is meaningless and the compiled distance's squares overflow.
+MAX_OBSTACLE_EXTENT = 100.0
 
 
 @dataclass(frozen=True)
@@ -41,10 +44,22 @@ class Obstacle:
     r: float
 
     def __post_init__(self):
+        for name in ("x", "y", "r"):
+            v = getattr(self, name)
+            if isinstance(v, bool):
+                raise ParameterError(f"obstacle {name} must be a number, got {v!r}")
+            try:
+                object.__setattr__(self, name, float(v))
+            except (TypeError, ValueError):
+                raise ParameterError(f"obstacle {name} must be a number, got {v!r}") from None
         if not (math.isfinite(self.x) and math.isfinite(self.y) and math.isfinite(self.r)):
             raise ParameterError(f"obstacle values must be finite, got {self}")
         if self.r < 0:
             raise ParameterError(f"obstacle radius must be >= 0, got {self.r}")
+        if max(abs(self.x), abs(self.y), self.r) > MAX_OBSTACLE_EXTENT:
+            raise ParameterError(f"obstacle {self.x:g} {self.y:g} {self.r:g}: centre and radius "
+                                 f"must lie within {MAX_OBSTACLE_EXTENT:g} m (the arm reaches "
+                                 "less than 1 m)")
 
 
 def _capsules(params):

@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .files import save_figure
+
 
 def plot_optimal_1dof(arm, fast, result, path, title=None):
     """State-space trajectory with the maximum-effort curves (thesis Figs. 4.4, 5.2).
@@ -57,7 +59,7 @@ def plot_optimal_1dof(arm, fast, result, path, title=None):
     axt.legend(fontsize=8)
     axt.set_title("states and torque against time")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -92,7 +94,7 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     ax.set_title(f"{arm.name}: RRT* tree after {planner.iteration} iterations")
     fig.tight_layout()
     paths["tree"] = str(folder / "tree.png")
-    fig.savefig(paths["tree"], dpi=120)
+    save_figure(fig, paths["tree"], dpi=120)
     plt.close(fig)
 
     paths["cost"] = _plot_cost_history(res, optimum, str(folder / "cost_history.png"), "optimum")
@@ -114,7 +116,7 @@ def _plot_cost_history(res, optimum, path, label):
     ax.legend()
     ax.set_title("best cost over time")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -176,7 +178,7 @@ def plot_motion_2dof(arm, result, path, title=None, others=()):
     ax_ws.legend(fontsize=8, loc="lower left")
     ax_ws.set_title("motion in the workspace (darker = later)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -213,7 +215,7 @@ def plot_collocation(arm, res, bang_bang, path):
     ax_u.legend(fontsize=8)
     ax_u.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -273,7 +275,7 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     ax.set_title(f"{arm.name}: RRT* after {planner.iteration} iterations (configuration space)")
     fig.tight_layout()
     paths["cspace"] = str(folder / "cspace.png")
-    fig.savefig(paths["cspace"], dpi=110)
+    save_figure(fig, paths["cspace"], dpi=110)
     plt.close(fig)
 
     if check is not None or reported is not None:
@@ -300,7 +302,7 @@ def _workspace_obstacles(arm, tr, obstacles, path):
     _draw_workspace(ax, arm, tr, obstacles)
     ax.set_title(f"workspace motion, {tr.duration:.4f} s (darker = later)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -368,6 +370,6 @@ def plot_bench_ra2(arm, cases, optimum, path):
         ax.set_title(f"best {best['best_s']:.4f} s, {best.get('motion', '')} (seed {best['seed']})",
                      fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
     return path

@@ -44,6 +44,21 @@ SETTINGS_FILE = "settings.json"
 RESULT_FILE = "result.json"
 #: settings.json format: the problem and the planner configuration.
 SETTINGS_VERSION = 2
+#: Seconds between tree checkpoints (the first comes with the first solution).
+CHECKPOINT_EVERY = 30.0
+
+
+def versions() -> dict:
+    """The package, Drake and numba versions, recorded in every result."""
+    from importlib import metadata
+    out = {}
+    for name, dist in (("resarm_drake", "resarm_drake"), ("drake", "drake"), ("numba", "numba"),
+                       ("numpy", "numpy")):
+        try:
+            out[name] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
 
 
 def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig | None = None,
@@ -111,7 +126,8 @@ def _check_json(check):
 
 
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
-         preset: str | None = None, out_dir=None, resume=None, progress: bool = False,
+         preset: str | None = None, out_dir=None, resume=None, overwrite: bool = False,
+         checkpoint_every: float = CHECKPOINT_EVERY, progress: bool = False,
          all_classes: bool = True, **settings) -> dict:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
@@ -119,13 +135,22 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     ``config`` / ``preset`` / ``settings``: the configuration (default: the
     arm's measured defaults); keyword settings are PlannerConfig fields.
     ``out_dir``: write ``settings.json``, ``result.json``, the tree
-    checkpoints and the figures there.  ``resume``: a folder of an earlier run
-    whose tree grows on (its problem and configuration are used).
-    Returns the result dict; raises a ResarmError on bad input.
+    checkpoint (``checkpoint.npz``: after the first solution, every
+    ``checkpoint_every`` seconds and at the end) and the figures there, each
+    file replaced atomically; a folder that holds an earlier run is refused
+    unless ``overwrite``.  ``resume``: a folder of an earlier run whose tree
+    grows on (its problem and configuration are used; a run killed before its
+    first checkpoint starts its tree afresh).
+    Returns the result dict; raises a ResarmError on bad input, before any work.
     """
     from ..arms import load_arm
     from ..collision import Obstacle, endpoint_conflict
+    from ..steering import make_steering
 
+    if not (isinstance(checkpoint_every, (int, float)) and math.isfinite(checkpoint_every)
+            and checkpoint_every > 0):
+        raise ParameterError(f"checkpoint period must be a finite number > 0 s, "
+                             f"got {checkpoint_every!r}")
     saved = None
     if resume is not None:
         saved = load_settings(resume)
@@ -150,10 +175,30 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         raise ParameterError("obstacles apply to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise ParameterError(msg)
+    rrt = config.rrt_settings()
+    weights = np.concatenate([np.ones(arm.ndof), np.full(arm.ndof, config.velocity_weight)])
+    if np.linalg.norm((goal - start) * weights) <= rrt.goal_tolerance:
+        raise ParameterError("the start and goal states are the same (within the planner's goal "
+                             f"tolerance {rrt.goal_tolerance:g}): nothing to plan")
+    # the two-dof steering's multi-start fallback would make every failing connection attempt
+    # (most of them) several times slower; the planner does without it
+    name = config.steering
+    options = {"fallback_starts": 0} if arm.ndof == 2 and name in (None, "bang-bang") else {}
+    steer = make_steering(arm, name, **options)
+    if out_dir is not None:
+        from ..files import check_writable_folder
+        out_dir = check_writable_folder(out_dir, "--out")
+        if saved is None and (out_dir / SETTINGS_FILE).exists():
+            if not overwrite:
+                raise ParameterError(f"{out_dir} holds an earlier run: resume it, or overwrite "
+                                     "it, or choose another folder")
+            from .checkpoint import CHECKPOINT_FILE
+            for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
+                (out_dir / f).unlink(missing_ok=True)
 
     with _InterruptFlag() as stop:
-        return _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir,
-                    progress, all_classes, stop)
+        return _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir,
+                    progress, all_classes, stop, checkpoint_every)
 
 
 class _InterruptFlag:
@@ -194,29 +239,26 @@ class _InterruptFlag:
         return False
 
 
-def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, progress,
-         all_classes, stop):
+def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir, progress,
+         all_classes, stop, checkpoint_every):
     """The body of :func:`plan` on a validated problem (see the module docstring)."""
+    from ..files import atomic_write_text, strict_json
     from ..steering import make_steering
-    from .checkpoint import load_tree, save_tree
+    from .checkpoint import CHECKPOINT_FILE, load_tree, save_tree
     from .runner import build_planner, verify_plan
 
     t_run = time.perf_counter()
-    # the two-dof steering's multi-start fallback would make every failing connection attempt
-    # (most of them) several times slower; the planner does without it
-    options = {"fallback_starts": 0} if arm.ndof == 2 else {}
-    steer = make_steering(arm, config.steering, **options)
     approximate = steer.name == "approx-analytic"  # its edges live in the approximate model
     if approximate and config.polish:
         config = config.replace(polish=False)
     problem = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
                "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
     out_dir = Path(out_dir) if out_dir else None
+    saved_config = saved["config"] if saved is not None else config.to_json()
     if out_dir is not None and saved is None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / SETTINGS_FILE).write_text(json.dumps(
-            {"version": SETTINGS_VERSION, "problem": problem, "config": config.to_json()},
-            indent=1))
+        atomic_write_text(out_dir / SETTINGS_FILE, strict_json(
+            {"version": SETTINGS_VERSION, "problem": problem, "config": saved_config,
+             "versions": versions()}, indent=1))
 
     def say(msg):
         if progress:
@@ -261,7 +303,11 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
     planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
                             config.metric, obstacles)
     if saved is not None:
-        load_tree(planner, resume)
+        if (Path(resume) / CHECKPOINT_FILE).exists():
+            load_tree(planner, resume, problem, saved_config)
+        else:
+            say(f"{resume} has no checkpoint yet (the run ended before its first one): "
+                "the tree starts afresh")
 
     def guide():
         b = polisher.best() if polisher else None
@@ -296,10 +342,11 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
 
     def checkpoint(p):
         if out_dir is not None:
-            save_tree(p, out_dir)
+            save_tree(p, out_dir, problem, saved_config)
 
     try:
-        planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop)
+        planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop,
+                    checkpoint_every=checkpoint_every)
     finally:
         if background is not None and collocation is None:
             collocation = background.poll()  # done at the very end?
@@ -385,12 +432,13 @@ def _run(arm, start, goal, obstacles, config, region, saved, resume, out_dir, pr
             if arm.ndof == 2:
                 out["motion"] = planned["class"].split()[0]
     out["approximate"] = approximate
+    out["versions"] = versions()
     if out_dir is not None:
-        (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
+        out["out"] = str(out_dir)
+        atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
         out["figures"] = _figures(arm, steer, planner, optimum, check, out_dir, obstacles,
                                   best)
-        (out_dir / RESULT_FILE).write_text(json.dumps(out, indent=1))
-        out["out"] = str(out_dir)
+        atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
     out["ok"] = out["status"] == "success" and (bool(out.get("verified")) or approximate)
     return out
 
@@ -416,14 +464,20 @@ def load_settings(folder) -> dict:
         raise ParameterError(f"--resume: no {SETTINGS_FILE} in {folder}")
     try:
         data = json.loads(path.read_text())
+        if data.get("version") != SETTINGS_VERSION:
+            raise ParameterError(f"settings format {data.get('version')!r}, this version "
+                                 f"reads {SETTINGS_VERSION}")
         problem = data["problem"]
+        PlannerConfig.from_json(data["config"])  # a readable configuration
         return {"arm": problem["arm"], "start": np.asarray(problem["start"], dtype=float),
                 "goal": np.asarray(problem["goal"], dtype=float),
                 "obstacles": [Obstacle(*o) for o in problem["obstacles"]],
                 "config": data["config"]}
-    except (ValueError, KeyError, TypeError) as exc:
+    except ParameterError as exc:
+        raise ParameterError(f"--resume: {path}: {exc}") from None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ParameterError(f"--resume: {path} is not a settings file of this version "
-                             f"({exc})") from exc
+                             f"({type(exc).__name__}: {exc})") from None
 
 
 __all__ = ["RESULT_FILE", "SETTINGS_FILE", "load_settings", "plan", "resolve_config",

@@ -1,19 +1,40 @@
-"""Save and restore an RRT* tree, so that an interrupted run keeps its result and can grow on."""
+"""Save and restore an RRT* tree, so that an interrupted run keeps its result and can grow on.
+
+A checkpoint is one file, ``checkpoint.npz``: the tree's arrays plus a
+``meta`` JSON text holding the format version, the problem (arm, start, goal,
+obstacles), the planner configuration and the planner's counters, history and
+RNG state.  It is written to a temporary file, fsynced and renamed over the
+previous one (:func:`resarm_drake.files.atomic_write_bytes`), so a run killed
+at any moment leaves the previous checkpoint or the new one, never a mix of
+two.  :func:`load_tree` checks the version and that the checkpoint belongs to
+the run (same problem and configuration) and raises :class:`CheckpointError`
+otherwise.
+"""
 
 from __future__ import annotations
 
+import io
 import json
-import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
-TREE_FILE = "tree.npz"
-STATE_FILE = "planner_state.json"
+from ..errors import ResarmError
+from ..files import atomic_write_bytes, jsonable
+
+CHECKPOINT_FILE = "checkpoint.npz"
+#: Format of ``checkpoint.npz`` (1 was tree.npz + planner_state.json, not atomic as a set).
+CHECKPOINT_VERSION = 2
+_ARRAYS = ("states", "parent", "cost", "edge_ptr", "edge_torques", "edge_durations")
 
 
-def save_tree(planner, folder) -> None:
-    """Write the tree (npz) and the planner's counters, history and RNG state (JSON) atomically."""
+class CheckpointError(ResarmError, ValueError):
+    """A checkpoint file is missing parts, truncated, of another version or of another run."""
+
+
+def save_tree(planner, folder, problem: dict | None = None, config: dict | None = None) -> None:
+    """Write the tree and the planner's state as one atomically replaced file."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     n = planner.n
@@ -25,54 +46,108 @@ def save_tree(planner, folder) -> None:
             durations.extend(d)
         ptr.append(len(durations))
     nu = planner.start.size // 2
-    tmp = folder / (TREE_FILE + ".tmp.npz")
-    np.savez(tmp, states=planner.states, parent=np.asarray(planner.parent, dtype=np.int64),
-             cost=np.asarray(planner.cost), edge_ptr=np.asarray(ptr, dtype=np.int64),
-             edge_torques=np.asarray(torques, dtype=float).reshape(-1, nu),
-             edge_durations=np.asarray(durations, dtype=float))
-    os.replace(tmp, folder / TREE_FILE)
-    state = {
+    meta = {
+        "version": CHECKPOINT_VERSION, "problem": problem, "config": config,
         "iteration": planner.iteration, "goal_vertices": [int(g) for g in planner.goal_vertices],
         "history": planner.history, "counters": planner.counters,
         "wall_s": planner.wall_offset, "rng": planner.rng.bit_generator.state,
     }
-    tmpj = folder / (STATE_FILE + ".tmp")
-    tmpj.write_text(json.dumps(state, default=_jsonable))
-    os.replace(tmpj, folder / STATE_FILE)
+    buf = io.BytesIO()
+    np.savez(buf, states=planner.states, parent=np.asarray(planner.parent, dtype=np.int64),
+             cost=np.asarray(planner.cost, dtype=float),
+             edge_ptr=np.asarray(ptr, dtype=np.int64),
+             edge_torques=np.asarray(torques, dtype=float).reshape(-1, nu),
+             edge_durations=np.asarray(durations, dtype=float),
+             meta=np.array(json.dumps(jsonable(meta))))
+    atomic_write_bytes(folder / CHECKPOINT_FILE, buf.getvalue())
 
 
-def load_tree(planner, folder) -> None:
-    """Restore a tree saved by :func:`save_tree` into a freshly built planner."""
-    folder = Path(folder)
-    data = np.load(folder / TREE_FILE)
-    state = json.loads((folder / STATE_FILE).read_text())
-    X = data["states"]
-    if X.shape[1] != planner.start.size or not np.allclose(X[0], planner.start):
-        raise ValueError("the saved tree has another start state or state size")
-    planner._X = np.vstack([X, np.zeros((max(1024, X.shape[0]), X.shape[1]))])
-    planner.n = X.shape[0]
-    planner.parent = [int(p) for p in data["parent"]]
-    planner.cost = [float(c) for c in data["cost"]]
-    ptr, tq, du = data["edge_ptr"], data["edge_torques"], data["edge_durations"]
+def read_checkpoint(folder) -> tuple[dict, dict]:
+    """(arrays, meta) of ``folder/checkpoint.npz``; CheckpointError when it is not one."""
+    path = Path(folder) / CHECKPOINT_FILE
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in _ARRAYS + ("meta",) if k not in data.files]
+            if missing:
+                raise CheckpointError(f"{path}: not a checkpoint (missing {', '.join(missing)})")
+            arrays = {k: data[k] for k in _ARRAYS}
+            meta = json.loads(str(data["meta"]))
+    except CheckpointError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{path}: unreadable or truncated checkpoint "
+                              f"({type(exc).__name__})") from None
+    if not isinstance(meta, dict) or meta.get("version") != CHECKPOINT_VERSION:
+        got = meta.get("version") if isinstance(meta, dict) else None
+        raise CheckpointError(f"{path}: checkpoint format {got!r}, this version reads "
+                              f"{CHECKPOINT_VERSION}")
+    return arrays, meta
+
+
+def load_tree(planner, folder, problem: dict | None = None, config: dict | None = None) -> None:
+    """Restore a tree saved by :func:`save_tree` into a freshly built planner.
+
+    ``problem`` / ``config``: the run's own (from settings.json); a checkpoint
+    of another problem or configuration is refused.
+    """
+    arrays, meta = read_checkpoint(folder)
+    path = Path(folder) / CHECKPOINT_FILE
+    if problem is not None and meta.get("problem") != jsonable(problem):
+        raise CheckpointError(f"{path}: the checkpoint is of another problem "
+                              f"(arm {(meta.get('problem') or {}).get('arm')!r}) than the run's "
+                              "settings.json")
+    if config is not None and _without_budget(meta.get("config")) != _without_budget(config):
+        raise CheckpointError(f"{path}: the checkpoint was grown with other settings than the "
+                              "run's settings.json")
+    try:
+        _restore(planner, arrays, meta)
+    except CheckpointError:
+        raise
+    except (ValueError, KeyError, TypeError, IndexError) as exc:
+        raise CheckpointError(f"{path}: inconsistent checkpoint ({type(exc).__name__}: "
+                              f"{exc})") from None
+
+
+def _without_budget(config):
+    """A configuration without its budget (a resumed run may get a new one)."""
+    if not isinstance(config, dict):
+        return config
+    return {k: v for k, v in jsonable(config).items() if k not in ("iterations", "time_budget")}
+
+
+def _restore(planner, arrays, meta):
+    X = np.asarray(arrays["states"], dtype=float)
+    path = CHECKPOINT_FILE
+    if X.ndim != 2 or X.shape[1] != planner.start.size or X.shape[0] < 1 \
+            or not np.allclose(X[0], planner.start):
+        raise CheckpointError(f"{path}: the saved tree has another start state or state size")
+    n = X.shape[0]
+    parent, cost = arrays["parent"], arrays["cost"]
+    ptr, tq, du = arrays["edge_ptr"], arrays["edge_torques"], arrays["edge_durations"]
+    nu = planner.start.size // 2
+    if parent.shape != (n,) or cost.shape != (n,) or ptr.shape != (n + 1,) \
+            or tq.ndim != 2 or tq.shape[1] != nu or du.shape != (tq.shape[0],) \
+            or ptr[0] != 0 or np.any(np.diff(ptr) < 0) or ptr[-1] != du.size \
+            or np.any(parent[1:] < 0) or np.any(parent >= n) \
+            or not np.all(np.isfinite(X)) or not np.all(np.isfinite(du)) \
+            or not np.all(np.isfinite(tq)):
+        raise CheckpointError(f"{path}: the tree's arrays do not fit together")
+    goal_vertices = [int(g) for g in meta["goal_vertices"]]
+    if any(not 0 <= g < n for g in goal_vertices):
+        raise CheckpointError(f"{path}: goal vertices outside the tree")
+    planner._X = np.vstack([X, np.zeros((max(1024, n), X.shape[1]))])
+    planner.n = n
+    planner.parent = [int(p) for p in parent]
+    planner.cost = [float(c) for c in cost]
     planner.edges = [None] + [(tq[ptr[i]:ptr[i + 1]].copy(), du[ptr[i]:ptr[i + 1]].copy())
-                              for i in range(1, planner.n)]
-    planner.children = [set() for _ in range(planner.n)]
+                              for i in range(1, n)]
+    planner.children = [set() for _ in range(n)]
     for v, p in enumerate(planner.parent):
         if p >= 0:
             planner.children[p].add(v)
-    planner.goal_vertices = list(state["goal_vertices"])
-    planner.iteration = int(state["iteration"])
-    planner.history = [list(h) for h in state["history"]]
-    planner.counters.update(state["counters"])
-    planner.wall_offset = float(state["wall_s"])
-    planner.rng.bit_generator.state = state["rng"]
-
-
-def _jsonable(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o))
+    planner.goal_vertices = goal_vertices
+    planner.iteration = int(meta["iteration"])
+    planner.history = [list(h) for h in meta["history"]]
+    planner.counters.update(meta["counters"])
+    planner.wall_offset = float(meta["wall_s"])
+    planner.rng.bit_generator.state = meta["rng"]

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError, require_number
+
 
 class ScaledEuclidean:
     """sqrt(sum dtheta^2 + (w * domega)^2), the thesis's scaled Euclidean metric."""
 
     def __init__(self, ndof: int, velocity_weight: float = 0.1):
-        if velocity_weight <= 0:
-            raise ValueError("velocity weight must be > 0")
+        velocity_weight = require_number("velocity weight", velocity_weight, 0.0, lo_open=True)
         self.weights = np.concatenate([np.ones(ndof), np.full(ndof, float(velocity_weight))])
 
     def __call__(self, X, x):
@@ -61,8 +62,8 @@ class ComplexPenalty(ScaledEuclidean):
     def __init__(self, ndof: int, velocity_weight: float = 0.1, angle_max: float = 1.5,
                  speed_max: float = 1.5, omega_max=None):
         super().__init__(ndof, velocity_weight)
-        if angle_max < 1 or speed_max < 1:
-            raise ValueError("penalty factors must be >= 1")
+        angle_max = require_number("angle penalty factor", angle_max, 1.0)
+        speed_max = require_number("speed penalty factor", speed_max, 1.0)
         self.ndof = ndof
         self.angle_max, self.speed_max = float(angle_max), float(speed_max)
         self.omega_max = np.full(ndof, 20.0) if omega_max is None else np.asarray(omega_max, float)
@@ -93,4 +94,4 @@ def make_metric(name: str, ndof: int, velocity_weight: float = 0.1, factors=(1.5
         return SimplePenalty(ndof, velocity_weight)
     if name == "complex-penalty":
         return ComplexPenalty(ndof, velocity_weight, factors[0], factors[1], omega_max)
-    raise ValueError(f"unknown metric {name!r}; choose one of {', '.join(METRICS)}")
+    raise ParameterError(f"unknown metric {name!r}; choose one of {', '.join(METRICS)}")

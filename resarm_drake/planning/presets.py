@@ -20,7 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, require_number
+
+#: Largest velocity weight of the metric (the thesis uses 0.1 and 0.01) and largest
+#: |bound| of a sampling region [rad, rad/s]; beyond these a value is a typo.
+MAX_VELOCITY_WEIGHT = 1e3
+MAX_REGION = 1e3
 
 #: Sampling regions [q1, q2, w1, w2] lower / upper of thesis 6.9.
 _PI3 = math.pi / 3
@@ -60,40 +65,38 @@ class PlannerConfig:
     preset: str | None = None  # the preset (or "default") this configuration came from
 
     def __post_init__(self):
-        for name in ("neighbors", "iterations"):
-            v = getattr(self, name)
-            if v is None and name == "iterations":
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise ParameterError(f"{name} must be an integer, got {v!r}")
-        for name in ("time_budget", "cutoff", "goal_bias", "velocity_weight", "path_bias",
-                     "estimate_margin"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ParameterError(f"{name.replace('_', ' ')} must be a finite number, got {v!r}")
-        if not self.velocity_weight > 0:
-            raise ParameterError(f"velocity weight must be > 0, got {self.velocity_weight}")
-        if self.estimate_margin is not None and self.estimate_margin < 0:
-            raise ParameterError(f"estimate margin must be >= 0, got {self.estimate_margin}")
+        object.__setattr__(self, "velocity_weight", require_number(
+            "velocity weight", self.velocity_weight, 0.0, MAX_VELOCITY_WEIGHT, lo_open=True))
         if self.metric not in ("euclidean", "simple-penalty", "complex-penalty"):
             raise ParameterError(f"unknown metric {self.metric!r}")
+        if self.steering is not None and not isinstance(self.steering, str):
+            raise ParameterError(f"steering must be a name, got {self.steering!r}")
+        for name in ("polish", "informed"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if self.region is not None:
-            lo, hi = (np.asarray(b, dtype=float) for b in self.region)
+            try:
+                lo, hi = (np.asarray(b, dtype=float).reshape(-1) for b in self.region)
+            except (TypeError, ValueError):
+                raise ParameterError("region: a lower and an upper bound per state component, "
+                                     f"got {self.region!r}") from None
             if lo.shape != hi.shape or not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)):
                 raise ParameterError("region: finite lower and upper bounds of equal length")
+            if np.any(np.abs(np.concatenate([lo, hi])) > MAX_REGION):
+                raise ParameterError(f"region: bounds beyond +-{MAX_REGION:g} (rad, rad/s)")
             if np.any(lo >= hi):
                 raise ParameterError("region: every lower bound must be below its upper bound")
             object.__setattr__(self, "region", (tuple(map(float, lo)), tuple(map(float, hi))))
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) \
-                or self.seed < 0:
-            raise ParameterError(f"seed must be an integer >= 0, got {self.seed!r}")
-        self.rrt_settings()  # the RRT* settings check their own ranges
+        rrt = self.rrt_settings()  # the RRT* settings check their own ranges and types
+        for name in ("iterations", "time_budget", "neighbors", "cutoff", "goal_bias", "seed",
+                     "estimate_margin", "path_bias"):
+            object.__setattr__(self, name, getattr(rrt, name))
 
     def rrt_settings(self):
         from .rrt_star import RRTStarSettings
         return RRTStarSettings(iterations=self.iterations, time_budget=self.time_budget,
-                               neighbors=int(self.neighbors), cutoff=self.cutoff,
-                               goal_bias=self.goal_bias, seed=int(self.seed),
+                               neighbors=self.neighbors, cutoff=self.cutoff,
+                               goal_bias=self.goal_bias, seed=self.seed,
                                informed=self.informed, estimate_margin=self.estimate_margin,
                                variant=self.variant, connect=self.connect,
                                path_bias=self.path_bias)
@@ -109,13 +112,18 @@ class PlannerConfig:
 
     @classmethod
     def from_json(cls, data: dict) -> PlannerConfig:
+        if not isinstance(data, dict):
+            raise ParameterError(f"planner settings must be a mapping, got {type(data).__name__}")
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - known
         if unknown:
             raise ParameterError(f"unknown planner settings: {', '.join(sorted(unknown))}")
         d = dict(data)
-        if d.get("region") is not None:
-            d["region"] = (tuple(d["region"][0]), tuple(d["region"][1]))
+        region = d.get("region")
+        if region is not None:
+            if not isinstance(region, (list, tuple)) or len(region) != 2:
+                raise ParameterError("region: [lower bounds, upper bounds]")
+            d["region"] = (region[0], region[1])
         return cls(**d)
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, require_int, require_number
 
 
 @dataclass(frozen=True)
@@ -50,24 +50,45 @@ class RRTStarSettings:
     path_bias: float = 0.0  # once a solution exists, this share of samples lies near the best path
 
     def __post_init__(self):
+        def put(name, value):  # frozen: the checked value replaces the given one
+            object.__setattr__(self, name, value)
+
         if self.iterations is None and self.time_budget is None:
             raise ParameterError("give an iteration count or a time budget")
-        if self.iterations is not None and self.iterations < 1:
-            raise ParameterError(f"iterations must be >= 1, got {self.iterations}")
-        if self.time_budget is not None and not self.time_budget > 0:
-            raise ParameterError(f"time budget must be > 0 s, got {self.time_budget}")
-        if self.neighbors < 1:
-            raise ParameterError(f"neighbors must be >= 1, got {self.neighbors}")
-        if self.cutoff is not None and not self.cutoff > 0:
-            raise ParameterError(f"cutoff must be > 0 (or None), got {self.cutoff}")
-        if not 0.0 <= self.goal_bias <= 1.0:
-            raise ParameterError(f"goal bias must lie in [0, 1], got {self.goal_bias}")
+        if self.iterations is not None:
+            put("iterations", require_int("iterations", self.iterations, 1, MAX_ITERATIONS))
+        if self.time_budget is not None:
+            put("time_budget", require_number("time budget [s]", self.time_budget, 0.0,
+                                              MAX_TIME_BUDGET, lo_open=True))
+        put("neighbors", require_int("neighbors", self.neighbors, 1, MAX_NEIGHBORS))
+        if self.cutoff is not None:
+            put("cutoff", require_number("cutoff", self.cutoff, 0.0, MAX_CUTOFF, lo_open=True))
+        put("goal_bias", require_number("goal bias", self.goal_bias, 0.0, 1.0))
+        put("goal_tolerance", require_number("goal tolerance", self.goal_tolerance, 0.0, 1.0,
+                                             lo_open=True))
+        put("seed", require_int("seed", self.seed, 0, MAX_SEED))
+        if not isinstance(self.informed, (bool, np.bool_)):
+            raise ParameterError(f"informed must be True or False, got {self.informed!r}")
+        if self.estimate_margin is not None:
+            put("estimate_margin", require_number("estimate margin [s]", self.estimate_margin,
+                                                  0.0, MAX_ESTIMATE_MARGIN))
         if self.variant not in ("standard", "greedy"):
             raise ParameterError(f"variant must be 'standard' or 'greedy', got {self.variant!r}")
         if self.connect not in ("nearest", "k-nearest"):
             raise ParameterError(f"connect must be 'nearest' or 'k-nearest', got {self.connect!r}")
-        if not 0.0 <= self.path_bias < 1.0:
+        put("path_bias", require_number("path bias", self.path_bias, 0.0, 1.0))
+        if self.path_bias >= 1.0:
             raise ParameterError(f"path bias must lie in [0, 1), got {self.path_bias}")
+
+
+#: Ranges of the settings: beyond them a value is a typo, not a request (30 days of wall
+#: time, a billion iterations, a million neighbours, a cutoff of a million).
+MAX_TIME_BUDGET = 30 * 24 * 3600.0
+MAX_ITERATIONS = 10 ** 9
+MAX_NEIGHBORS = 10 ** 6
+MAX_CUTOFF = 1e6
+MAX_ESTIMATE_MARGIN = 1e3
+MAX_SEED = 2 ** 63 - 1
 
 
 @dataclass
@@ -419,7 +440,8 @@ class RRTStar:
         """Iterate until the iteration count or the time budget is spent.
 
         ``progress(planner)`` is called about every second; ``checkpoint(planner)``
-        every ``checkpoint_every`` seconds and at the end (also on Ctrl-C).
+        as soon as the first solution is found, then every ``checkpoint_every``
+        seconds and at the end (also on Ctrl-C).
         ``should_stop()`` is asked before every iteration: True ends the run there
         (an interrupt as a flag, never raised inside a solver callback).
         """
@@ -436,11 +458,13 @@ class RRTStar:
                 now = time.perf_counter()
                 if s.time_budget is not None and now - self._t0 >= s.time_budget:
                     break
+                solved = bool(self.goal_vertices)
                 self.step()
                 if progress and now - last_p >= 1.0:
                     progress(self)
                     last_p = now
-                if checkpoint and now - last_c >= checkpoint_every:
+                if checkpoint and (now - last_c >= checkpoint_every
+                                   or (not solved and self.goal_vertices)):
                     checkpoint(self)
                     last_c = now
         finally:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
+
 
 class BoxSampler:
     """Uniform in a hyper-rectangle; the goal with probability ``goal_bias`` while it is not in the tree."""
@@ -11,10 +13,12 @@ class BoxSampler:
     def __init__(self, lower, upper, goal, goal_bias: float, rng: np.random.Generator):
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
-        if self.lower.shape != self.upper.shape or np.any(self.lower >= self.upper):
-            raise ValueError("sampling region must have lower < upper in every dimension")
+        if self.lower.shape != self.upper.shape or np.any(self.lower >= self.upper) \
+                or not np.all(np.isfinite(self.lower)) or not np.all(np.isfinite(self.upper)):
+            raise ParameterError("sampling region must be finite, with lower < upper in every "
+                                 "dimension")
         if not 0.0 <= goal_bias <= 1.0:
-            raise ValueError("goal bias must lie in [0, 1]")
+            raise ParameterError("goal bias must lie in [0, 1]")
         self.goal = np.asarray(goal, dtype=float)
         self.goal_bias = float(goal_bias)
         self.rng = rng

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..arms.fast import FastArm
 from ..arms.model import ArmModel
+from ..errors import ParameterError
 from .result import SteerResult, SteerStatus
 
 #: Velocity weight of the scaled Euclidean metric, eq. 4.28.
@@ -99,10 +100,18 @@ class SteeringBase:
         return float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
 
     def propagate(self, x_from, torques, durations, with_states: bool = False):
-        """Re-apply an edge's controls from another start: (end state, q_min, q_max[, states])."""
-        xf, _g, lo, hi, _t, xs = self.simulate(x_from, np.asarray(torques, dtype=float),
-                                               np.asarray(durations, dtype=float),
-                                               record=with_states)
+        """Re-apply an edge's controls from another start: (end state, q_min, q_max[, states]).
+
+        Raises ParameterError for durations that are negative or not finite, or
+        torques that are not finite.
+        """
+        tq = np.asarray(torques, dtype=float)
+        du = np.asarray(durations, dtype=float)
+        if not np.all(np.isfinite(du)) or np.any(du < 0):
+            raise ParameterError(f"segment durations must be finite and >= 0, got {du.tolist()}")
+        if not np.all(np.isfinite(tq)):
+            raise ParameterError(f"torques must be finite, got {tq.tolist()}")
+        xf, _g, lo, hi, _t, xs = self.simulate(x_from, tq, du, record=with_states)
         if with_states:
             return xf, np.atleast_1d(lo), np.atleast_1d(hi), xs
         return xf, np.atleast_1d(lo), np.atleast_1d(hi)

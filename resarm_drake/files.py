@@ -1,0 +1,139 @@
+"""Files the package writes: atomically, as strict JSON, and checked before the work starts.
+
+* :func:`atomic_write_bytes` / :func:`atomic_write_text`: write a temporary
+  file beside the target, fsync it, rename it over the target and fsync the
+  folder, so that a reader (or a run killed at any moment) sees the old file
+  or the new one, never half of one.
+* :func:`save_figure`: a matplotlib figure, the same way.
+* :func:`strict_json`: ``json.dumps`` that never writes ``NaN`` / ``Infinity``
+  (not JSON): non-finite numbers become ``null``; numpy scalars and arrays
+  become numbers and lists.
+* :func:`check_writable_file` / :func:`check_writable_folder`: raise a
+  :class:`~resarm_drake.errors.ParameterError` before a long run when its
+  output could not be written afterwards.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+
+
+def _fsync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - a platform without folder descriptors
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+#: Permissions of a written file: those of open(path, "w") under this process's umask.
+_FILE_MODE = 0o666 & ~_umask()
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Replace ``path`` by ``data`` in one step (temporary file, fsync, rename)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.fchmod(fd, _FILE_MODE)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    _fsync_folder(path.parent)
+
+
+def atomic_write_text(path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def save_figure(fig, path, **kwargs) -> None:
+    """``fig.savefig`` through :func:`atomic_write_bytes` (the format from the file name)."""
+    path = Path(path)
+    buf = io.BytesIO()
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    fig.savefig(buf, format=fmt, **kwargs)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def jsonable(obj):
+    """``obj`` with numpy types as Python ones and non-finite floats as None."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def strict_json(obj, **kwargs) -> str:
+    """JSON text of ``obj`` with no NaN / Infinity (those become null)."""
+    return json.dumps(jsonable(obj), allow_nan=False, **kwargs)
+
+
+def check_writable_folder(folder, what: str) -> Path:
+    """Create ``folder`` if needed and check that a file can be written in it."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{what} {folder}: exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".write-check.", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise ParameterError(f"{what} {folder}: cannot write there ({exc.strerror or exc})") \
+            from None
+    return folder
+
+
+def check_writable_file(path, what: str, suffix: str | None = None) -> Path:
+    """Check that ``path`` can be written (its folder exists and is writable; not a folder)."""
+    path = Path(path)
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise ParameterError(f"{what} needs a {suffix} file name, got {str(path)!r}")
+    if path.is_dir():
+        raise ParameterError(f"{what} {path}: is a folder")
+    parent = path.parent
+    if not parent.is_dir():
+        raise ParameterError(f"{what} {path}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ParameterError(f"{what} {path}: cannot write there")
+    return path
