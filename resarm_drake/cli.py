@@ -217,7 +217,10 @@ def _require_one_dof(name, command):
 def _state(arm, values, default, what):
     if values is None:
         return default.copy()
-    arr = np.array(values, dtype=float)
+    try:
+        arr = np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise UsageError(f"--{what} must be numbers, got {values!r}") from None
     if arr.size != arm.nx:
         raise UsageError(f"--{what} needs {arm.nx} values ({' '.join(arm.state_names())}) "
                          f"for arm {arm.name}, got {arr.size}")
@@ -466,7 +469,8 @@ def plan_request(args):
         settings["polish"] = args.polish == "on"
     if args.region is not None:
         settings["region"] = args.region
-    return arm, start, goal, [tuple(map(float, o)) for o in obstacles], preset, settings
+    from .collision import Obstacle
+    return arm, start, goal, [Obstacle(*o) for o in obstacles], preset, settings
 
 
 def cmd_plan(args) -> int:
@@ -492,8 +496,11 @@ def cmd_plan(args) -> int:
             goal = _state(arm, goal, None, "goal")
         region = settings.pop("region", None)
         if region is not None:
-            r = np.asarray(region, dtype=float)
-            if r.size != 2 * arm.nx:
+            try:
+                r = np.asarray(region, dtype=float)
+            except (TypeError, ValueError):
+                raise UsageError(f"--region must be numbers, got {region!r}") from None
+            if r.size != 2 * arm.nx or r.ndim > 2 or (r.ndim == 2 and r.shape[0] != 2):
                 raise UsageError(f"--region needs {2 * arm.nx} values (lower and upper bound of "
                                  f"{' '.join(arm.state_names())}), got {r.size}")
             if r.ndim == 1:
@@ -664,7 +671,8 @@ def main(argv=None) -> int:
         with _solver_output_to_stderr():
             return args.func(args)
     except ResarmError as exc:
-        print(f"resarm: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the message holds
+        print(f"resarm: error: {message}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("resarm: interrupted", file=sys.stderr)

@@ -8,11 +8,55 @@ cluster (its workers need this package installed).  Each worker runs the
 compiled kernels single-threaded (``numba.set_num_threads(1)``) so that the
 workers do not oversubscribe the cores.  ``on_result(i, result)`` is called
 as each job finishes (progress output, saving partial results).
+
+A job that fails does not end the sweep: its place in the returned list
+holds a :class:`JobFailure` (the error, one line), ``on_failure(i, failure)``
+is called, and every other job runs to its end.  A job whose worker process
+died (killed, out of memory) is run again on a fresh worker, up to
+``worker_retries`` times, before it counts as failed.  :func:`successes` and
+:func:`failures` split a returned list; :func:`failure_report` prints the
+failures at the end of a study.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class JobFailure:
+    """A sweep job that raised (or whose worker died more than the retries allow)."""
+
+    index: int
+    job: tuple
+    error: str  # "ExceptionType: message", one line
+
+    def __str__(self):
+        return f"job {self.index}: {self.error}"
+
+
+def successes(results) -> list:
+    """The results of the jobs that finished, in job order."""
+    return [r for r in results if not isinstance(r, JobFailure)]
+
+
+def failures(results) -> list:
+    """The :class:`JobFailure` entries of a returned list."""
+    return [r for r in results if isinstance(r, JobFailure)]
+
+
+def failure_report(results, file=None) -> int:
+    """Print one line per failed job (to stderr by default); the number of failures."""
+    import sys
+    failed = failures(results)
+    out = file or sys.stderr
+    if failed:
+        print(f"# {len(failed)} of {len(results)} jobs failed (the others' results are kept):",
+              file=out)
+        for f in failed:
+            print(f"#   {f}", file=out)
+    return len(failed)
 
 
 def _call(fn, job, numba_threads):
@@ -21,28 +65,36 @@ def _call(fn, job, numba_threads):
     return fn(*job)
 
 
-def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None,
-              numba_threads: int = 1, on_result=None):
-    """Run ``fn(*job)`` for each job on Dask; results in job order."""
-    from distributed import Client, LocalCluster, as_completed
+def _one_line(exc) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
+
+def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None,
+              numba_threads: int = 1, on_result=None, on_failure=None,
+              worker_retries: int = 1):
+    """Run ``fn(*job)`` for each job on Dask; results (or JobFailure) in job order."""
     import warnings
+
+    import dask
+    from distributed import Client, LocalCluster, as_completed
 
     jobs = list(jobs)
     cluster = None
     # a second LocalCluster on this machine moves to free ports and says so; not an error
     warnings.filterwarnings("ignore", message=".*Port .* is already in use.*")
     warnings.filterwarnings("ignore", message=".*already have a cluster running.*")
+    # a job whose worker dies is given to another worker this many more times
+    dask.config.set({"distributed.scheduler.allowed-failures": int(worker_retries)})
     if scheduler:
         client = Client(scheduler)
     else:
-        import dask
         n = workers or os.cpu_count() or 1
         # non-daemonic workers, so that a job may start a process of its own (plan()'s
         # collocation seed runs in a second process while its planner runs)
         dask.config.set({"distributed.worker.daemon": False})
         cluster = LocalCluster(n_workers=min(n, max(1, len(jobs))), threads_per_worker=1,
-                               processes=True, dashboard_address=None, silence_logs=40)
+                               processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
     try:
         futures = [client.submit(_call, fn, job, numba_threads, pure=False) for job in jobs]
@@ -50,7 +102,13 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         results = [None] * len(jobs)
         for fut in as_completed(futures):
             i = index[fut.key]
-            results[i] = fut.result()
+            try:
+                results[i] = fut.result()
+            except Exception as exc:  # noqa: BLE001 - any job error is recorded, not raised
+                results[i] = JobFailure(i, tuple(jobs[i]), _one_line(exc))
+                if on_failure is not None:
+                    on_failure(i, results[i])
+                continue
             if on_result is not None:
                 on_result(i, results[i])
         return results

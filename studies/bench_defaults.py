@@ -136,7 +136,10 @@ def main(argv=None):
             print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})",
                   flush=True)
         results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done)
-    summarize(results, cases, args.out)
+    from resarm_drake.sweep import failure_report, successes
+    summarize(successes(results), cases, args.out)
+    if failure_report(results):
+        raise SystemExit(1)
 
 
 def summarize(results, cases, out):

@@ -181,6 +181,10 @@ def main(argv=None):
     else:
         results = run_sweep(functools.partial(plan_ra2, path_bias=args.path_bias), jobs,
                             scheduler=args.scheduler, workers=args.workers, on_result=done)
+        from resarm_drake.sweep import JobFailure, failure_report
+        failure_report(results)  # the failed runs are left out below; the others are reported
+        names = [n for n, r in zip(names, results) if not isinstance(r, JobFailure)]
+        results = [r for r in results if not isinstance(r, JobFailure)]
     print("\n# without obstacles (thesis: 2.32 % after 43 h)")
     free = [r for r, (c, _s) in zip(results, names) if c == "free"]
     if free:

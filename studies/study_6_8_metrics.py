@@ -98,15 +98,19 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.vertices, args.targets, args.neighbors = 300, 2, 8
-    from resarm_drake.sweep import run_sweep
+    from resarm_drake.sweep import failure_report, run_sweep, successes
 
     t0 = time.perf_counter()
     S = grow_states(args.vertices + args.targets, args.seed)
     X, targets = S[:args.vertices], S[args.vertices:]
     print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
           flush=True)
-    res = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
-                    args.workers, on_result=lambda i, r: print(f"  target {i} done", flush=True))
+    results = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
+                        args.workers, on_result=lambda i, r: print(f"  target {i} done", flush=True))
+    res = successes(results)  # a failed target is reported at the end; the others count
+    if not res:
+        failure_report(results)
+        raise SystemExit("every target failed; no CSV written")
     rows = []
     for label, name, w, fac in metric_list():
         ok = sum(r[label][0] for r in res)

@@ -75,7 +75,7 @@ def main(argv=None):
     if args.only:
         todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
     import resarm_drake as rd
-    from resarm_drake.sweep import run_sweep
+    from resarm_drake.sweep import JobFailure, failure_report, run_sweep
 
     arm = rd.load_arm("ra2")
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
@@ -94,6 +94,8 @@ def main(argv=None):
                         on_result=done)
     rows = []
     for (label, note, kw), r in zip(todo, results):
+        if isinstance(r, JobFailure):
+            continue  # reported at the end; the other runs' rows are written
         c = r["counters"]
         b = r["best_s"]
         rows.append({"run": label, "budget_s": kw["time_budget"], "best_s": b,
@@ -104,6 +106,9 @@ def main(argv=None):
                      "rewire_success_pct": 100 * c["rewire_successes"] / max(1, c["rewire_attempts"]),
                      "motion": r.get("motion"), "verified": r.get("verified"),
                      "collision_free": r.get("collision_free"), "thesis": note})
+    if not rows:
+        failure_report(results)
+        raise SystemExit("every run failed; no CSV written")
     with open(os.path.join(args.out, "study_6_9.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
@@ -116,6 +121,8 @@ def main(argv=None):
         print(f"{r['run']:24s} {b:>9s} {pct:>7s} {r['vertices_per_hour']:8.0f} "
               f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s}  {r['thesis']}")
     print(f"wrote {args.out}")
+    if failure_report(results):
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

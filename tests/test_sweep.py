@@ -17,3 +17,25 @@ def test_run_sweep_on_a_local_cluster():
                     on_result=lambda i, r: seen.append(i))
     assert out == [0.9, 0.6, None]
     assert sorted(seen) == [0, 1, 2]
+
+
+def _fails_on(x, bad, die):
+    import os
+    if x == die:
+        os._exit(3)  # the worker process dies: retried once on a fresh worker, then a failure
+    if x == bad:
+        raise ValueError(f"job {x} is bad")
+    return 10 * x
+
+
+def test_run_sweep_keeps_the_other_results_when_a_job_fails():
+    from resarm_drake.sweep import JobFailure, failures, successes
+    failed = []
+    out = run_sweep(_fails_on, [(x, 2, 4) for x in range(6)], workers=2,
+                    on_failure=lambda i, f: failed.append(i))
+    assert successes(out) == [0, 10, 30, 50]
+    assert [out[i] for i in (0, 1, 3, 5)] == [0, 10, 30, 50]
+    bad, died = out[2], out[4]
+    assert isinstance(bad, JobFailure) and bad.index == 2 and "ValueError: job 2 is bad" in bad.error
+    assert isinstance(died, JobFailure) and died.index == 4 and "KilledWorker" in died.error
+    assert sorted(failed) == [2, 4] and failures(out) == [bad, died]

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, require_number
 from .presets import PlannerConfig, default_config, preset_config
 
 SETTINGS_FILE = "settings.json"
@@ -46,6 +46,7 @@ RESULT_FILE = "result.json"
 SETTINGS_VERSION = 2
 #: Seconds between tree checkpoints (the first comes with the first solution).
 CHECKPOINT_EVERY = 30.0
+MAX_CHECKPOINT_EVERY = 24 * 3600.0
 
 
 def versions() -> dict:
@@ -71,6 +72,10 @@ def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig
                 raise ParameterError(f"preset {preset!r} is for arm {preset_arm}, not {arm_name}")
         else:
             base = default_config(arm_name)
+    known = {f.name for f in dataclasses.fields(PlannerConfig)}
+    unknown = sorted(set(changes) - known)
+    if unknown:
+        raise ParameterError(f"unknown planner settings: {', '.join(unknown)}")
     changes = {k: v for k, v in changes.items() if v is not None}  # None: not given
     if changes.get("cutoff") == math.inf:
         changes["cutoff"] = None  # an infinite cutoff is none
@@ -147,10 +152,8 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     from ..collision import Obstacle, endpoint_conflict
     from ..steering import make_steering
 
-    if not (isinstance(checkpoint_every, (int, float)) and math.isfinite(checkpoint_every)
-            and checkpoint_every > 0):
-        raise ParameterError(f"checkpoint period must be a finite number > 0 s, "
-                             f"got {checkpoint_every!r}")
+    require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
+                   lo_open=True)
     saved = None
     if resume is not None:
         saved = load_settings(resume)
