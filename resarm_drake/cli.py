@@ -474,6 +474,16 @@ def plan_request(args):
 
 
 def cmd_plan(args) -> int:
+    from .planning.api import InterruptFlag
+
+    # Ctrl-C and SIGTERM from here on only set a flag: the run stops at its next iteration
+    # boundary, verifies, saves and prints its answer (exit 130); further interrupts while it
+    # does so are absorbed the same way
+    with InterruptFlag() as stop:
+        return _plan(args, stop)
+
+
+def _plan(args, stop) -> int:
     from .arms import load_arm
     from .planning.api import load_settings, plan, resolve_config, resumed_config
 
@@ -517,15 +527,12 @@ def cmd_plan(args) -> int:
         raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
 
-    # Ctrl-C and SIGTERM: plan() stops at the next iteration boundary, verifies and reports
-    # (exit 130); once it has returned, further interrupts are ignored until the answer is out
     if args.resume:
-        out = plan(arm, resume=args.resume, progress=True, **io,
+        out = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
                    **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
         out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True,
-                   overwrite=args.overwrite, **io)
-    _ignore_interrupts()
+                   overwrite=args.overwrite, should_stop=stop, **io)
     ok = out.pop("ok")
     if not args.all_classes:
         classes = out.get("classes", [])
@@ -618,13 +625,6 @@ def _interrupts_raise():
     _raise_interrupt.seen = False
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _raise_interrupt)
-
-
-def _ignore_interrupts():
-    """After a run has stopped: finish writing its answer whatever comes."""
-    import signal
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.SIG_IGN)
 
 
 @contextlib.contextmanager

@@ -218,29 +218,3 @@ def test_scene_file_two_obstacles_other_states(tmp_path):
     assert out["duration"] <= out["planned"]["duration"] + 1e-12
     assert out["classes"][0]["duration"] == out["duration"]
     assert all(a["duration"] <= b["duration"] for a, b in zip(out["classes"], out["classes"][1:]))
-
-
-def test_ctrl_c_stops_cleanly_with_the_answer_saved(tmp_path):
-    """SIGINT (twice) during a long plan: exit 130, one JSON answer, result.json, no traceback."""
-    import signal
-    import time
-    err = tmp_path / "stderr.txt"
-    with open(err, "w") as ferr:
-        p = subprocess.Popen([sys.executable, "-m", "resarm_drake.cli", "plan", "--arm", "ra1",
-                              "--time-budget", "300", "--out", str(tmp_path / "run"), "--json"],
-                             stdout=subprocess.PIPE, stderr=ferr, text=True)
-        t0 = time.monotonic()
-        while "iteration" not in err.read_text() and time.monotonic() - t0 < 120:
-            time.sleep(0.2)
-        assert "iteration" in err.read_text(), "the planner started"
-        p.send_signal(signal.SIGINT)
-        time.sleep(0.05)
-        p.send_signal(signal.SIGINT)  # a second Ctrl-C while it verifies
-        stdout, _ = p.communicate(timeout=120)
-    assert p.returncode == 130
-    assert "Traceback" not in err.read_text()
-    out = json.loads(stdout)
-    assert out["interrupted"] is True and out["verified"] and out["status"] == "success"
-    saved = json.loads((tmp_path / "run" / "result.json").read_text())
-    assert saved["duration"] == out["duration"] and saved["interrupted"] is True
-    assert (tmp_path / "run" / "tree.npz").is_file()

@@ -114,7 +114,7 @@ def test_plan_cli_json_out_and_resume(tmp_path):
     for key in ("arm", "status", "duration", "segments", "history", "iterations", "vertices",
                 "steer_calls", "steer_successes", "wall_s"):
         assert key in first
-    assert (out / "tree.npz").is_file() and (out / "tree.png").is_file()
+    assert (out / "checkpoint.npz").is_file() and (out / "tree.png").is_file()
     p = _cli("--resume", str(out), "--iterations", "200", "--json")
     assert p.returncode == 0, p.stderr
     second = json.loads(p.stdout)

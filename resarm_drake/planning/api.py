@@ -118,6 +118,11 @@ def region_of(arm, config: PlannerConfig):
     return lo, hi
 
 
+def _problem(arm, start, goal, obstacles) -> dict:
+    return {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
+            "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
+
+
 def _segments_json(segments):
     return [{"torque": [float(v) for v in np.atleast_1d(t)], "duration": float(d)}
             for t, d in segments]
@@ -133,7 +138,7 @@ def _check_json(check):
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
          preset: str | None = None, out_dir=None, resume=None, overwrite: bool = False,
          checkpoint_every: float = CHECKPOINT_EVERY, progress: bool = False,
-         all_classes: bool = True, **settings) -> dict:
+         all_classes: bool = True, should_stop=None, **settings) -> dict:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
     ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``) or an ArmModel.
@@ -146,6 +151,9 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     unless ``overwrite``.  ``resume``: a folder of an earlier run whose tree
     grows on (its problem and configuration are used; a run killed before its
     first checkpoint starts its tree afresh).
+    ``should_stop``: a callable asked between iterations and polish steps (True
+    ends the run, which then verifies and reports as usual); by default Ctrl-C
+    and SIGTERM set such a flag for the run's duration (:class:`InterruptFlag`).
     Returns the result dict; raises a ResarmError on bad input, before any work.
     """
     from ..arms import load_arm
@@ -198,13 +206,23 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             from .checkpoint import CHECKPOINT_FILE
             for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
                 (out_dir / f).unlink(missing_ok=True)
+    if saved is not None:
+        from .checkpoint import check_checkpoint
+        check_checkpoint(resume, _problem(arm, start, goal, obstacles), saved["config"])
+    if progress:
+        sys.stderr.write(f"[resarm plan] arm {arm.name}, settings {config.preset}: starting "
+                         "(Ctrl-C stops the run and keeps its best path)\n")
+        sys.stderr.flush()
 
-    with _InterruptFlag() as stop:
+    if should_stop is not None:
+        return _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir,
+                    progress, all_classes, should_stop, checkpoint_every)
+    with InterruptFlag() as stop:
         return _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir,
                     progress, all_classes, stop, checkpoint_every)
 
 
-class _InterruptFlag:
+class InterruptFlag:
     """Ctrl-C (SIGINT) and SIGTERM set a flag for the run's duration instead of raising.
 
     The run checks it between planner iterations and between polish steps, so an
@@ -254,8 +272,7 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
     approximate = steer.name == "approx-analytic"  # its edges live in the approximate model
     if approximate and config.polish:
         config = config.replace(polish=False)
-    problem = {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
-               "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
+    problem = _problem(arm, start, goal, obstacles)
     out_dir = Path(out_dir) if out_dir else None
     saved_config = saved["config"] if saved is not None else config.to_json()
     if out_dir is not None and saved is None:
@@ -483,6 +500,6 @@ def load_settings(folder) -> dict:
                              f"({type(exc).__name__}: {exc})") from None
 
 
-__all__ = ["RESULT_FILE", "SETTINGS_FILE", "load_settings", "plan", "resolve_config",
+__all__ = ["RESULT_FILE", "SETTINGS_FILE", "InterruptFlag", "load_settings", "plan", "resolve_config",
            "resumed_config"]
 

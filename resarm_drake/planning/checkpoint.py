@@ -84,6 +84,18 @@ def read_checkpoint(folder) -> tuple[dict, dict]:
     return arrays, meta
 
 
+def check_checkpoint(folder, problem: dict | None = None, config: dict | None = None):
+    """(arrays, meta) of the folder's checkpoint, refused (CheckpointError) when it is not one
+    of this format or belongs to another problem or configuration; None when there is none."""
+    if not (Path(folder) / CHECKPOINT_FILE).exists():
+        return None
+    arrays, meta = read_checkpoint(folder)
+    _check_owner(folder, meta, problem, config)
+    _check_arrays(arrays, meta, len(problem["start"]) if problem else None,
+                  problem["start"] if problem else None)
+    return arrays, meta
+
+
 def load_tree(planner, folder, problem: dict | None = None, config: dict | None = None) -> None:
     """Restore a tree saved by :func:`save_tree` into a freshly built planner.
 
@@ -91,14 +103,8 @@ def load_tree(planner, folder, problem: dict | None = None, config: dict | None 
     of another problem or configuration is refused.
     """
     arrays, meta = read_checkpoint(folder)
+    _check_owner(folder, meta, problem, config)
     path = Path(folder) / CHECKPOINT_FILE
-    if problem is not None and meta.get("problem") != jsonable(problem):
-        raise CheckpointError(f"{path}: the checkpoint is of another problem "
-                              f"(arm {(meta.get('problem') or {}).get('arm')!r}) than the run's "
-                              "settings.json")
-    if config is not None and _without_budget(meta.get("config")) != _without_budget(config):
-        raise CheckpointError(f"{path}: the checkpoint was grown with other settings than the "
-                              "run's settings.json")
     try:
         _restore(planner, arrays, meta)
     except CheckpointError:
@@ -108,6 +114,17 @@ def load_tree(planner, folder, problem: dict | None = None, config: dict | None 
                               f"{exc})") from None
 
 
+def _check_owner(folder, meta, problem, config):
+    path = Path(folder) / CHECKPOINT_FILE
+    if problem is not None and meta.get("problem") != jsonable(problem):
+        raise CheckpointError(f"{path}: the checkpoint is of another problem "
+                              f"(arm {(meta.get('problem') or {}).get('arm')!r}) than the run's "
+                              "settings.json")
+    if config is not None and _without_budget(meta.get("config")) != _without_budget(config):
+        raise CheckpointError(f"{path}: the checkpoint was grown with other settings than the "
+                              "run's settings.json")
+
+
 def _without_budget(config):
     """A configuration without its budget (a resumed run may get a new one)."""
     if not isinstance(config, dict):
@@ -115,16 +132,24 @@ def _without_budget(config):
     return {k: v for k, v in jsonable(config).items() if k not in ("iterations", "time_budget")}
 
 
-def _restore(planner, arrays, meta):
-    X = np.asarray(arrays["states"], dtype=float)
+def _check_arrays(arrays, meta, nx=None, start=None):
+    """CheckpointError unless the tree's arrays and the meta fit together."""
     path = CHECKPOINT_FILE
-    if X.ndim != 2 or X.shape[1] != planner.start.size or X.shape[0] < 1 \
-            or not np.allclose(X[0], planner.start):
+    try:
+        X = np.asarray(arrays["states"], dtype=float)
+        parent, cost = arrays["parent"], arrays["cost"]
+        ptr, tq, du = arrays["edge_ptr"], arrays["edge_torques"], arrays["edge_durations"]
+        goal_vertices = [int(g) for g in meta["goal_vertices"]]
+        int(meta["iteration"]), float(meta["wall_s"]), dict(meta["counters"]), dict(meta["rng"])
+        [list(h) for h in meta["history"]]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{path}: inconsistent checkpoint ({type(exc).__name__})") from None
+    nx = X.shape[1] if nx is None and X.ndim == 2 else nx
+    if X.ndim != 2 or X.shape[1] != nx or X.shape[0] < 1 \
+            or (start is not None and not np.allclose(X[0], start)):
         raise CheckpointError(f"{path}: the saved tree has another start state or state size")
     n = X.shape[0]
-    parent, cost = arrays["parent"], arrays["cost"]
-    ptr, tq, du = arrays["edge_ptr"], arrays["edge_torques"], arrays["edge_durations"]
-    nu = planner.start.size // 2
+    nu = nx // 2
     if parent.shape != (n,) or cost.shape != (n,) or ptr.shape != (n + 1,) \
             or tq.ndim != 2 or tq.shape[1] != nu or du.shape != (tq.shape[0],) \
             or ptr[0] != 0 or np.any(np.diff(ptr) < 0) or ptr[-1] != du.size \
@@ -132,9 +157,17 @@ def _restore(planner, arrays, meta):
             or not np.all(np.isfinite(X)) or not np.all(np.isfinite(du)) \
             or not np.all(np.isfinite(tq)):
         raise CheckpointError(f"{path}: the tree's arrays do not fit together")
-    goal_vertices = [int(g) for g in meta["goal_vertices"]]
     if any(not 0 <= g < n for g in goal_vertices):
         raise CheckpointError(f"{path}: goal vertices outside the tree")
+
+
+def _restore(planner, arrays, meta):
+    _check_arrays(arrays, meta, planner.start.size, planner.start)
+    X = np.asarray(arrays["states"], dtype=float)
+    n = X.shape[0]
+    parent, cost = arrays["parent"], arrays["cost"]
+    ptr, tq, du = arrays["edge_ptr"], arrays["edge_torques"], arrays["edge_durations"]
+    goal_vertices = [int(g) for g in meta["goal_vertices"]]
     planner._X = np.vstack([X, np.zeros((max(1024, n), X.shape[1]))])
     planner.n = n
     planner.parent = [int(p) for p in parent]

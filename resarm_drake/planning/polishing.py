@@ -200,9 +200,24 @@ def collocation_seed(arm, start, goal, obstacles) -> dict:
     return entry
 
 
+def _end_with_parent():
+    """Linux: SIGTERM this process when its parent dies (even by SIGKILL), no orphans."""
+    import ctypes
+    import signal
+    import sys
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - no prctl: the child ends on its own
+        pass
+
+
 def _collocation_process(arm_name, start, goal, obstacles, queue):
     import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends this process
+    _end_with_parent()
     from ..arms import load_arm
     from ..collision import Obstacle
     try:
