@@ -274,16 +274,18 @@ def cmd_optimal(args) -> int:
         if args.all:
             out["local_optima"] = _local_optima(arm, steer, start, goal, result)
     if args.plot and result.segments:
-        if arm.ndof == 1:
-            from .plots import plot_optimal_1dof
-            plot_optimal_1dof(arm, steer.fast, result, args.plot)
-        else:
-            from .plots import plot_motion_2dof
-            others = [(f"{o['motion']} {o['duration']:.4f} s", o["_result"])
-                      for o in out.get("local_optima", [])[1:]]
-            plot_motion_2dof(arm, result, args.plot, others=others,
-                             title=f"{arm.name}: {out['motion']} motion, {result.duration:.4f} s")
-        out["plot"] = args.plot
+        def draw():
+            if arm.ndof == 1:
+                from .plots import plot_optimal_1dof
+                plot_optimal_1dof(arm, steer.fast, result, args.plot)
+            else:
+                from .plots import plot_motion_2dof
+                others = [(f"{o['motion']} {o['duration']:.4f} s", o["_result"])
+                          for o in out.get("local_optima", [])[1:]]
+                plot_motion_2dof(arm, result, args.plot, others=others,
+                                 title=f"{arm.name}: {out['motion']} motion, "
+                                       f"{result.duration:.4f} s")
+        _write_plot(out, args.plot, draw)
     for o in out.get("local_optima", []):
         o.pop("_result", None)
     if args.json:
@@ -293,7 +295,8 @@ def cmd_optimal(args) -> int:
     # an exact steering's answer must survive the independent re-simulation; the
     # approximate steering reports its model error instead
     approximate = "model_error" in result.info
-    return EXIT_OK if result.success and (out["verified"] or approximate) else EXIT_FAILED
+    ok = result.success and (out["verified"] or approximate) and "write_errors" not in out
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def cmd_collocate(args) -> int:
@@ -315,6 +318,8 @@ def cmd_collocate(args) -> int:
     from .collision import Obstacle, endpoint_conflict
 
     obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
+    if obstacles and arm.ndof != 2:
+        raise UsageError("--obstacle applies to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise UsageError(msg)
     bb = make_steering(arm, "bang-bang")(start, goal)
@@ -339,8 +344,8 @@ def cmd_collocate(args) -> int:
     }
     if args.plot:
         from .plots import plot_collocation
-        plot_collocation(arm, res, bb if bb.success else None, args.plot)
-        out["plot"] = args.plot
+        _write_plot(out, args.plot,
+                    lambda: plot_collocation(arm, res, bb if bb.success else None, args.plot))
     if args.json:
         print(strict_json(out))
     else:
@@ -359,7 +364,19 @@ def cmd_collocate(args) -> int:
               f"{res.resim_goal_error:.3g} (scaled), within joint limits: {res.resim_within_limits}")
         if "plot" in out:
             print(f"plot: {out['plot']}")
-    return EXIT_OK if res.success else EXIT_FAILED
+    return EXIT_OK if res.success and "write_errors" not in out else EXIT_FAILED
+
+
+def _write_plot(out, path, draw):
+    """Draw the figure; a write that fails after the work (the folder went away) is reported
+    and the answer still printed."""
+    try:
+        draw()
+    except OSError as exc:
+        print(f"resarm: warning: cannot write --plot {path} ({exc})", file=sys.stderr)
+        out["write_errors"] = [f"--plot {path}: {exc}"]
+        return
+    out["plot"] = path
 
 
 def _check_plot(path):

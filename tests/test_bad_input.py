@@ -52,7 +52,8 @@ def _cases():
                 ["0.8", "0"], ["abc", "0", "0.1"], ["0", "0", "0.1"]]
     add("collocate", ["--obstacle"], obstacle, ra2)
     add("plan", ["--obstacle"], obstacle, ra2)
-    add("plan", ["--obstacle"], [["0.8", "0", "0.1"]], ["--arm", "ra1"])  # one-dof: no obstacles
+    for cmd in ("plan", "collocate"):  # one-dof: no obstacles
+        add(cmd, ["--obstacle"], [["0.8", "0", "0.1"]], ["--arm", "ra1"])
     add("plan", ["--iterations"], COUNT)
     add("plan", ["--time-budget"], NUMBER + ("-1", "0", "1e7"))
     add("plan", ["--neighbors"], COUNT)

@@ -280,3 +280,20 @@ def test_resume_out_and_overwrite_rules(ra1_run, tmp_path, capsys):
     code, stdout, _err = _resume(folder, capsys, "--json")
     out = json.loads(stdout)
     assert code == EXIT_OK and out["iterations"] == 4 and out["verified"]
+
+
+def test_run_folder_removed_during_the_run_still_returns_the_answer(tmp_path):
+    """The folder goes away mid-run (a full disk or a removed folder): the answer is still
+    returned, with the failed writes listed, and not called ok."""
+    import resarm_drake as rd
+    folder = tmp_path / "run"
+
+    def remove_it():
+        if folder.exists():
+            shutil.rmtree(folder)
+        return False
+
+    out = rd.plan("ra1", iterations=10, out_dir=folder, should_stop=remove_it)
+    assert out["verified"] and out["status"] == "success"
+    assert out["write_errors"] and not out["ok"]
+    assert "figures" not in out

@@ -360,9 +360,15 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
                              f"{p.counters['steer_calls']}   ")
             sys.stderr.flush()
 
+    write_errors = []
+
     def checkpoint(p):
-        if out_dir is not None:
-            save_tree(p, out_dir, problem, saved_config)
+        if out_dir is not None and not write_errors:
+            try:
+                save_tree(p, out_dir, problem, saved_config)
+            except OSError as exc:  # the run goes on; the answer is still printed and returned
+                write_errors.append(f"checkpoint: {exc}")
+                say(f"warning: cannot write the checkpoint ({exc}); the run goes on")
 
     try:
         planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop,
@@ -455,11 +461,18 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
     out["versions"] = versions()
     if out_dir is not None:
         out["out"] = str(out_dir)
-        atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
-        out["figures"] = _figures(arm, steer, planner, optimum, check, out_dir, obstacles,
-                                  best)
-        atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
-    out["ok"] = out["status"] == "success" and (bool(out.get("verified")) or approximate)
+        try:
+            atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
+            out["figures"] = _figures(arm, steer, planner, optimum, check, out_dir, obstacles,
+                                      best)
+            atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
+        except OSError as exc:  # e.g. the folder went away: the answer is still returned
+            write_errors.append(f"{out_dir}: {exc}")
+            say(f"warning: cannot write to {out_dir} ({exc}); the answer is printed only")
+    if write_errors:
+        out["write_errors"] = write_errors
+    out["ok"] = out["status"] == "success" and (bool(out.get("verified")) or approximate) \
+        and not write_errors
     return out
 
 

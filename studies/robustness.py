@@ -1,0 +1,253 @@
+"""Bad and unlucky inputs to the real ``resarm`` command, as a new user types them: the table of
+cases tried, what is expected and what came.
+
+Each case runs ``python -m resarm_drake.cli ...`` in a fresh process.  A case
+passes when the exit code is the expected one, stderr has no Python
+traceback, a usage error is one line, and where JSON was asked for, stdout is
+one strict JSON object (no NaN / Infinity).  Groups:
+
+* ``flags``: NaN, +-inf, huge, negative, wrong-count and wrong-type values of
+  every flag of the three commands (exit 2);
+* ``files``: scene, ``--init-from``, checkpoint and settings files that are
+  missing, corrupt, truncated, of another version or of another run (exit 2);
+* ``signals``: SIGINT / SIGTERM at moments drawn from ``--seed`` (exit 130 with a
+  verified result.json), SIGKILL then ``--resume`` (exit 0);
+* ``output``: ``--json`` of every command is strict JSON although SNOPT
+  writes to file descriptor 1; unwritable ``--plot`` / ``--out`` (exit 2 before
+  any work).
+
+``tests/test_bad_input.py`` and ``tests/test_interrupts.py`` hold the same
+checks as tests (in-process where they can be); this script is the record.
+Writes ``robustness.csv`` and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+CLI = [sys.executable, "-m", "resarm_drake.cli"]
+
+
+def _strict_json(text):
+    def refuse(name):
+        raise ValueError(f"non-strict JSON constant {name}")
+    try:
+        json.loads(text, parse_constant=refuse)
+        return True
+    except ValueError:
+        return False
+
+
+def _judge(rc, out, err, expect, want_json):
+    problems = []
+    if rc != expect:
+        problems.append(f"exit {rc}")
+    if "Traceback" in err:
+        problems.append("traceback")
+    if expect == 2:
+        lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("usage:")]
+        if len(lines) != 1:
+            problems.append(f"{len(lines)} error lines")
+    if want_json and not _strict_json(out):
+        problems.append("stdout not strict JSON")
+    return problems
+
+
+def flag_cases(tmp):
+    nan_inf = ["nan", "inf", "-inf"]
+    c = []
+    for v in nan_inf + ["1e308", "abc"]:
+        c += [("flags", ["optimal", "--arm", "ra1", "--start", v, "0"], 2),
+              ("flags", ["plan", "--arm", "ra2", "--goal", "0.88", "0", v, "0"], 2),
+              ("flags", ["collocate", "--friction-width", v], 2),
+              ("flags", ["plan", "--time-budget", v], 2),
+              ("flags", ["plan", "--velocity-weight", v], 2),
+              ("flags", ["plan", "--arm", "ra2", "--obstacle", "0.8", v, "0.2"], 2),
+              ("flags", ["plan", "--arm", "ra1", "--region", v, "1", "-10", "10"], 2)]
+    for v in ["-1", "0", "2.5", "abc", "10000000000000"]:
+        c += [("flags", ["plan", "--iterations", v], 2), ("flags", ["plan", "--neighbors", v], 2),
+              ("flags", ["collocate", "--knots", v], 2)]
+    c += [("flags", ["plan", "--seed", "-1"], 2), ("flags", ["plan", "--seed", str(2 ** 64)], 2),
+          ("flags", ["plan", "--goal-bias", "1.5"], 2), ("flags", ["plan", "--path-bias", "1"], 2),
+          ("flags", ["plan", "--estimate-margin", "-1"], 2),
+          ("flags", ["plan", "--cutoff", "-1"], 2),
+          ("flags", ["plan", "--arm", "ra2", "--obstacle", "0.8", "0", "-0.1"], 2),
+          ("flags", ["plan", "--arm", "ra2", "--obstacle", "0.8", "0"], 2),
+          ("flags", ["plan", "--arm", "ra1", "--start", "0", "0", "0"], 2),
+          ("flags", ["plan", "--arm", "ra2", "--steering", "approx-analytic"], 2),
+          ("flags", ["plan", "--arm", "ra1", "--start", "0.88", "0"], 2),  # start == goal
+          ("flags", ["plan", "--checkpoint-every", "0", "--out", str(tmp / "never")], 2),
+          ("flags", ["plan", "--overwrite"], 2),
+          ("flags", ["plan", "--preset", "thesis-6.9c", "--arm", "ra1"], 2),
+          ("flags", ["collocate", "--arm", "ra1", "--obstacle", "0.8", "0", "0.1"], 2)]
+    return c
+
+
+def file_cases(tmp):
+    c = []
+    scene = tmp / "scene_nan.yaml"
+    scene.write_text("arm: ra2\nsettings: {time_budget: .nan}\n")
+    broken = tmp / "scene_broken.yaml"
+    broken.write_text("arm: [ra2\n")
+    init_inf = tmp / "init_inf.json"
+    init_inf.write_text(json.dumps({"segments": [{"torque": [1.0], "duration": float("inf")}]}))
+    init_nan = tmp / "init_nan.json"
+    init_nan.write_text(json.dumps({"segments": [{"torque": [float("nan")], "duration": 0.1}]}))
+    c += [("files", ["plan", "--scene", str(scene)], 2),
+          ("files", ["plan", "--scene", str(broken)], 2),
+          ("files", ["plan", "--scene", str(tmp / "missing.yaml")], 2),
+          ("files", ["collocate", "--arm", "ra1", "--init-from", str(init_inf)], 2),
+          ("files", ["collocate", "--arm", "ra1", "--init-from", str(init_nan)], 2)]
+    base = tmp / "base"
+    subprocess.run(CLI + ["plan", "--arm", "ra1", "--iterations", "15", "--out", str(base)],
+                   capture_output=True, check=True)
+    other = tmp / "other"
+    subprocess.run(CLI + ["plan", "--arm", "ra1", "--goal", "0.5", "0", "--iterations", "15",
+                          "--out", str(other)], capture_output=True, check=True)
+    for name in ("truncated", "garbage", "foreign", "old format", "settings truncated",
+                 "settings version 1", "no settings"):
+        d = tmp / f"corrupt-{name.replace(' ', '-')}"
+        shutil.copytree(base, d)
+        ck, st = d / "checkpoint.npz", d / "settings.json"
+        if name == "truncated":
+            ck.write_bytes(ck.read_bytes()[:1000])
+        elif name == "garbage":
+            ck.write_bytes(os.urandom(2000))
+        elif name == "foreign":
+            shutil.copy(other / "checkpoint.npz", ck)
+        elif name == "old format":
+            ck.unlink()
+            np.savez(ck, states=np.zeros((2, 2)))
+        elif name == "settings truncated":
+            st.write_text(st.read_text()[:50])
+        elif name == "settings version 1":
+            data = json.loads(st.read_text())
+            data["version"] = 1
+            st.write_text(json.dumps(data))
+        else:
+            st.unlink()
+        c.append(("files", ["plan", "--resume", str(d), "--iterations", "2"], 2))
+    c.append(("files", ["plan", "--arm", "ra1", "--iterations", "2", "--out", str(base)], 2))
+    return c
+
+
+def output_cases(tmp):
+    return [("output", ["optimal", "--arm", "ra2", "--json"], 0),
+            ("output", ["optimal", "--arm", "ra2", "--all", "--json"], 0),
+            ("output", ["optimal", "--arm", "ra1", "--json"], 0),
+            ("output", ["collocate", "--arm", "ra1", "--json"], 0),
+            ("output", ["plan", "--arm", "ra1", "--iterations", "20", "--json"], 0),
+            ("output", ["optimal", "--plot", "/nonexistent/x.png"], 2),
+            ("output", ["optimal", "--plot", "x.pdf"], 2),
+            ("output", ["plan", "--out", "/dev/null/run"], 2),
+            ("output", ["plan", "--out", "/proc/version"], 2)]
+
+
+def run_case(group, argv, expect):
+    t0 = time.perf_counter()
+    p = subprocess.run(CLI + argv, capture_output=True, text=True, timeout=600)
+    want_json = "--json" in argv
+    problems = _judge(p.returncode, p.stdout, p.stderr, expect, want_json)
+    last = (p.stderr.strip().splitlines() or [""])[-1][:110]
+    return {"group": group, "case": " ".join(argv)[:120], "expected": expect,
+            "got": p.returncode, "ok": not problems, "problems": "; ".join(problems),
+            "message": last if expect == 2 else "", "wall_s": round(time.perf_counter() - t0, 2)}
+
+
+def signal_cases(tmp, seed, n):
+    """SIGINT / SIGTERM at random moments (exit 130 + verified result) and SIGKILL + resume."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    cases = [(arm, sig, float(d)) for arm, spread in (("ra1", 4.0), ("ra2", 8.0))
+             for sig in ("SIGINT", "SIGTERM", "SIGKILL") for d in rng.uniform(0, spread, n)]
+    for arm, sig, delay in cases:
+        folder = tmp / f"sig-{arm}-{sig}-{delay:.2f}"
+        errf = tmp / f"{folder.name}.err"
+        with open(errf, "w") as ferr:
+            p = subprocess.Popen(CLI + ["plan", "--arm", arm, "--time-budget", "300", "--out",
+                                        str(folder), "--json", "--checkpoint-every", "1"],
+                                 stdout=subprocess.PIPE, stderr=ferr, text=True)
+            t0 = time.monotonic()
+            while "starting" not in errf.read_text() and time.monotonic() - t0 < 120:
+                time.sleep(0.02)
+            time.sleep(delay)
+            p.send_signal(getattr(signal, sig))
+            out, _ = p.communicate(timeout=300)
+        err = errf.read_text()
+        case = f"plan --arm {arm}: {sig} {delay:.2f} s after 'starting'"
+        if sig == "SIGKILL":
+            r = subprocess.run(CLI + ["plan", "--resume", str(folder), "--iterations", "3",
+                                      "--json"], capture_output=True, text=True, timeout=300)
+            problems = _judge(r.returncode, r.stdout, r.stderr, 0, True)
+            if not problems and not json.loads(r.stdout)["verified"]:
+                problems.append("resumed answer not verified")
+            rows.append({"group": "signals", "case": case + ", then --resume", "expected": 0,
+                         "got": r.returncode, "ok": not problems,
+                         "problems": "; ".join(problems), "message": "", "wall_s": ""})
+            continue
+        problems = _judge(p.returncode, out, err, 130, True)
+        if not problems:
+            res = json.loads(out)
+            saved = json.loads((folder / "result.json").read_text())
+            if not (res["verified"] and saved["verified"] and saved["interrupted"]
+                    and saved["duration"] == res["duration"]):
+                problems.append("result.json incomplete or not verified")
+        rows.append({"group": "signals", "case": case, "expected": 130, "got": p.returncode,
+                     "ok": not problems, "problems": "; ".join(problems), "message": "",
+                     "wall_s": ""})
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/robustness")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the signal moments")
+    ap.add_argument("--signals", type=int, default=3, help="moments per arm and signal")
+    ap.add_argument("--quick", action="store_true", help="a few cases of each group")
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="resarm-robustness-"))
+    try:
+        cases = flag_cases(tmp) + file_cases(tmp) + output_cases(tmp)
+        if args.quick:
+            cases = cases[::12]
+        rows = []
+        for group, argv_, expect in cases:
+            rows.append(run_case(group, argv_, expect))
+            r = rows[-1]
+            print(f"{'ok ' if r['ok'] else 'BAD'} [{r['group']}] {r['case']} -> {r['got']} "
+                  f"{r['problems']}", flush=True)
+        if not args.quick:
+            for r in signal_cases(tmp, args.seed, args.signals):
+                rows.append(r)
+                print(f"{'ok ' if r['ok'] else 'BAD'} [signals] {r['case']} -> {r['got']} "
+                      f"{r['problems']}", flush=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    with open(os.path.join(args.out, "robustness.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\n{'group':8s} {'cases':>5s} {'as expected':>11s}")
+    for g in dict.fromkeys(r["group"] for r in rows):
+        rs = [r for r in rows if r["group"] == g]
+        print(f"{g:8s} {len(rs):5d} {sum(r['ok'] for r in rs):11d}")
+    bad = [r for r in rows if not r["ok"]]
+    print(f"all {len(rows)} cases: {len(rows) - len(bad)} as expected")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
