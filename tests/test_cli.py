@@ -52,7 +52,7 @@ def test_infeasible_exits_1_with_status():
 
 @pytest.mark.parametrize("args, needle", [
     (["--arm", "ra1", "--start", "2", "0"], "joint limits"),
-    (["--arm", "ra1", "--goal", "0", "nan"], "non-finite"),
+    (["--arm", "ra1", "--goal", "0", "nan"], "not a finite number"),
     (["--arm", "ra1", "--start", "0.1"], "needs 2 values"),
     (["--arm", "nope"], "unknown arm"),
     (["--arm", "ra1", "--steering", "analytic"], "does not apply"),
