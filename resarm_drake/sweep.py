@@ -12,8 +12,10 @@ as each job finishes (progress output, saving partial results).
 A job that fails does not end the sweep: its place in the returned list
 holds a :class:`JobFailure` (the error, one line), ``on_failure(i, failure)``
 is called, and every other job runs to its end.  A job whose worker process
-died (killed, out of memory) is run again on a fresh worker, up to
-``worker_retries`` times, before it counts as failed.  :func:`successes` and
+died (killed, out of memory; jobs queued on that worker die with it) is run
+again after the others, alone, up to ``worker_retries`` times, before it
+counts as failed: run alone, a job that kills its worker takes no other job
+with it.  :func:`successes` and
 :func:`failures` split a returned list; :func:`failure_report` prints the
 failures at the end of a study.
 """
@@ -84,8 +86,8 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
     # a second LocalCluster on this machine moves to free ports and says so; not an error
     warnings.filterwarnings("ignore", message=".*Port .* is already in use.*")
     warnings.filterwarnings("ignore", message=".*already have a cluster running.*")
-    # a job whose worker dies is given to another worker this many more times
-    dask.config.set({"distributed.scheduler.allowed-failures": int(worker_retries)})
+    # a job whose worker dies fails at once (KilledWorker) and is retried below, alone
+    dask.config.set({"distributed.scheduler.allowed-failures": 0})
     if scheduler:
         client = Client(scheduler)
     else:
@@ -97,20 +99,39 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
                                processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
     try:
+        from distributed import KilledWorker
         futures = [client.submit(_call, fn, job, numba_threads, pure=False) for job in jobs]
         index = {f.key: i for i, f in enumerate(futures)}
         results = [None] * len(jobs)
-        for fut in as_completed(futures):
-            i = index[fut.key]
+        died = []
+
+        def settle(i, fut, last_try):
             try:
                 results[i] = fut.result()
+            except KilledWorker as exc:
+                if not last_try:
+                    died.append(i)
+                    return
+                results[i] = JobFailure(i, tuple(jobs[i]), _one_line(exc))
             except Exception as exc:  # noqa: BLE001 - any job error is recorded, not raised
                 results[i] = JobFailure(i, tuple(jobs[i]), _one_line(exc))
+            if isinstance(results[i], JobFailure):
                 if on_failure is not None:
                     on_failure(i, results[i])
-                continue
-            if on_result is not None:
+            elif on_result is not None:
                 on_result(i, results[i])
+
+        for fut in as_completed(futures):
+            settle(index[fut.key], fut, worker_retries <= 0)
+        for attempt in range(1, int(worker_retries) + 1):
+            again, died = died, []
+            for i in again:  # one at a time: a job that kills its worker takes no other along
+                fut = client.submit(_call, fn, jobs[i], numba_threads, pure=False)
+                try:
+                    fut.result()
+                except Exception:  # noqa: BLE001 - settled below
+                    pass
+                settle(i, fut, attempt == worker_retries)
         return results
     finally:
         client.close()

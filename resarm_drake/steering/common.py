@@ -56,6 +56,47 @@ def double_integrator_min_time(x_from, X_to, accel):
     return best
 
 
+#: The two-dof time bound is lowered by this much [s]: a steering answer ends within the
+#: goal tolerance of its target, not on it.
+BOUND_SLACK = 1e-4
+
+
+def two_dof_acceleration_bounds(arm, fast, grid: int = 4001) -> np.ndarray:
+    """Largest |acceleration| of q1, q2 and q1 + q2 [rad/s^2] of the two-dof arm.
+
+    Over the joint limits (q2 on a grid, plus 1 % for the grid's gaps), every
+    torque within the motor limits, Coulomb and viscous friction at the
+    largest motor-axis speed, the largest spring torque over q1, and the
+    Coriolis terms at the corners of the arm's velocity bounds (their
+    extremes): each term's largest contribution is added, so the sum bounds
+    every combination.  It holds while the speeds stay within the velocity
+    bounds (+-15 / +-20 rad/s for ra2); ``tests/test_lower_bound.py`` checks
+    the resulting time bound on random reachable pairs.
+    """
+    from ..arms.fast import bias_term, mass_matrix, motor_jacobian
+    P = fast.P
+    J = motor_jacobian(P)
+    vmax = np.maximum(np.abs(arm.velocity_lower), np.abs(arm.velocity_upper))
+    ymax = np.abs(J) @ vmax
+    axis = np.asarray(arm.torque_limits) + np.asarray(arm.coulomb) \
+        + np.asarray(arm.viscous) * ymax
+    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
+    ts = 1.001 * max(abs(fast.spring_torque(t)) for t in q1)
+    S = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])  # q1, q2, q1 + q2
+    best = np.zeros(3)
+    for q2 in np.linspace(arm.joint_lower[1], arm.joint_upper[1], grid):
+        q = np.array([0.0, q2])
+        Mi = S @ np.linalg.inv(mass_matrix(q, P))
+        acc = np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * ts
+        cor = np.zeros(3)
+        for s0 in (-1.0, 1.0):
+            for s1 in (-1.0, 1.0):
+                c = bias_term(q, np.array([s0 * vmax[0], s1 * vmax[1]]), P)
+                cor = np.maximum(cor, np.abs(Mi @ c))
+        best = np.maximum(best, acc + cor)
+    return 1.01 * best
+
+
 class SteeringBase:
     """Validation and result assembly shared by every steering function.
 
@@ -78,8 +119,12 @@ class SteeringBase:
         self.check_bounds = check_bounds
         self.max_acceleration = self._max_acceleration()
 
-    def _max_acceleration(self) -> float:
-        """Bound on |acceleration| of a one-dof arm within its joint limits [rad/s^2]."""
+    def _max_acceleration(self):
+        """Bound on |acceleration| within the joint limits [rad/s^2]: a float for a one-dof
+        arm; for the two-dof arm an array of three, for q1, q2 (relative) and q1 + q2 (the
+        absolute angle of link 2), see :func:`two_dof_acceleration_bounds`."""
+        if self.arm.ndof == 2:
+            return two_dof_acceleration_bounds(self.arm, self.fast)
         if self.arm.ndof != 1:
             return float("inf")
         th = np.linspace(self.arm.joint_lower[0], self.arm.joint_upper[0], 2001)
@@ -90,10 +135,25 @@ class SteeringBase:
         return float(torque / self.arm.mass_matrix([0.0])[0, 0])
 
     def time_lower_bound(self, x_from, X_to) -> np.ndarray:
-        """Admissible lower bound on the steering time between states (rows broadcast)."""
-        if self.arm.ndof != 1:
+        """Admissible lower bound on the steering time between states (rows broadcast).
+
+        One dof: the double integrator with the arm's largest acceleration.  Two
+        dof: the largest of the double-integrator times of q1, q2 and q1 + q2,
+        each with its largest acceleration over the joint limits and the arm's
+        velocity bounds (:func:`two_dof_acceleration_bounds`), less
+        :data:`BOUND_SLACK` for the goal tolerance.
+        """
+        if self.arm.ndof == 1:
+            return double_integrator_min_time(x_from, X_to, self.max_acceleration)
+        if self.arm.ndof != 2:
             return np.zeros(max(len(np.atleast_2d(x_from)), len(np.atleast_2d(X_to))))
-        return double_integrator_min_time(x_from, X_to, self.max_acceleration)
+        A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
+        a1, a2, a12 = self.max_acceleration
+        t = np.maximum(double_integrator_min_time(A[:, [0, 2]], B[:, [0, 2]], a1),
+                       double_integrator_min_time(A[:, [1, 3]], B[:, [1, 3]], a2))
+        t = np.maximum(t, double_integrator_min_time(A[:, [0, 2]] + A[:, [1, 3]],
+                                                     B[:, [0, 2]] + B[:, [1, 3]], a12))
+        return np.maximum(t - BOUND_SLACK, 0.0)
 
     def estimate(self, x_from, x_to) -> float:
         """A cheap estimate of the steering time; the default is the admissible bound."""

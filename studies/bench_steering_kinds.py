@@ -1,0 +1,171 @@
+"""Steering speed on every kind of pair, both arms, and the ra2 planner's iterations per second.
+
+Pair kinds (seeded; the goal of a reachable pair is the end of random
+controls from its start, :func:`resarm_drake.steering.pairs.reachable_pairs`):
+
+* ``6.7``          the thesis 6.7 protocol: 20 intervals of at most 0.1 s, starts
+                   with speeds in +-5 rad/s;
+* ``short-moving`` 20 intervals of at most 0.01 s (at most 0.2 s apart), starts with
+                   speeds in +-8 rad/s, so both ends move;
+* ``long``         20 intervals of at most 0.04 s (0.2 to 0.8 s apart), starts with
+                   speeds in +-8 rad/s;
+* ``near-limits``  the 6.7 protocol from starts within 0.15 rad of a joint limit;
+* ``random``       start and goal uniform in the default sampling region: many are
+                   infeasible (how fast a call says no).
+
+Each call is timed; its time is split into the screen (ra2), the programs
+and the rest (Python, re-simulation of the answer) from the call's own
+``info``.  Two steering set-ups: ``planner`` (as ``plan()`` builds it: joint
+limits enforced, no multi-start fallback) and ``standalone`` (joint limits
+not enforced, the default fallback: the thesis 6.7 comparison, where every
+reachable pair must succeed).  Every successful answer is re-simulated
+independently (DOP853) and the largest goal error printed.
+
+``--planner S`` also runs the ra2 planner with the default settings (polish
+off, so that the tree's own rate is measured) for S seconds per seed and
+prints iterations per second and steering calls per iteration.
+
+Targets (issue 12): ra1 feasible pairs <= 2 ms median, ra2 <= 10 ms median
+on every kind with 100 % success on reachable pairs without joint limits;
+the thesis: about 3 s per ra2 call (MATLAB).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+import resarm_drake as rd
+from resarm_drake.planning.presets import REGION_1DOF, REGION_RA2
+from resarm_drake.steering.pairs import reachable_pairs
+from resarm_drake.steering.verify import check_segments
+
+KINDS = ("6.7", "short-moving", "long", "near-limits", "random")
+
+
+def pairs_of(arm, kind, n, seed):
+    if kind == "6.7":
+        return reachable_pairs(arm, n, 0.1, seed=seed)
+    if kind == "short-moving":
+        return reachable_pairs(arm, n, 0.01, seed=seed, start_speed=8.0)
+    if kind == "long":
+        out = []
+        s = seed
+        while len(out) < n:
+            out += [p for p in reachable_pairs(arm, n, 0.04, seed=s, start_speed=8.0)
+                    if p[2] >= 0.2]
+            s += 1000
+        return out[:n]
+    rng = np.random.default_rng(seed)
+    if kind == "near-limits":
+        out = []
+        while len(out) < n:
+            for x0, xg, T in reachable_pairs(arm, 4 * n, 0.1, seed=int(rng.integers(1 << 30))):
+                lo, hi = arm.joint_lower, arm.joint_upper
+                if np.any(np.minimum(x0[:arm.ndof] - lo, hi - x0[:arm.ndof]) < 0.15):
+                    out.append((x0, xg, T))
+        return out[:n]
+    if kind == "random":
+        lo, hi = (np.array(b) for b in (REGION_RA2 if arm.ndof == 2 else REGION_1DOF))
+        return [(rng.uniform(lo, hi), rng.uniform(lo, hi), float("nan")) for _ in range(n)]
+    raise ValueError(kind)
+
+
+def steerings(arm):
+    if arm.ndof == 2:
+        return {"planner": rd.make_steering(arm, "bang-bang", fallback_starts=0),
+                "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
+    return {"planner": rd.make_steering(arm, "bang-bang"),
+            "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
+
+
+def run_kind(arm, steer, pairs):
+    times, screen, ok, worst = [], [], [], 0.0
+    for x0, xg, _T in pairs:
+        t0 = time.perf_counter()
+        res = steer(x0, xg)
+        times.append(time.perf_counter() - t0)
+        screen.append(float(res.info.get("screen_s", 0.0)))
+        ok.append(res.success)
+        if res.success:
+            chk = check_segments(arm, x0, xg, res.segments)
+            worst = max(worst, chk["resim_goal_error"])
+    t = 1e3 * np.array(times)
+    s = 1e3 * np.array(screen)
+    ok = np.array(ok)
+    row = {"median_ms": float(np.median(t)), "p90_ms": float(np.percentile(t, 90)),
+           "success_pct": 100.0 * ok.mean(),
+           "median_ok_ms": float(np.median(t[ok])) if ok.any() else float("nan"),
+           "median_failed_ms": float(np.median(t[~ok])) if (~ok).any() else float("nan"),
+           "screen_share_pct": 100.0 * s.sum() / max(t.sum(), 1e-12),
+           "max_resim_goal_error": worst}
+    return row
+
+
+def planner_rate(seconds, seeds):
+    rows = []
+    for seed in seeds:
+        out = rd.plan("ra2", time_budget=seconds, polish=False, seed=seed)
+        rows.append({"seed": seed, "iterations": out["iterations"],
+                     "it_per_s": out["iterations"] / out["planner_wall_s"],
+                     "steer_per_it": out["steer_calls"] / max(1, out["iterations"]),
+                     "best_s": out["duration"]})
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=100, help="pairs per kind")
+    ap.add_argument("--arms", nargs="+", default=["ra1", "ra2"])
+    ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--planner", type=float, default=0.0, metavar="S",
+                    help="also time the ra2 planner for S seconds per seed")
+    ap.add_argument("--planner-seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--out", default="results/bench_steering_kinds")
+    ap.add_argument("--quick", action="store_true", help="3 pairs per kind, planner 5 s, seed 0")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.pairs, args.planner, args.planner_seeds = 3, 5.0, [0]
+    os.makedirs(args.out, exist_ok=True)
+    rows = []
+    print(f"{'arm':4s} {'steering':10s} {'kind':13s} {'median ms':>9s} {'p90 ms':>8s} "
+          f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s}")
+    for name in args.arms:
+        arm = rd.load_arm(name)
+        steers = steerings(arm)
+        for st in steers.values():
+            st(arm.default_start, arm.default_goal)  # compile before timing
+        for kind in args.kinds:
+            pairs = pairs_of(arm, kind, args.pairs, args.seed)
+            for label, st in steers.items():
+                row = {"arm": name, "steering": label, "kind": kind, "pairs": len(pairs),
+                       **run_kind(arm, st, pairs)}
+                rows.append(row)
+                print(f"{name:4s} {label:10s} {kind:13s} {row['median_ms']:9.2f} "
+                      f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
+                      f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
+                      f"{row['max_resim_goal_error']:9.1e}", flush=True)
+    with open(os.path.join(args.out, "bench_steering_kinds.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    if args.planner > 0:
+        print(f"\n# ra2 planner, default settings, polish off, {args.planner:g} s per seed")
+        prow = planner_rate(args.planner, args.planner_seeds)
+        for r in prow:
+            print(f"  seed {r['seed']}: {r['iterations']} iterations, {r['it_per_s']:.2f} it/s, "
+                  f"{r['steer_per_it']:.1f} steering calls per iteration, best {r['best_s']}")
+        with open(os.path.join(args.out, "planner_rate.csv"), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(prow[0]))
+            w.writeheader()
+            w.writerows(prow)
+    print("thesis: ~3000 ms per ra2 call (MATLAB fmincon, 32 programs)")
+
+
+if __name__ == "__main__":
+    main()
