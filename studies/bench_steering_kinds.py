@@ -79,8 +79,8 @@ def steerings(arm):
     if arm.ndof == 2:
         return {"planner": rd.make_steering(arm, "bang-bang", fallback_starts=0),
                 "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
-    return {"planner": rd.make_steering(arm, "bang-bang"),
-            "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
+    # the one-dof steering has no joint-limit switch: one set-up serves both
+    return {"planner": rd.make_steering(arm, "bang-bang")}
 
 
 def run_kind(arm, steer, pairs):

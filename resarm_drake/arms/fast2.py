@@ -93,9 +93,10 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
     i00, i01, i11 = M11 / det, -M01 / det, M00 / det
     f[0], f[1] = w1, w2
     lam[0], lam[1] = 0.0, 0.0
-    # d rhs / d x columns (g0[c], g1[c]) before the dM/dq2 term
-    g0 = np.empty(4)
-    g1 = np.empty(4)
+    # d rhs / d x columns (g0[c], g1[c]) before the dM/dq2 term, kept in the rows of dlam
+    # (no allocation in the hot loop); each branch reads a column before it writes it
+    g0 = dlam[0]
+    g1 = dlam[1]
     g0[0], g1[0] = j00 * dts, j01 * dts
     g0[1], g1[1] = hp * (2.0 * w1 * w2 + w2 * w2), -hp * w1 * w1
     g0[2] = -(j00 * fv0 * j00 + j10 * fv1 * j10) + 2.0 * h * w2
@@ -109,8 +110,10 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
         g0[1] -= -2.0 * h * v0 - h * v1
         g1[1] -= -h * v0
         for c in range(4):
-            A[0, c] = i00 * g0[c] + i01 * g1[c]
-            A[1, c] = i01 * g0[c] + i11 * g1[c]
+            a = g0[c]
+            b = g1[c]
+            A[0, c] = i00 * a + i01 * b
+            A[1, c] = i01 * a + i11 * b
             dlam[0, c] = 0.0
             dlam[1, c] = 0.0
         return
@@ -122,10 +125,12 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
         lam[1] = -(-j01 * r0 + j00 * r1) / jd
         f[2], f[3] = 0.0, 0.0
         for c in range(4):
+            a = g0[c]
+            b = g1[c]
             A[0, c] = 0.0
             A[1, c] = 0.0
-            dlam[0, c] = -(j11 * g0[c] - j10 * g1[c]) / jd
-            dlam[1, c] = -(-j01 * g0[c] + j00 * g1[c]) / jd
+            dlam[0, c] = -(j11 * a - j10 * b) / jd
+            dlam[1, c] = -(-j01 * a + j00 * b) / jd
         return
     # one axis held (index jh, row (p0, p1) of J): M vdot - p lam = rhs, p . vdot = 0
     jh = 0 if m0 == 0 else 1
@@ -144,8 +149,10 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
     g0[1] -= -2.0 * h * v0 - h * v1
     g1[1] -= -h * v0
     for c in range(4):
-        e0 = i00 * g0[c] + i01 * g1[c]
-        e1 = i01 * g0[c] + i11 * g1[c]
+        a = g0[c]
+        b = g1[c]
+        e0 = i00 * a + i01 * b
+        e1 = i01 * a + i11 * b
         dl = -(p0 * e0 + p1 * e1) / pmp
         A[0, c] = e0 + mp0 * dl
         A[1, c] = e1 + mp1 * dl

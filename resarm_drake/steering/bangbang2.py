@@ -25,6 +25,9 @@ residual below :data:`SCREEN_TOLERANCE`, and the screen's point is the
 program's initial guess.  When nothing survives, the screen runs again from
 :data:`FALLBACK_STARTS` seeded random guesses (and, with
 ``fallback_snopt=True``, all 32 programs go to SNOPT from the thesis guess).
+A caller's ``max_duration`` (a planner's budget: only a connection faster
+than it is of use) bounds the screen's iterates too, so a candidate that
+has no root within it stalls early, on short trajectories.
 ``screen=False`` solves all 32 programs with SNOPT from the thesis's initial
 guess (0.1 s each) and is what the screen is measured against in
 ``studies/bench_steering_ra2.py``.
@@ -108,8 +111,20 @@ def candidate_sequences(tmax):
 
 
 @njit(cache=True)
+def _cap_sum(t, sum_max):
+    """Scale durations t down so that their sum is at most ``sum_max`` (in place)."""
+    total = 0.0
+    for i in range(t.shape[0]):
+        total += t[i]
+    if total > sum_max:
+        f = sum_max / total
+        for i in range(t.shape[0]):
+            t[i] *= f
+
+
+@njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
-                  abort_at, abort_ratio, max_step=0.15):
+                  abort_at, abort_ratio, max_step=0.15, sum_max=np.inf):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
 
     Projected Newton steps (least squares when the Jacobian is near
@@ -118,9 +133,16 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     ``abort_at[k]`` iterations the residual is still above ``abort_ratio[k]``
     times its start (:data:`SCREEN_ABORT`).
 
+    ``sum_max``: a caller's budget on the total duration.  The iterates are
+    kept within it (scaled down when a step would leave it): a root within
+    the budget lies inside that set, so the iteration can still reach it,
+    while a candidate whose roots all lie beyond it stalls within a few
+    iterations, on trajectories no longer than the budget.
+
     Returns (t, scaled residual norm, iterations used, residual history).
     """
     t = t0.copy()
+    _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
     xf, grad, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, t, P, h, False,
                                                            smooth_end, True)
@@ -151,6 +173,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         accepted = False
         for _ls in range(3):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
+            _cap_sum(tn, sum_max)
             xn, gn, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, tn, P, h, False,
                                                                  smooth_end, True)
             rr = W * (xn - x_goal)
@@ -169,7 +192,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
 
 @njit(cache=True, parallel=True)
 def screen_all(x0, x_goal, cand_torques, guesses, P, h, W, t_max, iters, tol, smooth_end,
-               abort_at, abort_ratio, max_step):
+               abort_at, abort_ratio, max_step, sum_max=np.inf):
     """:func:`screen_newton` for every candidate and guess, candidates spread over the cores.
 
     Returns (t (n_cand, n_guess, 4), residual norms (n_cand, n_guess)).
@@ -181,7 +204,7 @@ def screen_all(x0, x_goal, cand_torques, guesses, P, h, W, t_max, iters, tol, sm
         for g in range(ng):
             tv, rn, _it, _h = screen_newton(x0, x_goal, cand_torques[c], guesses[g], P, h, W,
                                             t_max, iters, tol, smooth_end, abort_at,
-                                            abort_ratio, max_step)
+                                            abort_ratio, max_step, sum_max)
             T[c, g] = tv
             R[c, g] = rn
     return T, R
@@ -272,12 +295,17 @@ class BangBang2Steering(SteeringBase):
         """Starting durations: the thesis's 0.1 s each, then the seeded multi-starts."""
         return [np.full(4, THESIS_GUESS)] + list(self._multistart_guesses)
 
-    def _screen(self, x_from, x_to, to_rest, guesses):
-        """Screened starts [(candidate index, durations)], at most one per candidate."""
+    def _screen(self, x_from, x_to, to_rest, guesses, max_duration=None):
+        """Screened starts [(candidate index, durations)], at most one per candidate.
+
+        With ``max_duration`` the screen's iterates stay within it (plus
+        :data:`BUDGET_SLACK`): only roots within the caller's budget are sought.
+        """
+        cap = np.inf if max_duration is None else float(max_duration) + BUDGET_SLACK
         T, R = screen_all(x_from, x_to, self._cand_torques, np.array(guesses), self.fast.P,
                           SCREEN_H, self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                           SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
-                          SCREEN_MAX_STEP)
+                          SCREEN_MAX_STEP, cap)
         out = []
         for c in range(T.shape[0]):
             ok = np.flatnonzero(R[c] <= SCREEN_TOLERANCE)
@@ -329,7 +357,7 @@ class BangBang2Steering(SteeringBase):
         for kind, guesses in plan:
             ts = time.perf_counter()
             if kind == "screen":
-                starts = self._screen(x_from, x_to, to_rest, guesses)
+                starts = self._screen(x_from, x_to, to_rest, guesses, max_duration)
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
