@@ -11,6 +11,8 @@ from resarm_drake.steering.bangbang2 import candidate_sequences
 from resarm_drake.steering.pairs import reachable_pairs
 from resarm_drake.steering.verify import verify
 
+import resarm_drake as rd
+
 #: The compiled RK4 (h <= 1 ms, events located) against DOP853 at rtol 1e-11 on
 #: the plant.  Measured on 30 random cases: 1.4e-7 at worst (RK4's global error
 #: at 1 ms over up to 0.8 s of motion at up to 20 rad/s); the bound leaves 7x.
@@ -169,3 +171,26 @@ def test_forward_kinematics_matches_drake_frames(arms):
         np.testing.assert_allclose(pts[2], [l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]),
                                             l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])],
                                    atol=1e-12)
+
+
+def test_compiled_newton_refinement_matches_the_snopt_programs():
+    """The screened candidates refined by compiled Newton (the default) reach the same optima
+    as the thesis's SNOPT programs from the same screened points; both are re-simulated."""
+    from resarm_drake.steering.pairs import reachable_pairs
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm("ra2")
+    newton = rd.make_steering(arm, "bang-bang", enforce_limits=False)
+    snopt = rd.make_steering(arm, "bang-bang", enforce_limits=False, newton=False)
+    n = 0
+    for x0, xg, _T in reachable_pairs(arm, 15, 0.1, seed=21):
+        a, b = newton(x0, xg), snopt(x0, xg)
+        assert a.success == b.success
+        if not a.success:
+            continue
+        n += 1
+        # both solve W (x(t) - goal) = 0 to 1e-9 from the same start: the same root
+        assert abs(a.duration - b.duration) < 1e-6
+        # joint limits are not enforced here (the 6.7 comparison): the goal is what is checked
+        assert check_segments(arm, x0, xg, a.segments)["resim_goal_error"] <= newton.goal_tolerance
+        assert all(c["solver_status"] == "compiled Newton" for c in a.info["candidates"])
+    assert n >= 12

@@ -86,6 +86,20 @@ FALLBACK_STARTS = 8
 BUDGET_SLACK = 1e-3
 #: The thesis's initial guess for every duration [s] (6.7.2 tables).
 THESIS_GUESS = 0.1
+#: Refinement of a screened candidate by compiled Newton at the integrator's full
+#: accuracy before (instead of) its SNOPT program: iterations and trust region [s].
+#: From the screen's point (residual <= SCREEN_TOLERANCE at 10 ms steps) it converges
+#: quadratically in two to four iterations.
+REFINE_ITERATIONS = 12
+REFINE_MAX_STEP = 0.05
+_NO_ABORT = (np.zeros(0, dtype=np.int64), np.zeros(0))
+#: Second screen guess: the pair's time bound times this, split evenly over the four
+#: segments, within BOUND_GUESS_RANGE [s].  The bound is about 0.45 of the optimum (median
+#: on the 6.7 protocol).  On 80 short pairs (at most 0.2 s apart, moving) the thesis's 0.1 s
+#: guess alone reached 87.5 % and a slower optimum on 27; with this guess beside it 100 %
+#: and the faster one on all 27 (bench_steering_kinds.py has the figures per pair kind).
+BOUND_GUESS_FACTOR = 2.2
+BOUND_GUESS_RANGE = (0.04, 0.6)
 
 
 def candidate_sequences(tmax):
@@ -220,7 +234,8 @@ class BangBang2Steering(SteeringBase):
                  limits_in_program: bool = False, enforce_limits: bool = True,
                  max_iterations: int = 100, feasibility_tolerance: float = 1e-9,
                  all_optima: bool = False, polish_margin: float = POLISH_MARGIN,
-                 fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = False, **kw):
+                 fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = False,
+                 newton: bool = True, bound_guess: bool = True, **kw):
         super().__init__(arm, **kw)
         if arm.ndof != 2:
             raise ParameterError("the three-switch steering is for the two-dof arm")
@@ -236,6 +251,9 @@ class BangBang2Steering(SteeringBase):
         self.enforce_limits = bool(enforce_limits)
         self.all_optima = bool(all_optima)
         self.polish_margin = float(polish_margin)
+        self.newton = bool(newton) and not self.limits_in_program
+        self.bound_guess = bool(bound_guess)
+        self.feasibility_tolerance = float(feasibility_tolerance)
         self.solver = SnoptSolver()
         if not self.solver.available() or not self.solver.enabled():
             raise ParameterError("SNOPT is not available in this Drake build")
@@ -291,9 +309,28 @@ class BangBang2Steering(SteeringBase):
         return np.concatenate([lo, hi])
 
     # ----------------------------------------------------------------- guesses
-    def guesses(self):
-        """Starting durations: the thesis's 0.1 s each, then the seeded multi-starts."""
-        return [np.full(4, THESIS_GUESS)] + list(self._multistart_guesses)
+    def guesses(self, x_from=None, x_to=None, max_duration=None):
+        """Starting durations: the thesis's 0.1 s each; with the pair and no budget, also a
+        quarter of :data:`BOUND_GUESS_FACTOR` times its time bound each (:meth:`time_lower_bound`);
+        then the seeded multi-starts.  Within a caller's budget, each is scaled down to
+        fit it, and guesses that coincide are screened once.
+        """
+        out = [np.full(4, THESIS_GUESS)]
+        # within a budget the thesis guess is scaled to fit it, which is most of what the
+        # bound's guess adds: it is used for calls without a budget only
+        if x_from is not None and self.bound_guess and max_duration is None:
+            lb = float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
+            out.append(np.full(4, float(np.clip(BOUND_GUESS_FACTOR * lb, *BOUND_GUESS_RANGE))
+                               / 4.0))
+        out += list(self._multistart_guesses)
+        if max_duration is not None:
+            cap = float(max_duration) + BUDGET_SLACK
+            out = [g * min(1.0, cap / g.sum()) if g.sum() > 0 else g for g in out]
+        unique = []
+        for g in out:
+            if not any(np.allclose(g, u, rtol=0.1, atol=1e-3) for u in unique):
+                unique.append(g)
+        return unique
 
     def _screen(self, x_from, x_to, to_rest, guesses, max_duration=None):
         """Screened starts [(candidate index, durations)], at most one per candidate.
@@ -314,16 +351,39 @@ class BangBang2Steering(SteeringBase):
                 out.append((c, T[c, g].copy()))
         return out
 
+    def _refine(self, index, guess):
+        """The screened point refined by compiled Newton on the program's own equations (the
+        integrator at ``h_max``, the same smoothing); (durations, converged)."""
+        p = self._problem
+        tv, rn, _it, _h = screen_newton(
+            p["x_from"], p["x_to"], self._cand_torques[index], np.asarray(guess, dtype=float),
+            self.fast.P, self.h_max, self.scale, T_SEGMENT_MAX, REFINE_ITERATIONS,
+            self.feasibility_tolerance, p["to_rest"], _NO_ABORT[0], _NO_ABORT[1],
+            REFINE_MAX_STEP, np.inf)
+        return tv, bool(rn <= self.feasibility_tolerance)
+
     def _solve(self, starts, x_from, x_to, tried, found):
-        """Solve the programs of ``starts``, fastest screened first; append to tried / found."""
+        """Solve the candidates of ``starts``, fastest screened first; append to tried / found.
+
+        With ``newton`` (the default) a screened candidate is first refined by
+        compiled Newton (:meth:`_refine`); its SNOPT program is solved only
+        when that does not converge, or always with ``newton=False`` (the
+        thesis's programs; ``studies/bench_steering_kinds.py`` compares both).
+        """
         starts = sorted(starts, key=lambda s: float(np.sum(s[1])))
         for index, guess in starts:
             if (found and not self.all_optima
                     and float(np.sum(guess)) > found[0][0] + self.polish_margin):
                 break  # sorted by screened duration: the rest cannot win
-            prog, t = self._programs[index]
-            res = self.solver.Solve(prog, guess, self.options)
-            tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
+            converged = False
+            if self.newton and self.screen:
+                tv, converged = self._refine(index, guess)
+                status = "compiled Newton"
+            if not converged:
+                prog, t = self._programs[index]
+                res = self.solver.Solve(prog, guess, self.options)
+                tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
+                status = str(res.get_solution_result())
             xf, _g, lo, hi, _eg, _ts, _xs, _ne = simulate_2dof(
                 x_from, self.candidates[index][2], tv, self.fast.P, self.h_max, False, False, False)
             err = goal_distance(xf, x_to)
@@ -333,7 +393,7 @@ class BangBang2Steering(SteeringBase):
             cand = {"signs": label, "switches": sw, "durations": tv.tolist(),
                     "screened_duration": float(np.sum(guess)),
                     "duration": float(tv.sum()), "goal_error": err, "reached": reached,
-                    "within_limits": within, "solver_status": str(res.get_solution_result())}
+                    "within_limits": within, "solver_status": status}
             tried.append(cand)
             if reached and (within or not self.enforce_limits):
                 found.append((float(tv.sum()), index, tv, cand))
@@ -347,9 +407,9 @@ class BangBang2Steering(SteeringBase):
         tried, found, stages, n_programs = [], [], [], 0
         t_screen = 0.0
         if not self.screen:
-            plan = [("snopt", self.guesses())]
+            plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses))]
         else:
-            plan = [("screen", self.guesses())]
+            plan = [("screen", self.guesses(x_from, x_to, max_duration))]
             if self._fallback_guesses:
                 plan.append(("screen", self._fallback_guesses))
             if self.fallback_snopt:
