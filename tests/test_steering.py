@@ -159,3 +159,25 @@ def test_ipopt_gives_the_same_optimum(arms):
     ipopt = rd.make_steering(arm, "bang-bang", solver="ipopt")(*DEFAULT)
     assert ipopt.success
     assert ipopt.duration == pytest.approx(snopt.duration, abs=1e-7)
+
+
+def test_one_dof_newton_refinement_matches_the_snopt_program():
+    """ra1: the switch-point guess refined by compiled Newton (default) reaches the program's
+    root: the same feasibility on 150 random pairs and the same durations to 1e-6 s."""
+    import numpy as np
+
+    import resarm_drake as rd
+    from resarm_drake.steering.pairs import reachable_pairs
+    arm = rd.load_arm("ra1")
+    newton = rd.make_steering(arm, "bang-bang")
+    snopt = rd.make_steering(arm, "bang-bang", newton=False)
+    solved = 0
+    for x0, xg, _T in reachable_pairs(arm, 150, 0.1, seed=8):
+        a, b = newton(x0, xg), snopt(x0, xg)
+        assert a.success == b.success
+        if a.success:
+            solved += 1
+            assert abs(a.duration - b.duration) < 1e-6 and a.goal_error <= newton.goal_tolerance
+    assert solved >= 120
+    assert abs(newton(arm.default_start, arm.default_goal).duration
+               - snopt(arm.default_start, arm.default_goal).duration) < 1e-9

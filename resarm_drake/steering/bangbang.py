@@ -27,11 +27,15 @@ from __future__ import annotations
 
 import time
 
+import math
+
 import numpy as np
+from numba import njit
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
 from ..errors import ParameterError
+from ..arms.fast import simulate_1dof
 from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
@@ -43,6 +47,57 @@ _SNOPT_INFEASIBLE = {11, 12, 13, 14, 15, 16}
 T_SEGMENT_MAX = 2.0
 #: How far beyond the joint limits the guess curves are traced [rad].
 GUESS_MARGIN = 0.05
+#: A sequence whose switch-point guess is slower than the best solved one by more than
+#: this is not solved [s] (the guesses are within about 1e-5 s of the solutions).
+SKIP_MARGIN = 1e-3
+#: Compiled Newton refinement of a guess before (instead of) SNOPT: iterations.
+NEWTON_ITERATIONS = 10
+
+
+@njit(cache=True)
+def newton_1dof(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end):
+    """Damped Newton on W (x(t) - x_goal) = 0 over the one-dof segment durations.
+
+    The same equations as the program (compiled integrator at step ``h``,
+    exact duration gradients), from a switch-point guess that is already
+    within about 1e-5 s: it converges in two or three iterations.  Returns
+    (t, scaled residual norm).
+    """
+    t = t0.copy()
+    xf, grad, _lo, _hi, _ts, _xs = simulate_1dof(x0, torques, t, P, h, False, smooth_end)
+    r0, r1 = W[0] * (xf[0] - x_goal[0]), W[1] * (xf[1] - x_goal[1])
+    rn = math.sqrt(r0 * r0 + r1 * r1)
+    m = t.shape[0]
+    for _it in range(iters):
+        if rn <= tol:
+            break
+        # least-squares step on the 2 x m Jacobian (m = 2: the Newton step)
+        JTJ = np.zeros((m, m))
+        JTr = np.zeros(m)
+        for a in range(m):
+            ja0, ja1 = W[0] * grad[0, a], W[1] * grad[1, a]
+            JTr[a] = ja0 * r0 + ja1 * r1
+            for b in range(m):
+                JTJ[a, b] = ja0 * W[0] * grad[0, b] + ja1 * W[1] * grad[1, b]
+        reg = 1e-14 * (np.trace(JTJ) + 1e-12)
+        for a in range(m):
+            JTJ[a, a] += reg
+        dt = -np.linalg.solve(JTJ, JTr)
+        lam = 1.0
+        accepted = False
+        for _ls in range(4):
+            tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
+            xn, gn, _lo, _hi, _ts, _xs = simulate_1dof(x0, torques, tn, P, h, False, smooth_end)
+            q0, q1 = W[0] * (xn[0] - x_goal[0]), W[1] * (xn[1] - x_goal[1])
+            rnn = math.sqrt(q0 * q0 + q1 * q1)
+            if rnn < rn:
+                t, grad, r0, r1, rn = tn, gn, q0, q1, rnn
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            break
+    return t, rn
 
 
 def curve_crossings(t1s, x1s, t2s, x2s, direction):
@@ -90,9 +145,12 @@ class BangBangSteering(SteeringBase):
     name = "bang-bang"
 
     def __init__(self, arm, solver: str = "snopt", max_iterations: int = 60,
-                 feasibility_tolerance: float = 1e-10, time_cost: bool = False, **kw):
+                 feasibility_tolerance: float = 1e-10, time_cost: bool = False,
+                 newton: bool = True, **kw):
         super().__init__(arm, **kw)
         self.time_cost = time_cost
+        self.newton = bool(newton) and not time_cost
+        self.feasibility_tolerance = float(feasibility_tolerance)
         if arm.ndof != 1:
             raise ParameterError("bang-bang steering for the two-dof arm is not built yet")
         self.tmax = np.asarray(arm.torque_limits, dtype=float)
@@ -199,8 +257,14 @@ class BangBangSteering(SteeringBase):
         best = None
         tried = []
         n_infeasible = 0
-        for index, (prog, t) in enumerate(self._programs):
-            guesses = self.initial_guess(x_from, x_to, index)
+        all_guesses = [self.initial_guess(x_from, x_to, i) for i in range(len(self._programs))]
+        # the sequence with the fastest guess first; the other only if it may win
+        order = sorted(range(len(self._programs)),
+                       key=lambda i: min((float(np.sum(g)) for g in all_guesses[i]),
+                                         default=np.inf))
+        for index in order:
+            prog, t = self._programs[index]
+            guesses = all_guesses[index]
             cand = {"sequence": np.sign(self.sequences[index][:, 0]).tolist()}
             if not guesses:
                 cand.update(reached=False, within_limits=False, goal_error=float("inf"),
@@ -208,14 +272,29 @@ class BangBangSteering(SteeringBase):
                 tried.append(cand)
                 n_infeasible += 1
                 continue
+            if best is not None and min(float(np.sum(g)) for g in guesses) > best[0] + SKIP_MARGIN:
+                cand.update(reached=False, within_limits=False, goal_error=float("inf"),
+                            solver_status="not solved: its guess is slower than the best")
+                tried.append(cand)
+                continue
             for guess in guesses[:3]:
-                res = self.solver.Solve(prog, guess, self.options)
-                tv = np.maximum(res.GetSolution(t), 0.0)
+                converged = False
+                if self.newton:
+                    tv, rn = newton_1dof(x_from, x_to, np.ascontiguousarray(
+                        self.sequences[index][:, 0]), np.asarray(guess, dtype=float),
+                        self.fast.P, self.h_max, self.scale, T_SEGMENT_MAX, NEWTON_ITERATIONS,
+                        self.feasibility_tolerance, to_rest)
+                    converged = rn <= self.feasibility_tolerance
+                    status, info_code = "compiled Newton", 0
+                if not converged:
+                    res = self.solver.Solve(prog, guess, self.options)
+                    tv = np.maximum(res.GetSolution(t), 0.0)
+                    info_code = _solver_code(res)
+                    status = str(res.get_solution_result())
                 xf, _g, lo, hi, _ts, _xs = self.simulate(x_from, self.sequences[index], tv)
                 err = goal_distance(xf, x_to)
-                info_code = _solver_code(res)
                 cand.update(durations=tv.tolist(), duration=float(tv.sum()), goal_error=err,
-                            solver_status=str(res.get_solution_result()), solver_code=info_code)
+                            solver_status=status, solver_code=info_code)
                 if err <= self.goal_tolerance:
                     break
             reached = cand["goal_error"] <= self.goal_tolerance
@@ -223,7 +302,7 @@ class BangBangSteering(SteeringBase):
             cand["within_limits"] = bool(reached and self.limits_ok(lo, hi))
             tried.append(cand)
             if not reached:
-                if info_code in _SNOPT_INFEASIBLE or res.get_solution_result().name == "kInfeasibleConstraints":
+                if info_code in _SNOPT_INFEASIBLE or status == "SolutionResult.kInfeasibleConstraints":
                     n_infeasible += 1
                 continue
             if not cand["within_limits"]:
