@@ -28,8 +28,6 @@ ONE_DOF_ARMS = ("linear1", "ra1")
 ALL_ARMS = ("linear1", "ra1", "ra2")
 #: Random initial guesses per candidate with `resarm optimal --all` (seeded).
 ALL_MULTISTART = 16
-#: Longest segment of an --init-from file [s]: every motion of these arms takes under 2 s.
-MAX_SEGMENT_DURATION = 100.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -98,6 +96,8 @@ def _add_problem_args(parser, default_arm):
 
 def _build_parser():
     parser = _Parser(prog="resarm", description="Time-optimal trajectories of the Resonating Arm.")
+    from . import __version__
+    parser.add_argument("--version", action="version", version=f"resarm_drake {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     opt = sub.add_parser(
@@ -113,6 +113,8 @@ def _build_parser():
                           "linear1, bang-bang for ra1)")
     opt.add_argument("--json", action="store_true", help="print one JSON object")
     opt.add_argument("--plot", metavar="FILE.png", help="draw the trajectory in state space")
+    opt.add_argument("--csv", metavar="FILE.csv",
+                     help="write t, states and torques at 1 ms (from the re-simulation)")
     opt.set_defaults(func=cmd_optimal)
 
     co = sub.add_parser(
@@ -195,6 +197,9 @@ def _build_parser():
     pl.add_argument("--all-classes", action="store_true",
                     help="print the best polished path of every homotopy class, best first")
     pl.add_argument("--json", action="store_true", help="print one JSON object")
+    pl.add_argument("--csv", metavar="FILE.csv",
+                    help="write the reported path's t, states and torques at 1 ms "
+                         "(from the re-simulation)")
     pl.add_argument("--out", metavar="DIR", help="write result, tree, figures and checkpoints here")
     pl.add_argument("--overwrite", action="store_true",
                     help="with --out: replace the run that the folder holds")
@@ -241,6 +246,7 @@ def cmd_optimal(args) -> int:
     options = {"all_optima": True, "multistart": ALL_MULTISTART} if args.all else {}
     steer = make_steering(arm, args.steering, **options)
     _check_plot(args.plot)
+    _check_csv(args.csv)
     t0 = time.perf_counter()
     steer(start, goal)  # first call loads the compiled kernels; time the second
     startup = time.perf_counter() - t0
@@ -288,6 +294,8 @@ def cmd_optimal(args) -> int:
         _write_plot(out, args.plot, draw)
     for o in out.get("local_optima", []):
         o.pop("_result", None)
+    if args.csv and result.segments:
+        _write_csv(out, args.csv, arm, start, result.segments)
     if args.json:
         print(strict_json(out))
     else:
@@ -379,6 +387,23 @@ def _write_plot(out, path, draw):
     out["plot"] = path
 
 
+def _check_csv(path):
+    if path:
+        from .files import check_writable_file
+        check_writable_file(path, "--csv", suffix=".csv")
+
+
+def _write_csv(out, path, arm, start, segments):
+    from .export import write_csv
+    try:
+        write_csv(path, arm, start, segments)
+    except OSError as exc:
+        print(f"resarm: warning: cannot write --csv {path} ({exc})", file=sys.stderr)
+        out.setdefault("write_errors", []).append(f"--csv {path}: {exc}")
+        return
+    out["csv"] = path
+
+
 def _check_plot(path):
     """--plot: a .png file that can be written (checked before the work starts)."""
     if path:
@@ -390,18 +415,18 @@ def _initial_from_file(arm, path, start):
     """The re-simulated segments of a saved result (``segments``: [{torque, duration}, ...])."""
     from .collocation import initial_from_segments
 
+    from .export import segments_from_json
     try:
         data = json.loads(Path(path).read_text())
         if not isinstance(data, dict):
             raise TypeError("not a JSON object")
-        segs = [(np.asarray(s["torque"], dtype=float), float(s["duration"]))
-                for s in data["segments"]]
+        raw = data["segments"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise UsageError(f"--init-from {path}: no readable 'segments' ({exc})") from exc
-    if not segs or any(t.size != arm.ndof or not (0 <= d <= MAX_SEGMENT_DURATION)
-                       or not np.all(np.isfinite(t)) for t, d in segs):
-        raise UsageError(f"--init-from {path}: needs segments of {arm.ndof} finite torques and "
-                         f"a duration in [0, {MAX_SEGMENT_DURATION:g}] s each")
+    try:
+        segs = segments_from_json(raw, arm.ndof)
+    except ResarmError as exc:
+        raise UsageError(f"--init-from {path}: {exc}") from None
     try:
         other_start = None if "start" not in data else np.asarray(data["start"], dtype=float)
     except (TypeError, ValueError):
@@ -540,6 +565,7 @@ def _plan(args, stop) -> int:
         return EXIT_OK
     if args.overwrite and not args.out:
         raise UsageError("--overwrite goes with --out DIR")
+    _check_csv(args.csv)
     if args.checkpoint_every is not None and not (args.out or args.resume):
         raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
@@ -551,6 +577,9 @@ def _plan(args, stop) -> int:
         out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True,
                    overwrite=args.overwrite, should_stop=stop, **io)
     ok = out.pop("ok")
+    if args.csv and out.get("segments") and out.get("verified"):
+        _write_csv(out, args.csv, arm, out["start"], out["segments"])
+        ok = ok and "write_errors" not in out
     if not args.all_classes:
         classes = out.get("classes", [])
         out["classes"] = [{k: c[k] for k in ("class", "duration", "source")} for c in classes]

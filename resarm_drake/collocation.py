@@ -243,12 +243,18 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     mids = 0.5 * (edges[:-1] + edges[1:])
     segs = [(np.clip(out.input_at(t), -tmax, tmax), float(edges[i + 1] - edges[i]))
             for i, t in enumerate(mids)]
-    sim = resimulate(arm, start, segs)
     out.segments = segs
-    out.resim_final_state = sim.final_state
-    out.resim_goal_error = goal_distance(sim.final_state, goal)
-    out.resim_within_limits = bool(arm.within_joint_limits(sim.q_min)
-                                   and arm.within_joint_limits(sim.q_max))
+    try:
+        sim = resimulate(arm, start, segs)
+    except RuntimeError:  # the reference integration gave up (chattering): not verified
+        out.resim_final_state = np.full(2 * n, np.nan)
+        out.resim_goal_error = float("inf")
+        out.resim_within_limits = False
+    else:
+        out.resim_final_state = sim.final_state
+        out.resim_goal_error = goal_distance(sim.final_state, goal)
+        out.resim_within_limits = bool(arm.within_joint_limits(sim.q_min)
+                                       and arm.within_joint_limits(sim.q_max))
     if obstacles:
         from .collision import DrakeCollisionChecker
         traj = dircol.ReconstructStateTrajectory(result)
@@ -265,7 +271,11 @@ def initial_from_segments(arm, x0, segments):
     from .arms.simulate import resimulate
 
     segs = [(np.atleast_1d(np.asarray(t, dtype=float)), float(d)) for t, d in segments]
-    sim = resimulate(arm, np.asarray(x0, dtype=float), segs, max_step=1e-3)
+    try:
+        sim = resimulate(arm, np.asarray(x0, dtype=float), segs, max_step=1e-3)
+    except RuntimeError as exc:
+        from .errors import ParameterError
+        raise ParameterError(f"the segments cannot be re-simulated ({exc})") from None
     durations = np.array([d for _, d in segs])
     return SimpleNamespace(success=True, duration=float(durations.sum()), times=sim.times,
                            states=sim.states, durations=durations,

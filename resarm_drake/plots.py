@@ -81,7 +81,7 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     ax.plot(X[:, 0], X[:, 1], ".", color="C3", ms=2, label=f"{planner.n} vertices")
     if optimum.success:
         ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g-", lw=2, label=f"optimum {optimum.duration:.4f} s")
-    if check is not None:
+    if check is not None and check.get("simulation") is not None:
         sim = check["simulation"]
         ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2, label=f"best found {res.duration:.4f} s")
     ax.plot(*planner.start, "bs", label="start")
@@ -257,7 +257,7 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     if optimum is not None and optimum.success:
         ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g--", lw=1.5,
                 label=f"optimum without obstacles {optimum.duration:.4f} s")
-    if check is not None:
+    if check is not None and check.get("simulation") is not None:
         sim = check["simulation"]
         ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2.5,
                 label=f"tree's best {res.duration:.4f} s")
@@ -278,7 +278,7 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     save_figure(fig, paths["cspace"], dpi=110)
     plt.close(fig)
 
-    if check is not None or reported is not None:
+    if (check is not None and check.get("simulation") is not None) or reported is not None:
         if reported is not None:
             name, sim, segs, dur = reported
         else:

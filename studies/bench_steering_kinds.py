@@ -13,7 +13,9 @@ controls from its start, :func:`resarm_drake.steering.pairs.reachable_pairs`):
 * ``random``       start and goal uniform in the default sampling region: many are
                    infeasible (how fast a call says no).
 
-Each call is timed; its time is split into the screen (ra2), the programs
+A call counts as a success only when its answer, re-simulated independently
+(DOP853 on the plant), reaches the goal within the steering's tolerance
+(``unverified`` counts the answers that did not).  Each call is timed; its time is split into the screen (ra2), the programs
 and the rest (Python, re-simulation of the answer) from the call's own
 ``info``.  Two steering set-ups: ``planner`` (as ``plan()`` builds it: joint
 limits enforced, no multi-start fallback) and ``standalone`` (joint limits
@@ -84,16 +86,21 @@ def steerings(arm):
 
 
 def run_kind(arm, steer, pairs):
-    times, screen, ok, worst = [], [], [], 0.0
+    times, screen, ok, worst, unverified = [], [], [], 0.0, 0
     for x0, xg, _T in pairs:
         t0 = time.perf_counter()
         res = steer(x0, xg)
         times.append(time.perf_counter() - t0)
         screen.append(float(res.info.get("screen_s", 0.0)))
-        ok.append(res.success)
+        good = res.success
         if res.success:
             chk = check_segments(arm, x0, xg, res.segments)
-            worst = max(worst, chk["resim_goal_error"])
+            # a success counts only when the independent re-simulation reaches the goal too
+            good = chk["resim_goal_error"] <= steer.goal_tolerance
+            unverified += not good
+            if good:
+                worst = max(worst, chk["resim_goal_error"])
+        ok.append(good)
     t = 1e3 * np.array(times)
     s = 1e3 * np.array(screen)
     ok = np.array(ok)
@@ -102,7 +109,7 @@ def run_kind(arm, steer, pairs):
            "median_ok_ms": float(np.median(t[ok])) if ok.any() else float("nan"),
            "median_failed_ms": float(np.median(t[~ok])) if (~ok).any() else float("nan"),
            "screen_share_pct": 100.0 * s.sum() / max(t.sum(), 1e-12),
-           "max_resim_goal_error": worst}
+           "max_resim_goal_error": worst, "unverified": unverified}
     return row
 
 
@@ -134,7 +141,8 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     rows = []
     print(f"{'arm':4s} {'steering':10s} {'kind':13s} {'median ms':>9s} {'p90 ms':>8s} "
-          f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s}")
+          f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s} "
+          f"{'unverif':>7s}")
     for name in args.arms:
         arm = rd.load_arm(name)
         steers = steerings(arm)
@@ -149,7 +157,7 @@ def main(argv=None):
                 print(f"{name:4s} {label:10s} {kind:13s} {row['median_ms']:9.2f} "
                       f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
                       f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
-                      f"{row['max_resim_goal_error']:9.1e}", flush=True)
+                      f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d}", flush=True)
     with open(os.path.join(args.out, "bench_steering_kinds.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

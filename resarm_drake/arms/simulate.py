@@ -67,6 +67,11 @@ def _mode_field(arm: ArmModel, x, tau, mode):
     return np.concatenate([v, sol[:n]]), dict(zip(stuck, sol[n:]))
 
 
+#: Where a friction mode chosen at an event ends at once (within the event tolerance), the
+#: reference integration steps this long [s] in it before choosing again.
+AT_START_STEP = 1e-9
+
+
 def _choose_mode(arm: ArmModel, x, tau, rest_tol=1e-12):
     """Mode per axis at state x: moving axes keep their direction; resting ones follow the rule."""
     n = arm.ndof
@@ -149,9 +154,20 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                     te = [t for t in te if t > t_now + 1e-13]
                     if te and (hit is None or te[0] < hit[0]):
                         hit = (te[0], j)
-            if hit is None:
-                if sol.status == 1:  # stopped by an event filtered out above: never skip ahead
-                    raise RuntimeError(f"friction event at the start of an interval at t={t_now}")
+            if hit is None and sol.status == 1:
+                # stopped by an event at the very start of the interval: the mode just chosen
+                # there holds for less than the event tolerance (an axis that barely slips
+                # and comes back to rest).  Step over it without events for AT_START_STEP in
+                # that mode and choose the mode again from there; never skip ahead further.
+                t_step = min(t_end, t_now + AT_START_STEP)
+                sol = solve_ivp(rhs, (t_now, t_step), x, method="DOP853", rtol=rtol,
+                                atol=atol, max_step=max_step)
+                if not sol.success:
+                    raise RuntimeError(f"reference integration failed: {sol.message}")
+                ts, zs = sol.t[1:], sol.y[:, 1:].T
+                t_now, x = t_step, sol.y[:, -1].copy()
+                mode = _choose_mode(arm, x, tau)
+            elif hit is None:
                 ts, zs = sol.t[1:], sol.y[:, 1:].T
                 t_now, x = t_end, sol.y[:, -1].copy()
             else:

@@ -421,6 +421,7 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
                "final_state": tree.path[-1].tolist() if tree.segments else None}
     if check is not None:
         planned.update(_check_json(check))
+    if check is not None and check.get("simulation") is not None:
         planned["resim_final_state"] = check["simulation"].final_state.tolist()
         if arm.ndof == 2:
             from .polishing import path_class

@@ -62,8 +62,9 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     chk = verify_plan(arm, p, obstacles)
     if chk is not None:
         out.update(verified=chk["verified"], collision_free=chk["collision_free"],
-                   min_clearance_m=chk["min_clearance_m"],
-                   motion=classify_motion(chk["simulation"].times, chk["simulation"].states))
+                   min_clearance_m=chk["min_clearance_m"])
+        if chk.get("simulation") is not None:
+            out["motion"] = classify_motion(chk["simulation"].times, chk["simulation"].states)
     return out
 
 

@@ -17,7 +17,12 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
     obstacles the re-simulation takes steps of at most 1 ms and every state is
     checked with Drake's SceneGraph (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
     """
-    sim = resimulate(arm, x_from, segments, max_step=1e-3 if obstacles else 0.01)
+    try:
+        sim = resimulate(arm, x_from, segments, max_step=1e-3 if obstacles else 0.01)
+    except RuntimeError as exc:  # the reference integration gave up: nothing is verified
+        return {"verified": False, "tolerance": tolerance, "resim_goal_error": float("inf"),
+                "within_joint_limits": False, "collision_free": False, "min_clearance_m": None,
+                "simulation": None, "error": f"re-simulation failed: {exc}"}
     err = goal_distance(sim.final_state, x_to)
     within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
     free = True
@@ -45,6 +50,8 @@ def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
         return {"verified": False, "reason": "no trajectory"}
     out = check_segments(arm, result.x_from, result.x_to, result.segments, tolerance)
     sim = out["simulation"]
+    if sim is None:
+        return out
     out.update({
         "resim_vs_steering": goal_distance(sim.final_state, result.final_state),
         "final_state": sim.final_state.tolist(),

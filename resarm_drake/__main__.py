@@ -1,0 +1,7 @@
+"""``python -m resarm_drake``: the ``resarm`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
