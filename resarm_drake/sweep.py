@@ -78,8 +78,13 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
     """Run ``fn(*job)`` for each job on Dask; results (or JobFailure) in job order."""
     import warnings
 
-    import dask
-    from distributed import Client, LocalCluster, as_completed
+    try:
+        import dask
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        from .errors import ParameterError
+        raise ParameterError("the sweeps need Dask's distributed: pip install "
+                             "'resarm_drake[sweep]'") from None
 
     jobs = list(jobs)
     cluster = None

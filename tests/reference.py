@@ -15,7 +15,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-# thesis values (Fig. 5.1, Table 4.1 / 5.1, Fig. A.1; I1 = 0.03 per MODEL.md)
+# thesis values (Fig. 5.1, Table 4.1 / 5.1, Fig. A.1; I1 = 0.03 per docs/model.md)
 ITOT = 0.03 + 0.6 * (0.4 * 0.5) ** 2 + 33.5e-7 * 54.0**2
 TMAX = 0.085 * 54.0 * 0.87
 R1, R2, RR, DL, D, K, L0, F0 = 0.105, 0.02, 5.4, 0.1, 0.005, 150.0, 0.1, 6.0

@@ -68,7 +68,7 @@ def test_one_dof_sticking_is_eq_5_1(arms):
 
 
 def test_ra2_coupled_sticking_at_default_start(arms):
-    """MODEL.md: under (+Tmax1, +Tmax2) joint 1 stays at rest; under (+Tmax1, -Tmax2) it moves."""
+    """docs/model.md: under (+Tmax1, +Tmax2) joint 1 stays at rest; under (+Tmax1, -Tmax2) it moves."""
     arm = arms["ra2"]
     t1, t2 = arm.torque_limits
     vd, fr, stuck = arm.acceleration(arm.default_start, [t1, t2])

@@ -20,7 +20,7 @@ def ts(th):
     ((-0.1, 0.1), 0.0, True), ((0.8, 0.95), 0.878, True), ((-0.95, -0.8), -0.878, True),
     ((0.6, 0.8), 0.704, False), ((-0.8, -0.6), -0.704, False)])
 def test_equilibria(bracket, expected, stable):
-    # MODEL.md: stable at 0 and +-0.878 rad, unstable at +-0.704 rad (3 digits given)
+    # docs/model.md: stable at 0 and +-0.878 rad, unstable at +-0.704 rad (3 digits given)
     root = brentq(ts, *bracket, xtol=1e-14)
     assert root == pytest.approx(expected, abs=5e-4)
     slope = (ts(root + 1e-6) - ts(root - 1e-6)) / 2e-6
@@ -30,7 +30,7 @@ def test_equilibria(bracket, expected, stable):
 def test_torque_bound_and_odd_symmetry():
     th = np.linspace(-np.pi / 3, np.pi / 3, 4001)
     vals = np.array([ts(t) for t in th])
-    assert np.max(np.abs(vals)) == pytest.approx(2.03, abs=0.005)  # MODEL.md |Ts| <= 2.03 Nm
+    assert np.max(np.abs(vals)) == pytest.approx(2.03, abs=0.005)  # docs/model.md |Ts| <= 2.03 Nm
     np.testing.assert_allclose(vals, -vals[::-1], atol=1e-12)
 
 

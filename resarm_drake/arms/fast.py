@@ -8,7 +8,7 @@ Closed forms (planar, z joints, relative angles, link i with mass m_i,
 com distance c_i, com inertia I_i):
 
 * one dof: ``M = I1 + m1 c1^2 + Ir n1^2``, no bias term.
-* two dof (motor 2's rotor inertia folded into I2', MODEL.md):
+* two dof (motor 2's rotor inertia folded into I2', docs/model.md):
   ``M11 = A1 + I2' + m2 (l1^2 + c2^2 + 2 l1 c2 cos q2)``,
   ``M12 = I2' + m2 (c2^2 + l1 c2 cos q2)``, ``M22 = I2' + m2 c2^2``,
   ``C v = h [-(2 w1 w2 + w2^2), w1^2]`` with ``h = m2 l1 c2 sin q2``.

@@ -8,7 +8,7 @@ that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
 mode ends at an *event*, located inside the step and never stepped across:
 
 * a slipping axis's speed reaches zero -> the next mode comes from the
-  coupled sticking rule (MODEL.md; :func:`resarm_drake.arms.fast.acceleration`);
+  coupled sticking rule (docs/model.md; :func:`resarm_drake.arms.fast.acceleration`);
 * a sticking axis's holding torque reaches +-fc -> it slips.
 
 In a mode the dynamics are the KKT system

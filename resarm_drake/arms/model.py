@@ -6,7 +6,7 @@ and friction act on *motor axes* whose velocities are ``J v``
 (:attr:`ArmParams.motor_jacobian`), so their generalized force is
 ``J^T tau_axis``.
 
-Friction follows eq. 5.1-5.3 with the coupled sticking rule of MODEL.md: an
+Friction follows eq. 5.1-5.3 with the coupled sticking rule of docs/model.md: an
 axis at rest sticks while the friction torque needed to hold it at rest,
 given the other axes' motion, is within +-fc; otherwise it slips in the
 direction it then accelerates, with fc opposing.  For one dof this is exactly

@@ -3,7 +3,7 @@
 Sources (Plooij 2012 MSc thesis, see ``shared/seed/thesis.txt``):
 Table 4.1 / 6.2 (motors), Fig. 4.1 / 5.1 / 6.1 (links), Table 5.1 / 6.1
 (friction), Fig. A.1 (spring mechanism).  Where the extracted text is
-ambiguous the readings of ``shared/MODEL.md`` are used; in particular the
+ambiguous the readings of ``docs/model.md`` are used; in particular the
 link inertias are 0.03 kg m^2 (the tables print 0.3).
 
 Every field carries its unit.  All values are immutable; build variants with
@@ -23,7 +23,7 @@ class LinkParams:
     """A uniform planar link rotating about z at its proximal end."""
 
     mass: float = 0.6  # kg
-    inertia_com: float = 0.03  # kg m^2 about the centre of mass, z axis (MODEL.md)
+    inertia_com: float = 0.03  # kg m^2 about the centre of mass, z axis (docs/model.md)
     length: float = 0.4  # m, joint to distal end
     com_ratio: float = 0.5  # -, centre of mass at com_ratio * length from the joint
 
@@ -104,7 +104,7 @@ class ArmParams:
     friction and (on axis 0) the spring act on these axes, so their
     generalized force is ``motor_jacobian.T @ tau_axis``.  For the two-dof arm
     motor 2 sits at the base and drives the absolute angle of link 2
-    (MODEL.md), so its axis velocity is ``w1 + w2``.
+    (docs/model.md), so its axis velocity is ``w1 + w2``.
     """
 
     name: str  # "linear1", "ra1" or "ra2"
@@ -159,7 +159,7 @@ RA1 = ArmParams(
     description="one-dof Resonating Arm with parallel spring and friction (thesis ch. 5)",
 )
 
-#: The two-dof Resonating Arm of chapter 6 (reading of MODEL.md).
+#: The two-dof Resonating Arm of chapter 6 (reading of docs/model.md).
 RA2 = ArmParams(
     name="ra2",
     urdf="ra2.urdf",

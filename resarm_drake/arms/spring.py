@@ -11,7 +11,7 @@ R*theta).  With
     Ts = -dEp/dtheta = -(F0 + k dL) (A A' + B B') / sqrt(A^2 + B^2)
 
 the torque has stable zeros at 0 and +-0.878 rad and unstable zeros at
-+-0.704 rad (MODEL.md).  :func:`spring_torque` is written once for any Drake
++-0.704 rad (docs/model.md).  :func:`spring_torque` is written once for any Drake
 scalar (float, AutoDiffXd, symbolic Expression) and :class:`SpringForce` is a
 Drake system that applies it to joint 1 of a MultibodyPlant.
 """
