@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ResarmError
-from .files import strict_json
+from .files import SCHEMA_VERSION, strict_json, versions
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 #: ``resarm plan`` stopped by Ctrl-C / SIGTERM; its best path so far is printed and saved.
@@ -296,6 +296,7 @@ def cmd_optimal(args) -> int:
         o.pop("_result", None)
     if args.csv and result.segments:
         _write_csv(out, args.csv, arm, start, result.segments)
+    out.update(schema_version=SCHEMA_VERSION, versions=versions())
     if args.json:
         print(strict_json(out))
     else:
@@ -354,6 +355,7 @@ def cmd_collocate(args) -> int:
         from .plots import plot_collocation
         _write_plot(out, args.plot,
                     lambda: plot_collocation(arm, res, bb if bb.success else None, args.plot))
+    out.update(schema_version=SCHEMA_VERSION, versions=versions())
     if args.json:
         print(strict_json(out))
     else:

@@ -26,6 +26,22 @@ import numpy as np
 
 from .errors import ParameterError
 
+#: Version of the JSON results (``resarm optimal|collocate|plan --json``, result.json): the
+#: ``segments`` form [{"torque": [...], "duration": s}, ...] and the keys beside it.
+SCHEMA_VERSION = 1
+
+
+def versions() -> dict:
+    """The package, Drake, numba and numpy versions, recorded in every result."""
+    from importlib import metadata
+    out = {}
+    for name in ("resarm_drake", "drake", "numba", "numpy"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
 
 def _fsync_folder(folder: Path) -> None:
     try:

@@ -58,8 +58,9 @@ def collocation_refs(arm, obstacles, runs, blocked=None):
     done = [r for r in runs if r["best_s"] is not None]
     if done:
         best = min(done, key=lambda r: r["best_s"])
+        from resarm_drake.export import as_segments  # old logs: [[torques], duration] pairs
         starts[f"planner path {best['best_s']:.4f} s"] = initial_from_segments(
-            arm, arm.default_start, best["segments"])
+            arm, arm.default_start, as_segments(best["segments"], arm.ndof))
     if blocked is not None:
         starts[f"unobstructed {classify_motion(blocked.times, blocked.states)} optimum "
                f"{blocked.duration:.4f} s"] = blocked

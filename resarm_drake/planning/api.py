@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, require_number
+from ..files import SCHEMA_VERSION, versions
 from .presets import PlannerConfig, default_config, preset_config
 
 SETTINGS_FILE = "settings.json"
@@ -47,19 +48,6 @@ SETTINGS_VERSION = 2
 #: Seconds between tree checkpoints (the first comes with the first solution).
 CHECKPOINT_EVERY = 30.0
 MAX_CHECKPOINT_EVERY = 24 * 3600.0
-
-
-def versions() -> dict:
-    """The package, Drake and numba versions, recorded in every result."""
-    from importlib import metadata
-    out = {}
-    for name, dist in (("resarm_drake", "resarm_drake"), ("drake", "drake"), ("numba", "numba"),
-                       ("numpy", "numpy")):
-        try:
-            out[name] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
 
 
 def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig | None = None,
@@ -459,6 +447,7 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
             if arm.ndof == 2:
                 out["motion"] = planned["class"].split()[0]
     out["approximate"] = approximate
+    out["schema_version"] = SCHEMA_VERSION
     out["versions"] = versions()
     if out_dir is not None:
         out["out"] = str(out_dir)

@@ -22,6 +22,11 @@ THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.
 AUTO = "auto"
 
 
+def _segments_json(segments):
+    from ..export import segments_to_json
+    return segments_to_json(segments)
+
+
 def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff=AUTO,
              metric: str = "simple-penalty", variant: str = "standard", connect: str = "k-nearest",
              goal_bias: float = 0.1, region=None, iterations=None, velocity_weight: float = 0.1,
@@ -57,8 +62,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
            "neighbors": neighbors, "cutoff": cutoff, "metric": metric, "variant": variant,
            "connect": connect, "path_bias": path_bias, "best_s": res.duration, "history": res.history,
            "iterations": res.iterations, "vertices": res.vertices, "wall_s": wall,
-           "counters": res.counters, "segments": [[np.atleast_1d(t).tolist(), d]
-                                                  for t, d in res.segments]}
+           "counters": res.counters, "segments": _segments_json(res.segments)}
     chk = verify_plan(arm, p, obstacles)
     if chk is not None:
         out.update(verified=chk["verified"], collision_free=chk["collision_free"],
