@@ -363,7 +363,8 @@ def plot_bench_ra2(arm, cases, optimum, path):
             ax.set_axis_off()
             continue
         best = min(done, key=lambda r: r["best_s"])
-        segs = [(np.asarray(t, dtype=float), float(d)) for t, d in best["segments"]]
+        from .export import as_segments  # a job log's segments, either form
+        segs = as_segments(best["segments"], arm.ndof)
         sim = resimulate(arm, arm.default_start, segs, max_step=1e-3)
         tr = SimpleNamespace(times=sim.times, states=sim.states, duration=best["best_s"])
         _draw_workspace(ax, arm, tr, obstacles, frames=10)
