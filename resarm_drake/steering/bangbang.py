@@ -31,7 +31,6 @@ import math
 
 import numpy as np
 from numba import njit
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
 from ..errors import ParameterError
@@ -39,6 +38,7 @@ from ..arms.fast import simulate_1dof
 from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
+from .solvers import autodiff_constraint, snopt_options
 
 #: SNOPT exit codes meaning "the constraints look infeasible" (SNOPT manual 8.6).
 _SNOPT_INFEASIBLE = {11, 12, 13, 14, 15, 16}
@@ -158,15 +158,11 @@ class BangBangSteering(SteeringBase):
         self.scale = state_scale(arm.ndof)
         if solver == "snopt":
             self.solver = SnoptSolver()
-            self.options = SolverOptions()
-            sid = self.solver.solver_id()
-            self.options.SetOption(sid, "Major feasibility tolerance", feasibility_tolerance)
-            self.options.SetOption(sid, "Major optimality tolerance", 1e-8)
-            self.options.SetOption(sid, "Major iterations limit", max_iterations)
-            # With the derivative line search SNOPT rejected full Newton steps that cut the
-            # goal residual from 1e-6 to 1e-11 and stalled ("cannot be improved", info 41)
-            # on 6 of 1000 random ra1 pairs; the nonderivative line search takes them.
-            self.options.SetOption(sid, "Nonderivative linesearch", 0)
+            # snopt_options sets "Nonderivative linesearch": with the derivative line search
+            # SNOPT rejected full Newton steps that cut the goal residual from 1e-6 to 1e-11
+            # and stalled ("cannot be improved", info 41) on 6 of 1000 random ra1 pairs; the
+            # nonderivative line search takes them
+            self.options = snopt_options(feasibility_tolerance, 1e-8, max_iterations)
         elif solver == "ipopt":
             self.solver = IpoptSolver()
             self.options = SolverOptions()
@@ -199,16 +195,11 @@ class BangBangSteering(SteeringBase):
     def _goal_residual(self, index, t):
         p = self._problem
         torques = self.sequences[index]
-        smooth = p["to_rest"]
-        if t.dtype == object:
-            tv = np.maximum(ExtractValue(t).reshape(-1), 0.0)
-            xf, grad, *_ = self.simulate(p["x_from"], torques, tv, smooth_end=smooth)
-            c = self.scale * (xf - p["x_to"])
-            J = self.scale[:, None] * grad
-            return InitializeAutoDiff(c, J @ ExtractGradient(t)).reshape(-1)
-        tv = np.maximum(np.asarray(t, dtype=float), 0.0)
-        xf, *_ = self.simulate(p["x_from"], torques, tv, smooth_end=smooth)
-        return self.scale * (xf - p["x_to"])
+
+        def evaluate(tv):
+            xf, grad, *_ = self.simulate(p["x_from"], torques, tv, smooth_end=p["to_rest"])
+            return self.scale * (xf - p["x_to"]), self.scale[:, None] * grad
+        return autodiff_constraint(t, evaluate, 0.0, np.inf)
 
     # ----------------------------------------------------------------- guesses
     def initial_guess(self, x_from, x_to, index):

@@ -48,13 +48,13 @@ import time
 
 import numpy as np
 from numba import njit, prange
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
+from pydrake.solvers import MathematicalProgram, SnoptSolver
 
 from ..arms.fast2 import simulate_2dof
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
+from .solvers import autodiff_constraint, snopt_options
 
 #: Longest segment a program may choose [s] (the thesis's bounds [0, 1]).
 T_SEGMENT_MAX = 1.0
@@ -257,12 +257,7 @@ class BangBang2Steering(SteeringBase):
         self.solver = SnoptSolver()
         if not self.solver.available() or not self.solver.enabled():
             raise ParameterError("SNOPT is not available in this Drake build")
-        self.options = SolverOptions()
-        sid = self.solver.solver_id()
-        self.options.SetOption(sid, "Major feasibility tolerance", feasibility_tolerance)
-        self.options.SetOption(sid, "Major optimality tolerance", 1e-8)
-        self.options.SetOption(sid, "Major iterations limit", max_iterations)
-        self.options.SetOption(sid, "Nonderivative linesearch", 0)  # see bangbang.py
+        self.options = snopt_options(feasibility_tolerance, 1e-8, max_iterations)
         self.candidates = candidate_sequences(self.tmax)
         self._cand_torques = np.ascontiguousarray(np.array([c[2] for c in self.candidates]))
         self._problem = {}
@@ -289,24 +284,19 @@ class BangBang2Steering(SteeringBase):
 
     def _goal_residual(self, index, t):
         p = self._problem
-        if t.dtype == object:
-            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_SEGMENT_MAX)
+
+        def evaluate(tv):
             xf, grad, *_ = self._sim(index, tv, p["to_rest"])
-            c = self.scale * (xf - p["x_to"])
-            return InitializeAutoDiff(c, (self.scale[:, None] * grad) @ ExtractGradient(t)).reshape(-1)
-        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_SEGMENT_MAX)
-        xf, *_ = self._sim(index, tv, p["to_rest"])
-        return self.scale * (xf - p["x_to"])
+            return self.scale * (xf - p["x_to"]), self.scale[:, None] * grad
+        return autodiff_constraint(t, evaluate, 0.0, T_SEGMENT_MAX)
 
     def _extrema(self, index, t):
         p = self._problem
-        if t.dtype == object:
-            tv = np.clip(ExtractValue(t).reshape(-1), 0.0, T_SEGMENT_MAX)
+
+        def evaluate(tv):
             _xf, _g, lo, hi, eg, *_ = self._sim(index, tv, p["to_rest"])
-            return InitializeAutoDiff(np.concatenate([lo, hi]), eg @ ExtractGradient(t)).reshape(-1)
-        tv = np.clip(np.asarray(t, dtype=float), 0.0, T_SEGMENT_MAX)
-        _xf, _g, lo, hi, *_ = self._sim(index, tv, p["to_rest"])
-        return np.concatenate([lo, hi])
+            return np.concatenate([lo, hi]), eg
+        return autodiff_constraint(t, evaluate, 0.0, T_SEGMENT_MAX)
 
     # ----------------------------------------------------------------- guesses
     def guesses(self, x_from=None, x_to=None, max_duration=None):
