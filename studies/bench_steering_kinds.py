@@ -15,11 +15,13 @@ controls from its start, :func:`resarm_drake.steering.pairs.reachable_pairs`):
 
 A call counts as a success only when its answer, re-simulated independently
 (DOP853 on the plant), reaches the goal within the steering's tolerance
-(``unverified`` counts the answers that did not).  Each call is timed; its time is split into the screen (ra2), the programs
-and the rest (Python, re-simulation of the answer) from the call's own
-``info``.  Two steering set-ups: ``planner`` (as ``plan()`` builds it: joint
-limits enforced, no multi-start fallback) and ``standalone`` (joint limits
-not enforced, the default fallback: the thesis 6.7 comparison, where every
+(``unverified`` counts the answers that did not).  Each call is timed; its
+time is split into the screen (ra2), the programs and the rest (Python,
+re-simulation of the answer) from the call's own ``info``.  Two steering
+set-ups on ra2: ``planner`` (as ``plan()`` builds it: joint limits enforced,
+no multi-start fallback, no second screen guess) and ``standalone`` (as
+``resarm optimal`` without joint limits: the default fallback and the
+second guess from the time bound; the thesis 6.7 comparison, where every
 reachable pair must succeed).  Every successful answer is re-simulated
 independently (DOP853) and the largest goal error printed.
 
@@ -79,7 +81,8 @@ def pairs_of(arm, kind, n, seed):
 
 def steerings(arm):
     if arm.ndof == 2:
-        return {"planner": rd.make_steering(arm, "bang-bang", fallback_starts=0),
+        return {"planner": rd.make_steering(arm, "bang-bang", fallback_starts=0,
+                                            bound_guess=False),
                 "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
     # the one-dof steering has no joint-limit switch: one set-up serves both
     return {"planner": rd.make_steering(arm, "bang-bang")}

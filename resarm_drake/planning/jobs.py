@@ -44,7 +44,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
 
     arm = rd.load_arm("ra2")
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0)
+    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0, bound_guess=False)
     if region is None:
         region = REGION_OBSTACLES if obstacles else REGION_FREE
     region = (np.asarray(region[0], float), np.asarray(region[1], float))
