@@ -245,8 +245,8 @@ def cmd_optimal(args) -> int:
     # --all: the thesis guess plus random starts, and every screened candidate solved
     options = {"all_optima": True, "multistart": ALL_MULTISTART} if args.all else {}
     steer = make_steering(arm, args.steering, **options)
-    _check_plot(args.plot)
-    _check_csv(args.csv)
+    _check_output("plot", args.plot)
+    _check_output("csv", args.csv)
     t0 = time.perf_counter()
     steer(start, goal)  # first call loads the compiled kernels; time the second
     startup = time.perf_counter() - t0
@@ -291,7 +291,7 @@ def cmd_optimal(args) -> int:
                 plot_motion_2dof(arm, result, args.plot, others=others,
                                  title=f"{arm.name}: {out['motion']} motion, "
                                        f"{result.duration:.4f} s")
-        _write_plot(out, args.plot, draw)
+        _write_output(out, "plot", args.plot, draw)
     for o in out.get("local_optima", []):
         o.pop("_result", None)
     if args.csv and result.segments:
@@ -323,7 +323,7 @@ def cmd_collocate(args) -> int:
     if not FRICTION_WIDTH_RANGE[0] < width <= FRICTION_WIDTH_RANGE[1]:
         raise UsageError(f"--friction-width must lie in ({FRICTION_WIDTH_RANGE[0]:g}, "
                          f"{FRICTION_WIDTH_RANGE[1]:g}] rad/s, got {width:g}")
-    _check_plot(args.plot)
+    _check_output("plot", args.plot)
     from .collision import Obstacle, endpoint_conflict
 
     obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
@@ -353,8 +353,8 @@ def cmd_collocate(args) -> int:
     }
     if args.plot:
         from .plots import plot_collocation
-        _write_plot(out, args.plot,
-                    lambda: plot_collocation(arm, res, bb if bb.success else None, args.plot))
+        _write_output(out, "plot", args.plot,
+                      lambda: plot_collocation(arm, res, bb if bb.success else None, args.plot))
     out.update(schema_version=SCHEMA_VERSION, versions=versions())
     if args.json:
         print(strict_json(out))
@@ -377,46 +377,33 @@ def cmd_collocate(args) -> int:
     return EXIT_OK if res.success and "write_errors" not in out else EXIT_FAILED
 
 
-def _write_plot(out, path, draw):
-    """Draw the figure; a write that fails after the work (the folder went away) is reported
-    and the answer still printed."""
-    try:
-        draw()
-    except OSError as exc:
-        print(f"resarm: warning: cannot write --plot {path} ({exc})", file=sys.stderr)
-        out["write_errors"] = [f"--plot {path}: {exc}"]
-        return
-    out["plot"] = path
-
-
-def _check_csv(path):
+def _check_output(flag, path):
+    """--plot (.png) / --csv (.csv): a file that can be written, checked before the work."""
     if path:
         from .files import check_writable_file
-        check_writable_file(path, "--csv", suffix=".csv")
+        check_writable_file(path, f"--{flag}", suffix={"plot": ".png", "csv": ".csv"}[flag])
+
+
+def _write_output(out, flag, path, write):
+    """Write --plot / --csv with ``write()``; a write that fails after the work (the folder
+    went away) is reported in ``write_errors`` and the answer still printed."""
+    try:
+        write()
+    except OSError as exc:
+        print(f"resarm: warning: cannot write --{flag} {path} ({exc})", file=sys.stderr)
+        out.setdefault("write_errors", []).append(f"--{flag} {path}: {exc}")
+        return
+    out[flag] = path
 
 
 def _write_csv(out, path, arm, start, segments):
     from .export import write_csv
-    try:
-        write_csv(path, arm, start, segments)
-    except OSError as exc:
-        print(f"resarm: warning: cannot write --csv {path} ({exc})", file=sys.stderr)
-        out.setdefault("write_errors", []).append(f"--csv {path}: {exc}")
-        return
-    out["csv"] = path
-
-
-def _check_plot(path):
-    """--plot: a .png file that can be written (checked before the work starts)."""
-    if path:
-        from .files import check_writable_file
-        check_writable_file(path, "--plot", suffix=".png")
+    _write_output(out, "csv", path, lambda: write_csv(path, arm, start, segments))
 
 
 def _initial_from_file(arm, path, start):
     """The re-simulated segments of a saved result (``segments``: [{torque, duration}, ...])."""
     from .collocation import initial_from_segments
-
     from .export import segments_from_json
     try:
         data = json.loads(Path(path).read_text())
@@ -567,7 +554,7 @@ def _plan(args, stop) -> int:
         return EXIT_OK
     if args.overwrite and not args.out:
         raise UsageError("--overwrite goes with --out DIR")
-    _check_csv(args.csv)
+    _check_output("csv", args.csv)
     if args.checkpoint_every is not None and not (args.out or args.resume):
         raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}

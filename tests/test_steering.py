@@ -164,8 +164,6 @@ def test_ipopt_gives_the_same_optimum(arms):
 def test_one_dof_newton_refinement_matches_the_snopt_program():
     """ra1: the switch-point guess refined by compiled Newton (default) reaches the program's
     root: the same feasibility on 150 random pairs and the same durations to 1e-6 s."""
-    import numpy as np
-
     import resarm_drake as rd
     from resarm_drake.steering.pairs import reachable_pairs
     arm = rd.load_arm("ra1")

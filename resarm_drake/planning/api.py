@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, require_number
+from ..export import segments_to_json
 from ..files import SCHEMA_VERSION, versions
 from .presets import PlannerConfig, default_config, preset_config
 
@@ -111,11 +112,6 @@ def _problem(arm, start, goal, obstacles) -> dict:
             "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
 
 
-def _segments_json(segments):
-    return [{"torque": [float(v) for v in np.atleast_1d(t)], "duration": float(d)}
-            for t, d in segments]
-
-
 def _check_json(check):
     if not check:
         return {}
@@ -175,8 +171,9 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise ParameterError(msg)
     rrt = config.rrt_settings()
-    weights = np.concatenate([np.ones(arm.ndof), np.full(arm.ndof, config.velocity_weight)])
-    if np.linalg.norm((goal - start) * weights) <= rrt.goal_tolerance:
+    from .metrics import ScaledEuclidean
+    if ScaledEuclidean(arm.ndof, config.velocity_weight)(start[None, :], goal)[0] \
+            <= rrt.goal_tolerance:
         raise ParameterError("the start and goal states are the same (within the planner's goal "
                              f"tolerance {rrt.goal_tolerance:g}): nothing to plan")
     # the two-dof steering's multi-start fallback, and its second screen guess from the time
@@ -197,20 +194,22 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             from .checkpoint import CHECKPOINT_FILE
             for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
                 (out_dir / f).unlink(missing_ok=True)
+    checkpoint = None  # a resumed run's checked checkpoint (None: none was written yet)
     if saved is not None:
         from .checkpoint import check_checkpoint
-        check_checkpoint(resume, _problem(arm, start, goal, obstacles), saved["config"])
+        checkpoint = check_checkpoint(resume, _problem(arm, start, goal, obstacles),
+                                      saved["config"])
     if progress:
         sys.stderr.write(f"[resarm plan] arm {arm.name}, settings {config.preset}: starting "
                          "(Ctrl-C stops the run and keeps its best path)\n")
         sys.stderr.flush()
 
     if should_stop is not None:
-        return _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir,
-                    progress, all_classes, should_stop, checkpoint_every)
+        return _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint,
+                    resume, out_dir, progress, all_classes, should_stop, checkpoint_every)
     with InterruptFlag() as stop:
-        return _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir,
-                    progress, all_classes, stop, checkpoint_every)
+        return _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint,
+                    resume, out_dir, progress, all_classes, stop, checkpoint_every)
 
 
 class InterruptFlag:
@@ -251,12 +250,12 @@ class InterruptFlag:
         return False
 
 
-def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_dir, progress,
-         all_classes, stop, checkpoint_every):
+def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, resume, out_dir,
+         progress, all_classes, stop, checkpoint_every):
     """The body of :func:`plan` on a validated problem (see the module docstring)."""
     from ..files import atomic_write_text, strict_json
     from ..steering import make_steering
-    from .checkpoint import CHECKPOINT_FILE, load_tree, save_tree
+    from .checkpoint import restore_tree, save_tree
     from .runner import build_planner, verify_plan
 
     t_run = time.perf_counter()
@@ -314,8 +313,8 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
     planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
                             config.metric, obstacles)
     if saved is not None:
-        if (Path(resume) / CHECKPOINT_FILE).exists():
-            load_tree(planner, resume, problem, saved_config)
+        if checkpoint is not None:
+            restore_tree(planner, checkpoint)
         else:
             say(f"{resume} has no checkpoint yet (the run ended before its first one): "
                 "the tree starts afresh")
@@ -408,7 +407,7 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
               "goal_attempts", "goal_successes"):
         out[k] = tree.counters.get(k, 0)
     planned = {"status": tree.status, "duration": tree.duration,
-               "segments": _segments_json(tree.segments),
+               "segments": segments_to_json(tree.segments),
                "final_state": tree.path[-1].tolist() if tree.segments else None}
     if check is not None:
         planned.update(_check_json(check))
@@ -422,11 +421,11 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
     best = polisher.best() if polisher else None
     if best is not None:
         out["polished"] = {"duration": best["duration"], "class": best["class"],
-                           "source": best["source"], "segments": _segments_json(best["segments"]),
+                           "source": best["source"], "segments": segments_to_json(best["segments"]),
                            **_check_json(best["check"])}
         if all_classes:
             out["classes"] = [{"class": e["class"], "duration": e["duration"],
-                               "source": e["source"], "segments": _segments_json(e["segments"]),
+                               "source": e["source"], "segments": segments_to_json(e["segments"]),
                                **_check_json(e["check"])} for e in polisher.ranked()]
         out["polish_log"] = polisher.log
         out["timeline"] = polisher.timeline
@@ -436,7 +435,7 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, resume, out_
     # the reported path: the best verified one
     if best is not None:
         out.update(status="success", duration=best["duration"],
-                   segments=_segments_json(best["segments"]), verified=True,
+                   segments=segments_to_json(best["segments"]), verified=True,
                    source=best["source"], **{k: v for k, v in _check_json(best["check"]).items()
                                             if k != "verified"})
         if arm.ndof == 2:

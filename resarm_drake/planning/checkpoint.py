@@ -6,9 +6,10 @@ obstacles), the planner configuration and the planner's counters, history and
 RNG state.  It is written to a temporary file, fsynced and renamed over the
 previous one (:func:`resarm_drake.files.atomic_write_bytes`), so a run killed
 at any moment leaves the previous checkpoint or the new one, never a mix of
-two.  :func:`load_tree` checks the version and that the checkpoint belongs to
-the run (same problem and configuration) and raises :class:`CheckpointError`
-otherwise.
+two.  :func:`check_checkpoint` reads it once and checks the version, that the
+checkpoint belongs to the run (same problem and configuration) and that its
+arrays fit together, raising :class:`CheckpointError` otherwise;
+:func:`restore_tree` puts the checked data into a planner.
 """
 
 from __future__ import annotations
@@ -96,22 +97,16 @@ def check_checkpoint(folder, problem: dict | None = None, config: dict | None = 
     return arrays, meta
 
 
-def load_tree(planner, folder, problem: dict | None = None, config: dict | None = None) -> None:
-    """Restore a tree saved by :func:`save_tree` into a freshly built planner.
-
-    ``problem`` / ``config``: the run's own (from settings.json); a checkpoint
-    of another problem or configuration is refused.
-    """
-    arrays, meta = read_checkpoint(folder)
-    _check_owner(folder, meta, problem, config)
-    path = Path(folder) / CHECKPOINT_FILE
+def restore_tree(planner, checkpoint) -> None:
+    """Put a checkpoint checked by :func:`check_checkpoint` into a freshly built planner."""
+    arrays, meta = checkpoint
     try:
         _restore(planner, arrays, meta)
     except CheckpointError:
         raise
     except (ValueError, KeyError, TypeError, IndexError) as exc:
-        raise CheckpointError(f"{path}: inconsistent checkpoint ({type(exc).__name__}: "
-                              f"{exc})") from None
+        raise CheckpointError(f"{CHECKPOINT_FILE}: inconsistent checkpoint "
+                              f"({type(exc).__name__}: {exc})") from None
 
 
 def _check_owner(folder, meta, problem, config):
@@ -162,7 +157,6 @@ def _check_arrays(arrays, meta, nx=None, start=None):
 
 
 def _restore(planner, arrays, meta):
-    _check_arrays(arrays, meta, planner.start.size, planner.start)
     X = np.asarray(arrays["states"], dtype=float)
     n = X.shape[0]
     parent, cost = arrays["parent"], arrays["cost"]

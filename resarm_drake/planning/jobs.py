@@ -6,6 +6,8 @@ import time
 
 import numpy as np
 
+from ..export import segments_to_json
+
 #: Sampling regions of thesis 6.9: without obstacles (just above the optimum's peak
 #: speeds) and with obstacles.
 REGION_FREE = ((-np.pi / 3, -130 * np.pi / 180, -9.0, -11.0), (np.pi / 3, 130 * np.pi / 180, 9.0, 11.0))
@@ -20,11 +22,6 @@ THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.
 #: ``plan_ra2(cutoff=...)`` default: 1.0 for the standard variant (thesis 6.5, 6.9), none
 #: for greedy (6.6; its earlier behaviour here, when greedy ignored the cutoff).
 AUTO = "auto"
-
-
-def _segments_json(segments):
-    from ..export import segments_to_json
-    return segments_to_json(segments)
 
 
 def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff=AUTO,
@@ -62,7 +59,7 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
            "neighbors": neighbors, "cutoff": cutoff, "metric": metric, "variant": variant,
            "connect": connect, "path_bias": path_bias, "best_s": res.duration, "history": res.history,
            "iterations": res.iterations, "vertices": res.vertices, "wall_s": wall,
-           "counters": res.counters, "segments": _segments_json(res.segments)}
+           "counters": res.counters, "segments": segments_to_json(res.segments)}
     chk = verify_plan(arm, p, obstacles)
     if chk is not None:
         out.update(verified=chk["verified"], collision_free=chk["collision_free"],

@@ -61,6 +61,9 @@ def double_integrator_min_time(x_from, X_to, accel):
 BOUND_SLACK = 1e-4
 
 
+_ACCELERATION_BOUNDS = {}  # (arm parameters, grid) -> bounds: computed once per arm
+
+
 def two_dof_acceleration_bounds(arm, fast, grid: int = 4001) -> np.ndarray:
     """Largest |acceleration| of q1, q2 and q1 + q2 [rad/s^2] of the two-dof arm.
 
@@ -71,8 +74,17 @@ def two_dof_acceleration_bounds(arm, fast, grid: int = 4001) -> np.ndarray:
     extremes): each term's largest contribution is added, so the sum bounds
     every combination.  It holds while the speeds stay within the velocity
     bounds (+-15 / +-20 rad/s for ra2); ``tests/test_lower_bound.py`` checks
-    the resulting time bound on random reachable pairs.
+    the resulting time bound on random reachable pairs.  The grid takes about
+    0.17 s: it is computed once per set of arm parameters (every steering
+    function of that arm shares it).
     """
+    key = (arm.params, grid)
+    if key not in _ACCELERATION_BOUNDS:
+        _ACCELERATION_BOUNDS[key] = _two_dof_acceleration_bounds(arm, fast, grid)
+    return _ACCELERATION_BOUNDS[key].copy()
+
+
+def _two_dof_acceleration_bounds(arm, fast, grid):
     from ..arms.fast import bias_term, mass_matrix, motor_jacobian
     P = fast.P
     J = motor_jacobian(P)
