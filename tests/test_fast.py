@@ -78,6 +78,32 @@ def test_ra2_coupled_sticking_at_default_start(arms):
     assert stuck == (False, False) and vd[0] > 1.0
 
 
+def test_two_dof_mode_choice_equals_dense_rule(arms, rng):
+    """The integrator's closed-form friction-mode choice (fast2._choose_mode2) picks the mode
+    of the dense coupled rule (fast.acceleration, which the plant test above checks) on
+    states with one or both motor axes exactly at rest, torques from small to beyond Tmax;
+    all nine modes occur."""
+    from resarm_drake.arms import fast2
+
+    arm = arms["ra2"]
+    P = FastArm(arm.params).P
+    wk = fast2._work()
+    J = arm.motor_jacobian
+    seen = set()
+    for k in range(6000):
+        y = rng.uniform(-3.0, 3.0, 2)
+        if k % 3 == 0:
+            y[:] = 0.0
+        else:
+            y[k % 3 - 1] = 0.0
+        x = np.concatenate([rng.uniform(-2.0, 2.0, 2), np.linalg.solve(J, y)])
+        u = rng.uniform(-1.2, 1.2, 2) * arm.torque_limits * rng.choice([0.05, 0.3, 1.0])
+        mode = fast2._choose_mode2(x, u, P, wk)
+        assert np.array_equal(mode, fast2._choose_mode2_dense(x, u, P)), (x, u)
+        seen.add(tuple(int(m) for m in mode))
+    assert len(seen) == 9
+
+
 @pytest.mark.parametrize("name", ["linear1", "ra1"])
 def test_gradients_match_finite_differences(arms, rng, name):
     fast = FastArm(arms[name].params)

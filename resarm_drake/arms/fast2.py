@@ -161,23 +161,83 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
 
 
 @njit(cache=True)
-def _field2(x, u, mode, P):
-    """State derivative f (4,), its Jacobian (4, 4) and the holding torques (2,) and derivatives."""
-    f = np.empty(4)
-    Ab = np.empty((2, 4))
-    lam = np.empty(2)
-    dlam = np.empty((2, 4))
-    _field2_into(x, u, mode[0], mode[1], P, f, Ab, lam, dlam)
-    A = np.zeros((4, 4))
-    A[0, 2] = 1.0
-    A[1, 3] = 1.0
-    A[2:, :] = Ab
-    return f, A, lam, dlam
+def _mode_consistent(x, u, m0, m1, r0, r1, P, f, A, lam, dlam):
+    """Whether fixed mode (m0, m1) is consistent at x for the axes at rest (r0, r1): a held
+    axis needs |lambda| <= fc (1 + 1e-12), a slipping one an acceleration along its sign."""
+    _field2_into(x, u, m0, m1, P, f, A, lam, dlam)
+    for j in range(2):
+        if not (r0 if j == 0 else r1):
+            continue
+        mj = m0 if j == 0 else m1
+        if mj == 0:
+            fc = P[FC0] if j == 0 else P[FC1]
+            if abs(lam[j]) > fc * (1.0 + 1e-12):
+                return False
+        else:
+            acc = (P[J00] * f[2] + P[J01] * f[3]) if j == 0 else (P[J10] * f[2] + P[J11] * f[3])
+            if acc * mj <= 0.0:
+                return False
+    return True
 
 
 @njit(cache=True)
-def _choose_mode2(x, u, P):
-    """Mode per axis: the sign of a moving axis's speed; the coupled rule at rest."""
+def _choose_mode2(x, u, P, wk):
+    """Mode per axis: the sign of a moving axis's speed; the coupled rule at rest.
+
+    The rule of :func:`resarm_drake.arms.fast.acceleration` (splits of the resting
+    axes, most sticking first, slipping signs + before -) written for two axes with the
+    closed-form fixed-mode field (:func:`_field2_into`, into the scratch arrays ``wk``)
+    instead of a dense solve per split: a mode choice at rest is a few hundred
+    nanoseconds instead of microseconds (it is made at every friction event).
+    """
+    y0 = P[J00] * x[2] + P[J01] * x[3]
+    y1 = P[J10] * x[2] + P[J11] * x[3]
+    m0 = 1 if y0 > 0.0 else (-1 if y0 < 0.0 else 0)
+    m1 = 1 if y1 > 0.0 else (-1 if y1 < 0.0 else 0)
+    r0 = m0 == 0 and P[FC0] > 0.0
+    r1 = m1 == 0 and P[FC1] > 0.0
+    # an axis at rest without Coulomb friction is never held: its mode (+1 for now; the
+    # field does not depend on it) is the sign of its acceleration, set below
+    free0 = m0 == 0 and not r0
+    free1 = m1 == 0 and not r1
+    if free0:
+        m0 = 1
+    if free1:
+        m1 = 1
+    f, A, lam, dlam = wk[0][0], wk[1][0], wk[2], wk[3]
+    found = not (r0 or r1)
+    if r0 and r1:
+        # most sticking first: both held; one held (axis 0, then 1), the other slipping
+        # + then -; both slipping (+ +, - +, + -, - -)
+        for a0, a1 in ((0, 0), (0, 1), (0, -1), (1, 0), (-1, 0),
+                       (1, 1), (-1, 1), (1, -1), (-1, -1)):
+            if _mode_consistent(x, u, a0, a1, True, True, P, f, A, lam, dlam):
+                m0, m1, found = a0, a1, True
+                break
+    elif r0 or r1:
+        for sgn in (0, 1, -1):
+            a0 = sgn if r0 else m0
+            a1 = sgn if r1 else m1
+            if _mode_consistent(x, u, a0, a1, r0, r1, P, f, A, lam, dlam):
+                m0, m1, found = a0, a1, True
+                break
+    if not found:
+        raise RuntimeError("no consistent friction state")
+    if free0 or free1:
+        _field2_into(x, u, m0, m1, P, f, A, lam, dlam)
+        if free0:
+            m0 = 1 if P[J00] * f[2] + P[J01] * f[3] > 0.0 else -1
+        if free1:
+            m1 = 1 if P[J10] * f[2] + P[J11] * f[3] > 0.0 else -1
+    mode = np.empty(2, dtype=np.int64)
+    mode[0], mode[1] = m0, m1
+    return mode
+
+
+@njit(cache=True)
+def _choose_mode2_dense(x, u, P):
+    """:func:`_choose_mode2` by :func:`resarm_drake.arms.fast.acceleration` (the dense rule
+    for any number of axes); kept as the reference the closed form is tested against."""
     J = motor_jacobian(P)
     mode = np.zeros(2, dtype=np.int64)
     y0 = J[0, 0] * x[2] + J[0, 1] * x[3]
@@ -382,8 +442,8 @@ def _locate(x, xb, u, mode, P, h, j, wk):
 @njit(cache=True)
 def _project_rest(x, P, j):
     """Set motor axis j's speed exactly to zero (least-change projection of v)."""
-    J = motor_jacobian(P)
-    r0, r1 = J[j, 0], J[j, 1]
+    r0 = P[J00] if j == 0 else P[J10]
+    r1 = P[J01] if j == 0 else P[J11]
     y = r0 * x[2] + r1 * x[3]
     nn = r0 * r0 + r1 * r1
     out = x.copy()
@@ -393,26 +453,36 @@ def _project_rest(x, P, j):
 
 
 @njit(cache=True)
-def _saltation(x, u, mode_old, mode_new, P, j):
-    """Saltation matrix at an event of axis j from ``mode_old`` to ``mode_new``."""
-    fm, _A, lam, dlam = _field2(x, u, mode_old, P)
-    fp, _A2, _l2, _d2 = _field2(x, u, mode_new, P)
-    J = motor_jacobian(P)
-    grad = np.zeros(4)
+def _saltation_apply(x, u, mode_old, mode_new, P, j, Phi, wk):
+    """Phi after an event of axis j from ``mode_old`` to ``mode_new``: S Phi with the
+    saltation matrix S = I + (f+ - f-) g^T / (g^T f-) (g the event function's gradient),
+    applied as a rank-one update into a new array (scratch arrays ``wk``)."""
+    fp, fm = wk[0][1], wk[0][0]
+    _field2_into(x, u, mode_new[0], mode_new[1], P, fp, wk[1][1], wk[2], wk[3])
+    _field2_into(x, u, mode_old[0], mode_old[1], P, fm, wk[1][0], wk[2], wk[3])
+    lam, dlam = wk[2], wk[3]
+    g = wk[4]
     if mode_old[j] != 0:
-        grad[2], grad[3] = J[j, 0], J[j, 1]
+        g[0], g[1] = 0.0, 0.0
+        g[2] = P[J00] if j == 0 else P[J10]
+        g[3] = P[J01] if j == 0 else P[J11]
     else:
         s = 1.0 if lam[j] >= 0.0 else -1.0
         for c in range(4):
-            grad[c] = s * dlam[j, c]
-    den = grad @ fm
-    S = np.eye(4)
+            g[c] = s * dlam[j, c]
+    den = 0.0
+    for c in range(4):
+        den += g[c] * fm[c]
+    out = Phi.copy()
     if den != 0.0:
-        d = fp - fm
-        for r in range(4):
-            for c in range(4):
-                S[r, c] += d[r] * grad[c] / den
-    return S
+        for c in range(4):
+            gp = 0.0
+            for k in range(4):
+                gp += g[k] * Phi[k, c]
+            gp /= den
+            for r in range(4):
+                out[r, c] += (fp[r] - fm[r]) * gp
+    return out
 
 
 @njit(cache=True)
@@ -425,6 +495,17 @@ def _track_extrema(x, seg, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0):
         if x[jj] > qmax[jj]:
             qmax[jj] = x[jj]
             ext_seg[2 + jj], ext_phi[2 + jj], ext_f0[2 + jj] = seg, Phi, 0.0
+
+
+@njit(cache=True)
+def _matmul4(A, B, out):
+    """out = A @ B for 4x4 arrays (out distinct from A and B)."""
+    for r in range(4):
+        for c in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += A[r, k] * B[k, c]
+            out[r, c] = acc
 
 
 @njit(cache=True)
@@ -467,7 +548,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
         u = torques[i].copy()
         T = durations[i]
         Phi = np.eye(4)
-        mode = _choose_mode2(x, u, P)
+        mode = _choose_mode2(x, u, P, wk)
         nsteps = int(math.ceil(T / h_max)) if T > 0.0 else 0
         h = T / nsteps if nsteps > 0 else 0.0
         t_seg = 0.0
@@ -511,15 +592,14 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                     xn[2], xn[3] = 0.0, 0.0
                 elif r0 or r1:
                     xn = _project_rest(xn, P, 0 if r0 else 1)
-                new_mode = _choose_mode2(xn, u, P)
+                new_mode = _choose_mode2(xn, u, P, wk)
                 if mode[jb] == 0 and new_mode[jb] == 0:
                     # at the located instant the rule still holds it (|lambda| = fc within
                     # rounding): release it in the direction the holding torque gives way
-                    _f, _A, lam, _d = _field2(xn, u, mode, P)
-                    new_mode[jb] = -1 if lam[jb] > 0.0 else 1
+                    _field2_into(xn, u, mode[0], mode[1], P, wk[0][0], wk[1][0], wk[2], wk[3])
+                    new_mode[jb] = -1 if wk[2][jb] > 0.0 else 1
                 if with_phi:
-                    S = _saltation(xn, u, mode, new_mode, P, jb)
-                    Pn = S @ Pn
+                    Pn = _saltation_apply(xn, u, mode, new_mode, P, jb, Pn, wk)
                 x, Phi, mode = xn, Pn, new_mode
                 n_events += 1
                 t_seg += tau
@@ -540,25 +620,44 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                 k += 1
         t_now += T
         seg_phi[i] = Phi
-        f_end, _A, _l, _d = _field2(x, u, mode, P)
-        seg_f[i] = f_end
+        _field2_into(x, u, mode[0], mode[1], P, seg_f[i], wk[1][0], wk[2], wk[3])
     grad = np.zeros((4, m))
     ext_grad = np.zeros((4, m))
     if with_phi:
-        B = np.eye(4)  # product of later transition matrices
+        # d xf / d t_i = (Phi_{m-1} ... Phi_{i+1}) f_i: B is the product of later
+        # transition matrices (4x4 loops: no BLAS call per product)
+        B = np.eye(4)
+        Bn = np.empty((4, 4))
         for i in range(m - 1, -1, -1):
-            grad[:, i] = B @ seg_f[i]
-            B = B @ seg_phi[i]
+            for r in range(4):
+                acc = 0.0
+                for c in range(4):
+                    acc += B[r, c] * seg_f[i, c]
+                grad[r, i] = acc
+            if i > 0:
+                _matmul4(B, seg_phi[i], Bn)
+                B, Bn = Bn, B
+        row = np.empty(4)
+        rown = np.empty(4)
         for e in range(4):
             kseg = ext_seg[e]
             if ext_f0[e] > 0.5 or kseg < 0:
                 continue
+            # only the extremum's own joint row of the product is needed
             jj = e % 2
-            Bq = ext_phi[e].copy()
+            for c in range(4):
+                row[c] = ext_phi[e, jj, c]
             for i in range(kseg - 1, -1, -1):
-                g = Bq @ seg_f[i]
-                ext_grad[e, i] = g[jj]
-                Bq = Bq @ seg_phi[i]
+                acc = 0.0
+                for c in range(4):
+                    acc += row[c] * seg_f[i, c]
+                ext_grad[e, i] = acc
+                for c in range(4):
+                    acc = 0.0
+                    for kk in range(4):
+                        acc += row[kk] * seg_phi[i, kk, c]
+                    rown[c] = acc
+                row, rown = rown, row
     return (x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events,
             rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f)
 
