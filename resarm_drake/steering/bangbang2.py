@@ -19,10 +19,14 @@ optimizer off them, and the fastest candidate is chosen across programs.
 
 Speed.  Most of the 32 candidates have no solution.  Before any program is
 solved, every candidate is *screened* by a compiled damped Newton iteration
-on the same equations (coarser step, a few iterations, several starting
-guesses); a candidate is handed to SNOPT only when the screen brings its
-residual below :data:`SCREEN_TOLERANCE`, and the screen's point is the
-program's initial guess.  When nothing survives, the screen runs again from
+on the same equations (coarser step, a few iterations); a candidate is
+handed on only when the screen brings its residual below
+:data:`SCREEN_TOLERANCE`, and the screen's point is the starting point of
+its refinement (compiled Newton at full accuracy, SNOPT where that does not
+converge).  The starting guesses (the pair's time-bound guess, then the
+thesis's) are screened one after the other, each later screen capped at the
+fastest answer so far plus :data:`POLISH_MARGIN`: only a faster root is of
+use, and a capped screen stalls early on candidates without one.  When nothing survives, the screen runs again from
 :data:`FALLBACK_STARTS` seeded random guesses (and, with
 ``fallback_snopt=True``, all 32 programs go to SNOPT from the thesis guess).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
@@ -96,6 +100,10 @@ THESIS_GUESS = 0.1
 REFINE_ITERATIONS = 12
 REFINE_MAX_STEP = 0.05
 _NO_ABORT = (np.zeros(0, dtype=np.int64), np.zeros(0))
+#: A candidate already solved by an earlier screen is solved again only when a later
+#: screen's duration is shorter than that solution by more than this [s] (a different
+#: root; the same one is screened within ~1e-3 s of its solution).
+SAME_ROOT = 2e-3
 #: Second screen guess: the pair's time bound times this, split evenly over the four
 #: segments, within BOUND_GUESS_RANGE [s].  The bound is about 0.45 of the optimum (median
 #: on the 6.7 protocol).  On 80 short pairs (at most 0.2 s apart, moving) the thesis's 0.1 s
@@ -146,7 +154,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
 
     Projected Newton steps (least squares when the Jacobian is near
     singular) with a backtracking line search on the residual norm.  Gives
-    up when no step of the line search reduces the residual, or when after
+    up when the projected step is not a descent direction of the residual
+    norm, when no step of the line search reduces the residual, or when after
     ``abort_at[k]`` iterations the residual is still above ``abort_ratio[k]``
     times its start (:data:`SCREEN_ABORT`).
 
@@ -185,6 +194,19 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         dt = -np.linalg.solve(JTJ + (1e-10 * (np.trace(JTJ) + 1e-12)) * np.eye(4), Jm.T @ r)
         # trust region: no duration moves by more than max_step in one iteration (a far
         # Newton step would simulate seconds of motion only to be cut back)
+        # a step that the bounds clip is not always a descent direction of the residual
+        # norm: where its first-order change (r . J d, d the step without the components
+        # that push a duration through its bound) is not negative no short step along it
+        # helps, and the line search would spend its three simulations for nothing
+        slope = 0.0
+        for a in range(4):
+            jd = 0.0
+            for b in range(4):
+                if not ((t[b] <= 0.0 and dt[b] < 0.0) or (t[b] >= t_max and dt[b] > 0.0)):
+                    jd += Jm[a, b] * dt[b]
+            slope += r[a] * jd
+        if slope >= 0.0:
+            break
         big = np.max(np.abs(dt))
         lam = 1.0 if big <= max_step else max_step / big
         accepted = False
@@ -312,18 +334,18 @@ class BangBang2Steering(SteeringBase):
 
     # ----------------------------------------------------------------- guesses
     def guesses(self, x_from=None, x_to=None, max_duration=None):
-        """Starting durations: the thesis's 0.1 s each; with the pair and no budget, also a
-        quarter of :data:`BOUND_GUESS_FACTOR` times its time bound each (:meth:`time_lower_bound`);
-        then the seeded multi-starts.  Within a caller's budget, each is scaled down to
-        fit it, and guesses that coincide are screened once.
+        """Starting durations: with the pair and no budget, first a quarter of
+        :data:`BOUND_GUESS_FACTOR` times its time bound each (:meth:`time_lower_bound`);
+        the thesis's 0.1 s each; then the seeded multi-starts.  Within a caller's budget,
+        each is scaled down to fit it, and guesses that coincide are screened once.
         """
         out = [np.full(4, THESIS_GUESS)]
         # within a budget the thesis guess is scaled to fit it, which is most of what the
         # bound's guess adds: it is used for calls without a budget only
         if x_from is not None and self.bound_guess and max_duration is None:
             lb = float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
-            out.append(np.full(4, float(np.clip(BOUND_GUESS_FACTOR * lb, *BOUND_GUESS_RANGE))
-                               / 4.0))
+            out.insert(0, np.full(4, float(np.clip(BOUND_GUESS_FACTOR * lb, *BOUND_GUESS_RANGE))
+                                  / 4.0))
         out += list(self._multistart_guesses)
         if max_duration is not None:
             cap = _budget_cap(max_duration)
@@ -397,7 +419,7 @@ class BangBang2Steering(SteeringBase):
         for a, b, m in zip(X_from, X_to, max_durations):
             a, b = self._checked_pair(a, b)  # as the call itself will see them
             m = None if m is None else float(m)
-            g = self.guesses(a, b, m)
+            g = self.guesses(a, b, m)[:1]  # the call's first screen
             keys.append(_screen_key(a, b, g, _budget_cap(m)))
             froms.append(a)
             tos.append(b)
@@ -431,10 +453,13 @@ class BangBang2Steering(SteeringBase):
         thesis's programs; ``studies/bench_steering_kinds.py`` compares both).
         """
         starts = sorted(starts, key=lambda s: float(np.sum(s[1])))
+        solved = self._problem.setdefault("solved", {})
         for index, guess in starts:
             if (found and not self.all_optima
                     and float(np.sum(guess)) > found[0][0] + self.polish_margin):
                 break  # sorted by screened duration: the rest cannot win
+            if index in solved and float(np.sum(guess)) > solved[index] - SAME_ROOT:
+                continue  # this candidate's root from an earlier screen, or a slower one
             converged = False
             if self.newton and self.screen:
                 tv, converged = self._refine(index, guess)
@@ -455,6 +480,7 @@ class BangBang2Steering(SteeringBase):
                     "duration": float(tv.sum()), "goal_error": err, "reached": reached,
                     "within_limits": within, "solver_status": status}
             tried.append(cand)
+            solved[index] = min(solved.get(index, np.inf), float(tv.sum()))
             if reached and (within or not self.enforce_limits):
                 found.append((float(tv.sum()), index, tv, cand))
                 found.sort(key=lambda f: f[0])
@@ -466,38 +492,47 @@ class BangBang2Steering(SteeringBase):
         self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
         tried, found, stages, n_programs = [], [], [], 0
         t_screen = 0.0
+        # stages (kind, guesses, primary): the primary guesses are screened one after
+        # another, each later screen capped at the fastest answer found so far (only a
+        # faster root is of use, and a capped screen stalls early on the others); the
+        # fallback stages run only when the primary ones found nothing
         if not self.screen:
-            plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses))]
+            plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses), True)]
         else:
-            plan = [("screen", self.guesses(x_from, x_to, max_duration))]
+            plan = [("screen", [g], True) for g in self.guesses(x_from, x_to, max_duration)]
             if self._fallback_guesses:
-                plan.append(("screen", self._fallback_guesses))
+                plan.append(("screen", self._fallback_guesses, False))
             if self.fallback_snopt:
-                plan.append(("snopt", [np.full(4, THESIS_GUESS)]))
-        for kind, guesses in plan:
+                plan.append(("snopt", [np.full(4, THESIS_GUESS)], False))
+        beyond = 0
+        for kind, guesses, primary in plan:
+            if not primary and ((found and not self.all_optima) or (not found and beyond)):
+                break  # the fallback is for calls that found nothing, not even too slow roots
+            budget = max_duration
+            if found and not self.all_optima:
+                # a root screened within the polish margin of the best may still solve faster
+                best = found[0][0] + self.polish_margin
+                budget = best if budget is None else min(budget, best)
             ts = time.perf_counter()
             if kind == "screen":
-                starts = self._screen(x_from, x_to, guesses, max_duration)
+                starts = self._screen(x_from, x_to, guesses, budget)
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
-            if max_duration is not None and kind == "screen":
-                # the screen's durations are within ~1e-6 s of the solved ones (measured): a
-                # candidate screened longer than the caller's budget cannot be of use
-                keep = [st for st in starts if float(np.sum(st[1])) <= max_duration + BUDGET_SLACK]
-                beyond = len(starts) - len(keep)
-                starts = keep
-                if not starts and beyond:
-                    stages.append(f"{kind}x{len(guesses)}")
-                    wall = time.perf_counter() - t0
-                    return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to,
-                                               steering=self.name, beyond_budget=True,
-                                               wall_s=wall, screen_s=t_screen, stages=stages)
-            n_programs += len(starts)
             stages.append(f"{kind}x{len(guesses)}")
+            if budget is not None and kind == "screen":
+                # the screen's durations are within ~1e-6 s of the solved ones (measured): a
+                # candidate screened longer than the budget cannot be of use
+                keep = [st for st in starts if float(np.sum(st[1])) <= budget + BUDGET_SLACK]
+                beyond += len(starts) - len(keep)
+                starts = keep
+            n_programs += len(starts)
             self._solve(starts, x_from, x_to, tried, found)
-            if found and not self.all_optima:
-                break
+        if not found and beyond and max_duration is not None:
+            wall = time.perf_counter() - t0
+            return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to,
+                                       steering=self.name, beyond_budget=True,
+                                       wall_s=wall, screen_s=t_screen, stages=stages)
         wall = time.perf_counter() - t0
         info = {"steering": self.name, "solver": "snopt", "candidates": tried, "wall_s": wall,
                 "screen_s": t_screen, "programs_solved": n_programs, "screen": self.screen,
