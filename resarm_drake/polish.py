@@ -12,7 +12,7 @@ durations with one Drake ``MathematicalProgram`` solved by SNOPT:
 
 with x(t) from the compiled integrator (friction modes, events, saltation)
 and exact gradients: the two-dof samples carry their derivatives with respect
-to the durations (:func:`resarm_drake.arms.fast2.simulate_2dof_sensitivity`),
+to the durations (:func:`resarm_drake.arms.fast.two_dof.simulate_2dof_sensitivity`),
 the clearance of the link capsules to each obstacle is differentiated in
 closed form, and the extremum over a segment is taken with the envelope
 theorem (the gradient of the sample where it is attained).  The margins
@@ -246,7 +246,7 @@ class _Program:
 
     def _envelopes(self, tv):
         """Two-dof: (xf, d xf / d t, sample times, per-segment envelopes, gradients, argmins)."""
-        from .arms.fast2 import simulate_2dof_sensitivity
+        from .arms.fast import simulate_2dof_sensitivity
         xf, grad, T, X, seg, dX = simulate_2dof_sensitivity(
             self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
         val, g, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
@@ -262,8 +262,9 @@ class _Program:
             xf, grad, _T, val, g, _arg = self._envelopes(tv)
             pv, pg = val.reshape(-1), g.reshape(-1, self.m)
         else:
-            xf, grad, lo, hi, _t, _x = self.fast.simulate(self.start, self.torques.reshape(-1), tv,
-                                                          h_max=self.h_max, smooth_end=self.to_rest)
+            sim = self.fast.simulate(self.start, self.torques.reshape(-1), tv, h_max=self.h_max,
+                                     smooth_end=self.to_rest)
+            xf, grad, lo, hi = sim.xf, sim.grad, sim.qmin, sim.qmax
             # one-dof extrema: values only (the limits rarely bind; the re-simulation checks)
             pv = np.array([float(np.min(lo)) - self.qlo[0], self.qhi[0] - float(np.max(hi))])
             pg = np.zeros((2, self.m))

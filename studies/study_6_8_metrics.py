@@ -45,7 +45,8 @@ def grow_states(n, seed):
     while len(X) < n:
         x0 = X[rng.integers(len(X))]
         tq = rng.choice([-1.0, 1.0], (1, 2)) * arm.torque_limits
-        xf, _g, lo, hi, _t, _x = fast.simulate(x0, tq, [rng.uniform(0.05, 0.2)])
+        sim = fast.simulate(x0, tq, [rng.uniform(0.05, 0.2)])
+        xf, lo, hi = sim.xf, sim.qmin, sim.qmax
         if (np.all(lo >= arm.joint_lower) and np.all(hi <= arm.joint_upper)
                 and np.all(xf >= REGION[0]) and np.all(xf <= REGION[1])):
             X.append(xf)

@@ -79,15 +79,15 @@ def test_ra2_coupled_sticking_at_default_start(arms):
 
 
 def test_two_dof_mode_choice_equals_dense_rule(arms, rng):
-    """The integrator's closed-form friction-mode choice (fast2._choose_mode2) picks the mode
+    """The integrator's closed-form friction-mode choice (two_dof._choose_mode2) picks the mode
     of the dense coupled rule (fast.acceleration, which the plant test above checks) on
     states with one or both motor axes exactly at rest, torques from small to beyond Tmax;
     all nine modes occur."""
-    from resarm_drake.arms import fast2
+    from resarm_drake.arms.fast import two_dof
 
     arm = arms["ra2"]
     P = FastArm(arm.params).P
-    wk = fast2._work()
+    wk = two_dof._work()
     J = arm.motor_jacobian
     seen = set()
     for k in range(6000):
@@ -98,8 +98,8 @@ def test_two_dof_mode_choice_equals_dense_rule(arms, rng):
             y[k % 3 - 1] = 0.0
         x = np.concatenate([rng.uniform(-2.0, 2.0, 2), np.linalg.solve(J, y)])
         u = rng.uniform(-1.2, 1.2, 2) * arm.torque_limits * rng.choice([0.05, 0.3, 1.0])
-        mode = fast2._choose_mode2(x, u, P, wk)
-        assert np.array_equal(mode, fast2._choose_mode2_dense(x, u, P)), (x, u)
+        mode = two_dof._choose_mode2(x, u, P, wk)
+        assert np.array_equal(mode, two_dof._choose_mode2_dense(x, u, P)), (x, u)
         seen.add(tuple(int(m) for m in mode))
     assert len(seen) == 9
 
@@ -136,3 +136,23 @@ def test_compiled_integrator_matches_plant_resimulation(arms, rng, name):
         sim = resimulate(arm, x0, [([t], d) for t, d in zip(tq, durs)])
         # RK4 global error at h = 2 ms is ~1e-9 here (see steering.common.H_MAX)
         np.testing.assert_allclose(xf, sim.final_state, atol=1e-7, err_msg=f"{x0}, {durs}")
+
+
+@pytest.mark.parametrize("name", ["ra1", "ra2"])
+def test_segment_ends_are_the_prefix_simulations(arms, rng, name):
+    """``segment_ends[k]`` (what a steering result reports as its switch states) is the end
+    state of simulating the first k + 1 segments alone, bit for bit, recorded or not; the
+    last row is the end state."""
+    arm = arms[name]
+    fast = FastArm(arm.params)
+    n = arm.ndof
+    for x0 in random_states(arm, rng, 8):
+        tq = rng.uniform(-1.0, 1.0, (4, n)) * arm.torque_limits
+        tq = tq.reshape(-1) if n == 1 else tq
+        durs = rng.uniform(0.0, 0.15, 4)
+        for record in (False, True):
+            r = fast.simulate(x0, tq, durs, record=record)
+            np.testing.assert_array_equal(r.segment_ends[-1], r.xf)
+            for k in range(1, 4):
+                np.testing.assert_array_equal(r.segment_ends[k - 1],
+                                              fast.simulate(x0, tq[:k], durs[:k]).xf)

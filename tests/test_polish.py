@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import resarm_drake as rd
-from resarm_drake.arms.fast2 import simulate_2dof, simulate_2dof_sensitivity
+from resarm_drake.arms.fast import simulate_2dof, simulate_2dof_sensitivity
 from resarm_drake.arms.simulate import resimulate
 from resarm_drake.collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
 from resarm_drake.planning import PRESETS, PlannerConfig, RRTStarSettings, build_planner

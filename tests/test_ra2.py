@@ -39,7 +39,8 @@ def test_two_dof_integrator_equals_reference(arms, rng):
     n_events = 0
     for k in range(12):
         x0, torques, durations = _random_case(arm, rng, k)
-        xf, _g, lo, hi, _eg, _t, _x, ne = fast.simulate_full(x0, torques, durations)
+        r = fast.simulate_full(x0, torques, durations)
+        xf, lo, hi, ne = r.xf, r.qmin, r.qmax, r.n_events
         sim = resimulate(arm, x0, list(zip(torques, durations)))
         np.testing.assert_allclose(xf, sim.final_state, atol=INTEGRATOR_TOL, rtol=0)
         assert ne == len(sim.events), f"case {k}: friction events differ"

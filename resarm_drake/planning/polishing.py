@@ -85,8 +85,8 @@ class Polisher:
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
         tq = np.array([np.atleast_1d(t) for t, _d in segments], dtype=float)
         du = np.array([d for _t, d in segments], dtype=float)
-        *_r, t, xs = self.fast.simulate(self.start, tq, du, h_max=self.h_max, record=True)
-        return t, xs
+        sim = self.fast.simulate(self.start, tq, du, h_max=self.h_max, record=True)
+        return sim.times, sim.states
 
     def classify(self, segments) -> str:
         return path_class(self.arm, *self.trajectory(segments), self.obstacles)

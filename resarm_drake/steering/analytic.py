@@ -151,7 +151,8 @@ def _pick_feasible(steer, x_from, x_to, cands, t0, approximate):
             accs = cand[4]
             ts, xs, lo, hi = _arc_states(x_from, accs, durs)
         else:
-            _xf, _g, lo, hi, _t, _x = steer.simulate(x_from, torques, durs)
+            sim = steer.simulate(x_from, torques, durs)
+            lo, hi = sim.qmin, sim.qmax
         ok = steer.limits_ok(lo, hi)
         tried.append({"sequence": list(seq), "durations": list(durs), "duration": total,
                       "within_limits": ok})

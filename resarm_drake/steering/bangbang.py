@@ -64,7 +64,8 @@ def newton_1dof(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end)
     (t, scaled residual norm).
     """
     t = t0.copy()
-    xf, grad, _lo, _hi, _ts, _xs = simulate_1dof(x0, torques, t, P, h, False, smooth_end)
+    sim = simulate_1dof(x0, torques, t, P, h, False, smooth_end)
+    xf, grad = sim.xf, sim.grad
     r0, r1 = W[0] * (xf[0] - x_goal[0]), W[1] * (xf[1] - x_goal[1])
     rn = math.sqrt(r0 * r0 + r1 * r1)
     m = t.shape[0]
@@ -87,7 +88,8 @@ def newton_1dof(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end)
         accepted = False
         for _ls in range(4):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
-            xn, gn, _lo, _hi, _ts, _xs = simulate_1dof(x0, torques, tn, P, h, False, smooth_end)
+            sim = simulate_1dof(x0, torques, tn, P, h, False, smooth_end)
+            xn, gn = sim.xf, sim.grad
             q0, q1 = W[0] * (xn[0] - x_goal[0]), W[1] * (xn[1] - x_goal[1])
             rnn = math.sqrt(q0 * q0 + q1 * q1)
             if rnn < rn:
@@ -282,7 +284,8 @@ class BangBangSteering(SteeringBase):
                     tv = np.maximum(res.GetSolution(t), 0.0)
                     info_code = _solver_code(res)
                     status = str(res.get_solution_result())
-                xf, _g, lo, hi, _ts, _xs = self.simulate(x_from, self.sequences[index], tv)
+                sim = self.simulate(x_from, self.sequences[index], tv)
+                xf, lo, hi = sim.xf, sim.qmin, sim.qmax
                 err = goal_distance(xf, x_to)
                 cand.update(durations=tv.tolist(), duration=float(tv.sum()), goal_error=err,
                             solver_status=status, solver_code=info_code)

@@ -9,7 +9,7 @@ durations t in [0, T_SEGMENT_MAX]:
     find t  subject to  W (x(t) - x_goal) = 0        (4 equations, 4 unknowns)
 
 with x(t) the end state of the compiled two-dof integrator
-(:mod:`resarm_drake.arms.fast2`, friction modes with the coupled sticking
+(:mod:`resarm_drake.arms.fast.two_dof`, friction modes with the coupled sticking
 rule) and the exact Jacobian ``dx/dt_i = Phi(T, s_i) f_i`` it propagates
 (saltation at every friction event).  W is the scaled metric of eq. 4.28 and
 the solver aims two orders inside the goal tolerance.  The thesis minimized
@@ -54,7 +54,7 @@ import numpy as np
 from numba import njit, prange
 from pydrake.solvers import MathematicalProgram, SnoptSolver
 
-from ..arms.fast2 import simulate_2dof
+from ..arms.fast import simulate_2dof
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
@@ -170,8 +170,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     t = t0.copy()
     _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
-    xf, grad, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, t, P, h, False,
-                                                           smooth_end, True)
+    sim = simulate_2dof(x0, torques, t, P, h, False, smooth_end, True)
+    xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
     rn = math.sqrt(np.sum(r * r))
     r_start = rn
@@ -213,8 +213,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         for _ls in range(3):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
             _cap_sum(tn, sum_max)
-            xn, gn, _lo, _hi, _eg, _ts, _xs, _ne = simulate_2dof(x0, torques, tn, P, h, False,
-                                                                 smooth_end, True)
+            sim = simulate_2dof(x0, torques, tn, P, h, False, smooth_end, True)
+            xn, gn = sim.xf, sim.grad
             rr = W * (xn - x_goal)
             rnn = math.sqrt(np.sum(rr * rr))
             if rnn < rn:
@@ -320,16 +320,16 @@ class BangBang2Steering(SteeringBase):
         p = self._problem
 
         def evaluate(tv):
-            xf, grad, *_ = self._sim(index, tv, p["to_rest"])
-            return self.scale * (xf - p["x_to"]), self.scale[:, None] * grad
+            sim = self._sim(index, tv, p["to_rest"])
+            return self.scale * (sim.xf - p["x_to"]), self.scale[:, None] * sim.grad
         return autodiff_constraint(t, evaluate, 0.0, T_SEGMENT_MAX)
 
     def _extrema(self, index, t):
         p = self._problem
 
         def evaluate(tv):
-            _xf, _g, lo, hi, eg, *_ = self._sim(index, tv, p["to_rest"])
-            return np.concatenate([lo, hi]), eg
+            sim = self._sim(index, tv, p["to_rest"])
+            return np.concatenate([sim.qmin, sim.qmax]), sim.ext_grad
         return autodiff_constraint(t, evaluate, 0.0, T_SEGMENT_MAX)
 
     # ----------------------------------------------------------------- guesses
@@ -469,11 +469,11 @@ class BangBang2Steering(SteeringBase):
                 res = self.solver.Solve(prog, guess, self.options)
                 tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
                 status = str(res.get_solution_result())
-            xf, _g, lo, hi, _eg, _ts, _xs, _ne = simulate_2dof(
-                x_from, self.candidates[index][2], tv, self.fast.P, self.h_max, False, False, False)
-            err = goal_distance(xf, x_to)
+            sim = simulate_2dof(x_from, self.candidates[index][2], tv, self.fast.P, self.h_max,
+                                False, False, False)
+            err = goal_distance(sim.xf, x_to)
             reached = err <= self.goal_tolerance
-            within = bool(self.limits_ok(lo, hi))
+            within = bool(self.limits_ok(sim.qmin, sim.qmax))
             label, sw, _tq = self.candidates[index]
             cand = {"signs": label, "switches": sw, "durations": tv.tolist(),
                     "screened_duration": float(np.sum(guess)),

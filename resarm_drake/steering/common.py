@@ -183,10 +183,11 @@ class SteeringBase:
             raise ParameterError(f"segment durations must be finite and >= 0, got {du.tolist()}")
         if not np.all(np.isfinite(tq)):
             raise ParameterError(f"torques must be finite, got {tq.tolist()}")
-        xf, _g, lo, hi, _t, xs = self.simulate(x_from, tq, du, record=with_states)
+        r = self.simulate(x_from, tq, du, record=with_states)
+        lo, hi = np.atleast_1d(r.qmin), np.atleast_1d(r.qmax)
         if with_states:
-            return xf, np.atleast_1d(lo), np.atleast_1d(hi), xs
-        return xf, np.atleast_1d(lo), np.atleast_1d(hi)
+            return r.xf, lo, hi, r.states
+        return r.xf, lo, hi
 
     #: Whether ``__call__`` takes ``max_duration`` (give up on trajectories longer than it).
     accepts_budget = False
@@ -231,12 +232,12 @@ class SteeringBase:
     def make_result(self, x_from, x_to, torques, durations, info) -> SteerResult:
         """A SUCCESS result with states sampled by the compiled integrator."""
         torques = np.asarray(torques, dtype=float).reshape(len(durations), -1)
-        xf, _g, _lo, _hi, t, xs = self.simulate(x_from, torques, durations, record=True)
+        r = self.simulate(x_from, torques, durations, record=True)
+        xf, t, xs = r.xf, r.times, r.states
         segs = [(torques[i].copy(), float(d)) for i, d in enumerate(durations)]
         info = dict(info)
-        info["switch_states"] = [
-            self.simulate(x_from, torques[:k], durations[:k])[0].tolist()
-            for k in range(1, len(durations))]
+        # the integrator's segment end states (the same steps as simulating each prefix)
+        info["switch_states"] = [x.tolist() for x in r.segment_ends[:-1]]
         info["switch_times"] = np.cumsum(durations)[:-1].tolist()
         return SteerResult(SteerStatus.SUCCESS, float(np.sum(durations)), segs, t, xs, xf,
                            goal_distance(xf, x_to), x_from, x_to, info)

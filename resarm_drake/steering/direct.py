@@ -24,7 +24,7 @@ import time
 import numpy as np
 from pydrake.solvers import MathematicalProgram, SnoptSolver
 
-from ..arms.fast2 import simulate_2dof
+from ..arms.fast import simulate_2dof
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus

@@ -1,6 +1,6 @@
 """Compiled two-dof integrator with coupled friction modes and exact duration gradients.
 
-The two-dof counterpart of :func:`resarm_drake.arms.fast.simulate_1dof`.
+The two-dof counterpart of :func:`resarm_drake.arms.fast.one_dof.simulate_1dof`.
 Piecewise-constant motor torques are integrated with RK4 (steps of at most
 ``h_max``) in a fixed *friction mode* per motor axis: +1 / -1 slipping in
 that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
@@ -8,7 +8,7 @@ that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
 mode ends at an *event*, located inside the step and never stepped across:
 
 * a slipping axis's speed reaches zero -> the next mode comes from the
-  coupled sticking rule (docs/model.md; :func:`resarm_drake.arms.fast.acceleration`);
+  coupled sticking rule (docs/model.md; :func:`resarm_drake.arms.fast.kernels.acceleration`);
 * a sticking axis's holding torque reaches +-fc -> it slips.
 
 In a mode the dynamics are the KKT system
@@ -36,24 +36,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .fast import (
-    A1,
-    C2,
-    FC0,
-    FC1,
-    FV0,
-    FV1,
-    I2P,
-    J00,
-    J01,
-    J10,
-    J11,
-    L1,
-    M2,
-    acceleration,
-    motor_jacobian,
-    spring_torque_and_slope,
-)
+from .kernels import acceleration, motor_jacobian, spring_torque_and_slope
+from .layout import A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2
+from .results import TwoDofSimResult
 
 #: Width of the window before the end of the last segment in which ``smooth_end``
 #: keeps a slipping mode through a zero crossing of the speed [s].
@@ -184,7 +169,7 @@ def _mode_consistent(x, u, m0, m1, r0, r1, P, f, A, lam, dlam):
 def _choose_mode2(x, u, P, wk):
     """Mode per axis: the sign of a moving axis's speed; the coupled rule at rest.
 
-    The rule of :func:`resarm_drake.arms.fast.acceleration` (splits of the resting
+    The rule of :func:`resarm_drake.arms.fast.kernels.acceleration` (splits of the resting
     axes, most sticking first, slipping signs + before -) written for two axes with the
     closed-form fixed-mode field (:func:`_field2_into`, into the scratch arrays ``wk``)
     instead of a dense solve per split: a mode choice at rest is a few hundred
@@ -236,7 +221,7 @@ def _choose_mode2(x, u, P, wk):
 
 @njit(cache=True)
 def _choose_mode2_dense(x, u, P):
-    """:func:`_choose_mode2` by :func:`resarm_drake.arms.fast.acceleration` (the dense rule
+    """:func:`_choose_mode2` by :func:`resarm_drake.arms.fast.kernels.acceleration` (the dense rule
     for any number of axes); kept as the reference the closed form is tested against."""
     J = motor_jacobian(P)
     mode = np.zeros(2, dtype=np.int64)
@@ -510,7 +495,8 @@ def _matmul4(A, B, out):
 
 @njit(cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi):
-    """:func:`simulate_2dof` (same arguments and first eight outputs); with ``rec_phi``
+    """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
+    last); with ``rec_phi``
     (and ``record``) also each recorded sample's segment and partial transition matrix
     (from its segment's start), the per-segment transition matrices and end fields, for
     :func:`simulate_2dof_sensitivity`.
@@ -521,6 +507,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
     qmax = x[:2].copy()
     seg_phi = np.zeros((m, 4, 4))
     seg_f = np.zeros((m, 4))
+    seg_x = np.zeros((m, 4))
     # for each extremum: segment index and the partial Phi there (from that segment's start)
     ext_seg = np.zeros(4, dtype=np.int64)
     ext_phi = np.zeros((4, 4, 4))
@@ -620,6 +607,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                 k += 1
         t_now += T
         seg_phi[i] = Phi
+        seg_x[i] = x
         _field2_into(x, u, mode[0], mode[1], P, seg_f[i], wk[1][0], wk[2], wk[3])
     grad = np.zeros((4, m))
     ext_grad = np.zeros((4, m))
@@ -659,7 +647,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                     rown[c] = acc
                 row, rown = rown, row
     return (x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events,
-            rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f)
+            rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f, seg_x)
 
 
 @njit(cache=True)
@@ -683,15 +671,17 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
 
     Returns
     -------
+    A :data:`~resarm_drake.arms.fast.results.TwoDofSimResult`:
     xf : (4,) end state.
     grad : (4, m) d xf / d duration_i (zeros unless ``with_phi``).
     qmin, qmax : (2,) joint extrema over steps and events.
     ext_grad : (4, m) derivatives of [qmin1, qmin2, qmax1, qmax2] w.r.t. the durations.
     times, states : recorded samples (empty unless ``record``).
     n_events : number of friction events.
+    segment_ends : (m, 4) the state at the end of each segment.
     """
     r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False)
-    return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]
+    return TwoDofSimResult(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[12])
 
 
 @njit(cache=True)

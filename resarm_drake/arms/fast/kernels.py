@@ -1,0 +1,193 @@
+"""Closed-form dynamics (numba): spring, mass matrix, bias term, the coupled sticking rule.
+
+The same model as :class:`~resarm_drake.arms.model.ArmModel` (MultibodyPlant +
+spring + friction with the sticking rule); ``tests/test_fast.py`` checks them
+equal to 1e-9 relative on random states.
+
+Closed forms (planar, z joints, relative angles, link i with mass m_i,
+com distance c_i, com inertia I_i):
+
+* one dof: ``M = I1 + m1 c1^2 + Ir n1^2``, no bias term.
+* two dof (motor 2's rotor inertia folded into I2', docs/model.md):
+  ``M11 = A1 + I2' + m2 (l1^2 + c2^2 + 2 l1 c2 cos q2)``,
+  ``M12 = I2' + m2 (c2^2 + l1 c2 cos q2)``, ``M22 = I2' + m2 c2^2``,
+  ``C v = h [-(2 w1 w2 + w2^2), w1^2]`` with ``h = m2 l1 c2 sin q2``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .layout import (A1, C2, FC0, FC1, FV0, FV1, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
+                     NDOF, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO)
+
+
+@njit(cache=True)
+def spring_torque_and_slope(theta, P):
+    """Spring torque Ts(theta) [Nm] and dTs/dtheta [Nm/rad]; zeros without spring."""
+    if P[HAS_SPRING] == 0.0:
+        return 0.0, 0.0
+    r1, r2, R = P[SP_R1], P[SP_R2], P[SP_RATIO]
+    sR, cR = math.sin(R * theta), math.cos(R * theta)
+    s1, c1 = math.sin(theta), math.cos(theta)
+    a = P[SP_DL] + r1 + r2 - r2 * cR - r1 * c1
+    b = r2 * sR + r1 * s1
+    da = R * r2 * sR + r1 * s1
+    db = R * r2 * cR + r1 * c1
+    dda = R * R * r2 * cR + r1 * c1
+    ddb = -R * R * r2 * sR - r1 * s1
+    L = math.sqrt(a * a + b * b)
+    g = a * da + b * db  # L dL/dtheta
+    dg = da * da + a * dda + db * db + b * ddb
+    tension = P[SP_F0] + P[SP_K] * (L + P[SP_D] - P[SP_L0])
+    ts = -tension * g / L
+    dts = -(P[SP_K] * g * g / (L * L) + tension * (dg / L - g * g / (L * L * L)))
+    return ts, dts
+
+
+@njit(cache=True)
+def mass_matrix(q, P):
+    """M(q) [kg m^2], shape (n, n)."""
+    n = int(P[NDOF])
+    M = np.empty((n, n))
+    if n == 1:
+        M[0, 0] = P[A1]
+        return M
+    m2, l1, c2, i2 = P[M2], P[L1], P[C2], P[I2P]
+    cq = math.cos(q[1])
+    M[0, 0] = P[A1] + i2 + m2 * (l1 * l1 + c2 * c2 + 2.0 * l1 * c2 * cq)
+    M[0, 1] = i2 + m2 * (c2 * c2 + l1 * c2 * cq)
+    M[1, 0] = M[0, 1]
+    M[1, 1] = i2 + m2 * c2 * c2
+    return M
+
+
+@njit(cache=True)
+def bias_term(q, v, P):
+    """C(q, v) v [Nm], shape (n,)."""
+    n = int(P[NDOF])
+    c = np.zeros(n)
+    if n == 2:
+        h = P[M2] * P[L1] * P[C2] * math.sin(q[1])
+        c[0] = -h * (2.0 * v[0] * v[1] + v[1] * v[1])
+        c[1] = h * v[0] * v[0]
+    return c
+
+
+@njit(cache=True)
+def motor_jacobian(P):
+    n = int(P[NDOF])
+    J = np.zeros((n, n))
+    J[0, 0] = P[J00]
+    if n == 2:
+        J[0, 1], J[1, 0], J[1, 1] = P[J01], P[J10], P[J11]
+    return J
+
+
+@njit(cache=True)
+def acceleration(x, tau, P, rest_tol):
+    """Joint accelerations with the coupled sticking rule (see ``model.py``).
+
+    Returns (vdot (n,), friction torque per axis (n,), stuck flags (n,) as
+    0/1 floats).
+    """
+    n = int(P[NDOF])
+    q = x[:n]
+    v = x[n:]
+    J = motor_jacobian(P)
+    y = J @ v
+    fc = np.empty(n)
+    fv = np.empty(n)
+    fc[0], fv[0] = P[FC0], P[FV0]
+    if n == 2:
+        fc[1], fv[1] = P[FC1], P[FV1]
+    friction = np.empty(n)
+    rest = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        friction[j] = -fv[j] * y[j]
+        if abs(y[j]) <= rest_tol and fc[j] > 0.0:
+            rest[j] = True
+        elif y[j] > 0.0:
+            friction[j] -= fc[j]
+        elif y[j] < 0.0:
+            friction[j] += fc[j]
+    axis = tau + friction
+    ts, _ = spring_torque_and_slope(q[0], P)
+    axis[0] += ts
+    rhs = J.T @ axis - bias_term(q, v, P)
+    M = mass_matrix(q, P)
+    stuck = np.zeros(n)
+    n_rest = 0
+    for j in range(n):
+        if rest[j]:
+            n_rest += 1
+    if n_rest == 0:
+        return np.linalg.solve(M, rhs), friction, stuck
+    rest_idx = np.empty(n_rest, dtype=np.int64)
+    k = 0
+    for j in range(n):
+        if rest[j]:
+            rest_idx[k] = j
+            k += 1
+    # enumerate splits of the resting axes, most sticking first
+    for n_stuck in range(n_rest, -1, -1):
+        for mask in range(1 << n_rest):
+            cnt = 0
+            for i in range(n_rest):
+                if (mask >> i) & 1:
+                    cnt += 1
+            if cnt != n_stuck:
+                continue
+            n_slip = n_rest - n_stuck
+            for smask in range(1 << n_slip):
+                A = np.zeros((n + n_stuck, n + n_stuck))
+                b = np.zeros(n + n_stuck)
+                A[:n, :n] = M
+                b[:n] = rhs
+                si = 0
+                ki = 0
+                sgn = np.zeros(n)
+                for i in range(n_rest):
+                    j = rest_idx[i]
+                    if (mask >> i) & 1:
+                        for r in range(n):
+                            A[r, n + ki] = -J[j, r]
+                            A[n + ki, r] = J[j, r]
+                        ki += 1
+                    else:
+                        s = 1.0 if ((smask >> si) & 1) == 0 else -1.0
+                        sgn[j] = s
+                        for r in range(n):
+                            b[r] -= J[j, r] * fc[j] * s
+                        si += 1
+                sol = np.linalg.solve(A, b)
+                vdot = sol[:n]
+                ok = True
+                ki = 0
+                for i in range(n_rest):
+                    j = rest_idx[i]
+                    if (mask >> i) & 1:
+                        if abs(sol[n + ki]) > fc[j] * (1.0 + 1e-12):
+                            ok = False
+                        ki += 1
+                    else:
+                        acc = 0.0
+                        for r in range(n):
+                            acc += J[j, r] * vdot[r]
+                        if acc * sgn[j] <= 0.0:
+                            ok = False
+                if ok:
+                    ki = 0
+                    for i in range(n_rest):
+                        j = rest_idx[i]
+                        if (mask >> i) & 1:
+                            friction[j] += sol[n + ki]
+                            stuck[j] = 1.0
+                            ki += 1
+                        else:
+                            friction[j] -= fc[j] * sgn[j]
+                    return vdot, friction, stuck
+    raise RuntimeError("no consistent friction state")

@@ -1,0 +1,46 @@
+"""Layout of the packed parameter vector the compiled kernels read.
+
+The parameters of one arm travel as one float array (:func:`pack_params`);
+the module-level integers index it.  The lowest layer of
+:mod:`resarm_drake.arms.fast`: it imports nothing from the package.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import ArmParams
+
+# layout of the packed parameter vector
+NDOF, HAS_SPRING = 0, 1
+SP_R1, SP_R2, SP_RATIO, SP_DL, SP_D, SP_K, SP_L0, SP_F0 = range(2, 10)
+FC0, FV0, FC1, FV1 = range(10, 14)
+TMAX0, TMAX1 = 14, 15
+A1, I2P, M2, L1, C2 = range(16, 21)  # A1: link 1 + rotor 1 about joint 1
+J00, J01, J10, J11 = range(21, 25)
+NPARAMS = 25
+
+
+def pack_params(p: ArmParams) -> np.ndarray:
+    """Pack an :class:`ArmParams` into the float vector the compiled code reads."""
+    v = np.zeros(NPARAMS)
+    v[NDOF] = p.ndof
+    if p.spring is not None:
+        s = p.spring
+        v[HAS_SPRING] = 1.0
+        v[SP_R1:SP_F0 + 1] = [s.r1, s.r2, s.ratio, s.dl, s.d, s.k, s.l0, s.f0]
+    v[FC0], v[FV0] = p.friction[0].coulomb, p.friction[0].viscous
+    v[TMAX0] = p.motors[0].max_torque
+    l1 = p.links[0]
+    v[A1] = l1.inertia_com + l1.mass * l1.com_distance**2 + p.motors[0].reflected_inertia
+    v[J00] = p.motor_jacobian[0][0]
+    if p.ndof == 2:
+        l2 = p.links[1]
+        v[FC1], v[FV1] = p.friction[1].coulomb, p.friction[1].viscous
+        v[TMAX1] = p.motors[1].max_torque
+        v[I2P] = l2.inertia_com + p.motors[1].reflected_inertia
+        v[M2], v[L1], v[C2] = l2.mass, l1.length, l2.com_distance
+        v[J01], v[J10], v[J11] = p.motor_jacobian[0][1], p.motor_jacobian[1][0], p.motor_jacobian[1][1]
+    elif p.ndof != 1:
+        raise ValueError("the compiled path supports one- and two-dof arms")
+    return v
