@@ -46,6 +46,7 @@ import numpy as np
 
 import resarm_drake as rd
 from resarm_drake.planning.presets import REGION_1DOF, REGION_RA2
+from resarm_drake.steering import planner_steering
 from resarm_drake.steering.pairs import reachable_pairs
 from resarm_drake.steering.verify import check_segments
 
@@ -82,8 +83,7 @@ def pairs_of(arm, kind, n, seed):
 
 def steerings(arm):
     if arm.ndof == 2:
-        return {"planner": rd.make_steering(arm, "bang-bang", fallback_starts=0,
-                                            bound_guess=False),
+        return {"planner": planner_steering(arm, "bang-bang"),
                 "standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False)}
     # the one-dof steering has no joint-limit switch: one set-up serves both
     return {"planner": rd.make_steering(arm, "bang-bang")}

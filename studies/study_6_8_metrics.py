@@ -64,9 +64,10 @@ def one_target(X, target, k):
     """Steer from each metric's k nearest vertices to ``target``: {label: (successes, costs)}."""
     import resarm_drake as rd
     from resarm_drake.planning.metrics import make_metric
+    from resarm_drake.steering import planner_steering
 
     arm = rd.load_arm("ra2")
-    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0)
+    steer = planner_steering(arm, "bang-bang", bound_guess=True)  # as before: no fallbacks
     omega_max = np.maximum(np.abs(REGION[0][2:]), np.abs(REGION[1][2:]))
     cache = {}
     out = {}

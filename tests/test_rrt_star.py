@@ -9,6 +9,7 @@ import pytest
 
 import resarm_drake as rd
 from resarm_drake.planning import RRTStarSettings, build_planner, default_region
+from resarm_drake.steering import planner_steering
 from resarm_drake.steering.common import goal_distance
 
 #: case -> (arm, settings); the last one draws half its samples near the best path
@@ -198,7 +199,7 @@ def test_path_bias_draws_near_the_best_path_and_is_seeded(arms):
 
 def _ra2_planner(arm, batch, iterations=30, seed=4, obstacles=()):
     from resarm_drake.planning.presets import REGION_RA2
-    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0, bound_guess=False)
+    steer = planner_steering(arm, "bang-bang")
     s = RRTStarSettings(iterations=iterations, neighbors=50, cutoff=None, goal_bias=0.1,
                         variant="greedy", path_bias=0.5, seed=seed, batch=batch)
     region = tuple(np.array(b, dtype=float) for b in REGION_RA2)
@@ -226,7 +227,7 @@ def test_batched_rewire_screens_give_the_one_by_one_tree(arms, seed):
 
 def test_prescreen_answer_is_the_single_call_and_stale_inputs_screen_afresh(arms):
     arm = arms["ra2"]
-    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0, bound_guess=False)
+    steer = planner_steering(arm, "bang-bang")
     from resarm_drake.steering.pairs import reachable_pairs
     pairs = reachable_pairs(arm, 4, 0.1, seed=2)
     x0 = pairs[0][0]

@@ -146,7 +146,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     """
     from ..arms import load_arm
     from ..collision import Obstacle, endpoint_conflict
-    from ..steering import make_steering
+    from ..steering import planner_steering
 
     require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
                    lo_open=True)
@@ -180,14 +180,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             <= rrt.goal_tolerance:
         raise ParameterError("the start and goal states are the same (within the planner's goal "
                              f"tolerance {rrt.goal_tolerance:g}): nothing to plan")
-    # the two-dof steering's multi-start fallback, and its second screen guess from the time
-    # bound, would make every failing connection attempt (most of them) slower: the planner
-    # does without both (ra2 at 60 s: 2.0-2.2 iterations/s with the second guess, 3.2-4.0
-    # without it, the same best paths)
-    name = config.steering
-    options = ({"fallback_starts": 0, "bound_guess": False}
-               if arm.ndof == 2 and name in (None, "bang-bang") else {})
-    steer = make_steering(arm, name, **options)
+    steer = planner_steering(arm, config.steering)  # no fallbacks (PLANNER_OPTIONS)
     if out_dir is not None:
         from ..files import check_writable_folder
         out_dir = check_writable_folder(out_dir, "--out")

@@ -39,10 +39,11 @@ def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cuto
     from resarm_drake.motion import classify_motion
     from resarm_drake.planning import RRTStarSettings, build_planner
     from resarm_drake.planning.runner import verify_plan
+    from resarm_drake.steering import planner_steering
 
     arm = rd.load_arm("ra2")
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    steer = rd.make_steering(arm, "bang-bang", fallback_starts=0, bound_guess=False)
+    steer = planner_steering(arm, "bang-bang")
     if region is None:
         region = REGION_OBSTACLES if obstacles else REGION_FREE
     region = (np.asarray(region[0], float), np.asarray(region[1], float))

@@ -67,9 +67,26 @@ def make_steering(arm, name: str | None = None, **options):
         raise UnknownSteeringError(f"steering {name!r} does not apply to arm {arm.name}: {exc}") from None
 
 
+#: The two-dof bang-bang steering inside a planner.  Most of a planner's connection
+#: attempts have no answer, and each fallback would make every one of them slower: no
+#: multi-start fallback, no SNOPT fallback, and no second screen guess from the time
+#: bound (ra2 at 60 s: 2.0-2.2 iterations/s with the second guess, 3.2-4.0 without it, the
+#: same best paths; measured before issue 12's speed-ups).
+PLANNER_OPTIONS = {"fallback_starts": 0, "bound_guess": False, "fallback_snopt": False}
+
+
+def planner_steering(arm, name: str | None = None, **options):
+    """:func:`make_steering` as a planner uses it: for the two-dof bang-bang steering with
+    :data:`PLANNER_OPTIONS` (``options`` override them)."""
+    if arm.ndof == 2 and (name or DEFAULT_STEERING[arm.name]) == "bang-bang":
+        options = {**PLANNER_OPTIONS, **options}
+    return make_steering(arm, name, **options)
+
+
 __all__ = [
     "DEFAULT_STEERING",
     "GOAL_TOLERANCE",
+    "PLANNER_OPTIONS",
     "STEERINGS",
     "BangBang2Steering",
     "BangBangSteering",
@@ -77,5 +94,6 @@ __all__ = [
     "SteerStatus",
     "goal_distance",
     "make_steering",
+    "planner_steering",
     "steering_names_for",
 ]

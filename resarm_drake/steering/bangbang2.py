@@ -26,9 +26,13 @@ its refinement (compiled Newton at full accuracy, SNOPT where that does not
 converge).  The starting guesses (the pair's time-bound guess, then the
 thesis's) are screened one after the other, each later screen capped at the
 fastest answer so far plus :data:`POLISH_MARGIN`: only a faster root is of
-use, and a capped screen stalls early on candidates without one.  When nothing survives, the screen runs again from
-:data:`FALLBACK_STARTS` seeded random guesses (and, with
-``fallback_snopt=True``, all 32 programs go to SNOPT from the thesis guess).
+use, and a capped screen stalls early on candidates without one.  When
+nothing survives, the screen runs again from :data:`FALLBACK_STARTS` seeded
+random guesses, and when that finds nothing too, all 32 programs go to SNOPT
+from the thesis guess (``fallback_snopt``, default on: one reachable long pair
+in 100 that no screen solves, found in 0.4 s; a planner, whose connection
+attempts mostly have no answer, does without both fallbacks:
+:data:`resarm_drake.steering.PLANNER_OPTIONS`).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
 than it is of use) bounds the screen's iterates too, so a candidate that
 has no root within it stalls early, on short trajectories.
@@ -86,7 +90,7 @@ SCREEN_ABORT = (np.array([3, 6, 9, 12]), np.array([0.9, 0.4, 0.1, 3e-3]))
 POLISH_MARGIN = 0.01
 #: When the screen from the primary guesses finds nothing, it is run again from
 #: this many seeded random guesses (durations uniform in [0, 0.4] s) before the
-#: call reports failure; ``fallback_snopt=True`` then also solves all 32
+#: call reports failure; ``fallback_snopt`` (default on) then also solves all 32
 #: programs with SNOPT from the thesis guess.
 FALLBACK_STARTS = 8
 #: Slack on a caller's duration budget when dropping screened candidates [s].
@@ -266,7 +270,7 @@ class BangBang2Steering(SteeringBase):
                  limits_in_program: bool = False, enforce_limits: bool = True,
                  max_iterations: int = 100, feasibility_tolerance: float = 1e-9,
                  all_optima: bool = False, polish_margin: float = POLISH_MARGIN,
-                 fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = False,
+                 fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = True,
                  newton: bool = True, bound_guess: bool = True, **kw):
         super().__init__(arm, **kw)
         if arm.ndof != 2:
