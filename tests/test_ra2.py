@@ -50,6 +50,26 @@ def test_two_dof_integrator_equals_reference(arms, rng):
     assert n_events > 0  # the cases did exercise the friction switches
 
 
+@pytest.mark.parametrize("h", [2e-3, 1e-3, 1e-4])
+def test_slip_from_rest_that_returns_to_rest_within_a_step(arms, h):
+    """An axis stops, slips back from rest for about 35 us, and stops again, all inside one
+    RK4 step (a short-moving pair of bench_steering_kinds, seed 0).  Its slip starts on its
+    own event surface (speed 0), so the event is the later return to zero; locating it at
+    once gave 50 zero-length events and a step taken in the wrong mode (2.5e-6 off the
+    goal).  At every step size the friction events are DOP853's and the end state agrees
+    to INTEGRATOR_TOL."""
+    arm = arms["ra2"]
+    x0 = np.array([-0.8776400841925818, 0.42674113590382845, -0.38244537219764396,
+                   -7.177042774441928])
+    t1, t2 = arm.torque_limits
+    torques = np.array([[t1, -t2], [-t1, -t2], [-t1, t2], [t1, t2]])
+    durations = np.array([0.0037459, 0.0429818, 0.0046146, 0.0469709])
+    r = FastArm(arm.params).simulate_full(x0, torques, durations, h_max=h)
+    sim = resimulate(arm, x0, list(zip(torques, durations)))
+    assert r.n_events == len(sim.events) == 2
+    np.testing.assert_allclose(r.xf, sim.final_state, atol=INTEGRATOR_TOL, rtol=0)
+
+
 def test_two_dof_duration_gradients(arms, rng):
     arm = arms["ra2"]
     fast = FastArm(arm.params)

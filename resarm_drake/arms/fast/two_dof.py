@@ -40,6 +40,11 @@ from .kernels import acceleration, motor_jacobian, spring_torque_and_slope
 from .layout import A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2
 from .results import TwoDofSimResult
 
+#: A held axis holds while |lambda| <= fc (1 + HOLD_TOLERANCE): the sticking rule's
+#: tolerance (:func:`resarm_drake.arms.fast.kernels.acceleration`), used by the mode choice
+#: and by the held axis's event function alike, so that an axis the rule holds with
+#: |lambda| within rounding above fc is not released at once by its event.
+HOLD_TOLERANCE = 1e-12
 #: Width of the window before the end of the last segment in which ``smooth_end``
 #: keeps a slipping mode through a zero crossing of the speed [s].
 SMOOTH_END_WINDOW = 0.02
@@ -156,7 +161,7 @@ def _mode_consistent(x, u, m0, m1, r0, r1, P, f, A, lam, dlam):
         mj = m0 if j == 0 else m1
         if mj == 0:
             fc = P[FC0] if j == 0 else P[FC1]
-            if abs(lam[j]) > fc * (1.0 + 1e-12):
+            if abs(lam[j]) > fc * (1.0 + HOLD_TOLERANCE):
                 return False
         else:
             acc = (P[J00] * f[2] + P[J01] * f[3]) if j == 0 else (P[J10] * f[2] + P[J11] * f[3])
@@ -297,7 +302,8 @@ def _rk4_2(x, Phi, u, mode, P, h, with_phi, wk=None):
 
 @njit(cache=True)
 def _event_value(x, u, mode, P, j):
-    """Event function of axis j in ``mode``: its speed (slipping) or fc - |lambda| (sticking).
+    """Event function of axis j in ``mode``: its speed along the slip (slipping) or
+    fc (1 + HOLD_TOLERANCE) - |lambda| (sticking).
 
     Positive while the mode holds.
     """
@@ -311,7 +317,7 @@ def _event_value(x, u, mode, P, j):
     dlam = np.empty((2, 4))
     _field2_into(x, u, mode[0], mode[1], P, f, Ab, lam, dlam)
     fc = P[FC0] if j == 0 else P[FC1]
-    return fc - abs(lam[j])
+    return fc * (1.0 + HOLD_TOLERANCE) - abs(lam[j])
 
 
 @njit(cache=True)
@@ -344,7 +350,7 @@ def _event_rate(x, u, mode, P, j, wk):
     rate = 0.0
     for c in range(4):
         rate += dlam[j, c] * f[c]
-    return fc - abs(lam[j]), -s * rate
+    return fc * (1.0 + HOLD_TOLERANCE) - abs(lam[j]), -s * rate
 
 
 @njit(cache=True)
@@ -391,10 +397,27 @@ def _locate(x, xb, u, mode, P, h, j, wk):
     a, b = 0.0, h
     ga, da = _event_rate(x, u, mode, P, j, wk)
     if ga <= 0.0:
-        return 0.0
+        if not (ga == 0.0 and da > 0.0):
+            return 0.0
+        # the mode starts on its own event surface and moves into the mode (an axis that
+        # slips from rest): its event is the later return to zero.  Open the bracket at the
+        # first of h/2, h/4, ... where the event function is positive (none: at once)
+        c = h
+        opened = False
+        for _ in range(60):
+            c *= 0.5
+            xc, _p = _rk4_2(x, wk[6], u, mode, P, c, False, wk)
+            gc, dc = _event_rate(xc, u, mode, P, j, wk)
+            if gc > 0.0:
+                a, ga, da = c, gc, dc
+                opened = True
+                break
+        if not opened:
+            return 0.0
     gb, db = _event_rate(xb, u, mode, P, j, wk)
     tol = LOCATE_TOLERANCE * (1.0 + h)
-    c = h * _hermite_root(ga, gb, da * h, db * h)
+    w = b - a
+    c = a + w * _hermite_root(ga, gb, da * w, db * w)
     side = 0
     for _ in range(80):
         if not (a < c < b):
