@@ -179,3 +179,56 @@ def test_one_dof_newton_refinement_matches_the_snopt_program():
     assert solved >= 120
     assert abs(newton(arm.default_start, arm.default_goal).duration
                - snopt(arm.default_start, arm.default_goal).duration) < 1e-9
+
+
+def test_pd_tracker_follows_the_optimum_and_its_torques_are_the_arm_s(arms):
+    """The PD tracker (thesis 5.4.2) on set points taken from ra1's exact optimum: it reaches
+    the goal angle, its torques stay within Tmax, and its motion is what the plant does
+    under those torques (DOP853 re-simulation of the tracker's piecewise-constant torques;
+    the tracker's RK4 at dt is accurate to ~1e-11 on this path, which never stops; it has
+    no event location, so a path with a friction switch would need a looser bound)."""
+    from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.steering.tracker import track_path
+
+    arm = arms["ra1"]
+    opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    idx = np.linspace(0, len(opt.times) - 1, 12).round().astype(int)
+    dt = 5e-4
+    # Kp = 5 against Coulomb friction holds the link about 15 mrad short of the goal (the
+    # thesis gains): it arrives within 20 mrad
+    tr = track_path(arm, opt.states[idx], opt.times[idx], dt=dt, arrival_tolerance=0.02)
+    assert tr.duration is not None
+    assert tr.duration <= opt.duration + 0.2  # within the tracker's extra time
+    assert abs(tr.final_state[0] - arm.default_goal[0]) <= 0.02
+    tmax = arm.torque_limits[0]
+    assert np.all(np.abs(tr.torques) <= tmax) and np.any(np.abs(tr.torques) == tmax)
+    sim = resimulate(arm, arm.default_start, [([u], dt) for u in tr.torques])
+    TRACK_TOL = 1e-8  # measured 1.5e-11: this path has no friction switch
+    np.testing.assert_allclose(sim.final_state, tr.final_state, atol=TRACK_TOL)
+
+
+def test_piecewise_linear_hold_and_piecewise_constant_steering(arms):
+    """The thesis 6.7 comparison steering: a PWL control is held at the midpoints of its
+    sub-intervals, and PWC direct shooting reaches a goal that a piecewise-constant control
+    reaches, with its answer verified by the independent re-simulation."""
+    from resarm_drake.steering.direct import PWL_HOLD, PiecewiseControlSteering
+    from resarm_drake.steering.verify import check_segments
+
+    arm = arms["ra2"]
+    pwl = PiecewiseControlSteering(arm, "linear", intervals=3, h=0.01)
+    u = np.array([[0.0, 1.0], [1.0, 3.0], [-1.0, 3.0]])
+    tq, du = pwl.segments_of(np.r_[u.reshape(-1), 0.05])
+    assert tq.shape == (2 * PWL_HOLD, 2) and np.allclose(du, 0.05 / PWL_HOLD)
+    np.testing.assert_allclose(tq[0], u[0] + (u[1] - u[0]) * 0.5 / PWL_HOLD)
+    np.testing.assert_allclose(tq[-1], u[1] + (u[2] - u[1]) * (PWL_HOLD - 0.5) / PWL_HOLD)
+    pwc = PiecewiseControlSteering(arm, "constant", h=0.01)  # the thesis's coarse step
+    rng = np.random.default_rng(3)
+    x0 = np.r_[0.2, -0.3, 1.0, -1.0]
+    u = rng.uniform(-1, 1, (10, 2)) * arm.torque_limits
+    goal = pwc.simulate(x0, u, np.full(10, 0.04)).xf
+    res = pwc(x0, goal)
+    assert res.success, res.status
+    assert 0.1 <= res.duration <= 2.0 and len(res.segments) == 10
+    # RK4 at 10 ms against DOP853: measured 3.3e-7, within the steering's own tolerance
+    chk = check_segments(arm, x0, goal, res.segments, tolerance=pwc.goal_tolerance)
+    assert chk["resim_goal_error"] <= pwc.goal_tolerance, chk["resim_goal_error"]
