@@ -305,3 +305,39 @@ def test_run_until_and_on_improvement(arms):
     assert all(b[1] < a[1] for a, b in zip(seen, seen[1:]))
     p.run(until=lambda planner: planner.iteration >= 250)
     assert p.iteration == 250 and p.history[-1][0] >= p.history[0][0]
+
+
+def test_planner_parts_provide_the_declared_interfaces(arms):
+    """Every steering, metric, sampler and validity check of the house provides its
+    interface (planning/interfaces.py), and a part that lacks a member is refused when the
+    planner is built, with a ParameterError naming what is missing."""
+    from resarm_drake.collision import Obstacle
+    from resarm_drake.errors import ParameterError
+    from resarm_drake.planning.interfaces import Metric, Sampler, Steering, Validity
+    from resarm_drake.planning.metrics import METRICS, make_metric
+    from resarm_drake.planning.runner import build_planner
+    from resarm_drake.planning.sampling import BoxSampler
+    from resarm_drake.planning.validity import JointLimitValidity, ObstacleValidity
+    from resarm_drake.steering import steering_names_for
+
+    for arm in arms.values():
+        for name in steering_names_for(arm):
+            assert isinstance(rd.make_steering(arm, name), Steering), (arm.name, name)
+        for m in METRICS:
+            assert isinstance(make_metric(m, arm.ndof), Metric)
+    ra2 = arms["ra2"]
+    lo, hi = np.r_[ra2.joint_lower, -5, -5], np.r_[ra2.joint_upper, 5, 5]
+    assert isinstance(BoxSampler(lo, hi, ra2.default_goal, 0.1, np.random.default_rng(0)), Sampler)
+    assert isinstance(JointLimitValidity(ra2.joint_lower, ra2.joint_upper), Validity)
+    assert isinstance(ObstacleValidity(ra2, [Obstacle(0.8, 0.0, 0.2)]), Validity)
+
+    class NoBound:  # a steering without time_lower_bound, prescreen, ...
+        exact_connections = False
+        goal_tolerance = 1e-6
+
+        def __call__(self, x_from, x_to):
+            raise AssertionError("never called")
+
+    s = RRTStarSettings(iterations=5, seed=0)
+    with pytest.raises(ParameterError, match="Steering interface.*time_lower_bound"):
+        build_planner(ra2, NoBound(), ra2.default_start, ra2.default_goal, s, (lo, hi), 0.1)

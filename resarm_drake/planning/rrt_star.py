@@ -1,14 +1,18 @@
 """RRT* for kinodynamic time-optimal planning (thesis Algorithms 1 and 2, 3.2, 5.5.2).
 
-The planner sees only interfaces:
+The planner sees only the interfaces of :mod:`resarm_drake.planning.interfaces`
+(checked when it is built):
 
-* ``sampler.sample(goal_in_tree) -> (state, is_goal)``
+* ``sampler.sample(goal_in_tree) -> (state, is_goal)``, ``sampler.sample_uniform(m)``,
+  its bounds ``lower``, ``upper`` and generator ``rng``
 * ``metric(X, x) -> distances`` (vectorized over the rows of X)
-* ``steer(x_from, x_to) -> SteerResult``, with ``steer.time_lower_bound(x,
-  X)`` (an admissible bound used to skip hopeless connection attempts),
-  ``steer.propagate(x, torques, durations)`` (re-apply an edge's controls)
-  and ``steer.exact_connections``
-* ``validity.edge_valid(states, q_min, q_max) -> bool``
+* ``steer(x_from, x_to[, max_duration]) -> SteerResult``, with
+  ``steer.time_lower_bound(x, X)`` (an admissible bound used to skip hopeless
+  connection attempts), ``steer.estimate``, ``steer.propagate(x, torques,
+  durations)`` (re-apply an edge's controls), ``steer.prescreen`` /
+  ``clear_prescreen`` (batched rewiring), ``exact_connections`` and
+  ``accepts_budget``
+* ``validity.edge_valid(states, q_min, q_max) -> bool`` and ``needs_states``
 
 Each iteration samples a state, finds the vertices within the cutoff
 distance, keeps the k nearest, chooses as parent the one giving the lowest
@@ -30,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError, require_int, require_number
+from .interfaces import check_parts
 
 
 @dataclass(frozen=True)
@@ -117,6 +122,7 @@ class RRTStar:
     def __init__(self, start, goal, steer, metric, sampler, validity, settings: RRTStarSettings):
         self.start = np.asarray(start, dtype=float)
         self.goal = np.asarray(goal, dtype=float)
+        check_parts(steer, metric, sampler, validity)
         self.steer, self.metric, self.sampler, self.validity = steer, metric, sampler, validity
         self.settings = settings
         self.rng = sampler.rng
@@ -181,7 +187,7 @@ class RRTStar:
         (it reports no trajectory rather than a longer one).
         """
         self.counters["steer_calls"] += 1
-        if budget is not None and getattr(self.steer, "accepts_budget", False):
+        if budget is not None and self.steer.accepts_budget:
             res = self.steer(self._X[v], x, max_duration=budget)
             if res.info.get("beyond_budget"):
                 self.counters["beyond_budget"] = self.counters.get("beyond_budget", 0) + 1
@@ -296,22 +302,21 @@ class RRTStar:
     def _rewire(self, new, near):
         c_new = self.cost[new]
         lb = self.steer.time_lower_bound(self._X[new], self.states[near])
-        prescreen = getattr(self.steer, "prescreen", None) if self.settings.batch else None
-        if prescreen is not None:
+        batch = self.settings.batch
+        if batch:
             # batched connection attempts: the first screen of every rewire the checks below
             # let through, in one compiled call; a call whose target or budget has changed
             # by the time it is made (an earlier rewire of this pass moved it) screens afresh,
             # so the tree is the one of one-by-one calls (tests/test_rrt_star.py)
             targets = [int(w) for i, w in enumerate(near)
                        if self._may_rewire(new, int(w), c_new, lb[i])]
-            if len(targets) > 1:
-                prescreen(self._X[new], self._X[targets],
-                          [self.cost[w] - c_new for w in targets])
+            if len(targets) > 1 and self.steer.prescreen(self._X[new], self._X[targets],
+                                                         [self.cost[w] - c_new for w in targets]):
                 self.counters["prescreened"] = self.counters.get("prescreened", 0) + len(targets)
         try:
             self._rewire_each(new, near, c_new, lb)
         finally:
-            if prescreen is not None:
+            if batch:
                 self.steer.clear_prescreen()
 
     def _may_rewire(self, new, w, c_new, lb_w) -> bool:
@@ -364,7 +369,7 @@ class RRTStar:
             u = stack.pop()
             for c in self.children[u]:
                 torques, durations = self.edges[c]
-                if getattr(self.validity, "needs_states", False):  # obstacles: check the states
+                if self.validity.needs_states:  # obstacles: check the states
                     xc, lo, hi, xs = self.steer.propagate(new_state[u], torques, durations,
                                                           with_states=True)
                 else:

@@ -8,6 +8,8 @@ import numpy as np
 class JointLimitValidity:
     """An edge is valid when every sampled state and the extrema lie within the joint limits."""
 
+    needs_states = False  # the extrema suffice (the planner may pass no states)
+
     def __init__(self, lower, upper, tol: float = 1e-9):
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)

@@ -171,6 +171,14 @@ class SteeringBase:
         """A cheap estimate of the steering time; the default is the admissible bound."""
         return float(self.time_lower_bound(x_from, np.atleast_2d(x_to))[0])
 
+    def prescreen(self, x_from, X_to, max_durations=None) -> int:
+        """Prepare several calls from ``x_from`` at once (the planner's batched rewiring):
+        nothing to prepare by default (0 pairs); see the two-dof bang-bang steering."""
+        return 0
+
+    def clear_prescreen(self) -> None:
+        """Forget what :meth:`prescreen` prepared (nothing by default)."""
+
     def propagate(self, x_from, torques, durations, with_states: bool = False):
         """Re-apply an edge's controls from another start: (end state, q_min, q_max[, states]).
 
