@@ -191,3 +191,13 @@ def acceleration(x, tau, P, rest_tol):
                             friction[j] -= fc[j] * sgn[j]
                     return vdot, friction, stuck
     raise RuntimeError("no consistent friction state")
+
+
+@njit(cache=True)
+def record_capacity(durations, h_max, per_segment):
+    """Rows an integrator records at most: the start, every RK4 step (ceil(t / h_max) per
+    segment) and up to ``per_segment`` friction events per segment."""
+    cap = 4
+    for i in range(durations.shape[0]):
+        cap += int(math.ceil(durations[i] / h_max)) + per_segment
+    return cap

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import spring_torque_and_slope
+from .kernels import record_capacity, spring_torque_and_slope
 from .layout import A1, FC0, FV0
 from .results import SimResult
 
@@ -155,12 +155,9 @@ def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
     seg_phi = np.zeros((m, 2, 2))
     seg_f = np.zeros((m, 2))
     seg_x = np.zeros((m, 2))
-    cap = 4
-    if record:
-        for i in range(m):
-            cap += int(math.ceil(durations[i] / h_max)) + 8
-    times = np.zeros(cap if record else 0)
-    states = np.zeros((cap if record else 0, 2))
+    cap = record_capacity(durations, h_max, 8) if record else 0
+    times = np.zeros(cap)
+    states = np.zeros((cap, 2))
     k = 0
     t_now = 0.0
     if record:

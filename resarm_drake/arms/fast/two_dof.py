@@ -36,7 +36,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import acceleration, motor_jacobian, spring_torque_and_slope
+from .kernels import acceleration, motor_jacobian, record_capacity, spring_torque_and_slope
 from .layout import A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2
 from .results import TwoDofSimResult
 
@@ -538,13 +538,10 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
     for e in range(4):
         ext_seg[e] = -1
         ext_f0[e] = 1.0
-    cap = 4
-    if record:
-        for i in range(m):
-            cap += int(math.ceil(durations[i] / h_max)) + 16
-    times = np.zeros(cap if record else 0)
-    states = np.zeros((cap if record else 0, 4))
-    ncap = cap if (record and rec_phi) else 0
+    cap = record_capacity(durations, h_max, 16) if record else 0
+    times = np.zeros(cap)
+    states = np.zeros((cap, 4))
+    ncap = cap if rec_phi else 0
     rec_seg = np.full(ncap, -1, dtype=np.int64)
     rec_Phi = np.zeros((ncap, 4, 4))
     k = 0
