@@ -13,7 +13,8 @@ pull.  Rows (ours beside the thesis):
   k-nearest, 0.9364 s after 5000 iterations / 32 h).
 * 6.6  greedy RRT* (thesis 0.606 s, steering success 4.08 %).
 * 6.9  simple-penalty metric, region +-9 / +-11 rad/s, cutoff 1.0, k 50 and
-  100 (thesis success 18.5 % / 27.3 %, best 0.5934 / 0.5682 s in 43 h),
+  100 (thesis runs c and d: steering success 27.3 % / 22.1 %, best 0.5934 /
+  0.5682 s in 43 h),
   then the four obstacles with region omega1 in [-5, 12], omega2 in
   [-14, 14] (thesis 0.9209 / 0.6416 / 0.7513 s / not reported).
 """
