@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ..export import as_segments, segments_to_json
 from ..polish import polish, segments_duration, snap_to_bang_bang
 
 #: Classes whose best tree path is polished at the end of a run (best first).
@@ -173,7 +174,7 @@ class Polisher:
 
     def seed_snapped(self, entry: dict):
         """Polish the snapped collocation of :func:`collocation_seed` (if it is usable)."""
-        segs = [(np.asarray(t, dtype=float), float(d)) for t, d in entry.get("segments", [])]
+        segs = as_segments(entry.get("segments", []), self.arm.ndof)
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing
         if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
@@ -186,7 +187,8 @@ def collocation_seed(arm, start, goal, obstacles) -> dict:
     """A collocation from a straight line around the obstacles, snapped to bang-bang.
 
     Returns a JSON-ready dict: the collocation's duration, status, wall time and
-    clearance, and ``segments`` ([[torques], duration], ...) of its bang-bang snap.
+    clearance, and ``segments`` of its bang-bang snap in the one JSON form of controls
+    (:func:`resarm_drake.export.segments_to_json`).
     """
     from ..collocation import collocate
     t0 = time.perf_counter()
@@ -196,7 +198,7 @@ def collocation_seed(arm, start, goal, obstacles) -> dict:
     segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
             if col.success and math.isfinite(col.duration) else [])
     entry["snapped_segments"] = len(segs)
-    entry["segments"] = [[np.atleast_1d(t).tolist(), float(d)] for t, d in segs]
+    entry["segments"] = segments_to_json(segs)
     return entry
 
 
