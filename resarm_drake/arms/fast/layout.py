@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...errors import ParameterError
 from ..params import ArmParams
 
 # layout of the packed parameter vector
@@ -42,5 +43,5 @@ def pack_params(p: ArmParams) -> np.ndarray:
         v[M2], v[L1], v[C2] = l2.mass, l1.length, l2.com_distance
         v[J01], v[J10], v[J11] = p.motor_jacobian[0][1], p.motor_jacobian[1][0], p.motor_jacobian[1][1]
     elif p.ndof != 1:
-        raise ValueError("the compiled path supports one- and two-dof arms")
+        raise ParameterError("the compiled path supports one- and two-dof arms")
     return v
