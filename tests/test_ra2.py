@@ -44,6 +44,7 @@ def test_two_dof_integrator_equals_reference(arms, rng):
         sim = resimulate(arm, x0, list(zip(torques, durations)))
         np.testing.assert_allclose(xf, sim.final_state, atol=INTEGRATOR_TOL, rtol=0)
         assert ne == len(sim.events), f"case {k}: friction events differ"
+        assert r.forced_steps == 0
         n_events += ne
         # extrema are taken at the RK4 steps (<= 1 ms apart): within w_max * h of the truth
         assert np.all(lo >= sim.q_min - 20 * 1e-3) and np.all(hi <= sim.q_max + 20 * 1e-3)
@@ -66,7 +67,7 @@ def test_slip_from_rest_that_returns_to_rest_within_a_step(arms, h):
     durations = np.array([0.0037459, 0.0429818, 0.0046146, 0.0469709])
     r = FastArm(arm.params).simulate_full(x0, torques, durations, h_max=h)
     sim = resimulate(arm, x0, list(zip(torques, durations)))
-    assert r.n_events == len(sim.events) == 2
+    assert r.n_events == len(sim.events) == 2 and r.forced_steps == 0
     np.testing.assert_allclose(r.xf, sim.final_state, atol=INTEGRATOR_TOL, rtol=0)
 
 

@@ -14,7 +14,8 @@ SimResult = namedtuple("SimResult",
 
 #: :func:`resarm_drake.arms.fast.simulate_2dof`: the fields of :data:`SimResult` plus
 #: ``ext_grad`` (4, m), the derivatives of [qmin1, qmin2, qmax1, qmax2] with respect to
-#: the durations, and ``n_events``, the number of friction events.
+#: the durations, ``n_events``, the number of friction events, and ``forced_steps``, the
+#: steps taken across an event the integrator could not resolve (a diagnostic; 0).
 TwoDofSimResult = namedtuple("TwoDofSimResult",
                              ["xf", "grad", "qmin", "qmax", "ext_grad", "times", "states",
-                              "n_events", "segment_ends"])
+                              "n_events", "segment_ends", "forced_steps"])

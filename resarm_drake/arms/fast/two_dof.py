@@ -45,6 +45,9 @@ from .results import TwoDofSimResult
 #: and by the held axis's event function alike, so that an axis the rule holds with
 #: |lambda| within rounding above fc is not released at once by its event.
 HOLD_TOLERANCE = 1e-12
+#: Events one RK4 step may hold before the step is taken regardless (counted in the
+#: result's ``forced_steps``; a chain that long means the event location broke down).
+MAX_EVENTS_PER_STEP = 50
 #: Width of the window before the end of the last segment in which ``smooth_end``
 #: keeps a slipping mode through a zero crossing of the speed [s].
 SMOOTH_END_WINDOW = 0.02
@@ -519,7 +522,7 @@ def _matmul4(A, B, out):
 @njit(cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi):
     """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
-    last); with ``rec_phi``
+    and the forced steps last); with ``rec_phi``
     (and ``record``) also each recorded sample's segment and partial transition matrix
     (from its segment's start), the per-segment transition matrices and end fields, for
     :func:`simulate_2dof_sensitivity`.
@@ -550,6 +553,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
         k = 1
     t_now = 0.0
     n_events = 0
+    forced = 0
     wk = _work()
     for i in range(m):
         u = torques[i].copy()
@@ -580,7 +584,9 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                 in_window = smooth_end and i == m - 1 and (t_seg + left) > T - SMOOTH_END_WINDOW
                 if jb >= 0 and in_window and mode[jb] != 0:
                     jb = -1
-                if jb < 0 or guard > 50:
+                if jb < 0 or guard > MAX_EVENTS_PER_STEP:
+                    if jb >= 0:
+                        forced += 1  # the step is taken across an event it could not resolve
                     x, Phi = xn, Pn
                     for jj in range(2):
                         if mode[jj] == 0:  # keep a held axis exactly at rest (rounding)
@@ -667,7 +673,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                     rown[c] = acc
                 row, rown = rown, row
     return (x, grad, qmin, qmax, ext_grad, times[:k], states[:k], n_events,
-            rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f, seg_x)
+            rec_seg[:min(k, ncap)], rec_Phi[:min(k, ncap)], seg_phi, seg_f, seg_x, forced)
 
 
 @njit(cache=True)
@@ -699,9 +705,11 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
     times, states : recorded samples (empty unless ``record``).
     n_events : number of friction events.
     segment_ends : (m, 4) the state at the end of each segment.
+    forced_steps : steps taken across an event after :data:`MAX_EVENTS_PER_STEP` events
+        within one step (0 unless the event location broke down: a diagnostic).
     """
     r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False)
-    return TwoDofSimResult(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[12])
+    return TwoDofSimResult(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[12], r[13])
 
 
 @njit(cache=True)
