@@ -188,9 +188,9 @@ def test_path_bias_draws_near_the_best_path_and_is_seeded(arms):
     draws = np.array([p._sample_near_path() for _ in range(2000)])
     assert np.all(draws >= lo) and np.all(draws <= hi)
     # distance to the nearest path state, in region widths: the noise scale is at most
-    # PATH_NOISE[1] per component, so nearly all draws lie within 3 of those scales
+    # PathBiasedSampler.NOISE[1] per component, so nearly all draws lie within 3 of those scales
     gap = np.min(np.linalg.norm((draws[:, None, :] - states[None]) / (hi - lo), axis=2), axis=1)
-    assert np.mean(gap <= 3 * np.sqrt(draws.shape[1]) * p.PATH_NOISE[1]) > 0.99
+    assert np.mean(gap <= 3 * np.sqrt(draws.shape[1]) * p.path_sampler.NOISE[1]) > 0.99
     uniform = p.sampler.sample_uniform(2000)
     gap_u = np.min(np.linalg.norm((uniform[:, None, :] - states[None]) / (hi - lo), axis=2), axis=1)
     assert np.median(gap) < 0.5 * np.median(gap_u)
@@ -341,3 +341,22 @@ def test_planner_parts_provide_the_declared_interfaces(arms):
     s = RRTStarSettings(iterations=5, seed=0)
     with pytest.raises(ParameterError, match="Steering interface.*time_lower_bound"):
         build_planner(ra2, NoBound(), ra2.default_start, ra2.default_goal, s, (lo, hi), 0.1)
+
+
+def test_informed_sampler_keeps_only_states_that_can_beat_the_cost():
+    """InformedSampler returns uniform states whose bound start -> x -> goal is below the
+    cost, and None when no state of the box can beat it (a bound in closed form: the
+    Euclidean distance, admissible for a unit-speed point)."""
+    from resarm_drake.planning.sampling import InformedSampler
+
+    def bound(a, B):
+        A, B = np.atleast_2d(a), np.atleast_2d(B)
+        return np.linalg.norm(A - B, axis=1)
+
+    box = rd.planning.BoxSampler([-1, -1], [1, 1], [0.5, 0], 0.0, np.random.default_rng(0))
+    inf = InformedSampler(box, bound, [-0.5, 0.0], [0.5, 0.0])
+    xs = [inf.sample(1.2) for _ in range(200)]
+    total = [bound([-0.5, 0], x)[0] + bound(x, [0.5, 0])[0] for x in xs]
+    assert max(total) < 1.2  # inside the ellipse with foci start and goal
+    assert np.ptp(np.array(xs)[:, 1]) > 0.5  # and spread over it, not one point
+    assert inf.sample(0.99) is None  # shorter than the start-goal distance: impossible

@@ -6,9 +6,9 @@ from .presets import PRESETS, PlannerConfig, default_config
 from .result import PlanResult, PlanStatus
 from .rrt_star import RRTStar, RRTStarSettings, TreeResult
 from .runner import build_planner, default_region
-from .sampling import BoxSampler
+from .sampling import BoxSampler, InformedSampler, PathBiasedSampler
 from .validity import JointLimitValidity
 
-__all__ = ["PRESETS", "BoxSampler", "JointLimitValidity", "PlanResult", "PlanStatus",
-           "PlannerConfig", "RRTStar", "RRTStarSettings", "ScaledEuclidean", "TreeResult",
+__all__ = ["PRESETS", "BoxSampler", "InformedSampler", "JointLimitValidity", "PathBiasedSampler",
+           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings", "ScaledEuclidean", "TreeResult",
            "build_planner", "default_config", "default_region", "plan", "resolve_config"]

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ParameterError, require_int, require_number
 from .interfaces import check_parts
+from .sampling import InformedSampler, PathBiasedSampler
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,8 @@ class RRTStar:
         self.goal = np.asarray(goal, dtype=float)
         check_parts(steer, metric, sampler, validity)
         self.steer, self.metric, self.sampler, self.validity = steer, metric, sampler, validity
+        self.informed_sampler = InformedSampler(sampler, steer.time_lower_bound, start, goal)
+        self.path_sampler = PathBiasedSampler(sampler)
         self.settings = settings
         self.rng = sampler.rng
         nx = self.start.size
@@ -392,19 +395,10 @@ class RRTStar:
         _, best = self.best_goal()
         if not self.settings.informed or best is None:
             return self.sampler.sample(bool(self.goal_vertices))
-        for _ in range(64):
-            X = self.sampler.sample_uniform(128)
-            bound = (self.steer.time_lower_bound(self.start, X)
-                     + self.steer.time_lower_bound(X, self.goal))
-            ok = np.flatnonzero(bound < best)
-            if ok.size:
-                return X[ok[0]], False
-        self.counters["informed_rejections"] = self.counters.get("informed_rejections", 0) + 1
-        return None, False
-
-    #: Noise scales of path-biased samples, as shares of the sampling region's width: drawn
-    #: log-uniformly between these (a scale-free local search around the best path).
-    PATH_NOISE = (1e-4, 0.1)
+        x = self.informed_sampler.sample(best)
+        if x is None:
+            self.counters["informed_rejections"] = self.counters.get("informed_rejections", 0) + 1
+        return x, False
 
     def _best_path_states(self):
         """States along the best path (its edges re-applied with their recorded states), cached."""
@@ -442,26 +436,13 @@ class RRTStar:
         return segs
 
     def _sample_near_path(self):
-        """A state near the best path (path-biased sampling, beyond the thesis).
-
-        A state along the best trajectory, moved by Gaussian noise whose scale
-        is drawn log-uniformly from :attr:`PATH_NOISE` times the region's
-        width, redrawn until it lies in the sampling region (uniform after 20
-        tries).  The rest of the samples stay uniform, so every part of the
-        region keeps being sampled (asymptotic optimality is kept).
-        """
+        """A state near the best path and the guides (:class:`PathBiasedSampler`); the rest of
+        the samples stay uniform, so asymptotic optimality is kept."""
         states = self._best_path_states() if self.goal_vertices else None
         if self.guides is not None:
             states = self.guides if states is None else np.vstack([states, self.guides])
-        lo, hi = self.sampler.lower, self.sampler.upper
-        a, b = np.log10(self.PATH_NOISE[0]), np.log10(self.PATH_NOISE[1])
         self.counters["path_samples"] = self.counters.get("path_samples", 0) + 1
-        for _ in range(20):
-            x = states[self.rng.integers(len(states))]
-            x = x + self.rng.normal(size=x.size) * 10 ** self.rng.uniform(a, b) * (hi - lo)
-            if np.all(x >= lo) and np.all(x <= hi):
-                return x
-        return self.sampler.sample_uniform(1)[0]
+        return self.path_sampler.sample(states)
 
     def _record(self):
         _, c = self.best_goal()

@@ -1,4 +1,4 @@
-"""State samplers."""
+"""State samplers: the box, informed and path-biased samplers of the planner."""
 
 from __future__ import annotations
 
@@ -36,3 +36,56 @@ class BoxSampler:
         if not goal_in_tree and self.rng.random() < self.goal_bias:
             return self.goal.copy(), True
         return self.rng.uniform(self.lower, self.upper), False
+
+
+class InformedSampler:
+    """Uniform states of a box whose admissible cost bound start -> x -> goal lies below a
+    given cost (informed RRT*, Gammell et al. 2014).
+
+    ``bound(x, X)`` is an admissible bound on the cost from x to each row of X (the
+    steering's ``time_lower_bound``).  Only states that cannot lie on a path cheaper than
+    the cost are removed, so the optimum stays reachable.  Draws batches of ``batch``
+    uniform states, at most ``tries`` of them.
+    """
+
+    def __init__(self, box: BoxSampler, bound, start, goal, batch: int = 128, tries: int = 64):
+        self.box, self.bound = box, bound
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        self.batch, self.tries = int(batch), int(tries)
+
+    def sample(self, best: float):
+        """The first uniform state whose bound is below ``best``; None after ``tries`` batches."""
+        for _ in range(self.tries):
+            X = self.box.sample_uniform(self.batch)
+            bound = self.bound(self.start, X) + self.bound(X, self.goal)
+            ok = np.flatnonzero(bound < best)
+            if ok.size:
+                return X[ok[0]]
+        return None
+
+
+class PathBiasedSampler:
+    """States near given path states (path-biased sampling, beyond the thesis).
+
+    A path state, moved by Gaussian noise whose scale is drawn log-uniformly from
+    :attr:`NOISE` times the box's width, redrawn until it lies in the box (a uniform
+    state of the box after 20 tries).  A planner draws only a share of its samples
+    here, so every part of the region keeps being sampled.  Uses the box's generator.
+    """
+
+    #: Noise scales, as shares of the box's width (a scale-free local search).
+    NOISE = (1e-4, 0.1)
+
+    def __init__(self, box: BoxSampler):
+        self.box = box
+
+    def sample(self, states) -> np.ndarray:
+        lo, hi, rng = self.box.lower, self.box.upper, self.box.rng
+        a, b = np.log10(self.NOISE[0]), np.log10(self.NOISE[1])
+        for _ in range(20):
+            x = states[rng.integers(len(states))]
+            x = x + rng.normal(size=x.size) * 10 ** rng.uniform(a, b) * (hi - lo)
+            if np.all(x >= lo) and np.all(x <= hi):
+                return x
+        return self.box.sample_uniform(1)[0]
