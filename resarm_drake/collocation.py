@@ -276,20 +276,13 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
 
 def initial_from_segments(arm, x0, segments):
     """A collocation start from piecewise-constant torques (e.g. a planner's path), re-simulated."""
-    from types import SimpleNamespace
+    from .export import Trajectory
 
-    from .arms.simulate import resimulate
-
-    segs = [(np.atleast_1d(np.asarray(t, dtype=float)), float(d)) for t, d in segments]
     try:
-        sim = resimulate(arm, np.asarray(x0, dtype=float), segs, max_step=1e-3)
+        return Trajectory.resimulated(arm, x0, segments)
     except RuntimeError as exc:
         from .errors import ParameterError
         raise ParameterError(f"the segments cannot be re-simulated ({exc})") from None
-    durations = np.array([d for _, d in segs])
-    return SimpleNamespace(success=True, duration=float(durations.sum()), times=sim.times,
-                           states=sim.states, durations=durations,
-                           torques=np.array([t for t, _ in segs]))
 
 
 #: Points per link at which :func:`obstacle_clearance` keeps the obstacles clear.

@@ -22,6 +22,8 @@ import csv
 import io
 import math
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .errors import ParameterError
@@ -68,6 +70,33 @@ def as_segments(segments, ndof: int) -> list:
     if segments and isinstance(segments[0], dict):
         return segments_from_json(segments, ndof)
     return [(np.atleast_1d(np.asarray(tq, dtype=float)), float(d)) for tq, d in segments]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A re-simulated motion with its piecewise-constant controls: what the plots and a
+    collocation start read (the attributes a :class:`~resarm_drake.steering.SteerResult`
+    has too), for controls that did not come from a steering call."""
+
+    times: np.ndarray
+    states: np.ndarray
+    torques: np.ndarray  # (m, ndof)
+    durations: np.ndarray  # (m,)
+    duration: float
+    success: bool = True
+
+    @classmethod
+    def resimulated(cls, arm, start, segments, duration=None, simulation=None):
+        """The segments (either form) re-simulated from ``start`` on the plant at 1 ms steps
+        (or the given ``simulation`` of them); ``duration`` defaults to their sum."""
+        segs = as_segments(segments, arm.ndof)
+        sim = simulation
+        if sim is None:
+            from .arms.simulate import resimulate
+            sim = resimulate(arm, np.asarray(start, dtype=float), segs, max_step=1e-3)
+        durations = np.array([d for _, d in segs], dtype=float)
+        return cls(sim.times, sim.states, np.array([np.atleast_1d(t) for t, _ in segs]),
+                   durations, float(durations.sum()) if duration is None else float(duration))
 
 
 def _resimulated(arm, start, segments):

@@ -255,11 +255,11 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     the workspace with the obstacles; ``cost_history.png``.
     """
     from pathlib import Path
-    from types import SimpleNamespace
 
     from matplotlib.collections import LineCollection
 
     from .collision import FastCollisionChecker
+    from .export import Trajectory
 
     folder = Path(folder)
     paths = {}
@@ -305,9 +305,7 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
             name, sim, segs, dur = reported
         else:
             name, sim, segs, dur = "best path", check["simulation"], res.segments, res.duration
-        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=dur,
-                             durations=np.array([d for _, d in segs]),
-                             torques=np.array([np.atleast_1d(t) for t, _ in segs]))
+        tr = Trajectory.resimulated(arm, None, segs, duration=dur, simulation=sim)
         paths["motion"] = str(folder / "motion.png")
         plot_motion_2dof(arm, tr, paths["motion"], title=f"{arm.name}: {name} {dur:.4f} s")
         plot_workspace(arm, tr, obstacles, str(folder / "workspace.png"))
@@ -365,9 +363,7 @@ def plot_bench_ra2(arm, cases, optimum, path):
     dashed, the optimum without obstacles dotted).  Bottom row: the best
     run's path re-simulated on the plant (1 ms steps) in the workspace.
     """
-    from types import SimpleNamespace
-
-    from .arms.simulate import resimulate
+    from .export import Trajectory
 
     n = len(cases)
     fig, axes = _subplots(2, n, figsize=(4.2 * n, 8.2), squeeze=False)
@@ -393,10 +389,8 @@ def plot_bench_ra2(arm, cases, optimum, path):
             ax.set_axis_off()
             continue
         best = min(done, key=lambda r: r["best_s"])
-        from .export import as_segments  # a job log's segments, either form
-        segs = as_segments(best["segments"], arm.ndof)
-        sim = resimulate(arm, arm.default_start, segs, max_step=1e-3)
-        tr = SimpleNamespace(times=sim.times, states=sim.states, duration=best["best_s"])
+        tr = Trajectory.resimulated(arm, arm.default_start, best["segments"],  # either form
+                                    duration=best["best_s"])
         _draw_workspace(ax, arm, tr, obstacles, frames=10)
         ax.set_title(f"best {best['best_s']:.4f} s, {best.get('motion', '')} (seed {best['seed']})",
                      fontsize=9)

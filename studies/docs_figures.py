@@ -46,12 +46,10 @@ def main(argv=None):
     best = rd.plan("ra2", obstacles=[OBSTACLE], time_budget=args.budget, seed=0)
     print(f"plan: {best.status.value}, {best.duration} s, verified {best.verified}")
     if best.success:
-        from types import SimpleNamespace
-
-        from resarm_drake.arms.simulate import resimulate
         from resarm_drake.collision import Obstacle
-        sim = resimulate(ra2, best.start, best.segments, max_step=1e-3)
-        plot_workspace(ra2, SimpleNamespace(states=sim.states, duration=best.duration),
+        from resarm_drake.export import Trajectory
+        plot_workspace(ra2, Trajectory.resimulated(ra2, best.start, best.segments,
+                                                   duration=best.duration),
                        [Obstacle(*OBSTACLE)], out("ra2_plan_workspace.png"))
         html = os.path.abspath(out("ra2_plan.html"))
         best.animate(html=html)
