@@ -21,7 +21,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-
 from dataclasses import dataclass
 
 import numpy as np

@@ -196,8 +196,6 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
                 Jm[a, b] = W[a] * grad[a, b]
         JTJ = Jm.T @ Jm
         dt = -np.linalg.solve(JTJ + (1e-10 * (np.trace(JTJ) + 1e-12)) * np.eye(4), Jm.T @ r)
-        # trust region: no duration moves by more than max_step in one iteration (a far
-        # Newton step would simulate seconds of motion only to be cut back)
         # a step that the bounds clip is not always a descent direction of the residual
         # norm: where its first-order change (r . J d, d the step without the components
         # that push a duration through its bound) is not negative no short step along it
@@ -211,6 +209,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
             slope += r[a] * jd
         if slope >= 0.0:
             break
+        # trust region: no duration moves by more than max_step in one iteration (a far
+        # Newton step would simulate seconds of motion only to be cut back)
         big = np.max(np.abs(dt))
         lam = 1.0 if big <= max_step else max_step / big
         accepted = False

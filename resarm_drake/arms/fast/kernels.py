@@ -25,6 +25,12 @@ from .layout import (A1, C2, FC0, FC1, FV0, FV1, HAS_SPRING, I2P, J00, J01, J10,
                      NDOF, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO)
 
 
+#: A resting axis is held while its holding torque |lambda| <= fc (1 + HOLD_TOLERANCE):
+#: the sticking rule's tolerance, here and in the two-dof integrator's mode choice and
+#: event function alike (so that an axis the rule holds with |lambda| within rounding
+#: above fc is not released at once by its event).
+HOLD_TOLERANCE = 1e-12
+
 @njit(cache=True)
 def spring_torque_and_slope(theta, P):
     """Spring torque Ts(theta) [Nm] and dTs/dtheta [Nm/rad]; zeros without spring."""
@@ -170,7 +176,7 @@ def acceleration(x, tau, P, rest_tol):
                 for i in range(n_rest):
                     j = rest_idx[i]
                     if (mask >> i) & 1:
-                        if abs(sol[n + ki]) > fc[j] * (1.0 + 1e-12):
+                        if abs(sol[n + ki]) > fc[j] * (1.0 + HOLD_TOLERANCE):
                             ok = False
                         ki += 1
                     else:

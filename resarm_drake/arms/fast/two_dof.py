@@ -36,15 +36,11 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import acceleration, motor_jacobian, record_capacity, spring_torque_and_slope
+from .kernels import (HOLD_TOLERANCE, acceleration, motor_jacobian, record_capacity,
+                      spring_torque_and_slope)
 from .layout import A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2
 from .results import TwoDofSimResult
 
-#: A held axis holds while |lambda| <= fc (1 + HOLD_TOLERANCE): the sticking rule's
-#: tolerance (:func:`resarm_drake.arms.fast.kernels.acceleration`), used by the mode choice
-#: and by the held axis's event function alike, so that an axis the rule holds with
-#: |lambda| within rounding above fc is not released at once by its event.
-HOLD_TOLERANCE = 1e-12
 #: Events one RK4 step may hold before the step is taken regardless (counted in the
 #: result's ``forced_steps``; a chain that long means the event location broke down).
 MAX_EVENTS_PER_STEP = 50
@@ -156,7 +152,8 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
 @njit(cache=True)
 def _mode_consistent(x, u, m0, m1, r0, r1, P, f, A, lam, dlam):
     """Whether fixed mode (m0, m1) is consistent at x for the axes at rest (r0, r1): a held
-    axis needs |lambda| <= fc (1 + 1e-12), a slipping one an acceleration along its sign."""
+    axis needs |lambda| <= fc (1 + HOLD_TOLERANCE), a slipping one an acceleration along
+    its sign."""
     _field2_into(x, u, m0, m1, P, f, A, lam, dlam)
     for j in range(2):
         if not (r0 if j == 0 else r1):
@@ -469,6 +466,8 @@ def _saltation_apply(x, u, mode_old, mode_new, P, j, Phi, wk):
     saltation matrix S = I + (f+ - f-) g^T / (g^T f-) (g the event function's gradient),
     applied as a rank-one update into a new array (scratch arrays ``wk``)."""
     fp, fm = wk[0][1], wk[0][0]
+    # the old mode's field last: its holding torques and their derivatives (left in wk[2],
+    # wk[3]) give the event function's gradient
     _field2_into(x, u, mode_new[0], mode_new[1], P, fp, wk[1][1], wk[2], wk[3])
     _field2_into(x, u, mode_old[0], mode_old[1], P, fm, wk[1][0], wk[2], wk[3])
     lam, dlam = wk[2], wk[3]
