@@ -25,7 +25,7 @@ from .errors import (
 )
 from .animation import animate
 from .collocation import CollocationResult, CollocationStatus, collocate
-from .planning import PlannerConfig, PlanResult, PlanStatus, plan
+from .planning import PlannerConfig, PlanResult, PlanStatus, Scenario, plan
 from .polish import polish
 from .steering import SteerResult, SteerStatus, make_steering
 
@@ -33,5 +33,5 @@ __version__ = "0.1.0"
 
 __all__ = ["ArmModel", "CollocationResult", "CollocationStatus", "InvalidStateError",
            "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "ResarmError",
-           "SteerResult", "SteerStatus", "UnknownArmError", "UnknownSteeringError", "animate",
+           "Scenario", "SteerResult", "SteerStatus", "UnknownArmError", "UnknownSteeringError", "animate",
            "collocate", "load_arm", "make_steering", "plan", "polish"]

@@ -42,7 +42,7 @@ _SCENE_MIRROR = ((0.0, 1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0
 
 def _result_parts(result, arm, start, segments):
     """(arm name or model, start state, segments) from a result or the explicit arguments."""
-    from .export import as_segments
+    from .controls import Controls
 
     if result is not None:
         if isinstance(result, dict):
@@ -73,7 +73,7 @@ def _result_parts(result, arm, start, segments):
     if start is None:
         start = arm.default_start
     start = arm.check_state(start, "start state")
-    return arm, start, as_segments(segments, arm.ndof)
+    return arm, start, Controls.of(segments, arm.ndof)
 
 
 def view_box(arm, X, obstacles=(), margin: float = SAFETY_MARGIN):

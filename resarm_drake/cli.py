@@ -270,7 +270,7 @@ def cmd_optimal(args) -> int:
     t0 = time.perf_counter()
     result = steer(start, goal)
     wall = time.perf_counter() - t0
-    check = verify(arm, result) if result.segments else {"verified": False}
+    check = verify(arm, result)
     out = {
         "arm": arm.name,
         "steering": steer.name,
@@ -285,9 +285,9 @@ def cmd_optimal(args) -> int:
         "switch_states": result.info.get("switch_states", []),
         "wall_s": wall,
         "startup_s": startup,
-        "verified": bool(check.get("verified")),
-        "resim_final_state": check.get("final_state"),
-        "resim_goal_error": check.get("resim_goal_error"),
+        "verified": check.verified,
+        "resim_final_state": None if check.final_state is None else check.final_state.tolist(),
+        "resim_goal_error": None if check.simulation is None else check.resim_goal_error,
         "goal_tolerance": steer.goal_tolerance,
     }
     if "model_error" in result.info:
@@ -467,7 +467,7 @@ def _write_csv(out, path, arm, start, segments):
 def _initial_from_file(arm, path, start):
     """The re-simulated segments of a saved result (``segments``: [{torque, duration}, ...])."""
     from .collocation import initial_from_segments
-    from .export import segments_from_json
+    from .controls import Controls
     try:
         data = json.loads(Path(path).read_text())
         if not isinstance(data, dict):
@@ -476,7 +476,7 @@ def _initial_from_file(arm, path, start):
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise UsageError(f"--init-from {path}: no readable 'segments' ({exc})") from exc
     try:
-        segs = segments_from_json(raw, arm.ndof)
+        segs = Controls.from_json(raw, arm.ndof)
     except ResarmError as exc:
         raise UsageError(f"--init-from {path}: {exc}") from None
     try:
@@ -504,8 +504,8 @@ def _local_optima(arm, steer, start, goal, best) -> list:
         res = steer.candidate_result(start, goal, cand)
         check = verify(arm, res)
         entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
-                 "segments": res.segments_json(), "verified": bool(check["verified"]),
-                 "resim_goal_error": check["resim_goal_error"], "_result": res}
+                 "segments": res.segments_json(), "verified": check.verified,
+                 "resim_goal_error": check.resim_goal_error, "_result": res}
         entry.update({k: v for k, v in _two_dof_summary(res).items()
                       if k in ("motion", "peak_speeds")})
         out.append(entry)
@@ -579,19 +579,20 @@ def cmd_plan(args) -> int:
 
 def _plan(args, stop) -> int:
     from .arms import load_arm
-    from .planning.api import load_settings, plan, resolve_config, resumed_config
+    from .planning.api import plan, resolve_config, resumed_config
+    from .planning.scenario import Scenario
 
     arm_name, start, goal, obstacles, preset, settings = plan_request(args)
     if args.resume:
-        saved = load_settings(args.resume)
+        saved = Scenario.load(args.resume)
         extra = [k for k in settings if k not in ("iterations", "time_budget")]
         if args.out or args.overwrite:
             raise UsageError("--resume DIR writes to DIR; --out / --overwrite do not go with it")
         if extra or obstacles or start is not None or goal is not None or preset:
             raise UsageError("--resume takes the run's own problem and settings; only "
                              "--iterations / --time-budget may be given with it")
-        arm = load_arm(saved["arm"])
-        config = resumed_config(saved, **settings)
+        arm = load_arm(saved.arm)
+        config = resumed_config(saved.config, **settings)
     else:
         arm = load_arm(arm_name)
         if start is not None:
@@ -612,6 +613,7 @@ def _plan(args, stop) -> int:
             else:
                 settings["region"] = (tuple(r[0]), tuple(r[1]))
         config = resolve_config(arm.name, preset, **settings)
+        scenario = Scenario(arm.name, start, goal, obstacles, config)
     if args.show_settings:
         print(strict_json(config.to_json(), indent=1))
         return EXIT_OK
@@ -627,8 +629,8 @@ def _plan(args, stop) -> int:
         out = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
                    **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
-        out = plan(arm, start, goal, obstacles, config, out_dir=args.out, progress=True,
-                   overwrite=args.overwrite, should_stop=stop, **io)
+        out = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
+                   should_stop=stop, **io)
     ok = out.pop("ok")
     if args.csv and out.get("segments") and out.get("verified"):
         _write_csv(out, args.csv, arm, out["start"], out["segments"])

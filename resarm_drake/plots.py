@@ -98,8 +98,8 @@ def plot_plan_1dof(arm, steer, planner, optimum, check, folder):
     ax.plot(X[:, 0], X[:, 1], ".", color="C3", ms=2, label=f"{planner.n} vertices")
     if optimum.success:
         ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g-", lw=2, label=f"optimum {optimum.duration:.4f} s")
-    if check is not None and check.get("simulation") is not None:
-        sim = check["simulation"]
+    if check is not None and check.simulation is not None:
+        sim = check.simulation
         ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2, label=f"best found {res.duration:.4f} s")
     ax.plot(*planner.start, "bs", label="start")
     ax.plot(*planner.goal, "r*", ms=12, label="goal")
@@ -280,8 +280,8 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     if optimum is not None and optimum.success:
         ax.plot(optimum.states[:, 0], optimum.states[:, 1], "g--", lw=1.5,
                 label=f"optimum without obstacles {optimum.duration:.4f} s")
-    if check is not None and check.get("simulation") is not None:
-        sim = check["simulation"]
+    if check is not None and check.simulation is not None:
+        sim = check.simulation
         ax.plot(sim.states[:, 0], sim.states[:, 1], "m-", lw=2.5,
                 label=f"tree's best {res.duration:.4f} s")
     if reported is not None:
@@ -300,11 +300,11 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     paths["cspace"] = str(folder / "cspace.png")
     save_figure(fig, paths["cspace"], dpi=110)
 
-    if (check is not None and check.get("simulation") is not None) or reported is not None:
+    if (check is not None and check.simulation is not None) or reported is not None:
         if reported is not None:
             name, sim, segs, dur = reported
         else:
-            name, sim, segs, dur = "best path", check["simulation"], res.segments, res.duration
+            name, sim, segs, dur = "best path", check.simulation, res.segments, res.duration
         tr = Trajectory.resimulated(arm, None, segs, duration=dur, simulation=sim)
         paths["motion"] = str(folder / "motion.png")
         plot_motion_2dof(arm, tr, paths["motion"], title=f"{arm.name}: {name} {dur:.4f} s")

@@ -43,6 +43,7 @@ from numba import njit
 
 from .errors import ParameterError
 from .steering.solvers import autodiff_constraint, snopt_options
+from .steering.verify import Verification
 
 #: Margin kept from the joint limits inside the program [rad] (between-sample rounding).
 JOINT_MARGIN = 1e-4
@@ -68,7 +69,7 @@ class PolishResult:
     segments: list  # [(torque array, duration), ...]
     initial_duration: float | None
     verified: bool = False
-    check: dict = field(default_factory=dict)  # check_segments' dict without the simulation
+    check: Verification | None = None  # the returned path's (without the simulation)
     rounds: list = field(default_factory=list)  # [(what, duration or None, solver status)]
     wall_s: float = 0.0
 
@@ -329,7 +330,7 @@ def _split(segments, splits, tmax, flip=(0, 1)):
 
 
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
-           max_iterations: int = 300, rounds: int = 3, verify: bool = True,
+           max_iterations: int = 300, rounds: int = 3,
            tolerance: float = POLISH_TOLERANCE, fast=None,
            feasible_input: bool = True, should_stop=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
@@ -370,9 +371,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
         return prog, tv, new, status
 
     def check(segs):
-        c = check_segments(arm, start, goal, segs, tolerance, obstacles=obstacles)
-        c.pop("simulation", None)
-        return c
+        return check_segments(arm, start, goal, segs, tolerance,
+                              obstacles=obstacles).without_simulation()
 
     best = None  # (duration, segments, check)
     frontier = [simplify_segments(segments)]
@@ -390,8 +390,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
             ok = None
             shorter = dur < initial - 1e-9 or not feasible_input
             if simple and shorter and (best is None or dur < best[0] - 1e-9):
-                c = check(simple) if verify else {"verified": True}
-                ok = bool(c["verified"])
+                c = check(simple)
+                ok = c.verified
                 if ok:
                     best = (dur, simple, c)
             log.append({"round": r + 1, "segments_in": len(current),
@@ -408,8 +408,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     wall = time.perf_counter() - t_wall
     if best is None:
         if not feasible_input:
-            return PolishResult("failed", None, [], initial, False, {}, log, wall)
-        return PolishResult("not_improved", initial, segments, initial, False, {}, log, wall)
+            return PolishResult("failed", None, [], initial, False, None, log, wall)
+        return PolishResult("not_improved", initial, segments, initial, False, None, log, wall)
     return PolishResult("improved", best[0], best[1], initial, True, best[2], log, wall)
 
 

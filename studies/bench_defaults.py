@@ -55,9 +55,20 @@ THESIS = {"ra2 (0.8, 0)": "0.9209 s after 43 h", "ra2 (0.9, 0)": "0.6416 s",
 MARKS = (0.01, 0.005, 0.002, 0.001)
 
 
-def _job(name, arm, start, goal, obstacles, budget, seed):
+def scenario(arm, start, goal, obstacles, budget, seed):
+    """A case's Scenario: the arm's default settings with the case's budget and the seed."""
+    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.scenario import Scenario
+    return Scenario(arm, start, goal, obstacles,
+                    resolve_config(arm, seed=seed, time_budget=budget))
+
+
+def _job(name, scenario_json):
     import resarm_drake as rd
-    out = rd.plan(arm, start, goal, obstacles, seed=seed, time_budget=budget)
+    from resarm_drake.planning.scenario import Scenario
+    sc = Scenario.from_json(scenario_json)
+    out = rd.plan(sc)
+    seed, budget = sc.config.seed, sc.config.time_budget
     keep = ("arm", "start", "goal", "obstacles", "duration", "verified", "class", "source",
             "timeline", "optimum", "iterations", "vertices", "wall_s", "seed_wall_s",
             "collocation", "min_clearance_m", "history")
@@ -87,7 +98,7 @@ def binding(arm_name, start, goal, obstacles):
         r = s.candidate_result(start, goal, c)
         chk = check_segments(arm, start, goal, r.segments, 1e-5,
                              obstacles=[Obstacle(*o) for o in obstacles])
-        out.append((r.duration, classify_motion(r.times, r.states), bool(chk["collision_free"])))
+        out.append((r.duration, classify_motion(r.times, r.states), bool(chk.collision_free)))
     return out
 
 
@@ -148,7 +159,8 @@ def main(argv=None):
         results = [json.loads(line) for line in open(args.from_log)]
     else:
         from resarm_drake.sweep import run_sweep
-        jobs = [c + (s,) for c in sorted(cases, key=lambda c: -c[5]) for s in args.seeds]
+        jobs = [(c[0], scenario(*c[1:], s).to_json())
+                for c in sorted(cases, key=lambda c: -c[5]) for s in args.seeds]
         print(f"# {len(jobs)} runs, default settings only", flush=True)
 
         def done(i, r):

@@ -28,16 +28,18 @@ ARMS = {"linear1": "analytic", "ra1": "bang-bang"}
 
 def run_one(arm_name, steering, seed, budget, neighbors, cutoff, informed, margin):
     import resarm_drake as rd
-    from resarm_drake.planning import RRTStarSettings, build_planner
+    from resarm_drake.planning.api import resolve_config
 
     arm = rd.load_arm(arm_name)
     steer = rd.make_steering(arm, steering)
     opt = steer(arm.default_start, arm.default_goal).duration
-    settings = RRTStarSettings(iterations=None, time_budget=budget, neighbors=neighbors,
-                               cutoff=cutoff, goal_bias=0.1, seed=seed, informed=informed,
-                               estimate_margin=margin)
-    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])  # thesis eq. 4.29
-    p = build_planner(arm, steer, arm.default_start, arm.default_goal, settings, region, 0.1)
+    # the thesis table of the arm (4.4.3 / 5.5.3: goal bias 10 %, the +-12.5 rad/s region of
+    # eq. 4.29) with this run's budget, k, cutoff and options
+    preset = "thesis-4.4" if arm_name == "linear1" else "thesis-5.5"
+    config = resolve_config(arm_name, preset, steering=steering, time_budget=budget,
+                            neighbors=neighbors, cutoff=cutoff, seed=seed, informed=informed,
+                            estimate_margin=margin)
+    p = rd.Scenario(arm_name, config=config).planner(arm, steer)
     t0 = time.perf_counter()
     hit = {}
 

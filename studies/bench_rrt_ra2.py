@@ -58,9 +58,9 @@ def collocation_refs(arm, obstacles, runs, blocked=None):
     done = [r for r in runs if r["best_s"] is not None]
     if done:
         best = min(done, key=lambda r: r["best_s"])
-        from resarm_drake.export import as_segments  # old logs: [[torques], duration] pairs
+        from resarm_drake.controls import Controls  # old logs: [[torques], duration] pairs
         starts[f"planner path {best['best_s']:.4f} s"] = initial_from_segments(
-            arm, arm.default_start, as_segments(best["segments"], arm.ndof))
+            arm, arm.default_start, Controls.of(best["segments"], arm.ndof))
     if blocked is not None:
         starts[f"unobstructed {classify_motion(blocked.times, blocked.states)} optimum "
                f"{blocked.duration:.4f} s"] = blocked
@@ -112,11 +112,10 @@ def main(argv=None):
     elif len(args.obstacle_budget) != oseeds:
         ap.error(f"--obstacle-budget: give one value or one per seed ({oseeds})")
 
-    import functools
 
     import resarm_drake as rd
     from resarm_drake.collision import Obstacle
-    from resarm_drake.planning.jobs import best_at, plan_ra2, time_to
+    from resarm_drake.planning.jobs import best_at, ra2_scenario, time_to, tree_job
     from resarm_drake.steering.verify import check_segments
     from resarm_drake.sweep import run_sweep
 
@@ -130,7 +129,7 @@ def main(argv=None):
                     for c in free_opt.info["local_optima"]), key=lambda r: r.duration)
     def clears(r, obs):
         return check_segments(arm, arm.default_start, arm.default_goal, r.segments, 1e-5,
-                              obstacles=obs)["verified"]
+                              obstacles=obs).verified
 
     clear_ref, blocked = {}, {}  # blocked: the global unobstructed optimum, if the case blocks it
     for case in args.cases:
@@ -146,16 +145,18 @@ def main(argv=None):
     for case in args.cases:
         if case == "free":
             for s in range(args.seeds):
-                jobs.append((s, args.budget, (), args.neighbors, 1.0, "simple-penalty",
-                             args.variant))
+                jobs.append(ra2_scenario(s, args.budget, (), args.neighbors, 1.0,
+                                         "simple-penalty", args.variant,
+                                         path_bias=args.path_bias))
                 names.append(("free", s))
         else:
             for s in range(oseeds):
-                jobs.append((s, args.obstacle_budget[s], (OBSTACLES[case],), args.neighbors, 1.0,
-                             "simple-penalty", args.variant))
+                jobs.append(ra2_scenario(s, args.obstacle_budget[s], (OBSTACLES[case],),
+                                         args.neighbors, 1.0, "simple-penalty", args.variant,
+                                         path_bias=args.path_bias))
                 names.append((case, s))
     # longest runs first: two workers then finish together instead of one long run at the end
-    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][1])
+    order = sorted(range(len(jobs)), key=lambda i: -jobs[i].config.time_budget)
     jobs, names = [jobs[i] for i in order], [names[i] for i in order]
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_rrt_ra2.jsonl")
@@ -183,7 +184,7 @@ def main(argv=None):
             results = [json.loads(line) for line in f if line.strip()]
         names = [(r["case"], r["seed"]) for r in results]
     else:
-        results = run_sweep(functools.partial(plan_ra2, path_bias=args.path_bias), jobs,
+        results = run_sweep(tree_job, [(j.to_json(),) for j in jobs],
                             scheduler=args.scheduler, workers=args.workers, on_result=done)
         from resarm_drake.sweep import JobFailure, failure_report
         failure_report(results)  # the failed runs are left out below; the others are reported

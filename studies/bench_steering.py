@@ -50,7 +50,7 @@ def run_case(arm_name, steering, n, seed):
     for r in ok[::10]:
         check = verify(arm, r)
         if "model_error" not in r.info:
-            worst = max(worst, check["resim_goal_error"])
+            worst = max(worst, check.resim_goal_error)
     row = {
         "arm": arm_name, "steering": steering, "pairs": n, "seed": seed,
         "median_ms": 1e3 * float(np.median(times)), "p90_ms": 1e3 * float(np.percentile(times, 90)),

@@ -100,10 +100,10 @@ def run_kind(arm, steer, pairs):
         if res.success:
             chk = check_segments(arm, x0, xg, res.segments)
             # a success counts only when the independent re-simulation reaches the goal too
-            good = chk["resim_goal_error"] <= steer.goal_tolerance
+            good = chk.resim_goal_error <= steer.goal_tolerance
             unverified += not good
             if good:
-                worst = max(worst, chk["resim_goal_error"])
+                worst = max(worst, chk.resim_goal_error)
         ok.append(good)
     t = 1e3 * np.array(times)
     s = 1e3 * np.array(screen)

@@ -56,7 +56,7 @@ def run_variant(arm, name, pairs):
             ok += 1
             durations.append(res.duration)
             chk = check_segments(arm, x0, xg, res.segments)
-            worst = max(worst, chk["resim_goal_error"])
+            worst = max(worst, chk.resim_goal_error)
     times = np.array(times)
     return {"variant": name, "pairs": len(pairs), "median_ms": 1e3 * float(np.median(times)),
             "p90_ms": 1e3 * float(np.percentile(times, 90)), "mean_ms": 1e3 * float(times.mean()),

@@ -245,7 +245,7 @@ def main(argv=None):
                     chk = check_segments(arm, arm.default_start, arm.default_goal,
                                          sst["segments"],
                                          obstacles=[Obstacle(*o) for o in obstacles] or None)
-                    err = chk["resim_goal_error"]
+                    err = chk.resim_goal_error
                 g = 100.0 * (d / opt - 1.0) if d is not None else math.nan
                 rows.append({"case": name, "seed": seed, "planner": "ompl SST",
                              "goal_threshold": threshold, "wall_s": sst["wall_s"],

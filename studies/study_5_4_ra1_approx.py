@@ -32,16 +32,17 @@ def main(argv=None):
     iters, cutoff = (3000, 0.5) if args.quick else (args.iterations, 0.1)
 
     import resarm_drake as rd
-    from resarm_drake.planning import RRTStarSettings, build_planner
+    from resarm_drake.planning.api import resolve_config
     from resarm_drake.steering.common import goal_distance
     from resarm_drake.steering.tracker import track_path
 
     arm = rd.load_arm("ra1")
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
     steer = rd.make_steering(arm, "approx-analytic")
-    s = RRTStarSettings(iterations=iters, neighbors=500, cutoff=cutoff, goal_bias=0.1, seed=args.seed)
-    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])
-    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1)
+    # thesis 5.4: 5.5.3's table with k 500 and the run's cutoff, on the approximate steering
+    config = resolve_config("ra1", "thesis-5.5", steering="approx-analytic", iterations=iters,
+                            neighbors=500, cutoff=cutoff, seed=args.seed)
+    p = rd.Scenario("ra1", config=config).planner(arm, steer)
     t0 = time.perf_counter()
     res = p.run()
     wall = time.perf_counter() - t0

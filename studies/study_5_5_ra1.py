@@ -33,15 +33,15 @@ def main(argv=None):
     iters = 300 if args.quick else args.iterations
 
     import resarm_drake as rd
-    from resarm_drake.planning import RRTStarSettings, build_planner
+    from resarm_drake.planning.api import resolve_config
 
     arm = rd.load_arm("ra1")
     steer = rd.make_steering(arm, "bang-bang")
     opt = steer(arm.default_start, arm.default_goal).duration
-    s = RRTStarSettings(iterations=iters, neighbors=200, cutoff=0.5, goal_bias=0.1, seed=args.seed,
-                        informed=args.informed, estimate_margin=args.estimate_margin)
-    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])
-    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1)
+    # thesis 5.5.3's table (k 200, cutoff 0.5, goal bias 10 %) with this run's options
+    config = resolve_config("ra1", "thesis-5.5", iterations=iters, seed=args.seed,
+                            informed=args.informed, estimate_margin=args.estimate_margin)
+    p = rd.Scenario("ra1", config=config).planner(arm, steer)
 
     t0 = time.perf_counter()
     res = p.run()

@@ -69,7 +69,7 @@ def part_a(arm, pairs, ms_starts, pw_starts, which):
             walls.append(time.perf_counter() - t0)
             d.append(res.duration if res.success else np.nan)
             if res.success:
-                resim_ok += check_segments(arm, x0, xg, res.segments)["resim_goal_error"] <= RESIM_OK
+                resim_ok += check_segments(arm, x0, xg, res.segments).resim_goal_error <= RESIM_OK
         durations[name] = np.array(d)
         n_ok = int(np.isfinite(durations[name]).sum())
         rows.append({"method": name, "pairs": len(pairs), "success_pct": 100 * n_ok / len(pairs),
@@ -121,7 +121,7 @@ def part_c(arm, n, seed):
             for key, st in (("checked", enforce), ("in_program", inprog), ("no_limits", free)):
                 r = st(x0, xg)
                 if r.success and key != "no_limits":
-                    assert check_segments(arm, x0, xg, r.segments)["within_joint_limits"]
+                    assert check_segments(arm, x0, xg, r.segments).within_joint_limits
                 counts[key] += r.success
         rows.append({"max_generating_s": T, "pairs": n,
                      "success_pct_limits_checked": 100 * counts["checked"] / n,

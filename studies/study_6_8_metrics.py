@@ -25,12 +25,12 @@ import time
 
 import numpy as np
 
-from resarm_drake.planning.jobs import REGION_FREE
+from resarm_drake.planning.presets import REGION_6_9_FREE
 
 WEIGHTS = (0.01, 0.05, 0.1, 0.2, 0.5, 1.0)
 FACTORS = ((1.5, 1.5), (2.0, 2.0), (2.5, 2.5), (3.0, 3.0), (2.0, 1.5), (1.5, 2.0))
 THESIS = {"euclidean": 77.9, "simple-penalty": 79.3, "complex-penalty": 77.6}
-REGION = tuple(np.array(b) for b in REGION_FREE)  # thesis 6.9: +-9 / +-11 rad/s
+REGION = tuple(np.array(b) for b in REGION_6_9_FREE)  # thesis 6.9: +-9 / +-11 rad/s
 
 
 def grow_states(n, seed):

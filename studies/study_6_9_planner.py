@@ -45,14 +45,21 @@ def runs(budget):
         out.append((f"6.9 obstacle {name}", f"{thesis} s" if thesis else "not reported",
                     dict(preset="thesis-6.9d", region=REGION_6_9_OBSTACLES, obstacles=(obs,))))
     # the presets' iteration counts are the thesis's; here every row gets the same wall budget
-    return [(label, note, dict(kw, seed=0, time_budget=budget)) for label, note, kw in out]
+    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.scenario import Scenario
+    rows = []
+    for label, note, kw in out:
+        kw = dict(kw)
+        obstacles = kw.pop("obstacles", ())
+        config = resolve_config("ra2", kw.pop("preset"), seed=0, time_budget=budget, **kw)
+        rows.append((label, note, Scenario("ra2", None, None, obstacles, config)))
+    return rows
 
 
-def _job(kw):
+def _job(scenario_json):
     import resarm_drake as rd
-    kw = dict(kw)
-    obstacles = kw.pop("obstacles", ())
-    out = rd.plan("ra2", None, None, obstacles, **kw)
+    from resarm_drake.planning.scenario import Scenario
+    out = rd.plan(Scenario.from_json(scenario_json))
     counters = {k: out[k] for k in ("steer_calls", "steer_successes", "rewire_attempts",
                                     "rewire_successes")}
     return {"best_s": out["duration"], "vertices": out["vertices"], "iterations": out["iterations"],
@@ -82,7 +89,8 @@ def main(argv=None):
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "study_6_9.jsonl")
-    print(f"# {len(todo)} runs of {todo[0][2]['time_budget']:.0f} s; optimum of our model {opt:.6f} s",
+    print(f"# {len(todo)} runs of {todo[0][2].config.time_budget:.0f} s; optimum of our model "
+          f"{opt:.6f} s",
           flush=True)
 
     def done(i, r):
@@ -91,15 +99,15 @@ def main(argv=None):
             f.write(json.dumps(r) + "\n")
         print(f"  {todo[i][0]}: best {r['best_s']}, {r['vertices']} vertices", flush=True)
 
-    results = run_sweep(_job, [(kw,) for _l, _n, kw in todo], args.scheduler, args.workers,
+    results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler, args.workers,
                         on_result=done)
     rows = []
-    for (label, note, kw), r in zip(todo, results):
+    for (label, note, sc), r in zip(todo, results):
         if isinstance(r, JobFailure):
             continue  # reported at the end; the other runs' rows are written
         c = r["counters"]
         b = r["best_s"]
-        rows.append({"run": label, "budget_s": kw["time_budget"], "best_s": b,
+        rows.append({"run": label, "budget_s": sc.config.time_budget, "best_s": b,
                      "above_optimum_pct": None if b is None else 100 * (b / opt - 1),
                      "vertices": r["vertices"], "vertices_per_hour": 3600 * r["vertices"] / r["wall_s"],
                      "iterations": r["iterations"],

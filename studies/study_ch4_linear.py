@@ -29,14 +29,15 @@ OPTIMUM_THESIS = 0.3353
 
 def run(seed, iterations, neighbors, cutoff, snapshots=()):
     import resarm_drake as rd
-    from resarm_drake.planning import RRTStarSettings, build_planner
+    from resarm_drake.planning.api import resolve_config
 
+    # thesis 4.4.3's table (k 200, cutoff 0.5, goal bias 10 %, the +-12.5 rad/s region)
+    # with this run's iterations, k, cutoff and seed
+    config = resolve_config("linear1", "thesis-4.4", iterations=iterations, neighbors=neighbors,
+                            cutoff=cutoff, seed=seed)
     arm = rd.load_arm("linear1")
     steer = rd.make_steering(arm, "analytic")
-    s = RRTStarSettings(iterations=iterations, neighbors=neighbors, cutoff=cutoff, goal_bias=0.1,
-                        seed=seed)
-    region = (np.r_[arm.joint_lower, -12.5], np.r_[arm.joint_upper, 12.5])
-    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1)
+    p = rd.Scenario("linear1", config=config).planner(arm, steer)
     snaps = {}
 
     def snapshot(planner):  # asked after every iteration; never ends the run

@@ -37,9 +37,9 @@ def test_segments_json_round_trips_through_init_from(tmp_path):
     opt = json.loads(p.stdout)
     saved = tmp_path / "optimal.json"
     saved.write_text(p.stdout)
-    from resarm_drake.export import segments_from_json
-    segs = segments_from_json(opt["segments"], 2)
-    assert abs(sum(d for _t, d in segs) - opt["duration"]) < 1e-12
+    from resarm_drake.controls import Controls
+    segs = Controls.from_json(opt["segments"], 2)
+    assert abs(segs.duration - opt["duration"]) < 1e-12
     q = subprocess.run([sys.executable, "-m", "resarm_drake", "collocate", "--arm", "ra2",
                         "--knots", "31", "--init-from", str(saved), "--json"],
                        capture_output=True, text=True, timeout=600)

@@ -10,7 +10,7 @@ import pytest
 import resarm_drake as rd
 from resarm_drake.collision import DrakeCollisionChecker, FastCollisionChecker
 from resarm_drake.planning import RRTStarSettings, build_planner
-from resarm_drake.planning.jobs import REGION_OBSTACLES
+from resarm_drake.planning.presets import REGION_6_9_OBSTACLES
 from resarm_drake.planning.metrics import ComplexPenalty, ScaledEuclidean, SimplePenalty
 
 OBSTACLE = (0.9, 0.0, 0.2)
@@ -49,7 +49,7 @@ def greedy_run(arms, request):
     s = RRTStarSettings(iterations=40, neighbors=10, seed=1, variant="greedy", cutoff=None,
                         path_bias=request.param)
     p = build_planner(arm, steer, arm.default_start, arm.default_goal, s,
-                      (np.array(REGION_OBSTACLES[0]), np.array(REGION_OBSTACLES[1])), 0.1,
+                      (np.array(REGION_6_9_OBSTACLES[0]), np.array(REGION_6_9_OBSTACLES[1])), 0.1,
                       "simple-penalty", [OBSTACLE])
     return arm, steer, p, p.run()
 

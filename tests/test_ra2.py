@@ -112,13 +112,13 @@ def test_ra2_default_push_and_pull(default_all):
     arm, steer, res = default_all
     assert res.success
     check = verify(arm, res)
-    assert check["verified"], check  # goal within 1e-6 on the plant, joint limits respected
+    assert check.verified, check  # goal within 1e-6 on the plant, joint limits respected
     assert classify_motion(res.times, res.states) == "push"
     optima = res.info["local_optima"]
     motions = []
     for cand in optima:
         r = steer.candidate_result(arm.default_start, arm.default_goal, cand)
-        assert verify(arm, r)["verified"]
+        assert verify(arm, r).verified
         motions.append((r.duration, classify_motion(r.times, r.states)))
     kinds = [m for _, m in motions]
     assert "push" in kinds and "pull" in kinds
@@ -139,7 +139,7 @@ def test_ra2_random_pairs_reach_goal_within_limits(arms):
             continue
         n_ok += 1
         check = verify(arm, res)
-        assert check["verified"], (x0, xg, check)
+        assert check.verified, (x0, xg, check)
     assert n_ok >= 3  # 0.2 s pairs: the thesis found 82 % (Fig. 6.15)
 
 
@@ -164,7 +164,7 @@ def test_limits_in_program_respects_limits(arms):
         res = steer(x0, xg)
         assert res.success, res.status
         chk = verify(arm, res)
-        assert chk["verified"] and chk["within_joint_limits"]
+        assert chk.verified and chk.within_joint_limits
         assert res.duration <= T + 1e-9  # no slower than the controls that made the pair
 
 
@@ -217,6 +217,6 @@ def test_compiled_newton_refinement_matches_the_snopt_programs():
         # both solve W (x(t) - goal) = 0 to 1e-9 from the same start: the same root
         assert abs(a.duration - b.duration) < 1e-6
         # joint limits are not enforced here (the 6.7 comparison): the goal is what is checked
-        assert check_segments(arm, x0, xg, a.segments)["resim_goal_error"] <= newton.goal_tolerance
+        assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= newton.goal_tolerance
         assert all(c["solver_status"] == "compiled Newton" for c in a.info["candidates"])
     assert n >= 12

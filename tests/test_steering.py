@@ -16,8 +16,8 @@ def _check_returned(arm, res):
     """Every returned trajectory re-simulates (DOP853 on the plant) to its goal within tolerance."""
     assert res.goal_error <= GOAL_TOLERANCE
     check = verify(arm, res)
-    assert check["verified"], check
-    assert check["resim_goal_error"] <= GOAL_TOLERANCE
+    assert check.verified, check
+    assert check.resim_goal_error <= GOAL_TOLERANCE
     assert res.duration == pytest.approx(sum(d for _, d in res.segments), rel=1e-12)
     assert np.all(np.abs(res.torques) <= arm.torque_limits + 1e-12)
 
@@ -119,7 +119,7 @@ def test_approx_analytic_reports_model_error(arms):
     # the approximate model reaches its goal; the real dynamics miss it by a reported amount
     assert res.goal_error == pytest.approx(0.0, abs=1e-9)
     real = verify(arm, res)
-    assert res.info["model_error"] == pytest.approx(real["resim_goal_error"], rel=1e-4)
+    assert res.info["model_error"] == pytest.approx(real.resim_goal_error, rel=1e-4)
     assert res.info["model_error"] > 1e-3
     # and on the linear arm it is exact
     lin = rd.make_steering(arms["linear1"], "approx-analytic")(*DEFAULT)
@@ -231,4 +231,27 @@ def test_piecewise_linear_hold_and_piecewise_constant_steering(arms):
     assert 0.1 <= res.duration <= 2.0 and len(res.segments) == 10
     # RK4 at 10 ms against DOP853: measured 3.3e-7, within the steering's own tolerance
     chk = check_segments(arm, x0, goal, res.segments, tolerance=pwc.goal_tolerance)
-    assert chk["resim_goal_error"] <= pwc.goal_tolerance, chk["resim_goal_error"]
+    assert chk.resim_goal_error <= pwc.goal_tolerance, chk.resim_goal_error
+
+
+def test_verification_json_form_and_failures(arms):
+    """One JSON form of the verdict (no simulation in it); a path that is not there or whose
+    re-simulation fails is not verified."""
+    import json
+
+    from resarm_drake.files import strict_json
+    from resarm_drake.steering.verify import Verification, check_segments
+    arm = arms["ra2"]
+    res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    v = verify(arm, res)
+    assert v.verified and v.simulation is not None and v.resim_vs_steering < 1e-6
+    js = json.loads(strict_json(v.to_json()))
+    assert list(js) == list(Verification.JSON_KEYS) and js["verified"] is True
+    small = v.without_simulation()
+    assert small.simulation is None and small.to_json() == v.to_json() and small == v
+    none = verify(arm, rd.SteerResult.failure(rd.SteerStatus.INFEASIBLE, res.x_from, res.x_to))
+    assert not none.verified and none.error == "no trajectory"
+    assert json.loads(strict_json(none.to_json()))["resim_goal_error"] is None  # inf -> null
+    # a torque of the wrong size: the reference integration raises, the verdict says so
+    bad = check_segments(arm, res.x_from, res.x_to, [(np.array([np.nan, 0.0]), 0.1)])
+    assert not bad.verified and bad.simulation is None and "re-simulation failed" in bad.error

@@ -7,8 +7,10 @@ from .result import PlanResult, PlanStatus
 from .rrt_star import RRTStar, RRTStarSettings, TreeResult
 from .runner import build_planner, default_region
 from .sampling import BoxSampler, InformedSampler, PathBiasedSampler
+from .scenario import Scenario
 from .validity import JointLimitValidity
 
 __all__ = ["PRESETS", "BoxSampler", "InformedSampler", "JointLimitValidity", "PathBiasedSampler",
-           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings", "ScaledEuclidean", "TreeResult",
+           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings", "ScaledEuclidean", "Scenario",
+           "TreeResult",
            "build_planner", "default_config", "default_region", "plan", "resolve_config"]

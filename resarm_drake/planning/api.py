@@ -29,7 +29,6 @@ configuration) and the run's counters.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import sys
 import time
@@ -38,15 +37,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError, require_number
-from ..export import segments_to_json
+from ..controls import Controls
 from ..files import SCHEMA_VERSION, versions
 from .presets import PlannerConfig, default_config, preset_config
 from .result import PlanResult
 
-SETTINGS_FILE = "settings.json"
 RESULT_FILE = "result.json"
-#: settings.json format: the problem and the planner configuration.
-SETTINGS_VERSION = 2
 #: Seconds between tree checkpoints (the first comes with the first solution).
 CHECKPOINT_EVERY = 30.0
 MAX_CHECKPOINT_EVERY = 24 * 3600.0
@@ -83,41 +79,18 @@ def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig
     return custom.replace(preset=f"{base.preset} (changed: {', '.join(changed)})")
 
 
-def resumed_config(saved: dict, iterations=None, time_budget=None, **others) -> PlannerConfig:
-    """The configuration of a resumed run (:func:`load_settings`), with a new budget if given.
+def resumed_config(config: PlannerConfig, iterations=None, time_budget=None,
+                   **others) -> PlannerConfig:
+    """The configuration of a resumed run (its saved one), with a new budget if given.
 
     A resumed run keeps its problem and settings; only the budget may change.
     """
     if others:
         raise ParameterError("a resumed run takes its own settings; only iterations / "
                              f"time_budget may be given, not {', '.join(sorted(others))}")
-    config = PlannerConfig.from_json(saved["config"])
     if iterations is None and time_budget is None:
         return config
     return config.replace(iterations=iterations, time_budget=time_budget)
-
-
-def region_of(arm, config: PlannerConfig):
-    from .runner import default_region
-    if config.region is None:
-        return default_region(arm)
-    lo, hi = (np.asarray(b, dtype=float) for b in config.region)
-    if lo.size != arm.nx:
-        raise ParameterError(f"region needs {arm.nx} lower and upper bounds "
-                             f"({' '.join(arm.state_names())}), got {lo.size}")
-    return lo, hi
-
-
-def _problem(arm, start, goal, obstacles) -> dict:
-    return {"arm": arm.name, "start": start.tolist(), "goal": goal.tolist(),
-            "obstacles": [[o.x, o.y, o.r] for o in obstacles]}
-
-
-def _check_json(check):
-    if not check:
-        return {}
-    return {k: check.get(k) for k in ("verified", "resim_goal_error", "within_joint_limits",
-                                      "collision_free", "min_clearance_m", "tolerance")}
 
 
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
@@ -126,16 +99,18 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
          all_classes: bool = True, should_stop=None, **settings) -> PlanResult:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
-    ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``) or an ArmModel.
+    ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``), an ArmModel, or a
+    :class:`~resarm_drake.planning.scenario.Scenario` (the whole problem and
+    configuration; then only keyword settings may change it).
     ``config`` / ``preset`` / ``settings``: the configuration (default: the
     arm's measured defaults); keyword settings are PlannerConfig fields.
-    ``out_dir``: write ``settings.json``, ``result.json``, the tree
+    ``out_dir``: write ``settings.json`` (the scenario), ``result.json``, the tree
     checkpoint (``checkpoint.npz``: after the first solution, every
     ``checkpoint_every`` seconds and at the end) and the figures there, each
     file replaced atomically; a folder that holds an earlier run is refused
     unless ``overwrite``.  ``resume``: a folder of an earlier run whose tree
-    grows on (its problem and configuration are used; a run killed before its
-    first checkpoint starts its tree afresh).
+    grows on (its scenario is used; a run killed before its first checkpoint
+    starts its tree afresh).
     ``should_stop``: a callable asked between iterations and polish steps (True
     ends the run, which then verifies and reports as usual); by default Ctrl-C
     and SIGTERM set such a flag for the run's duration (:class:`InterruptFlag`).
@@ -144,47 +119,43 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     ``segments``, ``trajectories()``, ``animate()``); raises a ResarmError on bad input,
     before any work.
     """
-    from ..arms import load_arm
-    from ..collision import Obstacle, endpoint_conflict
+    from ..arms import ArmModel, load_arm
     from ..steering import planner_steering
+    from .scenario import SETTINGS_FILE, Scenario
 
     require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
                    lo_open=True)
-    saved = None
-    if resume is not None:
-        saved = load_settings(resume)
-        arm = saved["arm"]
-        start, goal, obstacles = saved["start"], saved["goal"], saved["obstacles"]
-        config = resumed_config(saved, **settings)
+    model = arm if isinstance(arm, ArmModel) else None
+    resumed = resume is not None
+    if resumed:
+        saved = Scenario.load(resume)
+        scenario = saved.replace(config=resumed_config(saved.config, **settings))
         out_dir = out_dir or resume
-    if isinstance(arm, str):
-        arm = load_arm(arm)
-    if config is None:
-        config = resolve_config(arm.name, preset, **settings)
-    elif settings and saved is None:
-        config = resolve_config(arm.name, base=config, **settings)
-    start = arm.default_start.copy() if start is None else arm.check_state(start, "start state")
-    goal = arm.default_goal.copy() if goal is None else arm.check_state(goal, "goal state")
-    region = region_of(arm, config)
-    for what, x in (("start", start), ("goal", goal)):
-        if np.any(x < region[0]) or np.any(x > region[1]):
-            raise ParameterError(f"the {what} state {x.tolist()} lies outside the sampling region")
-    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in (obstacles or [])]
-    if obstacles and arm.ndof != 2:
-        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
-    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
-        raise ParameterError(msg)
-    rrt = config.rrt_settings()
-    from .metrics import ScaledEuclidean
-    if ScaledEuclidean(arm.ndof, config.velocity_weight)(start[None, :], goal)[0] \
-            <= rrt.goal_tolerance:
-        raise ParameterError("the start and goal states are the same (within the planner's goal "
-                             f"tolerance {rrt.goal_tolerance:g}): nothing to plan")
-    steer = planner_steering(arm, config.steering)  # no fallbacks (PLANNER_OPTIONS)
+    elif isinstance(arm, Scenario):
+        if start is not None or goal is not None or obstacles or config is not None or preset:
+            raise ParameterError("a Scenario holds its problem and configuration: give "
+                                 "keyword settings only")
+        scenario = arm
+        if settings:
+            scenario = scenario.replace(config=resolve_config(
+                scenario.arm, base=scenario.config, **settings))
+    else:
+        name = arm.name if model is not None else arm
+        if not isinstance(name, str):
+            raise ParameterError(f"arm must be a name, an ArmModel or a Scenario, got {arm!r}")
+        if config is None:
+            config = resolve_config(name, preset, **settings)
+        elif settings:
+            config = resolve_config(name, base=config, **settings)
+        scenario = Scenario(name, start, goal, obstacles, config)
+    if model is None or model.name != scenario.arm:
+        model = load_arm(scenario.arm)
+    scenario = scenario.resolved(model)
+    steer = planner_steering(model, scenario.config.steering)  # no fallbacks (PLANNER_OPTIONS)
     if out_dir is not None:
         from ..files import check_writable_folder
         out_dir = check_writable_folder(out_dir, "--out")
-        if saved is None and (out_dir / SETTINGS_FILE).exists():
+        if not resumed and (out_dir / SETTINGS_FILE).exists():
             if not overwrite:
                 raise ParameterError(f"{out_dir} holds an earlier run: resume it, or overwrite "
                                      "it, or choose another folder")
@@ -192,23 +163,21 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
             for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
                 (out_dir / f).unlink(missing_ok=True)
     checkpoint = None  # a resumed run's checked checkpoint (None: none was written yet)
-    if saved is not None:
+    if resumed:
         from .checkpoint import check_checkpoint
-        checkpoint = check_checkpoint(resume, _problem(arm, start, goal, obstacles),
-                                      saved["config"])
+        checkpoint = check_checkpoint(resume, scenario.problem_json(), saved.config.to_json())
     if progress:
-        sys.stderr.write(f"[resarm plan] arm {arm.name}, settings {config.preset}: starting "
-                         "(Ctrl-C stops the run and keeps its best path)\n")
+        sys.stderr.write(f"[resarm plan] arm {model.name}, settings {scenario.config.preset}: "
+                         "starting (Ctrl-C stops the run and keeps its best path)\n")
         sys.stderr.flush()
 
+    owner = saved.config.to_json() if resumed else None  # what the run's checkpoints belong to
+    args = (model, steer, scenario, owner, checkpoint, resume if resumed else None, out_dir,
+            progress, all_classes, checkpoint_every)
     if should_stop is not None:
-        return PlanResult(_run(arm, steer, start, goal, obstacles, config, region, saved,
-                               checkpoint, resume, out_dir, progress, all_classes, should_stop,
-                               checkpoint_every))
+        return PlanResult(_run(*args, should_stop))
     with InterruptFlag() as stop:
-        return PlanResult(_run(arm, steer, start, goal, obstacles, config, region, saved,
-                               checkpoint, resume, out_dir, progress, all_classes, stop,
-                               checkpoint_every))
+        return PlanResult(_run(*args, stop))
 
 
 class InterruptFlag:
@@ -253,9 +222,13 @@ class InterruptFlag:
         return False
 
 
-def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, resume, out_dir,
-         progress, all_classes, stop, checkpoint_every):
-    """The body of :func:`plan` on a validated problem (see the module docstring)."""
+def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all_classes,
+         checkpoint_every, stop):
+    """The body of :func:`plan` on a resolved scenario (see the module docstring).
+
+    ``owner``: a resumed run's saved configuration (JSON), which its checkpoints keep
+    belonging to; ``checkpoint``: its checked checkpoint (None: the tree starts afresh).
+    """
     from ..files import atomic_write_text, strict_json
     from ..steering import make_steering
     from .checkpoint import restore_tree, save_tree
@@ -263,15 +236,17 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
 
     t_run = time.perf_counter()
     approximate = steer.name == "approx-analytic"  # its edges live in the approximate model
-    if approximate and config.polish:
-        config = config.replace(polish=False)
-    problem = _problem(arm, start, goal, obstacles)
+    if approximate and scenario.config.polish:
+        scenario = scenario.with_settings(polish=False)
+    config = scenario.config
+    start, goal, obstacles = scenario.start_array, scenario.goal_array, list(scenario.obstacles)
+    from .runner import region_of
+    region = region_of(arm, config)
+    problem = scenario.problem_json()
     out_dir = Path(out_dir) if out_dir else None
-    saved_config = saved["config"] if saved is not None else config.to_json()
-    if out_dir is not None and saved is None:
-        atomic_write_text(out_dir / SETTINGS_FILE, strict_json(
-            {"version": SETTINGS_VERSION, "problem": problem, "config": saved_config,
-             "versions": versions()}, indent=1))
+    saved_config = owner if owner is not None else config.to_json()
+    if out_dir is not None and resume is None:
+        scenario.save(out_dir, {"versions": versions()})
 
     def say(msg):
         if progress:
@@ -290,9 +265,8 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
         if optimum.success:
             from ..steering.verify import check_segments
             chk = check_segments(arm, start, goal, optimum.segments, steer.goal_tolerance + 1e-6,
-                                 obstacles=obstacles)
-            chk.pop("simulation", None)
-            direct_ok = bool(chk["verified"])
+                                 obstacles=obstacles).without_simulation()
+            direct_ok = chk.verified
             if direct_ok:
                 polisher.add_verified(optimum.segments, "direct steering", chk)
         # when the unobstructed optimum clears the obstacles, no path around them is faster:
@@ -309,13 +283,13 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
     seed_wall = time.perf_counter() - t_run
 
     rrt = config.rrt_settings()
-    if rrt.time_budget is not None and saved is None:
+    if rrt.time_budget is not None and resume is None:
         # the seeds' time counts against the run's budget (the planner gets at least 10 %)
         rrt = dataclasses.replace(
             rrt, time_budget=max(0.1 * rrt.time_budget, rrt.time_budget - seed_wall))
     planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
                             config.metric, obstacles)
-    if saved is not None:
+    if resume is not None:
         if checkpoint is not None:
             restore_tree(planner, checkpoint)
         else:
@@ -391,9 +365,8 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
                 seen[label] = (cost, segs)
         for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:MAX_CLASSES]:
             polisher.polish_path(segs, f"tree, best of class {label}")
-    if polisher is not None and tree.segments and check is not None and check["verified"]:
-        polisher.add_verified(tree.segments, "tree", {k: v for k, v in check.items()
-                                                      if k != "simulation"})
+    if polisher is not None and tree.segments and check is not None and check.verified:
+        polisher.add_verified(tree.segments, "tree", check.without_simulation())
 
     out = dict(problem)
     out.update({
@@ -409,26 +382,26 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
               "goal_attempts", "goal_successes"):
         out[k] = tree.counters.get(k, 0)
     planned = {"status": tree.status, "duration": tree.duration,
-               "segments": segments_to_json(tree.segments),
+               "segments": Controls.json_of(tree.segments),
                "final_state": tree.path[-1].tolist() if tree.segments else None}
     if check is not None:
-        planned.update(_check_json(check))
-    if check is not None and check.get("simulation") is not None:
-        planned["resim_final_state"] = check["simulation"].final_state.tolist()
+        planned.update(check.to_json())
+    if check is not None and check.simulation is not None:
+        planned["resim_final_state"] = check.final_state.tolist()
         if arm.ndof == 2:
             from .polishing import path_class
-            sim = check["simulation"]
+            sim = check.simulation
             planned["class"] = path_class(arm, sim.times, sim.states, obstacles)
     out["planned"] = planned
     best = polisher.best() if polisher else None
     if best is not None:
         out["polished"] = {"duration": best["duration"], "class": best["class"],
-                           "source": best["source"], "segments": segments_to_json(best["segments"]),
-                           **_check_json(best["check"])}
+                           "source": best["source"], "segments": Controls.json_of(best["segments"]),
+                           **best["check"].to_json()}
         if all_classes:
             out["classes"] = [{"class": e["class"], "duration": e["duration"],
-                               "source": e["source"], "segments": segments_to_json(e["segments"]),
-                               **_check_json(e["check"])} for e in polisher.ranked()]
+                               "source": e["source"], "segments": Controls.json_of(e["segments"]),
+                               **e["check"].to_json()} for e in polisher.ranked()]
         out["polish_log"] = polisher.log
         out["timeline"] = polisher.timeline
         out["polish_wall_s"] = polisher.wall_s
@@ -437,17 +410,17 @@ def _run(arm, steer, start, goal, obstacles, config, region, saved, checkpoint, 
     # the reported path: the best verified one
     if best is not None:
         out.update(status="success", duration=best["duration"],
-                   segments=segments_to_json(best["segments"]), verified=True,
-                   source=best["source"], **{k: v for k, v in _check_json(best["check"]).items()
+                   segments=Controls.json_of(best["segments"]), verified=True,
+                   source=best["source"], **{k: v for k, v in best["check"].to_json().items()
                                             if k != "verified"})
         if arm.ndof == 2:
             out["motion"] = best["class"].split()[0]
             out["class"] = best["class"]
     else:
         out.update(status=tree.status, duration=tree.duration, segments=planned["segments"],
-                   verified=bool(check and check["verified"]), source="tree")
+                   verified=bool(check is not None and check.verified), source="tree")
         if check is not None:
-            out.update({k: v for k, v in _check_json(check).items() if k != "verified"})
+            out.update({k: v for k, v in check.to_json().items() if k != "verified"})
             if arm.ndof == 2:
                 out["motion"] = planned["class"].split()[0]
     out["approximate"] = approximate
@@ -508,30 +481,5 @@ def _progress_line(p, msg, state):
         sys.stderr.flush()
 
 
-def load_settings(folder) -> dict:
-    """The problem and configuration of a run folder (``settings.json``)."""
-    from ..collision import Obstacle
-    path = Path(folder) / SETTINGS_FILE
-    if not path.is_file():
-        raise ParameterError(f"--resume: no {SETTINGS_FILE} in {folder}")
-    try:
-        data = json.loads(path.read_text())
-        if data.get("version") != SETTINGS_VERSION:
-            raise ParameterError(f"settings format {data.get('version')!r}, this version "
-                                 f"reads {SETTINGS_VERSION}")
-        problem = data["problem"]
-        PlannerConfig.from_json(data["config"])  # a readable configuration
-        return {"arm": problem["arm"], "start": np.asarray(problem["start"], dtype=float),
-                "goal": np.asarray(problem["goal"], dtype=float),
-                "obstacles": [Obstacle(*o) for o in problem["obstacles"]],
-                "config": data["config"]}
-    except ParameterError as exc:
-        raise ParameterError(f"--resume: {path}: {exc}") from None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise ParameterError(f"--resume: {path} is not a settings file of this version "
-                             f"({type(exc).__name__}: {exc})") from None
-
-
-__all__ = ["RESULT_FILE", "SETTINGS_FILE", "InterruptFlag", "load_settings", "plan", "resolve_config",
-           "resumed_config"]
+__all__ = ["RESULT_FILE", "InterruptFlag", "plan", "resolve_config", "resumed_config"]
 

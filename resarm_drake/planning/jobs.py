@@ -4,71 +4,78 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
-from ..export import segments_to_json
+from ..controls import Controls
 from ..files import SCHEMA_VERSION, versions
+from .presets import REGION_6_9_FREE, REGION_6_9_OBSTACLES, PlannerConfig
+from .scenario import Scenario
 
-#: Sampling regions of thesis 6.9: without obstacles (just above the optimum's peak
-#: speeds) and with obstacles.
-REGION_FREE = ((-np.pi / 3, -130 * np.pi / 180, -9.0, -11.0), (np.pi / 3, 130 * np.pi / 180, 9.0, 11.0))
-REGION_OBSTACLES = ((-np.pi / 3, -130 * np.pi / 180, -5.0, -14.0),
-                    (np.pi / 3, 130 * np.pi / 180, 12.0, 14.0))
 #: The obstacle cases of thesis 6.9 (centre x, y and radius [m], before the 0.05 m margin)
 #: with the thesis's best time [s] (None: not reported).
 THESIS_OBSTACLES = {"(0.8, 0)": ((0.8, 0.0, 0.2), 0.9209), "(0.9, 0)": ((0.9, 0.0, 0.2), 0.6416),
                     "(0.8, 0.2)": ((0.8, 0.2, 0.2), 0.7513), "(0.8, -0.2)": ((0.8, -0.2, 0.2), None)}
 
 
-#: ``plan_ra2(cutoff=...)`` default: 1.0 for the standard variant (thesis 6.5, 6.9), none
+#: ``ra2_scenario(cutoff=...)`` default: 1.0 for the standard variant (thesis 6.5, 6.9), none
 #: for greedy (6.6; its earlier behaviour here, when greedy ignored the cutoff).
 AUTO = "auto"
 
 
-def plan_ra2(seed: int, budget_s: float, obstacles=(), neighbors: int = 50, cutoff=AUTO,
-             metric: str = "simple-penalty", variant: str = "standard", connect: str = "k-nearest",
-             goal_bias: float = 0.1, region=None, iterations=None, velocity_weight: float = 0.1,
-             path_bias: float = 0.0):
-    """Plan ra2 from the default start to the default goal; returns a JSON-ready dict.
+def ra2_scenario(seed: int, budget_s: float | None, obstacles=(), neighbors: int = 50,
+                 cutoff=AUTO, metric: str = "simple-penalty", variant: str = "standard",
+                 connect: str = "k-nearest", goal_bias: float = 0.1, region=None,
+                 iterations=None, velocity_weight: float = 0.1,
+                 path_bias: float = 0.0) -> Scenario:
+    """The benchmark's ra2 scenario: default start and goal, the thesis 6.9 regions, no polish.
 
-    The best path is re-simulated on the plant (DOP853, 1 ms steps) and, with
-    obstacles, checked with Drake's geometry; its motion is classified push/pull.
+    ``budget_s``: wall-clock seconds (ignored when ``iterations`` is given).
     """
-    import resarm_drake as rd
-    from resarm_drake.collision import Obstacle
-    from resarm_drake.motion import classify_motion
-    from resarm_drake.planning import RRTStarSettings, build_planner
-    from resarm_drake.planning.runner import verify_plan
-    from resarm_drake.steering import planner_steering
-
-    arm = rd.load_arm("ra2")
-    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    steer = planner_steering(arm, "bang-bang")
     if region is None:
-        region = REGION_OBSTACLES if obstacles else REGION_FREE
-    region = (np.asarray(region[0], float), np.asarray(region[1], float))
+        region = REGION_6_9_OBSTACLES if obstacles else REGION_6_9_FREE
     if cutoff == AUTO:
         cutoff = None if variant == "greedy" else 1.0
-    s = RRTStarSettings(iterations=iterations, time_budget=None if iterations else budget_s,
-                        neighbors=neighbors, cutoff=cutoff, goal_bias=goal_bias, seed=seed,
-                        variant=variant, connect=connect, path_bias=path_bias)
-    p = build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, velocity_weight,
-                      metric, obstacles)
+    config = PlannerConfig(
+        steering="bang-bang", iterations=iterations,
+        time_budget=None if iterations else budget_s, neighbors=neighbors, cutoff=cutoff,
+        goal_bias=goal_bias, velocity_weight=velocity_weight, region=region, metric=metric,
+        variant=variant, connect=connect, path_bias=path_bias, polish=False, seed=seed,
+        preset="benchmark")
+    return Scenario("ra2", None, None, obstacles, config)
+
+
+def tree_job(scenario) -> dict:
+    """One RRT* run of a scenario (a Scenario or its JSON form), without polish; JSON-ready.
+
+    The tree's best path is re-simulated on the plant (DOP853, 1 ms steps) and, with
+    obstacles, checked with Drake's geometry; its motion is classified push/pull
+    (two dof).  The result holds the scenario's JSON form.
+    """
+    from ..arms import load_arm
+    from ..motion import classify_motion
+    from .runner import verify_plan
+
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.from_json(scenario)
+    arm = load_arm(scenario.arm)
+    scenario = scenario.resolved(arm)
+    c = scenario.config
+    obstacles = list(scenario.obstacles)
+    p = scenario.planner(arm)
     t0 = time.perf_counter()
     res = p.run()
     wall = time.perf_counter() - t0
-    out = {"seed": seed, "budget_s": budget_s, "obstacles": [[o.x, o.y, o.r] for o in obstacles],
-           "neighbors": neighbors, "cutoff": cutoff, "metric": metric, "variant": variant,
-           "connect": connect, "path_bias": path_bias, "best_s": res.duration, "history": res.history,
-           "iterations": res.iterations, "vertices": res.vertices, "wall_s": wall,
-           "counters": res.counters, "segments": segments_to_json(res.segments),
-           "schema_version": SCHEMA_VERSION, "versions": versions()}
+    out = {"seed": c.seed, "budget_s": c.time_budget, "obstacles": [[o.x, o.y, o.r] for o in obstacles],
+           "neighbors": c.neighbors, "cutoff": c.cutoff, "metric": c.metric, "variant": c.variant,
+           "connect": c.connect, "path_bias": c.path_bias, "best_s": res.duration,
+           "history": res.history, "iterations": res.iterations, "vertices": res.vertices,
+           "wall_s": wall, "counters": res.counters, "segments": Controls.json_of(res.segments),
+           "scenario": scenario.to_json(), "schema_version": SCHEMA_VERSION,
+           "versions": versions()}
     chk = verify_plan(arm, p, obstacles)
     if chk is not None:
-        out.update(verified=chk["verified"], collision_free=chk["collision_free"],
-                   min_clearance_m=chk["min_clearance_m"])
-        if chk.get("simulation") is not None:
-            out["motion"] = classify_motion(chk["simulation"].times, chk["simulation"].states)
+        out.update(verified=chk.verified, collision_free=chk.collision_free,
+                   min_clearance_m=chk.min_clearance_m)
+        if chk.simulation is not None and arm.ndof == 2:
+            out["motion"] = classify_motion(chk.simulation.times, chk.simulation.states)
     return out
 
 

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from ..export import as_segments, segments_to_json
+from ..controls import Controls
 from ..polish import polish, segments_duration, snap_to_bang_bang
 
 #: Classes whose best tree path is polished at the end of a run (best first).
@@ -131,7 +131,7 @@ class Polisher:
                          "status": res.status, "wall_s": wall})
         return res
 
-    def add_verified(self, segments, source: str, check: dict):
+    def add_verified(self, segments, source: str, check):
         """Record an already verified path (e.g. the planner's) without polishing it."""
         label = self.classify(segments)
         self._offer(label, segments_duration(segments), segments, source,
@@ -174,7 +174,7 @@ class Polisher:
 
     def seed_snapped(self, entry: dict):
         """Polish the snapped collocation of :func:`collocation_seed` (if it is usable)."""
-        segs = as_segments(entry.get("segments", []), self.arm.ndof)
+        segs = Controls.of(entry.get("segments", []), self.arm.ndof)
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing
         if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
@@ -188,7 +188,7 @@ def collocation_seed(arm, start, goal, obstacles) -> dict:
 
     Returns a JSON-ready dict: the collocation's duration, status, wall time and
     clearance, and ``segments`` of its bang-bang snap in the one JSON form of controls
-    (:func:`resarm_drake.export.segments_to_json`).
+    (:meth:`resarm_drake.controls.Controls.to_json`).
     """
     from ..collocation import collocate
     t0 = time.perf_counter()
@@ -198,7 +198,7 @@ def collocation_seed(arm, start, goal, obstacles) -> dict:
     segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
             if col.success and math.isfinite(col.duration) else [])
     entry["snapped_segments"] = len(segs)
-    entry["segments"] = segments_to_json(segs)
+    entry["segments"] = Controls.json_of(segs)
     return entry
 
 

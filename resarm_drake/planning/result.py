@@ -64,11 +64,12 @@ class PlanResult(dict):
         return [Obstacle(*o) for o in self.get("obstacles") or []]
 
     @property
-    def segments(self) -> list:
-        """The reported path's controls, ``[(torque (n,), duration [s]), ...]``."""
-        from ..export import segments_from_json
+    def segments(self):
+        """The reported path's controls (a :class:`~resarm_drake.controls.Controls`; empty
+        without a path)."""
+        from ..controls import Controls
         raw = self.get("segments") or []
-        return segments_from_json(raw, len(raw[0]["torque"])) if raw else []
+        return Controls.from_json(raw, len(raw[0]["torque"])) if raw else Controls.from_segments([])
 
     def trajectories(self, arm=None):
         """(states, torques) as Drake ``PiecewisePolynomial`` s, from the re-simulation."""

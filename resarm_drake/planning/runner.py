@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from .metrics import make_metric
 from .rrt_star import RRTStar, RRTStarSettings
 from .sampling import BoxSampler
@@ -31,10 +32,21 @@ def default_region(arm):
     return (np.r_[arm.joint_lower, arm.velocity_lower], np.r_[arm.joint_upper, arm.velocity_upper])
 
 
+def region_of(arm, config):
+    """The sampling region of a PlannerConfig on ``arm`` (its own, or the default), checked."""
+    if config.region is None:
+        return default_region(arm)
+    lo, hi = (np.asarray(b, dtype=float) for b in config.region)
+    if lo.size != arm.nx:
+        raise ParameterError(f"region needs {arm.nx} lower and upper bounds "
+                             f"({' '.join(arm.state_names())}), got {lo.size}")
+    return lo, hi
+
+
 def verify_plan(arm, planner, obstacles=()):
     """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry).
 
-    Returns :func:`~resarm_drake.steering.verify.check_segments`'s dict, or None without a path.
+    Returns a :class:`~resarm_drake.steering.verify.Verification`, or None without a path.
     """
     from ..steering.verify import check_segments
 
@@ -47,4 +59,4 @@ def verify_plan(arm, planner, obstacles=()):
                           planner.settings.goal_tolerance + 1e-6, obstacles=list(obstacles))
 
 
-__all__ = ["build_planner", "default_region", "verify_plan"]
+__all__ = ["build_planner", "default_region", "region_of", "verify_plan"]

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..controls import Controls
+
 
 class SteerStatus(str, enum.Enum):
     """Outcome of one steering call."""
@@ -58,14 +60,19 @@ class SteerResult:
         return self.status is SteerStatus.SUCCESS
 
     @property
+    def controls(self) -> Controls:
+        """The segments as one :class:`~resarm_drake.controls.Controls`."""
+        return Controls.from_segments(self.segments)
+
+    @property
     def torques(self) -> np.ndarray:
         """Segment torques as an array (m, n)."""
-        return np.array([np.atleast_1d(t) for t, _ in self.segments])
+        return self.controls.torques
 
     @property
     def durations(self) -> np.ndarray:
         """Segment durations as an array (m,)."""
-        return np.array([d for _, d in self.segments], dtype=float)
+        return self.controls.durations
 
     @staticmethod
     def failure(status: SteerStatus, x_from, x_to, **info) -> SteerResult:
@@ -76,6 +83,5 @@ class SteerResult:
                            nan, float("inf"), x_from, np.asarray(x_to, dtype=float), dict(info))
 
     def segments_json(self) -> list:
-        """Segments as JSON-ready dicts ``{"torque": [...], "duration": s}``."""
-        return [{"torque": [float(v) for v in np.atleast_1d(t)], "duration": float(d)}
-                for t, d in self.segments]
+        """Segments in the controls' JSON form ``[{"torque": [...], "duration": s}, ...]``."""
+        return self.controls.to_json()

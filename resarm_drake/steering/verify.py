@@ -2,27 +2,70 @@
 
 from __future__ import annotations
 
-from ..arms.simulate import resimulate
+from dataclasses import dataclass, field, replace
+
+from ..arms.simulate import Simulation, resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
 
+@dataclass(frozen=True)
+class Verification:
+    """The independent re-simulation's verdict on a path (:func:`check_segments`, :func:`verify`).
+
+    ``verified``: the re-simulated end lies within ``tolerance`` of the goal, the
+    joint limits hold and, with obstacles, nothing collides.  ``simulation`` is
+    the re-simulation itself (None when it failed or was dropped to keep the
+    verdict small, :meth:`without_simulation`); :meth:`to_json` is the one JSON
+    form, the verdict without the simulation.
+    """
+
+    verified: bool
+    tolerance: float | None
+    resim_goal_error: float
+    within_joint_limits: bool
+    collision_free: bool
+    min_clearance_m: float | None = None  # with obstacles: Drake's smallest signed distance [m]
+    error: str | None = None  # why nothing could be verified
+    resim_vs_steering: float | None = None  # verify(): re-simulated end vs the steering's own
+    simulation: Simulation | None = field(default=None, repr=False, compare=False)
+
+    #: The keys of :meth:`to_json`, in order.
+    JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "collision_free",
+                 "min_clearance_m", "tolerance")
+
+    @classmethod
+    def failed(cls, reason: str, tolerance: float | None = None) -> Verification:
+        """Nothing verified: no path, or the reference integration gave up."""
+        return cls(False, tolerance, float("inf"), False, False, None, reason)
+
+    def without_simulation(self) -> Verification:
+        return replace(self, simulation=None)
+
+    @property
+    def final_state(self):
+        """The re-simulated end state (None without a simulation)."""
+        return None if self.simulation is None else self.simulation.final_state
+
+    def to_json(self) -> dict:
+        """The verdict as JSON: :data:`JSON_KEYS` (and ``error`` when set)."""
+        out = {k: getattr(self, k) for k in self.JSON_KEYS}
+        if self.error is not None:
+            out["error"] = self.error
+        return out
+
+
 def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANCE,
-                   obstacles=None) -> dict:
+                   obstacles=None) -> Verification:
     """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
 
-    Returns ``verified`` (end within ``tolerance`` of ``x_to``, joint limits
-    respected and, with ``obstacles``, no collision), ``resim_goal_error``,
-    ``within_joint_limits``, ``collision_free`` and the
-    :class:`~resarm_drake.arms.simulate.Simulation` as ``simulation``.  With
-    obstacles the re-simulation takes steps of at most 1 ms and every state is
-    checked with Drake's SceneGraph (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
+    With obstacles the re-simulation takes steps of at most 1 ms and every state
+    is checked with Drake's SceneGraph
+    (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
     """
     try:
         sim = resimulate(arm, x_from, segments, max_step=1e-3 if obstacles else 0.01)
     except RuntimeError as exc:  # the reference integration gave up: nothing is verified
-        return {"verified": False, "tolerance": tolerance, "resim_goal_error": float("inf"),
-                "within_joint_limits": False, "collision_free": False, "min_clearance_m": None,
-                "simulation": None, "error": f"re-simulation failed: {exc}"}
+        return Verification.failed(f"re-simulation failed: {exc}", tolerance)
     err = goal_distance(sim.final_state, x_to)
     within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
     free = True
@@ -32,31 +75,20 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
         drake = DrakeCollisionChecker(arm, obstacles)
         clearance = min(drake.distance(x[:arm.ndof]) for x in sim.states)
         free = bool(clearance >= 0.0)
-    return {"verified": bool(err <= tolerance and within and free), "tolerance": tolerance,
-            "resim_goal_error": err, "within_joint_limits": bool(within),
-            "collision_free": free, "min_clearance_m": clearance, "simulation": sim}
+    return Verification(bool(err <= tolerance and within and free), tolerance, err, bool(within),
+                        free, clearance, simulation=sim)
 
 
-def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> dict:
+def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
     """Re-simulate ``result.segments`` from ``result.x_from`` (DOP853 on the plant).
 
-    Returns a dict: ``verified`` (goal reached within ``tolerance`` and joint
-    limits respected), ``resim_goal_error`` (scaled distance of the
-    re-simulated end state from the goal), ``resim_vs_steering`` (distance
-    between the re-simulated end state and the steering's own), the
-    re-simulated ``final_state`` and the joint extrema.
+    As :func:`check_segments`, with ``resim_vs_steering``: the distance between
+    the re-simulated end state and the steering's own.
     """
     if not result.segments:
-        return {"verified": False, "reason": "no trajectory"}
+        return Verification.failed("no trajectory", tolerance)
     out = check_segments(arm, result.x_from, result.x_to, result.segments, tolerance)
-    sim = out["simulation"]
-    if sim is None:
+    if out.simulation is None:
         return out
-    out.update({
-        "resim_vs_steering": goal_distance(sim.final_state, result.final_state),
-        "final_state": sim.final_state.tolist(),
-        "q_min": sim.q_min.tolist(),
-        "q_max": sim.q_max.tolist(),
-        "friction_events": len(sim.events),
-    })
-    return out
+    return replace(out, resim_vs_steering=goal_distance(out.simulation.final_state,
+                                                        result.final_state))
