@@ -139,4 +139,18 @@ class Controls(Sequence):
         return cls.from_segments(segments).to_json()
 
 
-__all__ = ["MAX_SEGMENT_DURATION", "Controls"]
+class WithControls:
+    """Mixin of a result that has ``controls``: its ``torques`` and ``durations`` arrays."""
+
+    @property
+    def torques(self) -> np.ndarray:
+        """Segment torques (m, n) [Nm]."""
+        return self.controls.torques
+
+    @property
+    def durations(self) -> np.ndarray:
+        """Segment durations (m,) [s]."""
+        return self.controls.durations
+
+
+__all__ = ["MAX_SEGMENT_DURATION", "Controls", "WithControls"]

@@ -26,12 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controls import Controls
+from .controls import Controls, WithControls
 from .errors import ParameterError
 from .files import atomic_write_text
 
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(WithControls):
     """A re-simulated motion with its piecewise-constant controls: what the plots and a
     collocation start read (the attributes a :class:`~resarm_drake.steering.SteerResult`
     has too), for controls that did not come from a steering call."""
@@ -41,16 +41,6 @@ class Trajectory:
     controls: Controls
     duration: float
     success: bool = True
-
-    @property
-    def torques(self) -> np.ndarray:
-        """(m, ndof) [Nm]"""
-        return self.controls.torques
-
-    @property
-    def durations(self) -> np.ndarray:
-        """(m,) [s]"""
-        return self.controls.durations
 
     @property
     def segments(self) -> Controls:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..controls import Controls
+from ..controls import Controls, WithControls
 
 
 class SteerStatus(str, enum.Enum):
@@ -19,7 +19,7 @@ class SteerStatus(str, enum.Enum):
 
 
 @dataclass
-class SteerResult:
+class SteerResult(WithControls):
     """One steering answer: ``x_from`` -> ``x_to`` under piecewise-constant torques.
 
     Attributes
@@ -64,15 +64,6 @@ class SteerResult:
         """The segments as one :class:`~resarm_drake.controls.Controls`."""
         return Controls.from_segments(self.segments)
 
-    @property
-    def torques(self) -> np.ndarray:
-        """Segment torques as an array (m, n)."""
-        return self.controls.torques
-
-    @property
-    def durations(self) -> np.ndarray:
-        """Segment durations as an array (m,)."""
-        return self.controls.durations
 
     @staticmethod
     def failure(status: SteerStatus, x_from, x_to, **info) -> SteerResult:

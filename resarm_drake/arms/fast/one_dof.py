@@ -54,38 +54,27 @@ def _start_mode1(th, om, u, P):
 
 
 @njit(cache=True)
+def _stage1(th, om, u, mode, P, p00, p01, p10, p11, c, kt, kw, q00, q01, q10, q11):
+    """One RK4 stage at (th, om) + c (kt, kw) and Phi + c dPhi: the state's derivative there and
+    Phi's, dPhi = A Phi with A = [[0, 1], [at, aw]] (c = 0: the first stage)."""
+    ths, oms = th + c * kt, om + c * kw
+    r00, r01 = p00 + c * q00, p01 + c * q01
+    r10, r11 = p10 + c * q10, p11 + c * q11
+    a, at, aw = _field1(ths, oms, u, mode, P)
+    return oms, a, r10, r11, at * r00 + aw * r10, at * r01 + aw * r11
+
+
+@njit(cache=True)
 def _rk4_1(th, om, u, mode, P, h, p00, p01, p10, p11):
     """One RK4 step of the state and of the state-transition matrix Phi."""
-    a1, at1, aw1 = _field1(th, om, u, mode, P)
-    # stage derivatives of Phi: dPhi = A Phi, A = [[0, 1], [at, aw]]
-    k1t, k1w = om, a1
-    q1_00, q1_01 = p10, p11
-    q1_10, q1_11 = at1 * p00 + aw1 * p10, at1 * p01 + aw1 * p11
-
-    th2, om2 = th + 0.5 * h * k1t, om + 0.5 * h * k1w
-    r00, r01 = p00 + 0.5 * h * q1_00, p01 + 0.5 * h * q1_01
-    r10, r11 = p10 + 0.5 * h * q1_10, p11 + 0.5 * h * q1_11
-    a2, at2, aw2 = _field1(th2, om2, u, mode, P)
-    k2t, k2w = om2, a2
-    q2_00, q2_01 = r10, r11
-    q2_10, q2_11 = at2 * r00 + aw2 * r10, at2 * r01 + aw2 * r11
-
-    th3, om3 = th + 0.5 * h * k2t, om + 0.5 * h * k2w
-    r00, r01 = p00 + 0.5 * h * q2_00, p01 + 0.5 * h * q2_01
-    r10, r11 = p10 + 0.5 * h * q2_10, p11 + 0.5 * h * q2_11
-    a3, at3, aw3 = _field1(th3, om3, u, mode, P)
-    k3t, k3w = om3, a3
-    q3_00, q3_01 = r10, r11
-    q3_10, q3_11 = at3 * r00 + aw3 * r10, at3 * r01 + aw3 * r11
-
-    th4, om4 = th + h * k3t, om + h * k3w
-    r00, r01 = p00 + h * q3_00, p01 + h * q3_01
-    r10, r11 = p10 + h * q3_10, p11 + h * q3_11
-    a4, at4, aw4 = _field1(th4, om4, u, mode, P)
-    k4t, k4w = om4, a4
-    q4_00, q4_01 = r10, r11
-    q4_10, q4_11 = at4 * r00 + aw4 * r10, at4 * r01 + aw4 * r11
-
+    k1t, k1w, q1_00, q1_01, q1_10, q1_11 = _stage1(th, om, u, mode, P, p00, p01, p10, p11,
+                                                   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    k2t, k2w, q2_00, q2_01, q2_10, q2_11 = _stage1(th, om, u, mode, P, p00, p01, p10, p11,
+                                                   0.5 * h, k1t, k1w, q1_00, q1_01, q1_10, q1_11)
+    k3t, k3w, q3_00, q3_01, q3_10, q3_11 = _stage1(th, om, u, mode, P, p00, p01, p10, p11,
+                                                   0.5 * h, k2t, k2w, q2_00, q2_01, q2_10, q2_11)
+    k4t, k4w, q4_00, q4_01, q4_10, q4_11 = _stage1(th, om, u, mode, P, p00, p01, p10, p11,
+                                                   h, k3t, k3w, q3_00, q3_01, q3_10, q3_11)
     w = h / 6.0
     thn = th + w * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
     omn = om + w * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
