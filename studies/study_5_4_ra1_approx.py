@@ -46,7 +46,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     res = p.run()
     wall = time.perf_counter() - t0
-    row = {"iterations": iters, "cutoff": cutoff, "neighbors": 500, "seed": args.seed,
+    row = {**config.study_columns(), "iterations": iters,
            "optimum_s": opt.duration, "planned_s": res.duration, "tracked_s": None,
            "tracked_gap_pct": None, "tracked_goal_error": None, "wall_s": wall,
            "vertices": res.vertices, "thesis_tracked_s": 0.3420, "thesis_gap_pct": 3.95,

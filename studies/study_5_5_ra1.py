@@ -52,7 +52,7 @@ def main(argv=None):
         ok = hist[:, 2] <= opt * (1 + pct / 100) if len(hist) else np.zeros(0, bool)
         return float(hist[np.argmax(ok), 0]) if ok.any() else None
 
-    row = {"iterations": iters, "seed": args.seed, "informed": args.informed,
+    row = {**config.study_columns(), "iterations": iters, "informed": args.informed,
            "estimate_margin": args.estimate_margin, "optimum_s": opt, "best_s": res.duration,
            "gap_pct": None if res.duration is None else 100 * (res.duration / opt - 1),
            "t_5pct_s": t_within(5), "t_2pct_s": t_within(2), "t_1pct_s": t_within(1),

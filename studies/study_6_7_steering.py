@@ -56,7 +56,7 @@ def methods(arm, ms_starts, pw_starts):
     }
 
 
-def part_a(arm, pairs, ms_starts, pw_starts, which):
+def part_a(arm, pairs, ms_starts, pw_starts, which, seed):
     ms = methods(arm, ms_starts, pw_starts)
     rows, durations = [], {}
     for name in which:
@@ -72,7 +72,10 @@ def part_a(arm, pairs, ms_starts, pw_starts, which):
                 resim_ok += check_segments(arm, x0, xg, res.segments).resim_goal_error <= RESIM_OK
         durations[name] = np.array(d)
         n_ok = int(np.isfinite(durations[name]).sum())
-        rows.append({"method": name, "pairs": len(pairs), "success_pct": 100 * n_ok / len(pairs),
+        rows.append({"method": name, "pairs": len(pairs), "seed": seed,
+                     "budget": f"{len(pairs)} pairs, {pw_starts} starts (PWC / PWL), "
+                               f"{ms_starts} (BB-MS)",
+                     "success_pct": 100 * n_ok / len(pairs),
                      "resim_ok_pct": 100 * resim_ok / len(pairs),
                      "mean_wall_s": float(np.mean(walls)),
                      "thesis_success_pct": THESIS_COMPARE[name][0],
@@ -88,7 +91,7 @@ def part_a(arm, pairs, ms_starts, pw_starts, which):
     return rows
 
 
-def part_b(arm, pairs, starts, h):
+def part_b(arm, pairs, starts, h, seed):
     bb = rd.make_steering(arm, "bang-bang", enforce_limits=False)
     pwc = PiecewiseControlSteering(arm, "constant", h=h, starts=starts, seed=1)
     rows = []
@@ -99,7 +102,8 @@ def part_b(arm, pairs, starts, h):
         t0 = time.perf_counter()
         b = pwc(x0, xg)
         tb = time.perf_counter() - t0
-        rows.append({"pair": k, "bb_s": a.duration, "bb_wall_s": ta,
+        rows.append({"pair": k, "seed": seed, "budget": f"{starts} PWC starts, h {h:g} s",
+                     "bb_s": a.duration, "bb_wall_s": ta,
                      f"pwc_ms{starts}_s": b.duration, "pwc_wall_s": tb,
                      "pwc_better_pct": 100 * (1 - b.duration / a.duration)
                      if a.success and b.success else float("nan")})
@@ -115,7 +119,7 @@ def part_c(arm, n, seed):
     free = rd.make_steering(arm, "bang-bang", enforce_limits=False)
     for T, thesis in THESIS_LIMITS.items():
         pairs = reachable_pairs(arm, n, max_interval=T / 20, seed=seed, within_limits=True)
-        counts = {"checked": 0, "in_program": 0, "no_limits": 0}
+        counts = {"checked": 0, "in_program": 0, "no_limits": 0, "fastest_only": 0}
         t0 = time.perf_counter()
         for x0, xg, _T in pairs:
             for key, st in (("checked", enforce), ("in_program", inprog), ("no_limits", free)):
@@ -123,13 +127,21 @@ def part_c(arm, n, seed):
                 if r.success and key != "no_limits":
                     assert check_segments(arm, x0, xg, r.segments).within_joint_limits
                 counts[key] += r.success
-        rows.append({"max_generating_s": T, "pairs": n,
+                if key == "no_limits" and r.success:
+                    # the thesis's reading (hypothesis): only the fastest candidate is
+                    # checked against the limits; when it crosses one, the call fails
+                    counts["fastest_only"] += check_segments(arm, x0, xg,
+                                                             r.segments).within_joint_limits
+        rows.append({"max_generating_s": T, "pairs": n, "seed": seed,
+                     "budget": f"{n} pairs",
                      "success_pct_limits_checked": 100 * counts["checked"] / n,
+                     "success_pct_fastest_only": 100 * counts["fastest_only"] / n,
                      "success_pct_limits_in_program": 100 * counts["in_program"] / n,
                      "success_pct_without_limits": 100 * counts["no_limits"] / n,
                      "thesis_success_pct": thesis, "wall_s": time.perf_counter() - t0})
         print(f"  <= {T:3.1f} s: limits checked {rows[-1]['success_pct_limits_checked']:5.1f} %, "
-              f"in program {rows[-1]['success_pct_limits_in_program']:5.1f} %, without limits "
+              f"in program {rows[-1]['success_pct_limits_in_program']:5.1f} %, fastest candidate "
+              f"only {rows[-1]['success_pct_fastest_only']:5.1f} %, without limits "
               f"{rows[-1]['success_pct_without_limits']:5.1f} %  (thesis {thesis} %)", flush=True)
     return rows
 
@@ -166,9 +178,14 @@ def plot(rows_a, rows_c, path):
     ax[2].set_title("compute time per pair [s]")
     Ts = [r["max_generating_s"] for r in rows_c]
     x = np.arange(len(Ts))
-    ax[3].bar(x - 0.27, [r["success_pct_limits_checked"] for r in rows_c], 0.27, label="ours, checked")
-    ax[3].bar(x, [r["success_pct_limits_in_program"] for r in rows_c], 0.27, label="ours, in program")
-    ax[3].bar(x + 0.27, [r["thesis_success_pct"] for r in rows_c], 0.27, label="thesis")
+    w = 0.2
+    ax[3].bar(x - 1.5 * w, [r["success_pct_limits_checked"] for r in rows_c], w,
+              label="ours, every candidate checked")
+    ax[3].bar(x - 0.5 * w, [r["success_pct_limits_in_program"] for r in rows_c], w,
+              label="ours, limits in the program")
+    ax[3].bar(x + 0.5 * w, [r["success_pct_fastest_only"] for r in rows_c], w,
+              label="ours, fastest candidate only")
+    ax[3].bar(x + 1.5 * w, [r["thesis_success_pct"] for r in rows_c], w, label="thesis")
     ax[3].set_xticks(x, [f"<= {t} s" for t in Ts])
     ax[3].set_title("success with joint limits [%] (Fig. 6.15)")
     ax[3].legend(fontsize=7)
@@ -201,9 +218,10 @@ def main(argv=None):
     pairs = reachable_pairs(arm, max(args.pairs, args.pw_pairs), max_interval=0.1, seed=args.seed)
     print(f"# part A: steering functions compared, without joint limits "
           f"(BB on {args.pairs} pairs, PWC/PWL on {args.pw_pairs})")
-    rows_a = part_a(arm, pairs[:args.pairs], args.ms_starts, args.pw_starts, ["BB", "BB-MS"])
+    rows_a = part_a(arm, pairs[:args.pairs], args.ms_starts, args.pw_starts, ["BB", "BB-MS"],
+                    args.seed)
     rows_pw = part_a(arm, pairs[:args.pw_pairs], args.ms_starts, args.pw_starts,
-                     ["BB", *pw_methods])
+                     ["BB", *pw_methods], args.seed)
     rows_a = rows_a + [r for r in rows_pw if r["method"] != "BB"]
     for r in rows_pw:  # mean durations on the PWC/PWL subset, BB beside them
         if r["method"] == "BB":
@@ -211,7 +229,8 @@ def main(argv=None):
             rows_a.append(r)
     write(os.path.join(args.out, "study_6_7_compare.csv"), rows_a)
     print(f"# part B: BB against PWC with {args.opt_starts} starts (h = 0.001; 0.01 in --quick)")
-    rows_b = part_b(arm, pairs[:args.opt_pairs], args.opt_starts, 0.01 if args.quick else 0.001)
+    rows_b = part_b(arm, pairs[:args.opt_pairs], args.opt_starts, 0.01 if args.quick else 0.001,
+                    args.seed)
     write(os.path.join(args.out, "study_6_7_optimality.csv"), rows_b)
     print(f"# part C: joint-limit crossing, {args.limit_pairs} pairs per set")
     rows_c = part_c(arm, args.limit_pairs, args.seed)

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from resarm_drake.planning.presets import REGION_6_9_FREE
+from resarm_drake.planning.presets import REGION_6_9_FREE, region_label
 
 WEIGHTS = (0.01, 0.05, 0.1, 0.2, 0.5, 1.0)
 FACTORS = ((1.5, 1.5), (2.0, 2.0), (2.5, 2.5), (3.0, 3.0), (2.0, 1.5), (1.5, 2.0))
@@ -118,7 +118,11 @@ def main(argv=None):
         ok = sum(r[label][0] for r in res)
         tried = sum(r[label][1] for r in res)
         costs = [c for r in res for c in r[label][2]]
-        rows.append({"metric": label, "attempts": tried, "successes": ok,
+        rows.append({"metric": label, "seed": args.seed, "k": args.neighbors,
+                     "region": region_label(REGION_6_9_FREE),
+                     "variant": "tree grown by random extension (not RRT*)",
+                     "budget": f"{args.vertices} vertices, {args.targets} targets",
+                     "attempts": tried, "successes": ok,
                      "success_pct": 100 * ok / tried if tried else float("nan"),
                      "mean_cost_s": float(np.mean(costs)) if costs else float("nan"),
                      "thesis_best_of_kind_pct": THESIS.get(name, "")})

@@ -12,9 +12,10 @@ pull.  Rows (ours beside the thesis):
   (thesis 119 vs 135) and the best found (thesis 0.9019 s after 1 h with
   k-nearest, 0.9364 s after 5000 iterations / 32 h).
 * 6.6  greedy RRT* (thesis 0.606 s, steering success 4.08 %).
-* 6.9  simple-penalty metric, region +-9 / +-11 rad/s, cutoff 1.0, k 50 and
-  100 (thesis runs c and d: steering success 27.3 % / 22.1 %, best 0.5934 /
-  0.5682 s in 43 h),
+* 6.9  greedy, simple-penalty metric with velocity weight 0.01 (6.8.3): run a
+  without cutoff on 6.6's region (thesis: steering success 6.00 %, 0.6196 s),
+  run b on the region +-9 / +-11 rad/s (18.5 %), then with cutoff 1.0, k 50
+  and 100 (runs c and d: 27.3 % / 22.1 %, best 0.5934 / 0.5682 s in 43 h),
   then the four obstacles with region omega1 in [-5, 12], omega2 in
   [-14, 14] (thesis 0.9209 / 0.6416 / 0.7513 s / not reported).
 """
@@ -22,21 +23,36 @@ pull.  Rows (ours beside the thesis):
 from __future__ import annotations
 
 import argparse
+import math
 import csv
 import json
 import os
 
 from resarm_drake.planning.jobs import THESIS_OBSTACLES as OBSTACLES  # noqa: I001
 
+#: The thesis model's own unobstructed optimum (its Table 6.x / 6.9: 0.5553 s); each row's
+#: thesis gap is to it, ours to our model's (0.521375 s).
+THESIS_OPTIMUM = 0.5553
+#: The thesis's best time of each row [s] (None: no path / not reported).
+THESIS_BEST = {"6.5 nearest first": None, "6.5 k-nearest": 0.9019, "6.6 greedy": 0.606,
+               "6.9 run a (no cutoff, 6.6 region)": 0.6196, "6.9 run b (no cutoff)": None,
+               "6.9 k 50 (run c)": 0.5934, "6.9 k 100 (run d)": 0.5682,
+               **{f"6.9 obstacle {n}": t for n, (_o, t) in OBSTACLES.items()}}
+
 
 def runs(budget):
     """(label, thesis note, plan keyword arguments) of every row: the thesis presets."""
-    from resarm_drake.planning.presets import REGION_6_9_OBSTACLES
+    from resarm_drake.planning.presets import REGION_6_5, REGION_6_9_OBSTACLES
     out = [
         ("6.5 nearest first", "119 vertices/h, no path in 1 h",
          dict(preset="thesis-6.5", connect="nearest")),
         ("6.5 k-nearest", "135 vertices/h, 0.9019 s after 1 h", dict(preset="thesis-6.5")),
         ("6.6 greedy", "0.606 s, steering success 4.08 %", dict(preset="thesis-6.6")),
+        # runs a and b of 6.9.3 are run c without its cutoff: a on 6.6's region, b on 6.9's
+        ("6.9 run a (no cutoff, 6.6 region)", "success 6.00 %, 0.6196 s in 17 h",
+         dict(preset="thesis-6.9c", cutoff=math.inf, region=REGION_6_5)),
+        ("6.9 run b (no cutoff)", "success 18.5 %, best comparable to run a, 16 h",
+         dict(preset="thesis-6.9c", cutoff=math.inf)),
         ("6.9 k 50 (run c)", "success 27.3 %, 0.5934 s", dict(preset="thesis-6.9c")),
         ("6.9 k 100 (run d)", "success 22.1 %, 0.5682 s (2.32 %) in 43 h",
          dict(preset="thesis-6.9d")),
@@ -79,7 +95,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     todo = runs(8.0 if args.quick else args.budget)
     if args.quick:
-        todo = [todo[1], todo[2], todo[5]]
+        quick = ("6.5 k-nearest", "6.6 greedy", "6.9 obstacle (0.8, 0)")
+        todo = [t for t in todo if t[0] in quick]
     if args.only:
         todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
     import resarm_drake as rd
@@ -107,8 +124,13 @@ def main(argv=None):
             continue  # reported at the end; the other runs' rows are written
         c = r["counters"]
         b = r["best_s"]
-        rows.append({"run": label, "budget_s": sc.config.time_budget, "best_s": b,
+        tb = THESIS_BEST.get(label)
+        rows.append({"run": label, **sc.config.study_columns(), "budget_s": sc.config.time_budget,
+                     "best_s": b,
                      "above_optimum_pct": None if b is None else 100 * (b / opt - 1),
+                     "thesis_best_s": tb,
+                     "thesis_above_optimum_pct": None if tb is None else
+                     100 * (tb / THESIS_OPTIMUM - 1),
                      "vertices": r["vertices"], "vertices_per_hour": 3600 * r["vertices"] / r["wall_s"],
                      "iterations": r["iterations"],
                      "steer_success_pct": 100 * c["steer_successes"] / max(1, c["steer_calls"]),
@@ -122,12 +144,13 @@ def main(argv=None):
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(f"\n{'run':24s} {'best [s]':>9s} {'+% opt':>7s} {'vert/h':>8s} {'steer %':>7s} "
-          f"{'motion':>6s}  thesis")
+    print(f"\n{'run':24s} {'best [s]':>9s} {'+% opt':>7s} {'thesis +%':>9s} {'vert/h':>8s} "
+          f"{'steer %':>7s} {'motion':>6s}  thesis (gap to its own {THESIS_OPTIMUM} s optimum)")
     for r in rows:
         b = "-" if r["best_s"] is None else f"{r['best_s']:.4f}"
         pct = "-" if r["above_optimum_pct"] is None else f"{r['above_optimum_pct']:.2f}"
-        print(f"{r['run']:24s} {b:>9s} {pct:>7s} {r['vertices_per_hour']:8.0f} "
+        tp = "-" if r["thesis_above_optimum_pct"] is None else f"{r['thesis_above_optimum_pct']:.2f}"
+        print(f"{r['run']:24s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
               f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s}  {r['thesis']}")
     print(f"wrote {args.out}")
     if failure_report(results):

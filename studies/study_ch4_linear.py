@@ -27,14 +27,18 @@ THESIS_BEST = 0.3379
 OPTIMUM_THESIS = 0.3353
 
 
+def config_of(seed, iterations, neighbors, cutoff):
+    """Thesis 4.4.3's table (k 200, cutoff 0.5, goal bias 10 %, the +-12.5 rad/s region) with
+    a run's iterations, k, cutoff and seed."""
+    from resarm_drake.planning.api import resolve_config
+    return resolve_config("linear1", "thesis-4.4", iterations=iterations, neighbors=neighbors,
+                          cutoff=cutoff, seed=seed)
+
+
 def run(seed, iterations, neighbors, cutoff, snapshots=()):
     import resarm_drake as rd
-    from resarm_drake.planning.api import resolve_config
 
-    # thesis 4.4.3's table (k 200, cutoff 0.5, goal bias 10 %, the +-12.5 rad/s region)
-    # with this run's iterations, k, cutoff and seed
-    config = resolve_config("linear1", "thesis-4.4", iterations=iterations, neighbors=neighbors,
-                            cutoff=cutoff, seed=seed)
+    config = config_of(seed, iterations, neighbors, cutoff)
     arm = rd.load_arm("linear1")
     steer = rd.make_steering(arm, "analytic")
     p = rd.Scenario("linear1", config=config).planner(arm, steer)
@@ -94,7 +98,7 @@ def main(argv=None):
     rows = []
     long = results["long"][0]
     rows.append({"study": "4.5.2 long run", "setting": f"{long_iters} it, k 200, cutoff 0.5",
-                 "runs": 1, "best_mean_s": long["best_s"], "best_min_s": long["best_s"],
+                 **config_of(0, long_iters, 200, 0.5).study_columns(), "runs": 1, "best_mean_s": long["best_s"], "best_min_s": long["best_s"],
                  "best_max_s": long["best_s"], "solved_runs": int(np.isfinite(long["best_s"])),
                  "gap_pct": 100 * (long["best_s"] / opt.duration - 1),
                  "thesis_best_s": THESIS_BEST, "thesis_gap_pct": 0.78, "wall_mean_s": long["wall_s"]})
@@ -102,7 +106,10 @@ def main(argv=None):
                          ("4.5.4 neighbors", ["k 100", "k 200", "k 500"])):
         for n in names:
             b = np.array([r["best_s"] for r in results[n]], dtype=float)
-            rows.append({"study": study, "setting": f"{n}, {iters} it", "runs": len(b),
+            one = results[n][0]
+            columns = config_of(one["seed"], iters, one["neighbors"], one["cutoff"]).study_columns(
+                seeds=[r["seed"] for r in results[n]])
+            rows.append({"study": study, "setting": f"{n}, {iters} it", **columns, "runs": len(b),
                          "best_mean_s": np.nanmean(b) if np.isfinite(b).any() else np.nan,
                          "best_min_s": np.nanmin(b) if np.isfinite(b).any() else np.nan,
                          "best_max_s": np.nanmax(b) if np.isfinite(b).any() else np.nan,

@@ -1,5 +1,6 @@
 """Every study / benchmark script runs in --quick mode (Agg backend, temporary output)."""
 
+import csv
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,16 @@ import pytest
 
 STUDIES = Path(__file__).resolve().parent.parent / "studies"
 SCRIPTS = sorted(p.name for p in STUDIES.glob("*.py"))
+#: The settings columns every CSV row of a thesis study carries (issue 15), so that a row
+#: can be read beside the thesis's without the script: the planner studies' six, the
+#: steering study's seed and budget (it runs no planner).
+PLANNER_COLUMNS = ("seed", "k", "metric", "region", "variant", "budget")
+SETTINGS_COLUMNS = {"study_ch4_linear.py": PLANNER_COLUMNS,
+                    "study_5_4_ra1_approx.py": PLANNER_COLUMNS,
+                    "study_5_5_ra1.py": PLANNER_COLUMNS,
+                    "study_6_8_metrics.py": PLANNER_COLUMNS,
+                    "study_6_9_planner.py": PLANNER_COLUMNS,
+                    "study_6_7_steering.py": ("seed", "budget")}
 
 
 def test_there_are_studies():
@@ -21,3 +32,18 @@ def test_quick_mode_runs(script, tmp_path):
                        env={**__import__("os").environ, "MPLBACKEND": "Agg"})
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert any(tmp_path.iterdir()), "a study writes its results"
+    if script in SETTINGS_COLUMNS:
+        tables = sorted(tmp_path.rglob("*.csv"))
+        assert tables, f"{script} writes a CSV"
+        for table in tables:
+            rows = list(csv.DictReader(table.open()))
+            assert rows, f"{table.name} has rows"
+            for i, row in enumerate(rows):
+                for col in SETTINGS_COLUMNS[script]:
+                    assert str(row.get(col, "")).strip() not in ("", "None", "nan"), \
+                        f"{table.name} row {i}: settings column {col!r} is empty"
+
+
+def test_every_thesis_study_has_its_settings_columns_listed():
+    """A new study_*.py script must say which settings columns its rows carry."""
+    assert sorted(s for s in SCRIPTS if s.startswith("study_")) == sorted(SETTINGS_COLUMNS)

@@ -105,6 +105,25 @@ class PlannerConfig:
     def replace(self, **changes) -> PlannerConfig:
         return dataclasses.replace(self, **changes)
 
+    def study_columns(self, seeds=None) -> dict:
+        """The settings columns of a study's CSV row: seed, k, metric, region, variant, budget,
+        then cutoff, goal bias, velocity weight and preset.  ``seeds``: the seeds of a row
+        that sums up several runs (e.g. ``range(10)``; default: this configuration's seed)."""
+        if seeds is None:
+            seed = str(self.seed)
+        else:
+            seeds = sorted(seeds)
+            contiguous = seeds == list(range(seeds[0], seeds[-1] + 1))
+            seed = f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 1 else \
+                " ".join(map(str, seeds))
+        return {"seed": seed, "k": self.neighbors, "metric": self.metric,
+                "region": region_label(self.region), "variant": f"{self.variant}, {self.connect}",
+                "budget": (f"{self.iterations} iterations" if self.iterations is not None
+                           else f"{self.time_budget:g} s"),
+                "cutoff": "none" if self.cutoff is None else self.cutoff,
+                "goal_bias": self.goal_bias, "velocity_weight": self.velocity_weight,
+                "preset": self.preset or "custom"}
+
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)
         if self.region is not None:
@@ -126,6 +145,19 @@ class PlannerConfig:
                 raise ParameterError("region: [lower bounds, upper bounds]")
             d["region"] = (region[0], region[1])
         return cls(**d)
+
+
+def region_label(region) -> str:
+    """A sampling region in a few words: its speed bounds (the angles span the joint limits in
+    every region of the house), e.g. ``w +-9 / +-11 rad/s``; None: ``default``."""
+    if region is None:
+        return "default"
+    lo, hi = (np.asarray(b, dtype=float) for b in region)
+    n = lo.size // 2
+    parts = []
+    for a, b in zip(lo[n:], hi[n:]):
+        parts.append(f"+-{b:g}" if a == -b else f"[{a:g}, {b:g}]")
+    return f"w {' / '.join(parts)} rad/s"
 
 
 def default_config(arm_name: str) -> PlannerConfig:
@@ -186,4 +218,4 @@ def preset_config(name: str) -> tuple[str, PlannerConfig]:
 
 
 __all__ = ["PRESETS", "REGION_6_5", "REGION_6_9_FREE", "REGION_6_9_OBSTACLES", "REGION_RA2",
-           "PlannerConfig", "default_config", "preset_config"]
+           "PlannerConfig", "default_config", "preset_config", "region_label"]
