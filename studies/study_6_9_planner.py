@@ -23,10 +23,12 @@ pull.  Rows (ours beside the thesis):
 from __future__ import annotations
 
 import argparse
-import math
 import csv
 import json
+import math
 import os
+
+import numpy as np
 
 from resarm_drake.planning.jobs import THESIS_OBSTACLES as OBSTACLES  # noqa: I001
 
@@ -72,16 +74,44 @@ def runs(budget):
     return rows
 
 
+def switch_counts(segments) -> list:
+    """Torque switches of each motor along a path (sign changes between segments)."""
+    tq = np.array([s["torque"] for s in segments if s["duration"] > 0.0])
+    if tq.size == 0:
+        return []
+    return [int(np.count_nonzero(np.diff(np.sign(tq[:, j])))) for j in range(tq.shape[1])]
+
+
+def singular_arc_check(scenario, segments) -> dict:
+    """Thesis 6.9.4: is the path around the obstacles bang-bang?  DirectCollocation with the
+    obstacles from the path (61 knots, friction width 0.05 rad/s); the share of its time
+    with a torque more than 5 % inside its limit, and its duration."""
+    import resarm_drake as rd
+    from resarm_drake.collocation import collocate, initial_from_segments
+    from resarm_drake.controls import Controls
+    arm = rd.load_arm(scenario.arm)
+    sc = scenario.resolved(arm)
+    init = initial_from_segments(arm, sc.start_array, Controls.from_json(segments, arm.ndof))
+    c = collocate(arm, sc.start_array, sc.goal_array, initial=init, obstacles=sc.obstacles)
+    return {"collocation_s": c.duration if c.success else None,
+            "collocation_status": c.solver_status,
+            "singular_arc_pct": 100 * c.off_limit_share_any if c.success else None}
+
+
 def _job(scenario_json):
     import resarm_drake as rd
     from resarm_drake.planning.scenario import Scenario
-    out = rd.plan(Scenario.from_json(scenario_json))
+    scenario = Scenario.from_json(scenario_json)
+    out = rd.plan(scenario)
     counters = {k: out[k] for k in ("steer_calls", "steer_successes", "rewire_attempts",
                                     "rewire_successes")}
     return {"best_s": out["duration"], "vertices": out["vertices"], "iterations": out["iterations"],
             "wall_s": out["planner_wall_s"], "counters": counters, "motion": out.get("motion"),
             "verified": out.get("verified"), "collision_free": out.get("collision_free"),
-            "history": out["history"], "settings": out["settings"]}
+            "history": out["history"], "settings": out["settings"],
+            "switches": switch_counts(out["segments"]) if out.get("segments") else None,
+            **(singular_arc_check(scenario, out["segments"])
+               if scenario.obstacles and out.get("segments") else {})}
 
 
 def main(argv=None):
@@ -136,6 +166,10 @@ def main(argv=None):
                      "steer_success_pct": 100 * c["steer_successes"] / max(1, c["steer_calls"]),
                      "rewire_success_pct": 100 * c["rewire_successes"] / max(1, c["rewire_attempts"]),
                      "motion": r.get("motion"), "verified": r.get("verified"),
+                     "switches_per_motor": "-" if not r.get("switches") else
+                     " / ".join(map(str, r["switches"])),
+                     "collocation_s": r.get("collocation_s"),
+                     "singular_arc_pct": r.get("singular_arc_pct"),
                      "collision_free": r.get("collision_free"), "thesis": note})
     if not rows:
         failure_report(results)
@@ -144,14 +178,20 @@ def main(argv=None):
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(f"\n{'run':24s} {'best [s]':>9s} {'+% opt':>7s} {'thesis +%':>9s} {'vert/h':>8s} "
-          f"{'steer %':>7s} {'motion':>6s}  thesis (gap to its own {THESIS_OPTIMUM} s optimum)")
+    print(f"\n{'run':34s} {'best [s]':>9s} {'+% opt':>7s} {'thesis +%':>9s} {'vert/h':>8s} "
+          f"{'steer %':>7s} {'motion':>6s} {'switches':>8s}  thesis (gap to its own "
+          f"{THESIS_OPTIMUM} s optimum)")
     for r in rows:
         b = "-" if r["best_s"] is None else f"{r['best_s']:.4f}"
         pct = "-" if r["above_optimum_pct"] is None else f"{r['above_optimum_pct']:.2f}"
         tp = "-" if r["thesis_above_optimum_pct"] is None else f"{r['thesis_above_optimum_pct']:.2f}"
-        print(f"{r['run']:24s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
-              f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s}  {r['thesis']}")
+        print(f"{r['run']:34s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
+              f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s} "
+              f"{r['switches_per_motor']:>8s}  {r['thesis']}")
+        if r["collocation_s"] is not None:
+            print(f"{'':34s} singular-arc check: collocation with the obstacle from this path "
+                  f"{r['collocation_s']:.4f} s, torque off its limits {r['singular_arc_pct']:.1f} "
+                  "% of the time")
     print(f"wrote {args.out}")
     if failure_report(results):
         raise SystemExit(1)
