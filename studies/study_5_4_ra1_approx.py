@@ -19,6 +19,27 @@ import time
 import numpy as np
 
 
+#: Speed below which the tracked link counts as at rest [rad/s].
+REST_SPEED = 0.01
+
+
+def arrival_criteria(arm, config, tr, optimum):
+    """Arrival times of a tracking held at the goal: within the planner's goal tolerance
+    (its scaled metric), at rest at the goal, and the closest approach."""
+    from resarm_drake.planning.metrics import ScaledEuclidean
+    tol = config.rrt_settings().goal_tolerance
+    d = ScaledEuclidean(arm.ndof, config.velocity_weight)(tr.states, arm.default_goal)
+    inside = np.flatnonzero(d <= tol)
+    rest = np.flatnonzero((np.abs(tr.states[:, 1]) < REST_SPEED)
+                          & (np.abs(tr.states[:, 0] - arm.default_goal[0]) <= 1e-3))
+    i = int(np.argmin(d))
+    t_tol = float(tr.times[inside[0]]) if inside.size else None
+    return {"goal_tolerance": tol, "t_within_goal_tolerance_s": t_tol,
+            "within_tolerance_gap_pct": None if t_tol is None else 100 * (t_tol / optimum - 1),
+            "t_at_rest_s": float(tr.times[rest[0]]) if rest.size else None,
+            "closest_distance": float(d[i]), "t_closest_s": float(tr.times[i])}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iterations", type=int, default=100000)
@@ -63,6 +84,10 @@ def main(argv=None):
         row.update(tracked_s=tr.duration,
                    tracked_gap_pct=None if tr.duration is None else 100 * (tr.duration / opt.duration - 1),
                    tracked_goal_error=goal_distance(tr.final_state, arm.default_goal))
+        # other arrival criteria, from the same tracking held at the goal afterwards
+        held = track_path(arm, res.path, times, arrival_tolerance=args.arrival_tolerance,
+                          t_extra=0.5, stop_at_goal=False)
+        row.update(arrival_criteria(arm, config, held, opt.duration))
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "study_5_4.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(row))
@@ -79,7 +104,15 @@ def main(argv=None):
               f"angle after {tr.duration:.4f} s, "
               f"{row['tracked_gap_pct']:.2f} % above {opt.duration:.4f} s, with state "
               f"{np.round(tr.final_state, 4).tolist()} (scaled goal error {row['tracked_goal_error']:.3g})")
-    print("  thesis: 0.3420 s after tracking, 3.95 % above the optimum, ~12 h")
+    if "t_within_goal_tolerance_s" in row:
+        fmt = lambda v: "never" if v is None else f"{v:.4f} s"
+        print(f"  other arrival criteria (tracking held at the goal): within the planner's goal "
+              f"tolerance {row['goal_tolerance']:g} (scaled) {fmt(row['t_within_goal_tolerance_s'])};"
+              f" at rest at the goal (|w| < {REST_SPEED} rad/s, angle within "
+              f"{args.arrival_tolerance:g} rad) {fmt(row['t_at_rest_s'])}; closest "
+              f"{row['closest_distance']:.3g} at {row['t_closest_s']:.4f} s")
+    print("  thesis: 0.3420 s after tracking, 3.95 % above the optimum, ~12 h (its criterion is "
+          "not stated; 0.3420 s fits the goal angle being reached, the first one above)")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -101,9 +101,17 @@ def main(argv=None):
                  **config_of(0, long_iters, 200, 0.5).study_columns(), "runs": 1, "best_mean_s": long["best_s"], "best_min_s": long["best_s"],
                  "best_max_s": long["best_s"], "solved_runs": int(np.isfinite(long["best_s"])),
                  "gap_pct": 100 * (long["best_s"] / opt.duration - 1),
-                 "thesis_best_s": THESIS_BEST, "thesis_gap_pct": 0.78, "wall_mean_s": long["wall_s"]})
+                 "thesis_best_s": THESIS_BEST, "thesis_gap_pct": 0.78, "wall_mean_s": long["wall_s"],
+                 "equal_wall_s": long["wall_s"], "best_mean_at_equal_wall_s": long["best_s"]})
+    def best_at(history, t):  # best cost within the first t seconds of a run (nan: none)
+        vals = [c for w, _i, c in history if w <= t]
+        return min(vals) if vals else np.nan
+
     for study, names in (("4.5.2 spread", ["spread"]), ("4.5.3 cutoff", ["cutoff 0.2", "cutoff 0.5", "cutoff 1.0"]),
                          ("4.5.4 neighbors", ["k 100", "k 200", "k 500"])):
+        # the thesis compares the settings at equal wall time (Figs. 4.8, 4.9): every setting
+        # at the median run time of the thesis's own (cutoff 0.5, k 200)
+        t_eq = float(np.median([r["wall_s"] for r in results["spread"]]))
         for n in names:
             b = np.array([r["best_s"] for r in results[n]], dtype=float)
             one = results[n][0]
@@ -116,17 +124,23 @@ def main(argv=None):
                          "solved_runs": int(np.isfinite(b).sum()),
                          "gap_pct": 100 * (np.nanmean(b) / opt.duration - 1) if np.isfinite(b).any() else np.nan,
                          "thesis_best_s": "", "thesis_gap_pct": "",
-                         "wall_mean_s": float(np.mean([r["wall_s"] for r in results[n]]))})
+                         "wall_mean_s": float(np.mean([r["wall_s"] for r in results[n]])),
+                         "equal_wall_s": t_eq,
+                         "best_mean_at_equal_wall_s": float(np.nanmean(at)) if np.isfinite(
+                             at := np.array([best_at(r["history"], t_eq) for r in results[n]])).any()
+                         else np.nan})
     path = os.path.join(args.out, "ch4_linear.csv")
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
     print(f"\nanalytic optimum {opt.duration:.5f} s (thesis {OPTIMUM_THESIS} s)")
-    print(f"{'study':16s} {'setting':28s} {'mean best':>9s} {'min':>8s} {'max':>8s} {'gap %':>6s} {'wall s':>7s}")
+    print(f"{'study':16s} {'setting':28s} {'mean best':>9s} {'min':>8s} {'max':>8s} {'gap %':>6s} "
+          f"{'wall s':>7s} {'mean best at equal wall (s)':>28s}")
     for r in rows:
         print(f"{r['study']:16s} {r['setting']:28s} {r['best_mean_s']:9.5f} {r['best_min_s']:8.5f} "
-              f"{r['best_max_s']:8.5f} {r['gap_pct']:6.2f} {r['wall_mean_s']:7.1f}")
+              f"{r['best_max_s']:8.5f} {r['gap_pct']:6.2f} {r['wall_mean_s']:7.1f} "
+              f"{r['best_mean_at_equal_wall_s']:18.5f} ({r['equal_wall_s']:.1f})")
     print("thesis 4.5.2: best 0.3379 s (0.78 % above 0.3353 s); 4.5.3: larger cutoff converges faster; "
           "4.5.4: k hardly matters (< 0.5 %)")
     _figures(args.out, results, long, opt, arm)

@@ -205,6 +205,14 @@ def test_pd_tracker_follows_the_optimum_and_its_torques_are_the_arm_s(arms):
     sim = resimulate(arm, arm.default_start, [([u], dt) for u in tr.torques])
     TRACK_TOL = 1e-8  # measured 1.5e-11: this path has no friction switch
     np.testing.assert_allclose(sim.final_state, tr.final_state, atol=TRACK_TOL)
+    # held at the goal afterwards: the same arrival, the same motion up to it, and the
+    # tracking goes on to the end of the extra time
+    held = track_path(arm, opt.states[idx], opt.times[idx], dt=dt, arrival_tolerance=0.02,
+                      stop_at_goal=False)
+    assert held.duration == tr.duration
+    n = len(tr.times)
+    np.testing.assert_array_equal(held.states[:n], tr.states)
+    assert held.times[-1] >= opt.times[idx][-1] + 0.2 - dt > tr.times[-1]
 
 
 def test_piecewise_linear_hold_and_piecewise_constant_steering(arms):

@@ -35,8 +35,15 @@ class TrackResult:
 
 
 def track_path(arm, setpoints, times, kp: float = 5.0, kd: float = 50.0, dt: float = 1e-4,
-               t_extra: float = 0.2, arrival_tolerance: float = 0.0) -> TrackResult:
-    """Track one-dof ``setpoints`` (m, 2) planned to be reached at ``times`` (m,) [s]."""
+               t_extra: float = 0.2, arrival_tolerance: float = 0.0,
+               stop_at_goal: bool = True) -> TrackResult:
+    """Track one-dof ``setpoints`` (m, 2) planned to be reached at ``times`` (m,) [s].
+
+    ``duration`` is the time at which the link reaches the goal angle (or comes within
+    ``arrival_tolerance`` of it).  With ``stop_at_goal`` False the tracker holds the goal
+    set point after that until ``t_extra`` past the plan's end, so that other arrival
+    criteria can be read off the recorded states.
+    """
     fast = FastArm(arm.params)
     tmax = float(arm.torque_limits[0])
     sp = np.asarray(setpoints, dtype=float)
@@ -69,9 +76,10 @@ def track_path(arm, setpoints, times, kp: float = 5.0, kd: float = 50.0, dt: flo
         us.append(u)
         if k == len(sp) - 1:
             near = abs(x_new[0] - sp[k, 0]) <= arrival_tolerance
-            if passed or near:  # the goal counts only when the link reaches it (or comes near)
-                done_at = t
-                break
+            if done_at is None and (passed or near):
+                done_at = t  # the goal counts only when the link reaches it (or comes near)
+                if stop_at_goal:
+                    break
         elif passed or elapsed:
             k += 1
             t_k = t
