@@ -1,5 +1,7 @@
 """The README's figures under docs/, regenerated from the real components.
 
+* ``spring_fig2_3.png``: the parallel spring's potential energy and torque against the joint-1
+  angle (thesis Fig. 2.3), from the model's own spring functions (Appendix A, eq. A.7);
 * ``ra1_optimal.png``: the one-dof optimum in state space (``resarm optimal --arm ra1 --plot``);
 * ``ra2_optimal.png``: the two-dof push optimum, states, torques and workspace motion;
 * ``ra2_plan_workspace.png``: the default planner's best path around the (0.8, 0) obstacle
@@ -23,6 +25,29 @@ from resarm_drake.plots import plot_motion_2dof, plot_optimal_1dof, plot_workspa
 OBSTACLE = (0.8, 0.0, 0.2)
 
 
+def plot_spring(arm, path):
+    """Thesis Fig. 2.3: a) the spring's potential energy, b) its torque on joint 1, over the
+    joint range."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from resarm_drake.arms.spring import spring_energy, spring_torque
+    sp = arm.params.spring
+    th = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 401)
+    fig = Figure(figsize=(10, 3.8))
+    a, b = fig.subplots(1, 2)
+    a.plot(th, [spring_energy(t, sp) for t in th])
+    a.set_xlabel(r"$\theta_1$ [rad]"); a.set_ylabel("potential energy [J]"); a.grid(alpha=0.3)
+    a.set_title("a) spring potential energy")
+    b.plot(th, [spring_torque(t, sp) for t in th])
+    b.axhline(0.0, color="k", lw=0.6)
+    b.set_xlabel(r"$\theta_1$ [rad]"); b.set_ylabel("torque on joint 1 [Nm]"); b.grid(alpha=0.3)
+    b.set_title("b) spring torque")
+    fig.suptitle("parallel spring mechanism (thesis Fig. 2.3, Appendix A)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs")
@@ -35,6 +60,7 @@ def main(argv=None):
     out = lambda name: os.path.join(args.out, name)  # noqa: E731
 
     ra1 = rd.load_arm("ra1")
+    plot_spring(ra1, out("spring_fig2_3.png"))
     st1 = rd.make_steering(ra1, "bang-bang")
     r1 = st1(ra1.default_start, ra1.default_goal)
     plot_optimal_1dof(ra1, st1.fast, r1, out("ra1_optimal.png"),

@@ -13,7 +13,9 @@ connections (Figs. 6.19-6.21; thesis: Euclidean 77.9 %, simple penalty
 Metrics: scaled Euclidean with velocity weights 0.01, 0.05, 0.1, 0.2, 0.5, 1;
 the complex penalty with maximum factors 1.5/1.5, 2/2, 2.5/2.5, 3/3, 2/1.5,
 1.5/2 (velocity weight 0.1); the simple penalty (velocity weight 0.1).
-Targets run as Dask jobs.  Writes ``<out>/study_6_8.csv`` and a PNG.
+Targets run as Dask jobs.  Writes ``<out>/study_6_8.csv``, a PNG, and
+``fig6_16_17_close_but_far.png``: why a metric must see more than distance (two goals
+0.05 from a moving start, one 23x farther in time).
 """
 
 from __future__ import annotations
@@ -150,7 +152,35 @@ def main(argv=None):
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "study_6_8.png"), dpi=110)
     plt.close(fig)
+    plot_close_but_far(os.path.join(args.out, "fig6_16_17_close_but_far.png"))
     print(f"wrote {args.out} ({time.perf_counter() - t0:.0f} s)")
+
+
+def plot_close_but_far(path):
+    """Thesis Figs. 6.16 / 6.17, on the one-dof arm: two goals equally close to a moving start in
+    the Euclidean sense, one ahead (a short push) and one behind (brake, back up, speed up
+    again): the time-optimal trajectories (ra1's exact steering) in state space."""
+    import matplotlib.pyplot as plt
+
+    import resarm_drake as rd
+    arm = rd.load_arm("ra1")
+    steer = rd.make_steering(arm, "bang-bang")
+    start = np.array([0.3, 4.0])
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(*start, "ko", label="start S1 [0.3, 4]")
+    for goal, color in ((np.array([0.35, 4.0]), "C0"), (np.array([0.25, 4.0]), "C3")):
+        r = steer(start, goal)
+        d = float(np.linalg.norm(goal - start))
+        ax.plot(r.states[:, 0], r.states[:, 1], "-", color=color,
+                label=f"to S2 = {goal.tolist()}: Euclidean {d:.2f}, optimal {r.duration:.3f} s")
+        ax.plot(*goal, "s", color=color)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel(r"$\theta$ [rad]"); ax.set_ylabel(r"$\omega$ [rad/s]"); ax.grid(alpha=0.3)
+    ax.set_title("close in distance, far in time (thesis Figs. 6.16, 6.17; ra1)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

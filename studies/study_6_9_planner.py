@@ -42,7 +42,7 @@ THESIS_BEST = {"6.5 nearest first": None, "6.5 k-nearest": 0.9019, "6.6 greedy":
                **{f"6.9 obstacle {n}": t for n, (_o, t) in OBSTACLES.items()}}
 
 
-def runs(budget):
+def runs(budget, iterations=None):
     """(label, thesis note, plan keyword arguments) of every row: the thesis presets."""
     from resarm_drake.planning.presets import REGION_6_5, REGION_6_9_OBSTACLES
     out = [
@@ -63,13 +63,15 @@ def runs(budget):
         out.append((f"6.9 obstacle {name}", f"{thesis} s" if thesis else "not reported",
                     dict(preset="thesis-6.9d", region=REGION_6_9_OBSTACLES, obstacles=(obs,))))
     # the presets' iteration counts are the thesis's; here every row gets the same wall budget
+    # (or, with ``iterations``, the same iteration count: e.g. 6.5's 5000-iteration run)
     from resarm_drake.planning.api import resolve_config
     from resarm_drake.planning.scenario import Scenario
     rows = []
     for label, note, kw in out:
         kw = dict(kw)
         obstacles = kw.pop("obstacles", ())
-        config = resolve_config("ra2", kw.pop("preset"), seed=0, time_budget=budget, **kw)
+        budget_kw = {"iterations": iterations} if iterations else {"time_budget": budget}
+        config = resolve_config("ra2", kw.pop("preset"), seed=0, **budget_kw, **kw)
         rows.append((label, note, Scenario("ra2", None, None, obstacles, config)))
     return rows
 
@@ -117,13 +119,15 @@ def _job(scenario_json):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=600.0, help="wall-clock budget per run [s]")
+    ap.add_argument("--iterations", type=int, default=None,
+                    help="an iteration count per run instead of the wall budget")
     ap.add_argument("--only", nargs="+", default=None, help="row labels to run (prefix match)")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
     ap.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     ap.add_argument("--out", default="results/study_6_9")
     ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
     args = ap.parse_args(argv)
-    todo = runs(8.0 if args.quick else args.budget)
+    todo = runs(8.0 if args.quick else args.budget, None if args.quick else args.iterations)
     if args.quick:
         quick = ("6.5 k-nearest", "6.6 greedy", "6.9 obstacle (0.8, 0)")
         todo = [t for t in todo if t[0] in quick]
@@ -136,7 +140,7 @@ def main(argv=None):
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "study_6_9.jsonl")
-    print(f"# {len(todo)} runs of {todo[0][2].config.time_budget:.0f} s; optimum of our model "
+    print(f"# {len(todo)} runs of {todo[0][2].config.study_columns()['budget']}; optimum of our model "
           f"{opt:.6f} s",
           flush=True)
 
@@ -155,7 +159,7 @@ def main(argv=None):
         c = r["counters"]
         b = r["best_s"]
         tb = THESIS_BEST.get(label)
-        rows.append({"run": label, **sc.config.study_columns(), "budget_s": sc.config.time_budget,
+        rows.append({"run": label, **sc.config.study_columns(), "planner_wall_s": r["wall_s"],
                      "best_s": b,
                      "above_optimum_pct": None if b is None else 100 * (b / opt - 1),
                      "thesis_best_s": tb,
