@@ -53,7 +53,7 @@ def _start_mode1(th, om, u, P):
     return _mode_at_rest1(th, u, P)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _stage1(th, om, u, mode, P, p00, p01, p10, p11, c, kt, kw, q00, q01, q10, q11):
     """One RK4 stage at (th, om) + c (kt, kw) and Phi + c dPhi: the state's derivative there and
     Phi's, dPhi = A Phi with A = [[0, 1], [at, aw]] (c = 0: the first stage)."""
