@@ -1,9 +1,12 @@
 """Thesis 6.8: which (pseudo)metric picks neighbours the steering can connect from.
 
-A 2000-vertex tree of reachable states is grown from the default start by
-random extension (a random vertex, a random bang-bang control for 0.05-0.2 s,
-kept when it stays within the joint limits and the region +-9 / +-11 rad/s;
-seeded).  20 further reachable states are the targets.  For each target each
+The tree is the vertex set of an RRT* run from the default start to the
+default goal (``--tree rrtstar``, the default: thesis 6.9 run c's settings
+for ``--tree-budget`` seconds, polish off), the states a planner's neighbour
+queries see; ``--tree random`` grows 2000 reachable states by random
+extension instead (a random vertex, a random bang-bang control for 0.05-0.2
+s, kept when it stays within the joint limits and the region +-9 / +-11
+rad/s; seeded).  20 reachable states from random extension are the targets.  For each target each
 metric returns its 50 nearest vertices, and the three-switch bang-bang
 steering (joint limits enforced) is called from each of them.  Reported per
 metric: the success rate and the mean duration of the successful
@@ -55,6 +58,19 @@ def grow_states(n, seed):
     return np.array(X)
 
 
+def rrt_star_states(budget_s, seed):
+    """The vertices of an RRT* tree grown from the default start to the default goal for
+    ``budget_s`` seconds (thesis 6.9 run c's settings: greedy, simple penalty, region
+    +-9 / +-11 rad/s, cutoff 1.0, k 50; polish off): the states a planner's neighbour
+    queries actually see."""
+    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.scenario import Scenario
+    config = resolve_config("ra2", "thesis-6.9c", time_budget=budget_s, seed=seed)
+    p = Scenario("ra2", config=config).planner()
+    p.run()
+    return p.states[:p.n].copy()
+
+
 def metric_list():
     out = [(f"euclidean w={w:g}", "euclidean", w, None) for w in WEIGHTS]
     out += [("simple-penalty", "simple-penalty", 0.1, None)]
@@ -98,15 +114,24 @@ def main(argv=None):
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
     ap.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     ap.add_argument("--out", default="results/study_6_8")
-    ap.add_argument("--quick", action="store_true", help="300 vertices, 2 targets, 8 neighbours")
+    ap.add_argument("--tree", choices=("rrtstar", "random"), default="rrtstar",
+                    help="where the vertices come from: an RRT* run (default) or random extension")
+    ap.add_argument("--tree-budget", type=float, default=300.0, metavar="S",
+                    help="seconds of RRT* growing the tree (--tree rrtstar)")
+    ap.add_argument("--quick", action="store_true",
+                    help="300 vertices (random) or 5 s of RRT*, 2 targets, 8 neighbours")
     args = ap.parse_args(argv)
     if args.quick:
-        args.vertices, args.targets, args.neighbors = 300, 2, 8
+        args.vertices, args.targets, args.neighbors, args.tree_budget = 300, 2, 8, 5.0
     from resarm_drake.sweep import failure_report, run_sweep, successes
 
     t0 = time.perf_counter()
     S = grow_states(args.vertices + args.targets, args.seed)
     X, targets = S[:args.vertices], S[args.vertices:]
+    if args.tree == "rrtstar":
+        X = rrt_star_states(args.tree_budget, args.seed)
+    tree_label = ("tree grown by random extension (not RRT*)" if args.tree == "random" else
+                  f"RRT* tree (thesis-6.9c, {args.tree_budget:g} s, {len(X)} vertices)")
     print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
           flush=True)
     results = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
@@ -122,8 +147,8 @@ def main(argv=None):
         costs = [c for r in res for c in r[label][2]]
         rows.append({"metric": label, "seed": args.seed, "k": args.neighbors,
                      "region": region_label(REGION_6_9_FREE),
-                     "variant": "tree grown by random extension (not RRT*)",
-                     "budget": f"{args.vertices} vertices, {args.targets} targets",
+                     "variant": tree_label,
+                     "budget": f"{len(X)} vertices, {args.targets} targets",
                      "attempts": tried, "successes": ok,
                      "success_pct": 100 * ok / tried if tried else float("nan"),
                      "mean_cost_s": float(np.mean(costs)) if costs else float("nan"),
