@@ -71,6 +71,7 @@ def main(argv=None):
     runs, iters, long_iters = (2, 300, 600) if args.quick else (args.runs, args.iterations, args.long)
     os.makedirs(args.out, exist_ok=True)
     import resarm_drake as rd
+    from resarm_drake.planning.jobs import best_at
     arm = rd.load_arm("linear1")
     opt = rd.make_steering(arm, "analytic")(arm.default_start, arm.default_goal)
 
@@ -103,10 +104,6 @@ def main(argv=None):
                  "gap_pct": 100 * (long["best_s"] / opt.duration - 1),
                  "thesis_best_s": THESIS_BEST, "thesis_gap_pct": 0.78, "wall_mean_s": long["wall_s"],
                  "equal_wall_s": long["wall_s"], "best_mean_at_equal_wall_s": long["best_s"]})
-    def best_at(history, t):  # best cost within the first t seconds of a run (nan: none)
-        vals = [c for w, _i, c in history if w <= t]
-        return min(vals) if vals else np.nan
-
     for study, names in (("4.5.2 spread", ["spread"]), ("4.5.3 cutoff", ["cutoff 0.2", "cutoff 0.5", "cutoff 1.0"]),
                          ("4.5.4 neighbors", ["k 100", "k 200", "k 500"])):
         # the thesis compares the settings at equal wall time (Figs. 4.8, 4.9): every setting
@@ -127,7 +124,7 @@ def main(argv=None):
                          "wall_mean_s": float(np.mean([r["wall_s"] for r in results[n]])),
                          "equal_wall_s": t_eq,
                          "best_mean_at_equal_wall_s": float(np.nanmean(at)) if np.isfinite(
-                             at := np.array([best_at(r["history"], t_eq) for r in results[n]])).any()
+                             at := np.array([best_at(r["history"], t_eq) for r in results[n]], dtype=float)).any()
                          else np.nan})
     path = os.path.join(args.out, "ch4_linear.csv")
     with open(path, "w", newline="") as f:

@@ -187,10 +187,7 @@ class Scenario:
         if not path.is_file():
             raise ParameterError(f"--resume: no {SETTINGS_FILE} in {folder}")
         try:
-            data = json.loads(path.read_text())
-            if isinstance(data, dict):
-                data = {k: data[k] for k in ("version", "problem", "config") if k in data}
-            return cls.from_json(data)
+            return cls.from_json(json.loads(path.read_text()))
         except ParameterError as exc:
             raise ParameterError(f"--resume: {path}: {exc}") from None
         except (OSError, ValueError) as exc:
