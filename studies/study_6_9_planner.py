@@ -42,8 +42,8 @@ THESIS_BEST = {"6.5 nearest first": None, "6.5 k-nearest": 0.9019, "6.6 greedy":
                **{f"6.9 obstacle {n}": t for n, (_o, t) in OBSTACLES.items()}}
 
 
-def runs(budget, iterations=None):
-    """(label, thesis note, plan keyword arguments) of every row: the thesis presets."""
+def runs(budget, iterations=None, seeds=(0,)):
+    """(label, thesis note, scenario) of every row and seed: the thesis presets."""
     from resarm_drake.planning.presets import REGION_6_5, REGION_6_9_OBSTACLES
     out = [
         ("6.5 nearest first", "119 vertices/h, no path in 1 h",
@@ -68,11 +68,12 @@ def runs(budget, iterations=None):
     from resarm_drake.planning.scenario import Scenario
     rows = []
     for label, note, kw in out:
-        kw = dict(kw)
-        obstacles = kw.pop("obstacles", ())
-        budget_kw = {"iterations": iterations} if iterations else {"time_budget": budget}
-        config = resolve_config("ra2", kw.pop("preset"), seed=0, **budget_kw, **kw)
-        rows.append((label, note, Scenario("ra2", None, None, obstacles, config)))
+        for seed in seeds:
+            kw2 = dict(kw)
+            obstacles = kw2.pop("obstacles", ())
+            budget_kw = {"iterations": iterations} if iterations else {"time_budget": budget}
+            config = resolve_config("ra2", kw2.pop("preset"), seed=seed, **budget_kw, **kw2)
+            rows.append((label, note, Scenario("ra2", None, None, obstacles, config)))
     return rows
 
 
@@ -125,9 +126,12 @@ def main(argv=None):
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (default: local)")
     ap.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     ap.add_argument("--out", default="results/study_6_9")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0],
+                    help="planner seeds; every row is run once per seed and reported per seed")
     ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
     args = ap.parse_args(argv)
-    todo = runs(8.0 if args.quick else args.budget, None if args.quick else args.iterations)
+    todo = runs(8.0 if args.quick else args.budget, None if args.quick else args.iterations,
+                seeds=tuple(args.seeds))
     if args.quick:
         quick = ("6.5 k-nearest", "6.6 greedy", "6.9 obstacle (0.8, 0)")
         todo = [t for t in todo if t[0] in quick]
@@ -146,9 +150,11 @@ def main(argv=None):
 
     def done(i, r):
         r["label"] = todo[i][0]
+        r["seed"] = todo[i][2].config.seed
         with open(log, "a") as f:
             f.write(json.dumps(r) + "\n")
-        print(f"  {todo[i][0]}: best {r['best_s']}, {r['vertices']} vertices", flush=True)
+        print(f"  {todo[i][0]} seed {r['seed']}: best {r['best_s']}, {r['vertices']} vertices",
+              flush=True)
 
     results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler, args.workers,
                         on_result=done)
@@ -182,20 +188,30 @@ def main(argv=None):
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(f"\n{'run':34s} {'best [s]':>9s} {'+% opt':>7s} {'thesis +%':>9s} {'vert/h':>8s} "
+    print(f"\n{'run':34s} {'seed':>4s} {'best [s]':>9s} {'+% opt':>7s} {'thesis +%':>9s} {'vert/h':>8s} "
           f"{'steer %':>7s} {'motion':>6s} {'switches':>8s}  thesis (gap to its own "
           f"{THESIS_OPTIMUM} s optimum)")
     for r in rows:
         b = "-" if r["best_s"] is None else f"{r['best_s']:.4f}"
         pct = "-" if r["above_optimum_pct"] is None else f"{r['above_optimum_pct']:.2f}"
         tp = "-" if r["thesis_above_optimum_pct"] is None else f"{r['thesis_above_optimum_pct']:.2f}"
-        print(f"{r['run']:34s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
+        print(f"{r['run']:34s} {r['seed']:>4s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
               f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s} "
               f"{r['switches_per_motor']:>8s}  {r['thesis']}")
         if r["collocation_s"] is not None:
             print(f"{'':34s} singular-arc check: collocation with the obstacle from this path "
                   f"{r['collocation_s']:.4f} s, torque off its limits {r['singular_arc_pct']:.1f} "
                   "% of the time")
+    if len(args.seeds) > 1:
+        print(f"\nper row over seeds {args.seeds}: best / median / worst gap to our optimum [%], "
+              "steering success [%]")
+        for label in dict.fromkeys(r["run"] for r in rows):
+            mine = [r for r in rows if r["run"] == label]
+            gaps = sorted(r["above_optimum_pct"] for r in mine if r["above_optimum_pct"] is not None)
+            succ = [r["steer_success_pct"] for r in mine]
+            g = "no path" if not gaps else (f"{gaps[0]:.2f} / {float(np.median(gaps)):.2f} / "
+                                            f"{gaps[-1]:.2f} ({len(gaps)} of {len(mine)} with a path)")
+            print(f"  {label:34s} {g}; success {min(succ):.1f}-{max(succ):.1f}")
     print(f"wrote {args.out}")
     if failure_report(results):
         raise SystemExit(1)
