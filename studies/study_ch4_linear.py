@@ -140,11 +140,44 @@ def main(argv=None):
               f"{r['best_mean_at_equal_wall_s']:18.5f} ({r['equal_wall_s']:.1f})")
     print("thesis 4.5.2: best 0.3379 s (0.78 % above 0.3353 s); 4.5.3: larger cutoff converges faster; "
           "4.5.4: k hardly matters (< 0.5 %)")
-    _figures(args.out, results, long, opt, arm)
+    spread = spread_over_time(results["spread"], config_of(0, iters, 200, 0.5), opt.duration)
+    with open(os.path.join(args.out, "ch4_spread_over_time.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(spread[0]))
+        w.writeheader()
+        w.writerows(spread)
+    print("\n4.5.2 spread over time (Fig. 4.7 right; thesis: largest deviation from the mean 3.2 % "
+          "at 100 s, 0.5 % at 900 s)")
+    for r in spread:
+        print(f"  at {r['time_s']:6.2f} s ({r['fraction_of_run']:.2f} of the run): "
+              f"{r['runs_with_path']} of {r['runs']} runs with a path, mean {r['best_mean_s']:.5f} s "
+              f"(+{r['gap_pct']:.2f} %), largest deviation from the mean {r['max_deviation_pct']:.2f} %")
+    _figures(args.out, results, long, opt, arm, spread)
     print(f"tables and figures in {args.out} ({time.perf_counter() - t0:.0f} s)")
 
 
-def _figures(out, results, long, opt, arm):
+def spread_over_time(runs, config, optimum, points=9):
+    """Fig. 4.7 (right): the runs' best at ``points`` evenly spaced times up to the shortest
+    run's wall time (every run is still going there): mean, largest deviation from the mean
+    [% of the mean], and how many runs have a path yet."""
+    from resarm_drake.planning.jobs import best_at
+    t_end = min(r["wall_s"] for r in runs)
+    columns = config.study_columns(seeds=[r["seed"] for r in runs])
+    rows = []
+    for k in range(1, points + 1):
+        t = t_end * k / points
+        b = np.array([np.nan if (v := best_at(r["history"], t)) is None else v for r in runs])
+        ok = b[np.isfinite(b)]
+        mean = float(ok.mean()) if ok.size else np.nan
+        rows.append({**columns, "time_s": t, "fraction_of_run": k / points, "runs": len(b),
+                     "runs_with_path": int(ok.size), "best_mean_s": mean,
+                     "gap_pct": 100 * (mean / optimum - 1),
+                     "max_deviation_pct": 100 * float(np.max(np.abs(ok - mean))) / mean
+                     if ok.size else np.nan,
+                     "values_s": " ".join(f"{v:.5f}" for v in b)})
+    return rows
+
+
+def _figures(out, results, long, opt, arm, spread=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -198,6 +231,28 @@ def _figures(out, results, long, opt, arm):
     ax.axhline(opt.duration, color="r", lw=1, label="analytic optimum")
     ax.set_ylabel("best duration after the run [s]"); ax.legend(); ax.grid(alpha=0.3)
     fig.tight_layout(); fig.savefig(os.path.join(out, "boxplots.png"), dpi=120); plt.close(fig)
+
+    if spread:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        data = [[float(v) for v in r["values_s"].split() if v != "nan"] for r in spread]
+        pos = [r["time_s"] for r in spread]
+        ax.boxplot(data, positions=pos, widths=0.6 * (pos[1] - pos[0]) if len(pos) > 1 else 0.5,
+                   manage_ticks=False)
+        ax.axhline(opt.duration, color="r", lw=1, label="analytic optimum")
+        for r in spread:
+            label = (f"{r['max_deviation_pct']:.1f} %" if np.isfinite(r["max_deviation_pct"])
+                     else "no path")
+            ax.annotate(label, (r["time_s"], max(
+                [float(v) for v in r["values_s"].split() if v != "nan"] or [opt.duration])),
+                        textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
+        ax.set_xlim(0, pos[-1] * 1.08)
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("best duration so far [s]")
+        ax.set_title(f"spread of {spread[0]['runs']} runs (Fig. 4.7 right); label: largest "
+                     "deviation from the mean", fontsize=9)
+        ax.legend(fontsize=8); ax.grid(alpha=0.3)
+        fig.tight_layout(); fig.savefig(os.path.join(out, "fig4_7_spread_boxplots.png"), dpi=120)
+        plt.close(fig)
 
 
 if __name__ == "__main__":
