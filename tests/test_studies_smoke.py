@@ -47,3 +47,16 @@ def test_quick_mode_runs(script, tmp_path):
 def test_every_thesis_study_has_its_settings_columns_listed():
     """A new study_*.py script must say which settings columns its rows carry."""
     assert sorted(s for s in SCRIPTS if s.startswith("study_")) == sorted(SETTINGS_COLUMNS)
+
+
+def test_study_6_9_reports_every_seed(tmp_path):
+    """``--seeds`` runs a row once per seed: one CSV row per seed, each with its own seed
+    column, and the per-row summary over the seeds (the guide asks for per-seed figures)."""
+    p = subprocess.run([sys.executable, str(STUDIES / "study_6_9_planner.py"), "--quick",
+                        "--only", "6.6", "--seeds", "0", "1", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=900,
+                       env={**__import__("os").environ, "MPLBACKEND": "Agg"})
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    rows = list(csv.DictReader((tmp_path / "study_6_9.csv").open()))
+    assert [(r["run"], r["seed"]) for r in rows] == [("6.6 greedy", "0"), ("6.6 greedy", "1")]
+    assert "per row over seeds [0, 1]" in p.stdout
