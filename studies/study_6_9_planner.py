@@ -18,6 +18,11 @@ pull.  Rows (ours beside the thesis):
   and 100 (runs c and d: 27.3 % / 22.1 %, best 0.5934 / 0.5682 s in 43 h),
   then the four obstacles with region omega1 in [-5, 12], omega2 in
   [-14, 14] (thesis 0.9209 / 0.6416 / 0.7513 s / not reported).
+
+Steering success: by default each connection attempt is given the time it must beat and
+gives up on slower roots, so it counts only the edges that can improve the tree.  The
+thesis steered every attempt in full and counted every trajectory found; with
+``--full-steering`` the rows count the same way.
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ THESIS_BEST = {"6.5 nearest first": None, "6.5 k-nearest": 0.9019, "6.6 greedy":
                **{f"6.9 obstacle {n}": t for n, (_o, t) in OBSTACLES.items()}}
 
 
-def runs(budget, iterations=None, seeds=(0,)):
+def runs(budget, iterations=None, seeds=(0,), full_steering=False):
     """(label, thesis note, scenario) of every row and seed: the thesis presets."""
     from resarm_drake.planning.presets import REGION_6_5, REGION_6_9_OBSTACLES
     out = [
@@ -72,6 +77,8 @@ def runs(budget, iterations=None, seeds=(0,)):
             kw2 = dict(kw)
             obstacles = kw2.pop("obstacles", ())
             budget_kw = {"iterations": iterations} if iterations else {"time_budget": budget}
+            if full_steering:
+                budget_kw["steer_budget"] = False
             config = resolve_config("ra2", kw2.pop("preset"), seed=seed, **budget_kw, **kw2)
             rows.append((label, note, Scenario("ra2", None, None, obstacles, config)))
     return rows
@@ -128,10 +135,14 @@ def main(argv=None):
     ap.add_argument("--out", default="results/study_6_9")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0],
                     help="planner seeds; every row is run once per seed and reported per seed")
+    ap.add_argument("--full-steering", action="store_true",
+                    help="steer every connection attempt in full, without the time it must "
+                         "beat, as the thesis did: its steering success rates count the same "
+                         "way (the same tree, about a third slower)")
     ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
     args = ap.parse_args(argv)
     todo = runs(8.0 if args.quick else args.budget, None if args.quick else args.iterations,
-                seeds=tuple(args.seeds))
+                seeds=tuple(args.seeds), full_steering=args.full_steering)
     if args.quick:
         quick = ("6.5 k-nearest", "6.6 greedy", "6.9 obstacle (0.8, 0)")
         todo = [t for t in todo if t[0] in quick]
@@ -173,6 +184,7 @@ def main(argv=None):
                      100 * (tb / THESIS_OPTIMUM - 1),
                      "vertices": r["vertices"], "vertices_per_hour": 3600 * r["vertices"] / r["wall_s"],
                      "iterations": r["iterations"],
+                     "steer_budget": sc.config.steer_budget,
                      "steer_success_pct": 100 * c["steer_successes"] / max(1, c["steer_calls"]),
                      "rewire_success_pct": 100 * c["rewire_successes"] / max(1, c["rewire_attempts"]),
                      "motion": r.get("motion"), "verified": r.get("verified"),

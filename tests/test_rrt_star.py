@@ -197,11 +197,12 @@ def test_path_bias_draws_near_the_best_path_and_is_seeded(arms):
     assert p.counters["path_samples"] > 0
 
 
-def _ra2_planner(arm, batch, iterations=30, seed=4, obstacles=()):
+def _ra2_planner(arm, batch, iterations=30, seed=4, obstacles=(), steer_budget=True):
     from resarm_drake.planning.presets import REGION_RA2
     steer = planner_steering(arm, "bang-bang")
     s = RRTStarSettings(iterations=iterations, neighbors=50, cutoff=None, goal_bias=0.1,
-                        variant="greedy", path_bias=0.5, seed=seed, batch=batch)
+                        variant="greedy", path_bias=0.5, seed=seed, batch=batch,
+                        steer_budget=steer_budget)
     region = tuple(np.array(b, dtype=float) for b in REGION_RA2)
     return build_planner(arm, steer, arm.default_start, arm.default_goal, s, region, 0.1,
                          "simple-penalty", obstacles), steer
@@ -223,6 +224,31 @@ def test_batched_rewire_screens_give_the_one_by_one_tree(arms, seed):
     assert np.array_equal(xa, xb) and pa == pb and ca == cb
     for key in ("steer_calls", "steer_successes", "rewire_attempts", "rewire_successes"):
         assert na[key] == nb[key]
+
+
+def test_steer_budget_off_steers_every_attempt_in_full(arms):
+    """steer_budget=False (the thesis's way of counting successes): no connection attempt is
+    given a budget, and the batched rewire screens are made for those calls (they are used)."""
+    p, steer = _ra2_planner(arms["ra2"], True, iterations=20, seed=4, steer_budget=False)
+    budgets = []
+    call = steer.__call__
+
+    class Recorder:
+        accepts_budget = steer.accepts_budget
+
+        def __getattr__(self, name):
+            return getattr(steer, name)
+
+        def __call__(self, a, b, max_duration=None):
+            budgets.append(max_duration)
+            return call(a, b, max_duration=max_duration)
+
+    p.steer = Recorder()
+    p.run()
+    assert budgets and all(b is None for b in budgets)
+    assert p.counters["prescreened"] > 0 and steer.prescreen_hits > 0
+    with pytest.raises(rd.ParameterError):
+        RRTStarSettings(steer_budget="no")
 
 
 def test_prescreen_answer_is_the_single_call_and_stale_inputs_screen_afresh(arms):

@@ -62,6 +62,10 @@ class PlannerConfig:
     estimate_margin: float | None = None
     polish: bool = True  # polish the best path of each class to a verified local optimum
     batch: bool = True  # screen each rewire's connection attempts in one call (same tree)
+    #: pass each connection attempt the time it must beat (the steering gives up on slower
+    #: roots early); False steers every attempt in full, as the thesis did, so that its
+    #: success counts compare with the thesis's (the same tree, about a third slower)
+    steer_budget: bool = True
     seed: int = 0
     preset: str | None = None  # the preset (or "default") this configuration came from
 
@@ -72,7 +76,7 @@ class PlannerConfig:
             raise ParameterError(f"unknown metric {self.metric!r}")
         if self.steering is not None and not isinstance(self.steering, str):
             raise ParameterError(f"steering must be a name, got {self.steering!r}")
-        for name in ("polish", "informed", "batch"):
+        for name in ("polish", "informed", "batch", "steer_budget"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if self.region is not None:
@@ -100,7 +104,8 @@ class PlannerConfig:
                                goal_bias=self.goal_bias, seed=self.seed,
                                informed=self.informed, estimate_margin=self.estimate_margin,
                                variant=self.variant, connect=self.connect,
-                               path_bias=self.path_bias, batch=self.batch)
+                               path_bias=self.path_bias, batch=self.batch,
+                               steer_budget=self.steer_budget)
 
     def replace(self, **changes) -> PlannerConfig:
         return dataclasses.replace(self, **changes)

@@ -55,6 +55,7 @@ class RRTStarSettings:
     connect: str = "k-nearest"  # "nearest": the nearest vertex first (6.5), or all k nearest
     path_bias: float = 0.0  # once a solution exists, this share of samples lies near the best path
     batch: bool = True  # screen a rewire's connection attempts in one call (steering.prescreen)
+    steer_budget: bool = True  # pass each attempt the time it must beat; False: steer in full
 
     def __post_init__(self):
         def put(name, value):  # frozen: the checked value replaces the given one
@@ -83,8 +84,9 @@ class RRTStarSettings:
             raise ParameterError(f"variant must be 'standard' or 'greedy', got {self.variant!r}")
         if self.connect not in ("nearest", "k-nearest"):
             raise ParameterError(f"connect must be 'nearest' or 'k-nearest', got {self.connect!r}")
-        if not isinstance(self.batch, (bool, np.bool_)):
-            raise ParameterError(f"batch must be True or False, got {self.batch!r}")
+        for name in ("batch", "steer_budget"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         put("path_bias", require_number("path bias", self.path_bias, 0.0, 1.0))
         if self.path_bias >= 1.0:
             raise ParameterError(f"path bias must lie in [0, 1), got {self.path_bias}")
@@ -190,7 +192,7 @@ class RRTStar:
         (it reports no trajectory rather than a longer one).
         """
         self.counters["steer_calls"] += 1
-        if budget is not None and self.steer.accepts_budget:
+        if budget is not None and self.steer.accepts_budget and self.settings.steer_budget:
             res = self.steer(self._X[v], x, max_duration=budget)
             if res.info.get("beyond_budget"):
                 self.counters["beyond_budget"] = self.counters.get("beyond_budget", 0) + 1
@@ -313,8 +315,10 @@ class RRTStar:
             # so the tree is the one of one-by-one calls (tests/test_rrt_star.py)
             targets = [int(w) for i, w in enumerate(near)
                        if self._may_rewire(new, int(w), c_new, lb[i])]
+            budgets = ([self.cost[w] - c_new for w in targets] if self.settings.steer_budget
+                       else None)  # as _connect will call it
             if len(targets) > 1 and self.steer.prescreen(self._X[new], self._X[targets],
-                                                         [self.cost[w] - c_new for w in targets]):
+                                                         budgets):
                 self.counters["prescreened"] = self.counters.get("prescreened", 0) + len(targets)
         try:
             self._rewire_each(new, near, c_new, lb)
