@@ -239,11 +239,10 @@ def _figures(out, results, long, opt, arm, spread=None):
         ax.boxplot(data, positions=pos, widths=0.6 * (pos[1] - pos[0]) if len(pos) > 1 else 0.5,
                    manage_ticks=False)
         ax.axhline(opt.duration, color="r", lw=1, label="analytic optimum")
-        for r in spread:
+        for r, d in zip(spread, data):
             label = (f"{r['max_deviation_pct']:.1f} %" if np.isfinite(r["max_deviation_pct"])
                      else "no path")
-            ax.annotate(label, (r["time_s"], max(
-                [float(v) for v in r["values_s"].split() if v != "nan"] or [opt.duration])),
+            ax.annotate(label, (r["time_s"], max(d or [opt.duration])),
                         textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
         ax.set_xlim(0, pos[-1] * 1.08)
         ax.set_xlabel("wall time [s]")
