@@ -220,3 +220,28 @@ def test_compiled_newton_refinement_matches_the_snopt_programs():
         assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= newton.goal_tolerance
         assert all(c["solver_status"] == "compiled Newton" for c in a.info["candidates"])
     assert n >= 12
+
+
+def test_screen_survives_a_simulation_that_blows_up():
+    """A start spinning at 11 rad/s under full torque spins up to ~200 rad/s within 2 s
+    (no joint limits in the compiled model); the screen's 20 ms RK4 steps then diverge to
+    NaN.  The screen gives that candidate up (infinite residual) instead of raising from
+    ``np.linalg.solve``, and a steering call whose guesses lead there still answers."""
+    from resarm_drake.arms.fast import simulate_2dof
+    from resarm_drake.steering import bangbang2 as bb
+    arm = rd.load_arm("ra2")
+    st = make_steering(arm, "bang-bang", enforce_limits=False)
+    x0 = np.array([0.4098969, -1.38185652, 11.324098, 5.13452341])
+    xg = np.array([0.0653789, 1.54820463, -0.3235096, -0.7216539])
+    t = np.full(4, 0.5)
+    index = next(i for i, c in enumerate(st.candidates) if (c[0], c[1]) == ("-+", "111"))
+    tq = st._cand_torques[index]
+    # the premise: the coarse simulation is not finite here, the fine one is
+    assert not np.all(np.isfinite(simulate_2dof(x0, tq, t, st.fast.P, bb.SCREEN_H, False).xf))
+    assert np.all(np.isfinite(simulate_2dof(x0, tq, t, st.fast.P, 1e-3, False).xf))
+    tv, rn, _it, _h = bb.screen_newton(x0, xg, tq, t, st.fast.P, bb.SCREEN_H, st.scale, 1.0,
+                                       25, 1e-5, False, bb.SCREEN_ABORT[0], bb.SCREEN_ABORT[1],
+                                       bb.SCREEN_MAX_STEP, np.inf)
+    assert rn == np.inf and np.array_equal(tv, t)
+    starts = st._screen(x0, xg, [t])  # all 32 candidates from that guess, over both cores
+    assert all(np.all(np.isfinite(g)) for _i, g in starts)

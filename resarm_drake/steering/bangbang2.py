@@ -152,6 +152,18 @@ def _cap_sum(t, sum_max):
 
 
 @njit(cache=True)
+def _finite(rn, grad):
+    """Whether a residual norm and its Jacobian are finite."""
+    if not math.isfinite(rn):
+        return False
+    for a in range(grad.shape[0]):
+        for b in range(grad.shape[1]):
+            if not math.isfinite(grad[a, b]):
+                return False
+    return True
+
+
+@njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
                   abort_at, abort_ratio, max_step=0.15, sum_max=np.inf):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
@@ -169,6 +181,11 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     while a candidate whose roots all lie beyond it stalls within a few
     iterations, on trajectories no longer than the budget.
 
+    A simulation that is not finite (the arm spun up to hundreds of rad/s, where the
+    screen's coarse RK4 steps blow up) ends the candidate at its start with an infinite
+    residual, or is a failed trial point of the line search: no root lies there that the
+    steering could use, and ``np.linalg.solve`` must not see it.
+
     Returns (t, scaled residual norm, iterations used, residual history).
     """
     t = t0.copy()
@@ -178,6 +195,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
     rn = math.sqrt(np.sum(r * r))
+    if not _finite(rn, grad):
+        return t, np.inf, 0, hist
     r_start = rn
     hist[0] = rn
     it = 0
@@ -221,7 +240,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
             xn, gn = sim.xf, sim.grad
             rr = W * (xn - x_goal)
             rnn = math.sqrt(np.sum(rr * rr))
-            if rnn < rn:
+            if rnn < rn and _finite(rnn, gn):
                 t, xf, grad, r, rn = tn, xn, gn, rr, rnn
                 accepted = True
                 break
