@@ -245,3 +245,53 @@ def test_screen_survives_a_simulation_that_blows_up():
     assert rn == np.inf and np.array_equal(tv, t)
     starts = st._screen(x0, xg, [t])  # all 32 candidates from that guess, over both cores
     assert all(np.all(np.isfinite(g)) for _i, g in starts)
+
+
+def test_coarse_event_location_errs_less_than_the_screen_step(arms, rng):
+    """``coarse_events`` (the screen's first iterations) places friction events by the
+    Hermite interpolant instead of locating them: on random bang-bang candidates from
+    random states its end states differ from the exact location's by less than the
+    screen's 20 ms RK4 steps differ from the integrator's 1 ms ones (the screened point
+    is refined at 1 ms anyway); the default stays exact."""
+    from resarm_drake.arms.fast import simulate_2dof
+    from resarm_drake.steering.bangbang2 import SCREEN_H
+    arm = arms["ra2"]
+    P = FastArm(arm.params).P
+    cands = np.array([c[2] for c in candidate_sequences(np.asarray(arm.torque_limits))])
+    lo = np.r_[arm.joint_lower, arm.velocity_lower]
+    hi = np.r_[arm.joint_upper, arm.velocity_upper]
+    coarse_err, step_err, events = [], [], 0
+    for k in range(400):
+        x0 = rng.uniform(lo, hi)
+        if k % 2:
+            x0[2:] = 0.0  # from rest: sticking and slip-from-rest events
+        tq = cands[rng.integers(len(cands))]
+        t = rng.uniform(0.0, 0.2, 4)
+        exact = simulate_2dof(x0, tq, t, P, SCREEN_H, False)
+        coarse = simulate_2dof(x0, tq, t, P, SCREEN_H, False, False, True, True)
+        fine = simulate_2dof(x0, tq, t, P, 1e-3, False)
+        events += exact.n_events
+        coarse_err.append(np.max(np.abs(coarse.xf - exact.xf)))
+        step_err.append(np.max(np.abs(exact.xf - fine.xf)))
+    assert events > 400  # the premise: events happen on most of these trajectories
+    assert np.percentile(coarse_err, 90) < np.percentile(step_err, 90)
+    assert np.median(coarse_err) < np.median(step_err)
+
+
+def test_coarse_screen_iterations_keep_the_answers(monkeypatch):
+    """The screen's coarse first iterations (the default) give the same answers as an
+    exact screen on reachable pairs of the 6.7 protocol, each re-simulated."""
+    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm("ra2")
+    st = make_steering(arm, "bang-bang", enforce_limits=False)
+    assert bb.SCREEN_COARSE_ITERATIONS > 0
+    pairs = reachable_pairs(arm, 12, 0.1, seed=33)
+    coarse = [st(x0, xg) for x0, xg, _T in pairs]
+    monkeypatch.setattr(bb, "SCREEN_COARSE_ITERATIONS", 0)
+    exact = [st(x0, xg) for x0, xg, _T in pairs]
+    for (x0, xg, _T), a, b in zip(pairs, coarse, exact):
+        assert a.success and b.success
+        # both refine to 1e-9 at the integrator's full accuracy: the same root
+        assert abs(a.duration - b.duration) < 1e-6
+        assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= st.goal_tolerance

@@ -19,7 +19,8 @@ optimizer off them, and the fastest candidate is chosen across programs.
 
 Speed.  Most of the 32 candidates have no solution.  Before any program is
 solved, every candidate is *screened* by a compiled damped Newton iteration
-on the same equations (coarser step, a few iterations); a candidate is
+on the same equations (coarser step, friction events placed by interpolation in
+the first iterations, a few iterations); a candidate is
 handed on only when the screen brings its residual below
 :data:`SCREEN_TOLERANCE`, and the screen's point is the starting point of
 its refinement (compiled Newton at full accuracy, SNOPT where that does not
@@ -71,9 +72,19 @@ T_SEGMENT_MAX = 1.0
 #: 6.7, short-moving, long, near-limits; seed 0) steps of 20 ms kept every success of
 #: 10 ms steps but one long pair of the planner set-up (77 -> 76 %), and the screen took
 #: 15-30 % less time; the screened point is refined at the integrator's full accuracy.
+#: 25 ms and 30 ms steps changed the fastest root on 1 and 3 random pairs of 40.
 SCREEN_H = 2e-2
 SCREEN_ITERATIONS = 25
 SCREEN_TOLERANCE = 1e-3
+#: The primary screens' first iterations place friction events by the Hermite
+#: interpolant alone (``simulate_2dof(coarse_events=True)``), where most candidates
+#: without a root stop (it costs 18-21 % less than locating them); later iterations,
+#: the fallback screen and the refinement are exact.  On 100 pairs of each kind x seeds
+#: 0-2 x both set-ups (3000 calls; ``bench_steering_kinds.py``'s kinds) the calls took
+#: 18 % less CPU time in all than with an exact screen and 2 answers changed: one
+#: planner connection lost (6.7, seed 0) and one answer 7 % slower (near-limits, seed
+#: 2).  Coarse events in every iteration changed 8, 4 of them in the fallback screen.
+SCREEN_COARSE_ITERATIONS = 3
 #: Screen abort schedule: after ``SCREEN_ABORT[0][k]`` Newton iterations a
 #: candidate whose residual is still above ``SCREEN_ABORT[1][k]`` times its
 #: start is dropped.  Measured on 960 candidates (30 random pairs of the 6.7
@@ -165,7 +176,7 @@ def _finite(rn, grad):
 
 @njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
-                  abort_at, abort_ratio, max_step=0.15, sum_max=np.inf):
+                  abort_at, abort_ratio, max_step=0.15, sum_max=np.inf, coarse_iterations=0):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
 
     Projected Newton steps (least squares when the Jacobian is near
@@ -174,6 +185,12 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     norm, when no step of the line search reduces the residual, or when after
     ``abort_at[k]`` iterations the residual is still above ``abort_ratio[k]``
     times its start (:data:`SCREEN_ABORT`).
+
+    ``coarse_iterations``: the first this many iterations simulate with friction
+    events placed by interpolation (``simulate_2dof(coarse_events=True)``), the later
+    ones exactly: most candidates without a root stop within three iterations, while a
+    converging one ends on exact simulations (the screen's setting; the refinement
+    uses 0).
 
     ``sum_max``: a caller's budget on the total duration.  The iterates are
     kept within it (scaled down when a step would leave it): a root within
@@ -191,7 +208,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     t = t0.copy()
     _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
-    sim = simulate_2dof(x0, torques, t, P, h, False, smooth_end, True)
+    sim = simulate_2dof(x0, torques, t, P, h, False, smooth_end, True, coarse_iterations > 0)
     xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
     rn = math.sqrt(np.sum(r * r))
@@ -236,7 +253,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         for _ls in range(3):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
             _cap_sum(tn, sum_max)
-            sim = simulate_2dof(x0, torques, tn, P, h, False, smooth_end, True)
+            sim = simulate_2dof(x0, torques, tn, P, h, False, smooth_end, True,
+                                it < coarse_iterations)
             xn, gn = sim.xf, sim.grad
             rr = W * (xn - x_goal)
             rnn = math.sqrt(np.sum(rr * rr))
@@ -254,9 +272,10 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
 
 @njit(cache=True, parallel=True)
 def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters, tol,
-                 smooth_end, abort_at, abort_ratio, max_step, sum_max):
-    """:func:`screen_newton` for every pair, candidate and guess: the pairs' candidates
-    spread over the cores (one call screens k pairs x 32 candidates).
+                 smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations=0):
+    """:func:`screen_newton` for every pair, candidate and guess (its first
+    ``coarse_iterations`` with friction events placed by interpolation): the pairs'
+    candidates spread over the cores (one call screens k pairs x 32 candidates).
 
     X0, XG (k, 4): the pairs; guesses (k, g, 4) with the first ``n_guesses[p]`` used for
     pair p; smooth_end (k,) and sum_max (k,) per pair.  Each (pair, candidate, guess) is
@@ -273,7 +292,7 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
         for g in range(n_guesses[p]):
             tv, rn, _it, _h = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g], P, h,
                                             W, t_max, iters, tol, smooth_end[p], abort_at,
-                                            abort_ratio, max_step, sum_max[p])
+                                            abort_ratio, max_step, sum_max[p], coarse_iterations)
             T[p, c, g] = tv
             R[p, c, g] = rn
     return T, R
@@ -379,7 +398,7 @@ class BangBang2Steering(SteeringBase):
                 unique.append(g)
         return unique
 
-    def _screen(self, x_from, x_to, guesses, max_duration=None):
+    def _screen(self, x_from, x_to, guesses, max_duration=None, coarse_iterations=None):
         """Screened starts [(candidate index, durations)], at most one per candidate.
 
         With ``max_duration`` the screen's iterates stay within it (plus
@@ -392,10 +411,13 @@ class BangBang2Steering(SteeringBase):
         if key in self._prescreened:
             self.prescreen_hits += 1
             return self._prescreened.pop(key)
-        return self._screen_many([x_from], [x_to], [guesses], [cap])[0]
+        return self._screen_many([x_from], [x_to], [guesses], [cap], coarse_iterations)[0]
 
-    def _screen_many(self, X_from, X_to, guesses, caps):
-        """:meth:`_screen` of several pairs in one compiled call (:func:`screen_pairs`)."""
+    def _screen_many(self, X_from, X_to, guesses, caps, coarse_iterations=None):
+        """:meth:`_screen` of several pairs in one compiled call (:func:`screen_pairs`);
+        ``coarse_iterations`` defaults to :data:`SCREEN_COARSE_ITERATIONS`."""
+        if coarse_iterations is None:
+            coarse_iterations = SCREEN_COARSE_ITERATIONS
         k = len(X_from)
         ng = max(len(g) for g in guesses)
         G = np.zeros((k, ng, 4))
@@ -409,7 +431,7 @@ class BangBang2Steering(SteeringBase):
         T, R = screen_pairs(X0, XG, self._cand_torques, G, n_g, self.fast.P, SCREEN_H,
                             self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
-                            SCREEN_MAX_STEP, np.array(caps, dtype=float))
+                            SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations))
         out = []
         for p in range(k):
             starts = []
@@ -538,7 +560,9 @@ class BangBang2Steering(SteeringBase):
                 budget = best if budget is None else min(budget, best)
             ts = time.perf_counter()
             if kind == "screen":
-                starts = self._screen(x_from, x_to, guesses, budget)
+                # the fallback screen, for the hard pairs, simulates exactly throughout
+                starts = self._screen(x_from, x_to, guesses, budget,
+                                      SCREEN_COARSE_ITERATIONS if primary else 0)
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts

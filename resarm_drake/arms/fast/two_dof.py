@@ -381,7 +381,7 @@ LOCATE_TOLERANCE = 1e-15
 
 
 @njit(cache=True)
-def _locate(x, xb, u, mode, P, h, j, wk):
+def _locate(x, xb, u, mode, P, h, j, wk, coarse=False):
     """Step length in (0, h] at which axis j's event function is zero.
 
     ``xb`` is the RK4 step of length h from x (where the event function is
@@ -393,6 +393,9 @@ def _locate(x, xb, u, mode, P, h, j, wk):
     :data:`LOCATE_TOLERANCE` (1 + h).  Typically two or three RK4 steps
     instead of six to eight by regula falsi alone.  Returns the end of the
     bracket where the event has happened (g <= 0).
+
+    ``coarse``: return the Hermite root itself, without an RK4 step (the event is
+    then placed to within the interpolant's error, not on it; the screen's use).
     """
     a, b = 0.0, h
     ga, da = _event_rate(x, u, mode, P, j, wk)
@@ -418,6 +421,8 @@ def _locate(x, xb, u, mode, P, h, j, wk):
     tol = LOCATE_TOLERANCE * (1.0 + h)
     w = b - a
     c = a + w * _hermite_root(ga, gb, da * w, db * w)
+    if coarse:
+        return c if a < c < b else b
     side = 0
     for _ in range(80):
         if not (a < c < b):
@@ -519,7 +524,8 @@ def _matmul4(A, B, out):
 
 
 @njit(cache=True)
-def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi):
+def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi,
+                        coarse_events=False):
     """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
     and the forced steps last); with ``rec_phi``
     (and ``record``) also each recorded sample's segment and partial transition matrix
@@ -593,7 +599,7 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
                     t_seg += left
                     left = 0.0
                     break
-                tau = _locate(x, xn, u, mode, P, left, jb, wk)
+                tau = _locate(x, xn, u, mode, P, left, jb, wk, coarse_events)
                 xn, Pn = _rk4_2(x, Phi, u, mode, P, tau, with_phi, wk)
                 # the axis whose speed reached zero and every held axis are set exactly at
                 # rest (rounding of the step); both at rest: v = 0
@@ -676,7 +682,8 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
 
 
 @njit(cache=True)
-def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True):
+def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, with_phi=True,
+                  coarse_events=False):
     """Integrate piecewise-constant motor torques on the two-dof arm.
 
     Parameters
@@ -693,6 +700,11 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
         solution; the extension is smooth there).  Re-check with False.
     with_phi : propagate the state-transition matrix (gradients); False is
         about three times cheaper for plain propagation.
+    coarse_events : place each friction event at the root of the cubic Hermite
+        interpolant of its event function over the step, without locating it by
+        further RK4 steps (:func:`_locate`).  About a fifth cheaper on bang-bang
+        candidates, and not exact: for the two-dof screen only, whose points are
+        refined at full accuracy before they are used.
 
     Returns
     -------
@@ -707,7 +719,8 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
     forced_steps : steps taken across an event after :data:`MAX_EVENTS_PER_STEP` events
         within one step (0 unless the event location broke down: a diagnostic).
     """
-    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False)
+    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False,
+                            coarse_events)
     return TwoDofSimResult(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[12], r[13])
 
 
