@@ -72,7 +72,8 @@ T_SEGMENT_MAX = 1.0
 #: 6.7, short-moving, long, near-limits; seed 0) steps of 20 ms kept every success of
 #: 10 ms steps but one long pair of the planner set-up (77 -> 76 %), and the screen took
 #: 15-30 % less time; the screened point is refined at the integrator's full accuracy.
-#: 25 ms and 30 ms steps changed the fastest root on 1 and 3 random pairs of 40.
+#: With coarse event location (below), 25 ms and 30 ms steps changed the fastest root on
+#: 1 and 3 random pairs of 40.
 SCREEN_H = 2e-2
 SCREEN_ITERATIONS = 25
 SCREEN_TOLERANCE = 1e-3
@@ -83,7 +84,8 @@ SCREEN_TOLERANCE = 1e-3
 #: 0-2 x both set-ups (3000 calls; ``bench_steering_kinds.py``'s kinds) the calls took
 #: 18 % less CPU time in all than with an exact screen and 2 answers changed: one
 #: planner connection lost (6.7, seed 0) and one answer 7 % slower (near-limits, seed
-#: 2).  Coarse events in every iteration changed 8, 4 of them in the fallback screen.
+#: 2).  Coarse events in every iteration changed 8, at least 4 of them in the fallback
+#: screen.
 SCREEN_COARSE_ITERATIONS = 3
 #: Screen abort schedule: after ``SCREEN_ABORT[0][k]`` Newton iterations a
 #: candidate whose residual is still above ``SCREEN_ABORT[1][k]`` times its
