@@ -295,3 +295,28 @@ def test_coarse_screen_iterations_keep_the_answers(monkeypatch):
         # both refine to 1e-9 at the integrator's full accuracy: the same root
         assert abs(a.duration - b.duration) < 1e-6
         assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= st.goal_tolerance
+
+
+def test_fallback_guesses_one_at_a_time_lose_no_answer():
+    """The fallback guesses screened one at a time, each later one capped at the answer
+    so far (the default), answer the 6.7 pairs that need the fallback as fast as one
+    screen of all eight guesses does, each answer re-simulated to the goal."""
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm("ra2")
+    seq = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
+    together = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
+    together._fallback_sequential = False
+    assert seq._fallback_sequential
+    # seed 3, pairs 20, 21 and 23 of the 6.7 protocol: no primary guess answers them
+    # (measured); the test checks that premise on each
+    pairs = reachable_pairs(arm, 24, 0.1, seed=3)
+    for j in (20, 21, 23):
+        x0, xg, _T = pairs[j]
+        a, b = seq(x0, xg), together(x0, xg)
+        n_primary = len(seq.guesses(x0, xg))
+        assert len(a.info["stages"]) > n_primary and a.info["stages"][n_primary] == "fallbackx1"
+        assert len(b.info["stages"]) == n_primary + 1 and b.info["stages"][-1] == "fallbackx8"
+        assert a.success and b.success
+        # the same root refined to 1e-9, or a faster one from a capped later guess
+        assert a.duration <= b.duration + 1e-6
+        assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= seq.goal_tolerance

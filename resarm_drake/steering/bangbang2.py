@@ -29,9 +29,10 @@ thesis's) are screened one after the other, each later screen capped at the
 fastest answer so far plus :data:`POLISH_MARGIN`: only a faster root is of
 use, and a capped screen stalls early on candidates without one.  When
 nothing survives, the screen runs again from :data:`FALLBACK_STARTS` seeded
-random guesses, and when that finds nothing too, all 32 programs go to SNOPT
+random guesses, one after another (shortest first, each after the first answer
+capped alike), and when they find nothing too, all 32 programs go to SNOPT
 from the thesis guess (``fallback_snopt``, default on: one reachable long pair
-in 100 that no screen solves, found in 0.4 s; a planner, whose connection
+in 100 that no screen solves, found in 0.2-0.7 s; a planner, whose connection
 attempts mostly have no answer, does without both fallbacks:
 :data:`resarm_drake.steering.PLANNER_OPTIONS`).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
@@ -104,7 +105,11 @@ POLISH_MARGIN = 0.01
 #: When the screen from the primary guesses finds nothing, it is run again from
 #: this many seeded random guesses (durations uniform in [0, 0.4] s) before the
 #: call reports failure; ``fallback_snopt`` (default on) then also solves all 32
-#: programs with SNOPT from the thesis guess.
+#: programs with SNOPT from the thesis guess.  The guesses are screened one at a
+#: time, shortest first, each after the first answer capped at it plus
+#: :data:`POLISH_MARGIN`, as the primary ones are.  Against one screen of all eight,
+#: on 3 x 100 pairs of each kind: no answer lost or slower, four faster; on the random
+#: kind 14-19 % less CPU for the pairs the fallback answers, 1 % more for those it does not.
 FALLBACK_STARTS = 8
 #: Slack on a caller's duration budget when dropping screened candidates [s].
 BUDGET_SLACK = 1e-3
@@ -322,6 +327,9 @@ class BangBang2Steering(SteeringBase):
         rng = np.random.default_rng(seed)
         self._multistart_guesses = [rng.uniform(0.0, 0.4, 4) for _ in range(int(multistart))]
         self._fallback_guesses = [rng.uniform(0.0, 0.4, 4) for _ in range(int(fallback_starts))]
+        # the fallback guesses screened one at a time, shortest first, each after the first
+        # answer capped at it (False: all in one screen, as before; the tests compare both)
+        self._fallback_sequential = True
         self.fallback_snopt = bool(fallback_snopt)
         self.limits_in_program = bool(limits_in_program)
         self.enforce_limits = bool(enforce_limits)
@@ -539,22 +547,31 @@ class BangBang2Steering(SteeringBase):
         self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
         tried, found, stages, n_programs = [], [], [], 0
         t_screen = 0.0
-        # stages (kind, guesses, primary): the primary guesses are screened one after
+        # stages (kind, guesses, role): the primary guesses are screened one after
         # another, each later screen capped at the fastest answer found so far (only a
         # faster root is of use, and a capped screen stalls early on the others); the
-        # fallback stages run only when the primary ones found nothing
+        # fallback stages run only when the primary ones found nothing, the fallback
+        # guesses one after another too (shortest first, each later one capped alike), and
+        # the last stage only when they found nothing either
         if not self.screen:
-            plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses), True)]
+            plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses), "primary")]
         else:
-            plan = [("screen", [g], True) for g in self.guesses(x_from, x_to, max_duration)]
-            if self._fallback_guesses:
-                plan.append(("screen", self._fallback_guesses, False))
+            plan = [("screen", [g], "primary") for g in self.guesses(x_from, x_to, max_duration)]
+            if self._fallback_sequential:
+                plan += [("screen", [g], "fallback") for g in
+                         sorted(self._fallback_guesses, key=lambda g: float(np.sum(g)))]
+            elif self._fallback_guesses:
+                plan.append(("screen", self._fallback_guesses, "fallback"))
             if self.fallback_snopt:
-                plan.append(("snopt", [np.full(4, THESIS_GUESS)], False))
+                plan.append(("snopt", [np.full(4, THESIS_GUESS)], "last"))
         beyond = 0
-        for kind, guesses, primary in plan:
-            if not primary and ((found and not self.all_optima) or (not found and beyond)):
+        in_fallback = False
+        for kind, guesses, role in plan:
+            primary = role == "primary"
+            if not primary and not (in_fallback and role == "fallback") and (
+                    (found and not self.all_optima) or (not found and beyond)):
                 break  # the fallback is for calls that found nothing, not even too slow roots
+            in_fallback = role == "fallback"
             budget = max_duration
             if found and not self.all_optima:
                 # a root screened within the polish margin of the best may still solve faster
@@ -568,7 +585,7 @@ class BangBang2Steering(SteeringBase):
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
-            stages.append(f"{kind}x{len(guesses)}")
+            stages.append(f"{'fallback' if in_fallback else kind}x{len(guesses)}")
             if budget is not None and kind == "screen":
                 # the screen's durations are within ~1e-6 s of the solved ones (measured): a
                 # candidate screened longer than the budget cannot be of use
