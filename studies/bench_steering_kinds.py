@@ -25,6 +25,10 @@ second guess from the time bound; the thesis 6.7 comparison, where every
 reachable pair must succeed).  Every successful answer is re-simulated
 independently (DOP853) and the largest goal error printed.
 
+The rows of calls that needed a fallback stage are followed by how many calls
+each stage answered (the primary screens, the fallback screens, the SNOPT
+programs) and their median times.
+
 ``--planner S`` also runs the ra2 planner with the default settings (polish
 off, so that the tree's own rate is measured) for S seconds per seed, with
 batched rewire screens (the default) and without, and prints iterations per
@@ -89,13 +93,27 @@ def steerings(arm):
     return {"planner": rd.make_steering(arm, "bang-bang")}
 
 
+STAGE_CLASSES = ("primary", "fallback", "snopt")
+
+
+def stage_class(stages):
+    """The last class of stage a ra2 call ran: only the primary screens, the fallback
+    screens, or the SNOPT programs too (``info["stages"]``; "primary" for ra1)."""
+    if any(s.startswith("snopt") for s in stages[1:]):
+        return "snopt"  # the fallback programs (screen=False solves them as its first stage)
+    if any(s.startswith("fallback") for s in stages):
+        return "fallback"
+    return "primary"
+
+
 def run_kind(arm, steer, pairs):
-    times, screen, ok, worst, unverified = [], [], [], 0.0, 0
+    times, screen, ok, worst, unverified, reach = [], [], [], 0.0, 0, []
     for x0, xg, _T in pairs:
         t0 = time.perf_counter()
         res = steer(x0, xg)
         times.append(time.perf_counter() - t0)
         screen.append(float(res.info.get("screen_s", 0.0)))
+        reach.append(stage_class(res.info.get("stages", [])))
         good = res.success
         if res.success:
             chk = check_segments(arm, x0, xg, res.segments)
@@ -114,6 +132,15 @@ def run_kind(arm, steer, pairs):
            "median_failed_ms": float(np.median(t[~ok])) if (~ok).any() else float("nan"),
            "screen_share_pct": 100.0 * s.sum() / max(t.sum(), 1e-12),
            "max_resim_goal_error": worst, "unverified": unverified}
+    # which stage the calls needed: answered by the primary screens, by the fallback
+    # screens, by the SNOPT programs, or not at all (and their median times)
+    reach = np.array(reach)
+    for cls in STAGE_CLASSES:
+        sel = (reach == cls) & ok
+        row[f"n_{cls}"] = int(sel.sum())
+        row[f"ms_{cls}"] = float(np.median(t[sel])) if sel.any() else float("nan")
+    row["n_none"] = int((~ok).sum())
+    row["ms_none"] = row["median_failed_ms"]
     return row
 
 
@@ -165,6 +192,11 @@ def main(argv=None):
                       f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
                       f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
                       f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d}", flush=True)
+                if row["n_fallback"] or row["n_snopt"]:
+                    print("     answered by " + ", ".join(
+                        f"{cls} {row['n_' + cls]} ({row['ms_' + cls]:.1f} ms)"
+                        for cls in STAGE_CLASSES)
+                        + f"; no answer {row['n_none']} ({row['ms_none']:.1f} ms)", flush=True)
     with open(os.path.join(args.out, "bench_steering_kinds.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
