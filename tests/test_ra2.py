@@ -320,3 +320,22 @@ def test_fallback_guesses_one_at_a_time_lose_no_answer():
         # the same root refined to 1e-9, or a faster one from a capped later guess
         assert a.duration <= b.duration + 1e-6
         assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= seq.goal_tolerance
+
+
+def test_answer_trajectory_is_the_checked_simulation_bit_for_bit():
+    """The bang-bang steering hands its check's recorded simulation to the result instead
+    of simulating again: samples, switch states and end state are those of a fresh
+    recorded simulation of the answer's controls, bit for bit (with and without Phi
+    the integrator takes the same steps)."""
+    arm = rd.load_arm("ra2")
+    st = make_steering(arm, "bang-bang", enforce_limits=False)
+    pairs = reachable_pairs(arm, 6, 0.1, seed=8) + [(arm.default_start, arm.default_goal, 0.0)]
+    for x0, xg, _T in pairs:
+        res = st(x0, xg)
+        assert res.success
+        tq = np.array([s[0] for s in res.segments])
+        du = np.array([s[1] for s in res.segments])
+        fresh = st.simulate(x0, tq, du, record=True)
+        assert np.array_equal(res.final_state, fresh.xf)
+        assert np.array_equal(res.times, fresh.times) and np.array_equal(res.states, fresh.states)
+        assert np.array_equal(np.array(res.info["switch_states"]), fresh.segment_ends[:-1])

@@ -330,6 +330,8 @@ class BangBang2Steering(SteeringBase):
         # the fallback guesses screened one at a time, shortest first, each after the first
         # answer capped at it (False: all in one screen, as before; the tests compare both)
         self._fallback_sequential = True
+        self._fallback_shortest_first = sorted(self._fallback_guesses,
+                                               key=lambda g: float(np.sum(g)))
         self.fallback_snopt = bool(fallback_snopt)
         self.limits_in_program = bool(limits_in_program)
         self.enforce_limits = bool(enforce_limits)
@@ -442,16 +444,13 @@ class BangBang2Steering(SteeringBase):
                             self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
                             SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations))
-        out = []
-        for p in range(k):
-            starts = []
-            for c in range(T.shape[1]):
-                ok = np.flatnonzero(R[p, c] <= SCREEN_TOLERANCE)
-                if ok.size:
-                    g = ok[np.argmin(T[p, c, ok].sum(axis=1))]
-                    starts.append((c, T[p, c, g].copy()))
-            out.append(starts)
-        return out
+        # per pair and candidate, the shortest of the guesses' points that converged (the
+        # first of equal ones)
+        ok = R <= SCREEN_TOLERANCE
+        best = np.argmin(np.where(ok, T.sum(axis=3), np.inf), axis=2)
+        has = ok.any(axis=2)
+        return [[(int(c), T[p, c, best[p, c]].copy()) for c in np.flatnonzero(has[p])]
+                for p in range(k)]
 
     def prescreen(self, x_from, X_to, max_durations=None):
         """Screen the first stage of several calls from ``x_from`` (or from each row of it)
@@ -524,8 +523,9 @@ class BangBang2Steering(SteeringBase):
                 res = self.solver.Solve(prog, guess, self.options)
                 tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
                 status = str(res.get_solution_result())
+            # recorded (at no extra cost): the answer's trajectory if it wins (make_result)
             sim = simulate_2dof(x_from, self.candidates[index][2], tv, self.fast.P, self.h_max,
-                                False, False, False)
+                                True, False, False)
             err = goal_distance(sim.xf, x_to)
             reached = err <= self.goal_tolerance
             within = bool(self.limits_ok(sim.qmin, sim.qmax))
@@ -537,7 +537,7 @@ class BangBang2Steering(SteeringBase):
             tried.append(cand)
             solved[index] = min(solved.get(index, np.inf), float(tv.sum()))
             if reached and (within or not self.enforce_limits):
-                found.append((float(tv.sum()), index, tv, cand))
+                found.append((float(tv.sum()), index, tv, cand, sim))
                 found.sort(key=lambda f: f[0])
 
     # ------------------------------------------------------------------- steer
@@ -558,8 +558,7 @@ class BangBang2Steering(SteeringBase):
         else:
             plan = [("screen", [g], "primary") for g in self.guesses(x_from, x_to, max_duration)]
             if self._fallback_sequential:
-                plan += [("screen", [g], "fallback") for g in
-                         sorted(self._fallback_guesses, key=lambda g: float(np.sum(g)))]
+                plan += [("screen", [g], "fallback") for g in self._fallback_shortest_first]
             elif self._fallback_guesses:
                 plan.append(("screen", self._fallback_guesses, "fallback"))
             if self.fallback_snopt:
@@ -608,10 +607,10 @@ class BangBang2Steering(SteeringBase):
             status = SteerStatus.INFEASIBLE if (n_reached or self.screen) \
                 else SteerStatus.SOLVER_FAILURE
             return SteerResult.failure(status, x_from, x_to, **info)
-        _, index, tv, cand = found[0]
+        _, index, tv, cand, sim = found[0]
         info.update(signs=cand["signs"], switches=cand["switches"],
                     local_optima=[f[3] for f in _distinct(found)])
-        return self.make_result(x_from, x_to, self.candidates[index][2], tv, info)
+        return self.make_result(x_from, x_to, self.candidates[index][2], tv, info, sim=sim)
 
     def candidate_result(self, x_from, x_to, cand) -> SteerResult:
         """The trajectory of one entry of ``info["local_optima"]`` (or ``"candidates"``)."""

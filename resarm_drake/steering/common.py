@@ -237,10 +237,15 @@ class SteeringBase:
         return bool(np.all(np.atleast_1d(qmin) >= self.arm.joint_lower - tol)
                     and np.all(np.atleast_1d(qmax) <= self.arm.joint_upper + tol))
 
-    def make_result(self, x_from, x_to, torques, durations, info) -> SteerResult:
-        """A SUCCESS result with states sampled by the compiled integrator."""
+    def make_result(self, x_from, x_to, torques, durations, info, sim=None) -> SteerResult:
+        """A SUCCESS result with states sampled by the compiled integrator.
+
+        ``sim``: the recorded simulation of exactly these controls from ``x_from`` at
+        ``h_max`` without end smoothing (:meth:`simulate` with ``record=True``; a steering
+        that checked its answer that way already), used instead of simulating again.
+        """
         torques = np.asarray(torques, dtype=float).reshape(len(durations), -1)
-        r = self.simulate(x_from, torques, durations, record=True)
+        r = sim if sim is not None else self.simulate(x_from, torques, durations, record=True)
         xf, t, xs = r.xf, r.times, r.states
         segs = [(torques[i].copy(), float(d)) for i, d in enumerate(durations)]
         info = dict(info)
