@@ -239,9 +239,9 @@ def test_screen_survives_a_simulation_that_blows_up():
     # the premise: the coarse simulation is not finite here, the fine one is
     assert not np.all(np.isfinite(simulate_2dof(x0, tq, t, st.fast.P, bb.SCREEN_H, False).xf))
     assert np.all(np.isfinite(simulate_2dof(x0, tq, t, st.fast.P, 1e-3, False).xf))
-    tv, rn, _it, _h = bb.screen_newton(x0, xg, tq, t, st.fast.P, bb.SCREEN_H, st.scale, 1.0,
-                                       25, 1e-5, False, bb.SCREEN_ABORT[0], bb.SCREEN_ABORT[1],
-                                       bb.SCREEN_MAX_STEP, np.inf)
+    tv, rn, _it, _h, _s = bb.screen_newton(x0, xg, tq, t, st.fast.P, bb.SCREEN_H, st.scale,
+                                           1.0, 25, 1e-5, False, bb.SCREEN_ABORT[0],
+                                           bb.SCREEN_ABORT[1], bb.SCREEN_MAX_STEP, np.inf)
     assert rn == np.inf and np.array_equal(tv, t)
     starts = st._screen(x0, xg, [t])  # all 32 candidates from that guess, over both cores
     assert all(np.all(np.isfinite(g)) for _i, g in starts)

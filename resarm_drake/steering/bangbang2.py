@@ -183,7 +183,8 @@ def _finite(rn, grad):
 
 @njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
-                  abort_at, abort_ratio, max_step=0.15, sum_max=np.inf, coarse_iterations=0):
+                  abort_at, abort_ratio, max_step=0.15, sum_max=np.inf, coarse_iterations=0,
+                  record=False):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
 
     Projected Newton steps (least squares when the Jacobian is near
@@ -210,17 +211,22 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     residual, or is a failed trial point of the line search: no root lies there that the
     steering could use, and ``np.linalg.solve`` must not see it.
 
-    Returns (t, scaled residual norm, iterations used, residual history).
+    ``record``: record the simulations' samples (the refinement: its last simulation is the
+    answer's trajectory when the goal is not at rest; the samples cost next to nothing).
+
+    Returns (t, scaled residual norm, iterations used, residual history, the simulation
+    at t: a :data:`~resarm_drake.arms.fast.results.TwoDofSimResult`).
     """
     t = t0.copy()
     _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
-    sim = simulate_2dof(x0, torques, t, P, h, False, smooth_end, True, coarse_iterations > 0)
+    sim = simulate_2dof(x0, torques, t, P, h, record, smooth_end, True, coarse_iterations > 0)
+    at_t = sim
     xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
     rn = math.sqrt(np.sum(r * r))
     if not _finite(rn, grad):
-        return t, np.inf, 0, hist
+        return t, np.inf, 0, hist, at_t
     r_start = rn
     hist[0] = rn
     it = 0
@@ -260,13 +266,13 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         for _ls in range(3):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
             _cap_sum(tn, sum_max)
-            sim = simulate_2dof(x0, torques, tn, P, h, False, smooth_end, True,
+            sim = simulate_2dof(x0, torques, tn, P, h, record, smooth_end, True,
                                 it < coarse_iterations)
             xn, gn = sim.xf, sim.grad
             rr = W * (xn - x_goal)
             rnn = math.sqrt(np.sum(rr * rr))
             if rnn < rn and _finite(rnn, gn):
-                t, xf, grad, r, rn = tn, xn, gn, rr, rnn
+                t, xf, grad, r, rn, at_t = tn, xn, gn, rr, rnn, sim
                 accepted = True
                 break
             lam *= 0.5
@@ -274,7 +280,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         hist[it] = rn
         if not accepted:
             break
-    return t, rn, it, hist
+    return t, rn, it, hist, at_t
 
 
 @njit(cache=True, parallel=True)
@@ -297,7 +303,7 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
         p = idx // nc
         c = idx - p * nc
         for g in range(n_guesses[p]):
-            tv, rn, _it, _h = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g], P, h,
+            tv, rn, _it, _h, _s = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g], P, h,
                                             W, t_max, iters, tol, smooth_end[p], abort_at,
                                             abort_ratio, max_step, sum_max[p], coarse_iterations)
             T[p, c, g] = tv
@@ -489,14 +495,21 @@ class BangBang2Steering(SteeringBase):
 
     def _refine(self, index, guess):
         """The screened point refined by compiled Newton on the program's own equations (the
-        integrator at ``h_max``, the same smoothing); (durations, converged)."""
+        integrator at ``h_max``, the same smoothing); (durations, converged, simulation).
+
+        The simulation is the recorded one at the durations when the refinement converged
+        to a goal that is not at rest (without end smoothing it is the very simulation the
+        answer's check would make), else None.
+        """
         p = self._problem
-        tv, rn, _it, _h = screen_newton(
+        record = not p["to_rest"]
+        tv, rn, _it, _h, sim = screen_newton(
             p["x_from"], p["x_to"], self._cand_torques[index], np.asarray(guess, dtype=float),
             self.fast.P, self.h_max, self.scale, T_SEGMENT_MAX, REFINE_ITERATIONS,
             self.feasibility_tolerance, p["to_rest"], _NO_ABORT[0], _NO_ABORT[1],
-            REFINE_MAX_STEP, np.inf)
-        return tv, bool(rn <= self.feasibility_tolerance)
+            REFINE_MAX_STEP, np.inf, 0, record)
+        converged = bool(rn <= self.feasibility_tolerance)
+        return tv, converged, (sim if converged and record else None)
 
     def _solve(self, starts, x_from, x_to, tried, found):
         """Solve the candidates of ``starts``, fastest screened first; append to tried / found.
@@ -514,18 +527,19 @@ class BangBang2Steering(SteeringBase):
                 break  # sorted by screened duration: the rest cannot win
             if index in solved and float(np.sum(guess)) > solved[index] - SAME_ROOT:
                 continue  # this candidate's root from an earlier screen, or a slower one
-            converged = False
+            converged, sim = False, None
             if self.newton and self.screen:
-                tv, converged = self._refine(index, guess)
+                tv, converged, sim = self._refine(index, guess)
                 status = "compiled Newton"
             if not converged:
                 prog, t = self._programs[index]
                 res = self.solver.Solve(prog, guess, self.options)
                 tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
                 status = str(res.get_solution_result())
-            # recorded (at no extra cost): the answer's trajectory if it wins (make_result)
-            sim = simulate_2dof(x_from, self.candidates[index][2], tv, self.fast.P, self.h_max,
-                                True, False, False)
+            if sim is None:
+                # recorded (at no extra cost): the answer's trajectory if it wins (make_result)
+                sim = simulate_2dof(x_from, self.candidates[index][2], tv, self.fast.P,
+                                    self.h_max, True, False, False)
             err = goal_distance(sim.xf, x_to)
             reached = err <= self.goal_tolerance
             within = bool(self.limits_ok(sim.qmin, sim.qmax))
