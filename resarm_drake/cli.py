@@ -265,7 +265,9 @@ def cmd_optimal(args) -> int:
     _check_output("csv", args.csv)
     _check_output("html", args.html)
     t0 = time.perf_counter()
-    steer(start, goal)  # first call loads the compiled kernels; time the second
+    # the first call loads the compiled kernels: made on the arm's default pair (quick),
+    # so that a hard pair (about 1 s without an answer) is not solved twice
+    steer(arm.default_start, arm.default_goal)
     startup = time.perf_counter() - t0
     t0 = time.perf_counter()
     result = steer(start, goal)
