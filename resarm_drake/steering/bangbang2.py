@@ -32,7 +32,7 @@ nothing survives, the screen runs again from :data:`FALLBACK_STARTS` seeded
 random guesses, one after another (shortest first, each after the first answer
 capped alike), and when they find nothing too, all 32 programs go to SNOPT
 from the thesis guess (``fallback_snopt``, default on: one reachable long pair
-in 100 that no screen solves, found in 0.2-0.7 s; a planner, whose connection
+in 100 that no screen solves, found in 0.1-0.7 s; a planner, whose connection
 attempts mostly have no answer, does without both fallbacks:
 :data:`resarm_drake.steering.PLANNER_OPTIONS`).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
@@ -303,9 +303,10 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
         p = idx // nc
         c = idx - p * nc
         for g in range(n_guesses[p]):
-            tv, rn, _it, _h, _s = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g], P, h,
-                                            W, t_max, iters, tol, smooth_end[p], abort_at,
-                                            abort_ratio, max_step, sum_max[p], coarse_iterations)
+            tv, rn, _it, _h, _s = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g],
+                                                P, h, W, t_max, iters, tol, smooth_end[p],
+                                                abort_at, abort_ratio, max_step, sum_max[p],
+                                                coarse_iterations)
             T[p, c, g] = tv
             R[p, c, g] = rn
     return T, R
