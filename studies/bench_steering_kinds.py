@@ -140,7 +140,6 @@ def run_kind(arm, steer, pairs):
         row[f"n_{cls}"] = int(sel.sum())
         row[f"ms_{cls}"] = float(np.median(t[sel])) if sel.any() else float("nan")
     row["n_none"] = int((~ok).sum())
-    row["ms_none"] = row["median_failed_ms"]
     return row
 
 
@@ -196,7 +195,8 @@ def main(argv=None):
                     print("     answered by " + ", ".join(
                         f"{cls} {row['n_' + cls]} ({row['ms_' + cls]:.1f} ms)"
                         for cls in STAGE_CLASSES)
-                        + f"; no answer {row['n_none']} ({row['ms_none']:.1f} ms)", flush=True)
+                        + f"; no answer {row['n_none']} ({row['median_failed_ms']:.1f} ms)",
+                        flush=True)
     with open(os.path.join(args.out, "bench_steering_kinds.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

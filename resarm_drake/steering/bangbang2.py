@@ -579,13 +579,14 @@ class BangBang2Steering(SteeringBase):
             if self.fallback_snopt:
                 plan.append(("snopt", [np.full(4, THESIS_GUESS)], "last"))
         beyond = 0
-        in_fallback = False
+        previous = "primary"
         for kind, guesses, role in plan:
             primary = role == "primary"
-            if not primary and not (in_fallback and role == "fallback") and (
-                    (found and not self.all_optima) or (not found and beyond)):
-                break  # the fallback is for calls that found nothing, not even too slow roots
-            in_fallback = role == "fallback"
+            # entering the fallback or the last stage: only for calls that found nothing, not
+            # even too slow roots (later fallback guesses run on, capped at what they found)
+            if role != previous and ((found and not self.all_optima) or (not found and beyond)):
+                break
+            previous = role
             budget = max_duration
             if found and not self.all_optima:
                 # a root screened within the polish margin of the best may still solve faster
@@ -599,7 +600,7 @@ class BangBang2Steering(SteeringBase):
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
-            stages.append(f"{'fallback' if in_fallback else kind}x{len(guesses)}")
+            stages.append(f"{'fallback' if role == 'fallback' else kind}x{len(guesses)}")
             if budget is not None and kind == "screen":
                 # the screen's durations are within ~1e-6 s of the solved ones (measured): a
                 # candidate screened longer than the budget cannot be of use
