@@ -40,14 +40,44 @@ def _chromium():
     return exe
 
 
+#: Real seconds one Chromium run may take; it normally takes 4-8 s here.
+CHROMIUM_WALL_S = 60
+#: Chromium runs tried before the test fails. Headless Chromium with --virtual-time-budget
+#: sometimes never exits (CI, 2026-12-17: one run hung for 180 s on this test) and sometimes
+#: writes the screenshot and then hangs on shutdown; each run gets a fresh profile.
+CHROMIUM_ATTEMPTS = 3
+
+
 def _screenshot(html, png):
-    cmd = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
-           "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-           f"--window-size={SIZE},{SIZE}", "--virtual-time-budget=5000",
-           f"--screenshot={png}", f"file://{html}"]
-    subprocess.run(cmd, check=True, capture_output=True, timeout=180)
+    """Chromium's screenshot of ``html``: the file a run wrote decides, not its exit code."""
     import matplotlib.image as mpimg
-    return mpimg.imread(str(png))[:, :, :3]
+
+    exe = _chromium()
+    failures = []
+    for attempt in range(CHROMIUM_ATTEMPTS):
+        png.unlink(missing_ok=True)
+        log = png.with_suffix(f".{attempt}.log")
+        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu",
+               "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+               f"--user-data-dir={png.parent / f'profile{attempt}'}", "--no-first-run",
+               "--no-default-browser-check", "--disable-dev-shm-usage",
+               f"--window-size={SIZE},{SIZE}", "--virtual-time-budget=5000",
+               f"--screenshot={png}", f"file://{html}"]
+        with open(log, "wb") as err:
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err,
+                                    start_new_session=True)
+            try:
+                rc = proc.wait(timeout=CHROMIUM_WALL_S)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                rc = f"killed after {CHROMIUM_WALL_S} s"
+        try:
+            return mpimg.imread(str(png))[:, :, :3]
+        except (OSError, ValueError, SyntaxError) as exc:  # no file, or a truncated one
+            tail = log.read_bytes()[-400:].decode(errors="replace")
+            failures.append(f"run {attempt}: rc {rc}, {type(exc).__name__}: {exc}; {tail}")
+    pytest.fail("headless Chromium gave no screenshot:\n" + "\n".join(failures))
 
 
 def _pixel(x, y, box):
