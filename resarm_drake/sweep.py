@@ -18,12 +18,24 @@ counts as failed: run alone, a job that kills its worker takes no other job
 with it.  :func:`successes` and
 :func:`failures` split a returned list; :func:`failure_report` prints the
 failures at the end of a study.
+
+Ctrl-C during a sweep stops it without a traceback from any process: the
+local workers ignore SIGINT (they are stopped with the cluster), and
+``run_sweep`` raises :class:`SweepInterrupted`, a ``KeyboardInterrupt``
+that carries the results of the jobs that had finished (an
+:class:`Unfinished` in the place of each other one), so that a study can
+still report them and then exit with 130.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from dataclasses import dataclass
+
+#: The exit status of a study stopped by Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED_EXIT = 130
 
 
 @dataclass(frozen=True)
@@ -38,9 +50,51 @@ class JobFailure:
         return f"job {self.index}: {self.error}"
 
 
+@dataclass(frozen=True)
+class Unfinished:
+    """The place of a job that an interrupted sweep did not finish."""
+
+    index: int
+
+    def __str__(self):
+        return f"job {self.index}: not finished (interrupted)"
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_sweep`, after its workers were stopped.
+
+    ``results`` is the list ``run_sweep`` would have returned, with an
+    :class:`Unfinished` in the place of every job that had not finished.
+    """
+
+    def __init__(self, results):
+        super().__init__("sweep interrupted")
+        self.results = list(results)
+
+    @property
+    def finished(self) -> int:
+        return sum(not isinstance(r, Unfinished) for r in self.results)
+
+    def summary(self, saved_in: str | None = None) -> str:
+        """One line for the user: how many jobs finished, and where they were saved."""
+        n, done = len(self.results), self.finished
+        if done == 0:
+            return f"interrupted before any of the {n} jobs had finished: nothing to report"
+        where = f"; the finished ones are saved in {saved_in}" if saved_in else ""
+        lost = n - done
+        return (f"interrupted: {done} of {n} jobs had finished{where}; {lost} unfinished "
+                f"job{'s' if lost != 1 else ''} left out")
+
+
 def successes(results) -> list:
-    """The results of the jobs that finished, in job order."""
-    return [r for r in results if not isinstance(r, JobFailure)]
+    """The results of the jobs that finished, in job order (not failures, nor the jobs an
+    interrupted sweep did not finish)."""
+    return [r for r in results if is_result(r)]
+
+
+def is_result(r) -> bool:
+    """Whether an entry of a returned list is a job's result (not a failure, not unfinished)."""
+    return not isinstance(r, (JobFailure, Unfinished))
 
 
 def failures(results) -> list:
@@ -100,14 +154,19 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         # non-daemonic workers, so that a job may start a process of its own (plan()'s
         # collocation seed runs in a second process while its planner runs)
         dask.config.set({"distributed.worker.daemon": False})
-        cluster = LocalCluster(n_workers=min(n, max(1, len(jobs))), threads_per_worker=1,
-                               processes=True, dashboard_address=None, silence_logs=50)
+        # the worker processes start with SIGINT ignored (an ignored signal stays ignored in a
+        # new process), so that a Ctrl-C on the terminal's process group reaches this process
+        # alone: it stops the workers below, without a traceback from each of them
+        with _sigint_ignored():
+            cluster = LocalCluster(n_workers=min(n, max(1, len(jobs))), threads_per_worker=1,
+                                   processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
+    results = [Unfinished(i) for i in range(len(jobs))]
+    interrupted = False
     try:
         from distributed import KilledWorker
         futures = [client.submit(_call, fn, job, numba_threads, pure=False) for job in jobs]
         index = {f.key: i for i, f in enumerate(futures)}
-        results = [None] * len(jobs)
         died = []
 
         def settle(i, fut, last_try):
@@ -138,7 +197,29 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
                     pass
                 settle(i, fut, attempt == worker_retries)
         return results
+    except KeyboardInterrupt:
+        interrupted = True
+        raise SweepInterrupted(results) from None
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # after a Ctrl-C, a second one does not cut the shutdown of the workers short
+        with _sigint_ignored(interrupted):
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+class _sigint_ignored:
+    """SIGINT ignored within the block (main thread only; a no-op elsewhere or when off)."""
+
+    def __init__(self, on: bool = True):
+        self.on = on and threading.current_thread() is threading.main_thread()
+
+    def __enter__(self):
+        if self.on:
+            self.previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return self
+
+    def __exit__(self, *exc):
+        if self.on:
+            signal.signal(signal.SIGINT, self.previous)
+        return False

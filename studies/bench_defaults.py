@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 
 import numpy as np
 
@@ -155,6 +156,8 @@ def main(argv=None):
         cases = [c[:5] + (args.budget,) for c in cases]
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_defaults.jsonl")
+    from resarm_drake.sweep import INTERRUPTED_EXIT, SweepInterrupted
+    stopped = None
     if args.from_log:
         results = [json.loads(line) for line in open(args.from_log)]
     else:
@@ -168,12 +171,19 @@ def main(argv=None):
                 f.write(json.dumps(r) + "\n")
             print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})",
                   flush=True)
-        results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done)
+        try:
+            results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done)
+        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are summarized all the same
+            stopped, results = stop, stop.results
     from resarm_drake.sweep import failure_report, successes
     summarize(successes(results), cases, args.out)
     if args.ompl_log or args.quick:
         write_ompl_logs(args.ompl_log or os.path.join(args.out, "ompl_logs"), successes(results))
-    if failure_report(results):
+    failed = failure_report(results)
+    if stopped:
+        print(stopped.summary(log), file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT)
+    if failed:
         raise SystemExit(1)
 
 

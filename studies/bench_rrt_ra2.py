@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 
 import numpy as np
@@ -117,7 +118,7 @@ def main(argv=None):
     from resarm_drake.collision import Obstacle
     from resarm_drake.planning.jobs import best_at, ra2_scenario, time_to, tree_job
     from resarm_drake.steering.verify import check_segments
-    from resarm_drake.sweep import run_sweep
+    from resarm_drake.sweep import INTERRUPTED_EXIT, SweepInterrupted, run_sweep
 
     arm = rd.load_arm("ra2")
     steer = rd.make_steering(arm, "bang-bang", all_optima=True)
@@ -179,17 +180,21 @@ def main(argv=None):
 
     for case, ref in clear_ref.items():
         print(f"# {case}: fastest unobstructed bang-bang optimum clear of it: {ref} s", flush=True)
+    stopped = None
     if args.from_log:
         with open(args.from_log) as f:
             results = [json.loads(line) for line in f if line.strip()]
         names = [(r["case"], r["seed"]) for r in results]
     else:
-        results = run_sweep(tree_job, [(j.to_json(),) for j in jobs],
-                            scheduler=args.scheduler, workers=args.workers, on_result=done)
-        from resarm_drake.sweep import JobFailure, failure_report
+        try:
+            results = run_sweep(tree_job, [(j.to_json(),) for j in jobs],
+                                scheduler=args.scheduler, workers=args.workers, on_result=done)
+        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
+            stopped, results = stop, stop.results
+        from resarm_drake.sweep import failure_report, is_result
         failure_report(results)  # the failed runs are left out below; the others are reported
-        names = [n for n, r in zip(names, results) if not isinstance(r, JobFailure)]
-        results = [r for r in results if not isinstance(r, JobFailure)]
+        names = [n for n, r in zip(names, results) if is_result(r)]
+        results = [r for r in results if is_result(r)]
     if args.ompl_log or args.quick:
         write_ompl_logs(args.ompl_log or os.path.join(args.out, "ompl_logs"), results, names)
     print("\n# without obstacles (thesis: 2.32 % after 43 h)")
@@ -231,8 +236,14 @@ def main(argv=None):
         thesis = 0.5682 if case == "free" else THESIS_OBSTACLE[case]
         cases[case] = (obs, thesis, [r for r, (c, _s) in zip(results, names) if c == case])
     png = os.path.join(args.out, "bench_rrt_ra2.png")
-    plot_bench_ra2(arm, cases, opt, png)
-    print(f"\n# figure {png}")
+    if cases:
+        plot_bench_ra2(arm, cases, opt, png)
+        print(f"\n# figure {png}")
+    else:
+        print("\n# no finished run: no figure")
+    if stopped:
+        print(stopped.summary(log), file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT)
 
 
 def write_ompl_logs(folder, results, names):

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import csv
 import os
+import sys
 import time
 
 import numpy as np
@@ -123,7 +124,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.vertices, args.targets, args.neighbors, args.tree_budget = 300, 2, 8, 5.0
-    from resarm_drake.sweep import failure_report, run_sweep, successes
+    from resarm_drake.sweep import (INTERRUPTED_EXIT, SweepInterrupted, failure_report,
+                                    run_sweep, successes)
 
     t0 = time.perf_counter()
     S = grow_states(args.vertices + args.targets, args.seed)
@@ -134,11 +136,19 @@ def main(argv=None):
                   f"RRT* tree (thesis-6.9c, {args.tree_budget:g} s, {len(X)} vertices)")
     print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
           flush=True)
-    results = run_sweep(one_target, [(X, t, args.neighbors) for t in targets], args.scheduler,
-                        args.workers, on_result=lambda i, r: print(f"  target {i} done", flush=True))
+    stopped = None
+    try:
+        results = run_sweep(one_target, [(X, t, args.neighbors) for t in targets],
+                            args.scheduler, args.workers,
+                            on_result=lambda i, r: print(f"  target {i} done", flush=True))
+    except SweepInterrupted as stop:  # Ctrl-C: the finished targets are counted all the same
+        stopped, results = stop, stop.results
     res = successes(results)  # a failed target is reported at the end; the others count
     if not res:
         failure_report(results)
+        if stopped:
+            print(stopped.summary(), file=sys.stderr)
+            raise SystemExit(INTERRUPTED_EXIT)
         raise SystemExit("every target failed; no CSV written")
     rows = []
     for label, name, w, fac in metric_list():
@@ -179,6 +189,12 @@ def main(argv=None):
     plt.close(fig)
     plot_close_but_far(os.path.join(args.out, "fig6_16_17_close_but_far.png"))
     print(f"wrote {args.out} ({time.perf_counter() - t0:.0f} s)")
+    failed = failure_report(results)
+    if stopped:
+        print(stopped.summary(), file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT)
+    if failed:
+        raise SystemExit(1)
 
 
 def plot_close_but_far(path):

@@ -32,6 +32,7 @@ import csv
 import json
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -149,7 +150,8 @@ def main(argv=None):
     if args.only:
         todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
     import resarm_drake as rd
-    from resarm_drake.sweep import JobFailure, failure_report, run_sweep
+    from resarm_drake.sweep import (INTERRUPTED_EXIT, SweepInterrupted, failure_report,
+                                    is_result, run_sweep)
 
     arm = rd.load_arm("ra2")
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
@@ -167,12 +169,16 @@ def main(argv=None):
         print(f"  {todo[i][0]} seed {r['seed']}: best {r['best_s']}, {r['vertices']} vertices",
               flush=True)
 
-    results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler, args.workers,
-                        on_result=done)
+    stopped = None
+    try:
+        results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler,
+                            args.workers, on_result=done)
+    except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
+        stopped, results = stop, stop.results
     rows = []
     for (label, note, sc), r in zip(todo, results):
-        if isinstance(r, JobFailure):
-            continue  # reported at the end; the other runs' rows are written
+        if not is_result(r):
+            continue  # failures are reported at the end; the other runs' rows are written
         c = r["counters"]
         b = r["best_s"]
         tb = THESIS_BEST.get(label)
@@ -195,6 +201,9 @@ def main(argv=None):
                      "collision_free": r.get("collision_free"), "thesis": note})
     if not rows:
         failure_report(results)
+        if stopped:
+            print(stopped.summary(log), file=sys.stderr)
+            raise SystemExit(INTERRUPTED_EXIT)
         raise SystemExit("every run failed; no CSV written")
     with open(os.path.join(args.out, "study_6_9.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -225,7 +234,11 @@ def main(argv=None):
                                             f"{gaps[-1]:.2f} ({len(gaps)} of {len(mine)} with a path)")
             print(f"  {label:34s} {g}; success {min(succ):.1f}-{max(succ):.1f}")
     print(f"wrote {args.out}")
-    if failure_report(results):
+    failed = failure_report(results)
+    if stopped:
+        print(stopped.summary(log), file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT)
+    if failed:
         raise SystemExit(1)
 
 

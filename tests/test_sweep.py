@@ -39,3 +39,54 @@ def test_run_sweep_keeps_the_other_results_when_a_job_fails():
     assert isinstance(bad, JobFailure) and bad.index == 2 and "ValueError: job 2 is bad" in bad.error
     assert isinstance(died, JobFailure) and died.index == 4 and "KilledWorker" in died.error
     assert sorted(failed) == [2, 4] and failures(out) == [bad, died]
+
+
+_INTERRUPTED_SCRIPT = '''
+import sys, time
+from resarm_drake.sweep import SweepInterrupted, run_sweep, successes
+
+def job(i):
+    end = time.time() + (0.1 if i < 2 else 120.0)
+    while time.time() < end:  # busy, as a planning run is
+        sum(range(1000))
+    return 10 * i
+
+if __name__ == "__main__":  # the spawned workers import this file too
+    try:
+        run_sweep(job, [(i,) for i in range(3)], workers=2,
+                  on_result=lambda i, r: print("done", i, flush=True))
+    except SweepInterrupted as stop:
+        print("kept", successes(stop.results), flush=True)
+        print(stop.summary("LOG"), file=sys.stderr)
+        raise SystemExit(130)
+'''
+
+
+def test_ctrl_c_stops_a_sweep_without_traceback_and_keeps_the_finished_jobs(tmp_path):
+    """Ctrl-C on the terminal reaches the whole process group (the Dask workers too): the
+    sweep stops, the workers do not print tracebacks (an idle one did, before they ignored
+    SIGINT), and the finished jobs come back."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "sweep_then_ctrl_c.py"
+    script.write_text(_INTERRUPTED_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        done = [proc.stdout.readline() for _ in range(2)]  # the two short jobs
+        assert all(line.startswith("done") for line in done), done
+        time.sleep(1.0)  # one worker runs the long job, the other one idles
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert "kept [0, 10]" in out
+    assert "interrupted: 2 of 3 jobs had finished; the finished ones are saved in LOG" in err
