@@ -24,18 +24,29 @@ local workers ignore SIGINT (they are stopped with the cluster), and
 ``run_sweep`` raises :class:`SweepInterrupted`, a ``KeyboardInterrupt``
 that carries the results of the jobs that had finished (an
 :class:`Unfinished` in the place of each other one), so that a study can
-still report them and then exit with 130.
+still report them and then exit with 130.  With ``stoppable=True`` the jobs
+are asked to stop first: a job that polls :func:`stop_requested` (a planning
+run passes it as ``should_stop``) ends early and returns what it has, which
+counts as finished; jobs not yet started do not start; a second Ctrl-C, or
+``stop_grace_s`` without an answer, drops the jobs still running.
 """
 
 from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
+import time
+import uuid
 from dataclasses import dataclass
 
 #: The exit status of a study stopped by Ctrl-C (128 + SIGINT, as a shell reports it).
 INTERRUPTED_EXIT = 130
+#: Seconds between two looks of :func:`stop_requested` at the scheduler's stop event.
+STOP_POLL_S = 0.5
+#: Seconds a stoppable sweep waits, after Ctrl-C, for its running jobs to return.
+STOP_GRACE_S = 300.0
 
 
 @dataclass(frozen=True)
@@ -64,12 +75,15 @@ class SweepInterrupted(KeyboardInterrupt):
     """Ctrl-C during :func:`run_sweep`, after its workers were stopped.
 
     ``results`` is the list ``run_sweep`` would have returned, with an
-    :class:`Unfinished` in the place of every job that had not finished.
+    :class:`Unfinished` in the place of every job that had not finished;
+    ``stopped_early``: the indices of the jobs that returned early when asked to
+    stop (``stoppable=True``).
     """
 
-    def __init__(self, results):
+    def __init__(self, results, stopped_early=()):
         super().__init__("sweep interrupted")
         self.results = list(results)
+        self.stopped_early = sorted(stopped_early)
 
     @property
     def finished(self) -> int:
@@ -80,10 +94,13 @@ class SweepInterrupted(KeyboardInterrupt):
         n, done = len(self.results), self.finished
         if done == 0:
             return f"interrupted before any of the {n} jobs had finished: nothing to report"
+        k = len(self.stopped_early)
+        early = (f", {k} of them stopped early with {'its result' if k == 1 else 'their results'}"
+                 " so far" if k else "")
         where = f"; the finished ones are saved in {saved_in}" if saved_in else ""
         lost = n - done
-        return (f"interrupted: {done} of {n} jobs had finished{where}; {lost} unfinished "
-                f"job{'s' if lost != 1 else ''} left out")
+        left = f"; {lost} unfinished job{'s' if lost != 1 else ''} left out" if lost else ""
+        return f"interrupted: {done} of {n} jobs had finished{early}{where}{left}"
 
 
 def successes(results) -> list:
@@ -115,10 +132,48 @@ def failure_report(results, file=None) -> int:
     return len(failed)
 
 
-def _call(fn, job, numba_threads):
+#: The stop event of the sweep whose job this worker process runs (one job at a time).
+_STOP = {"name": None, "checked": 0.0, "set": False}
+
+
+class _NotStarted(Exception):
+    """A job of an interrupted sweep that had not started: it does not start."""
+
+
+def stop_requested() -> bool:
+    """Inside a job of ``run_sweep(..., stoppable=True)``: whether the sweep was interrupted
+    (Ctrl-C); it asks the scheduler at most every :data:`STOP_POLL_S` s.  False elsewhere.
+
+    A long job passes it on as its stop test, e.g. ``plan(scenario, should_stop=stop_requested)``,
+    so that an interrupted study keeps what its running jobs had.
+    """
+    if _STOP["name"] is None:
+        return False
+    now = time.monotonic()
+    if not _STOP["set"] and now - _STOP["checked"] >= STOP_POLL_S:
+        _STOP["checked"] = now
+        _STOP["set"] = _stop_event_is_set(_STOP["name"])
+    return _STOP["set"]
+
+
+def _stop_event_is_set(name) -> bool:
+    from distributed import Event
+    try:
+        return bool(Event(name).is_set())
+    except Exception:  # noqa: BLE001 - no scheduler to ask: the job goes on
+        return False
+
+
+def _call(fn, job, numba_threads, stop_name=None):
     import numba
     numba.set_num_threads(min(numba_threads, numba.config.NUMBA_NUM_THREADS))
-    return fn(*job)
+    if stop_name is not None and _stop_event_is_set(stop_name):
+        raise _NotStarted()
+    _STOP.update(name=stop_name, checked=time.monotonic(), set=False)
+    try:
+        return fn(*job)
+    finally:
+        _STOP.update(name=None, set=False)
 
 
 def _one_line(exc) -> str:
@@ -128,13 +183,19 @@ def _one_line(exc) -> str:
 
 def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None,
               numba_threads: int = 1, on_result=None, on_failure=None,
-              worker_retries: int = 1):
-    """Run ``fn(*job)`` for each job on Dask; results (or JobFailure) in job order."""
+              worker_retries: int = 1, stoppable: bool = False,
+              stop_grace_s: float = STOP_GRACE_S):
+    """Run ``fn(*job)`` for each job on Dask; results (or JobFailure) in job order.
+
+    ``stoppable``: the jobs poll :func:`stop_requested`; on Ctrl-C they are asked to stop
+    and their results are waited for (up to ``stop_grace_s``, or a second Ctrl-C) before
+    :class:`SweepInterrupted` is raised.
+    """
     import warnings
 
     try:
         import dask
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, Event, LocalCluster, as_completed
     except ImportError:
         from .errors import ParameterError
         raise ParameterError("the sweeps need Dask's distributed: pip install "
@@ -163,15 +224,21 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         client = Client(cluster)
     results = [Unfinished(i) for i in range(len(jobs))]
     interrupted = False
+    stop_name = f"resarm-sweep-stop-{uuid.uuid4().hex}" if stoppable else None
+    submitted = {}  # job index -> its latest future
     try:
         from distributed import KilledWorker
-        futures = [client.submit(_call, fn, job, numba_threads, pure=False) for job in jobs]
+        futures = [client.submit(_call, fn, job, numba_threads, stop_name, pure=False)
+                   for job in jobs]
+        submitted.update(enumerate(futures))
         index = {f.key: i for i, f in enumerate(futures)}
         died = []
 
         def settle(i, fut, last_try):
             try:
                 results[i] = fut.result()
+            except _NotStarted:
+                return  # an interrupted sweep's job that had not started: Unfinished
             except KilledWorker as exc:
                 if not last_try:
                     died.append(i)
@@ -190,7 +257,8 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         for attempt in range(1, int(worker_retries) + 1):
             again, died = died, []
             for i in again:  # one at a time: a job that kills its worker takes no other along
-                fut = client.submit(_call, fn, jobs[i], numba_threads, pure=False)
+                fut = client.submit(_call, fn, jobs[i], numba_threads, stop_name, pure=False)
+                submitted[i] = fut
                 try:
                     fut.result()
                 except Exception:  # noqa: BLE001 - settled below
@@ -199,13 +267,40 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         return results
     except KeyboardInterrupt:
         interrupted = True
-        raise SweepInterrupted(results) from None
+        early = []
+        if stoppable:
+            early = _stop_jobs(client, Event, as_completed, stop_name, submitted, results,
+                               settle, stop_grace_s)
+        raise SweepInterrupted(results, early) from None
     finally:
         # after a Ctrl-C, a second one does not cut the shutdown of the workers short
         with _sigint_ignored(interrupted):
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def _stop_jobs(client, Event, as_completed, stop_name, submitted, results, settle, grace_s):
+    """Ask the running jobs of an interrupted sweep to stop and settle what they return;
+    the indices of the jobs that returned.  A second Ctrl-C or ``grace_s`` ends the wait."""
+    waiting = {f: i for i, f in submitted.items() if isinstance(results[i], Unfinished)}
+    if not waiting:
+        return []
+    print(f"interrupted: asking the running jobs to stop and return what they have (up to "
+          f"{grace_s:.0f} s; Ctrl-C again drops them)", file=sys.stderr, flush=True)
+    early = []
+    try:
+        Event(stop_name, client=client).set()
+        for fut in as_completed(list(waiting), timeout=grace_s):
+            i = waiting[fut]
+            settle(i, fut, True)
+            if is_result(results[i]):
+                early.append(i)
+    except KeyboardInterrupt:
+        pass
+    except Exception:  # noqa: BLE001 - the grace period ran out (TimeoutError) or the cluster
+        pass           # went away: what settled is kept, the rest stays unfinished
+    return early
 
 
 class _sigint_ignored:

@@ -67,12 +67,13 @@ def scenario(arm, start, goal, obstacles, budget, seed):
 def _job(name, scenario_json):
     import resarm_drake as rd
     from resarm_drake.planning.scenario import Scenario
+    from resarm_drake.sweep import stop_requested
     sc = Scenario.from_json(scenario_json)
-    out = rd.plan(sc)
+    out = rd.plan(sc, should_stop=stop_requested)  # Ctrl-C: ends early, keeps its best
     seed, budget = sc.config.seed, sc.config.time_budget
     keep = ("arm", "start", "goal", "obstacles", "duration", "verified", "class", "source",
             "timeline", "optimum", "iterations", "vertices", "wall_s", "seed_wall_s",
-            "collocation", "min_clearance_m", "history")
+            "collocation", "min_clearance_m", "history", "interrupted")
     r = {k: out.get(k) for k in keep}
     r.update(name=name, seed=seed, budget=budget, settings=out["settings"],
              planned=out["planned"].get("duration"),
@@ -169,10 +170,12 @@ def main(argv=None):
         def done(i, r):
             with open(log, "a") as f:
                 f.write(json.dumps(r) + "\n")
-            print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})",
-                  flush=True)
+            early = " [stopped early by Ctrl-C]" if r.get("interrupted") else ""
+            print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})"
+                  f"{early}", flush=True)
         try:
-            results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done)
+            results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done,
+                                stoppable=True)
         except SweepInterrupted as stop:  # Ctrl-C: the finished runs are summarized all the same
             stopped, results = stop, stop.results
     from resarm_drake.sweep import failure_report, successes
@@ -236,7 +239,8 @@ def summarize(results, cases, out):
             fmt = (lambda v, w=7, p=1: f"{v:>{w}.{p}f}" if v is not None else f"{'-':>{w}s}")
             lines.append(f"   {r['seed']:>4d} {''.join(fmt(m) + ' ' for m in marks)}"
                          f"{fmt(b60, 9, 5)} {fmt(r['duration'], 9, 5)} {fmt(gap, 7, 3)} "
-                         f"{fmt(r['planned'], 9, 5)} {fmt(tg, 8, 2)}  {r['class']} / {r['source']}")
+                         f"{fmt(r['planned'], 9, 5)} {fmt(tg, 8, 2)}  {r['class']} / {r['source']}"
+                         + (" [stopped early by Ctrl-C]" if r.get("interrupted") else ""))
     text = "\n".join(lines)
     print(text)
     with open(os.path.join(out, "bench_defaults.txt"), "w") as f:

@@ -176,7 +176,8 @@ def main(argv=None):
               f"{'-' if b is None else f'{b:.4f} s ({100 * (b / opt - 1):+.2f} %)'}, "
               f"{r['vertices']} vertices, {r['iterations']} iterations, steer "
               f"{r['counters']['steer_successes']}/{r['counters']['steer_calls']}, "
-              f"verified {r.get('verified')}, {r.get('motion', '')}", flush=True)
+              f"verified {r.get('verified')}, {r.get('motion', '')}"
+              + (" [stopped early by Ctrl-C]" if r.get("interrupted") else ""), flush=True)
 
     for case, ref in clear_ref.items():
         print(f"# {case}: fastest unobstructed bang-bang optimum clear of it: {ref} s", flush=True)
@@ -188,7 +189,8 @@ def main(argv=None):
     else:
         try:
             results = run_sweep(tree_job, [(j.to_json(),) for j in jobs],
-                                scheduler=args.scheduler, workers=args.workers, on_result=done)
+                                scheduler=args.scheduler, workers=args.workers, on_result=done,
+                                stoppable=True)
         except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
             stopped, results = stop, stop.results
         from resarm_drake.sweep import failure_report, is_result
@@ -204,7 +206,9 @@ def main(argv=None):
         t10 = [time_to(r["history"], 1.01 * opt) for r in free]
         for r, a, b in zip(free, t25, t10):
             print(f"  seed {r['seed']}: best {r['best_s']}, t(2.5 %) {a}, t(1 %) {b} s "
-                  f"(budget {r['budget_s']:.0f} s)")
+                  f"(budget {r['budget_s']:.0f} s"
+                  + (f", stopped early by Ctrl-C after {r['wall_s']:.0f} s)"
+                     if r.get("interrupted") else ")"))
 
         def med(v):
             # runs that never got there count as longer than the budget
@@ -220,7 +224,9 @@ def main(argv=None):
                   f"{r['budget_s'] / 60:.0f} min {r['best_s']} ({r.get('motion', '-')}, "
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
                   f"{THESIS_OBSTACLE[case]}; unobstructed optimum clear of it "
-                  f"{clear_ref.get(case)}")
+                  f"{clear_ref.get(case)}"
+                  + (f" [stopped early by Ctrl-C after {r['wall_s']:.0f} s]"
+                     if r.get("interrupted") else ""))
         if rs and not args.no_collocation:
             # --quick: from the planner's path only (the smoke test's time)
             refs = collocation_refs(arm, [Obstacle(*OBSTACLES[case])], rs,

@@ -112,14 +112,16 @@ def singular_arc_check(scenario, segments) -> dict:
 def _job(scenario_json):
     import resarm_drake as rd
     from resarm_drake.planning.scenario import Scenario
+    from resarm_drake.sweep import stop_requested
     scenario = Scenario.from_json(scenario_json)
-    out = rd.plan(scenario)
+    out = rd.plan(scenario, should_stop=stop_requested)  # Ctrl-C: ends early, keeps its best
     counters = {k: out[k] for k in ("steer_calls", "steer_successes", "rewire_attempts",
                                     "rewire_successes")}
     return {"best_s": out["duration"], "vertices": out["vertices"], "iterations": out["iterations"],
             "wall_s": out["planner_wall_s"], "counters": counters, "motion": out.get("motion"),
             "verified": out.get("verified"), "collision_free": out.get("collision_free"),
             "history": out["history"], "settings": out["settings"],
+            "interrupted": bool(out.get("interrupted")),
             "switches": switch_counts(out["segments"]) if out.get("segments") else None,
             **(singular_arc_check(scenario, out["segments"])
                if scenario.obstacles and out.get("segments") else {})}
@@ -166,13 +168,14 @@ def main(argv=None):
         r["seed"] = todo[i][2].config.seed
         with open(log, "a") as f:
             f.write(json.dumps(r) + "\n")
-        print(f"  {todo[i][0]} seed {r['seed']}: best {r['best_s']}, {r['vertices']} vertices",
-              flush=True)
+        early = f" (stopped early by Ctrl-C after {r['wall_s']:.0f} s)" if r.get("interrupted") else ""
+        print(f"  {todo[i][0]} seed {r['seed']}: best {r['best_s']}, {r['vertices']} vertices"
+              f"{early}", flush=True)
 
     stopped = None
     try:
         results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler,
-                            args.workers, on_result=done)
+                            args.workers, on_result=done, stoppable=True)
     except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
         stopped, results = stop, stop.results
     rows = []
@@ -198,7 +201,8 @@ def main(argv=None):
                      " / ".join(map(str, r["switches"])),
                      "collocation_s": r.get("collocation_s"),
                      "singular_arc_pct": r.get("singular_arc_pct"),
-                     "collision_free": r.get("collision_free"), "thesis": note})
+                     "collision_free": r.get("collision_free"),
+                     "interrupted": bool(r.get("interrupted")), "thesis": note})
     if not rows:
         failure_report(results)
         if stopped:
@@ -218,7 +222,9 @@ def main(argv=None):
         tp = "-" if r["thesis_above_optimum_pct"] is None else f"{r['thesis_above_optimum_pct']:.2f}"
         print(f"{r['run']:34s} {r['seed']:>4s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
               f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s} "
-              f"{r['switches_per_motor']:>8s}  {r['thesis']}")
+              f"{r['switches_per_motor']:>8s}  {r['thesis']}"
+              + (f" [stopped early by Ctrl-C after {r['planner_wall_s']:.0f} s]"
+                 if r["interrupted"] else ""))
         if r["collocation_s"] is not None:
             print(f"{'':34s} singular-arc check: collocation with the obstacle from this path "
                   f"{r['collocation_s']:.4f} s, torque off its limits {r['singular_arc_pct']:.1f} "

@@ -90,3 +90,60 @@ def test_ctrl_c_stops_a_sweep_without_traceback_and_keeps_the_finished_jobs(tmp_
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert "kept [0, 10]" in out
     assert "interrupted: 2 of 3 jobs had finished; the finished ones are saved in LOG" in err
+
+
+_STOPPABLE_SCRIPT = '''
+import sys, time
+from resarm_drake.sweep import SweepInterrupted, run_sweep, stop_requested, successes
+
+def job(i):
+    if i < 2:
+        return 10 * i
+    end = time.time() + 120.0
+    while time.time() < end:  # a long run that polls the stop test, as a planning run does
+        if stop_requested():
+            return f"stopped {i}"
+        sum(range(1000))
+    return 10 * i
+
+if __name__ == "__main__":
+    try:
+        run_sweep(job, [(i,) for i in range(5)], workers=2, stoppable=True,
+                  on_result=lambda i, r: print("done", i, flush=True))
+    except SweepInterrupted as stop:
+        print("kept", successes(stop.results), stop.stopped_early, flush=True)
+        print(stop.summary("LOG"), file=sys.stderr)
+        raise SystemExit(130)
+'''
+
+
+def test_ctrl_c_asks_a_stoppable_sweep_for_what_its_running_jobs_have(tmp_path):
+    """With ``stoppable=True`` the running jobs see :func:`stop_requested` and return early,
+    their results are kept (and reported to ``on_result``), and the job not yet started does
+    not start."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "stoppable_sweep.py"
+    script.write_text(_STOPPABLE_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        done = [proc.stdout.readline() for _ in range(2)]  # jobs 0 and 1
+        assert all(line.startswith("done") for line in done), done
+        time.sleep(1.5)  # jobs 2 and 3 run on the two workers, job 4 waits
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err, err
+    assert "done 2" in out and "done 3" in out and "done 4" not in out
+    assert "kept [0, 10, 'stopped 2', 'stopped 3'] [2, 3]" in out
+    assert ("interrupted: 4 of 5 jobs had finished, 2 of them stopped early with their results "
+            "so far; the finished ones are saved in LOG; 1 unfinished job left out") in err

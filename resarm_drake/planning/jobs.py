@@ -6,6 +6,7 @@ import time
 
 from ..controls import Controls
 from ..files import SCHEMA_VERSION, versions
+from ..sweep import stop_requested
 from .presets import REGION_6_9_FREE, REGION_6_9_OBSTACLES, PlannerConfig
 from .scenario import Scenario
 
@@ -61,7 +62,7 @@ def tree_job(scenario) -> dict:
     obstacles = list(scenario.obstacles)
     p = scenario.planner(arm)
     t0 = time.perf_counter()
-    res = p.run()
+    res = p.run(should_stop=stop_requested)  # a stoppable sweep's Ctrl-C ends it early
     wall = time.perf_counter() - t0
     out = {"seed": c.seed, "budget_s": c.time_budget, "obstacles": [[o.x, o.y, o.r] for o in obstacles],
            "neighbors": c.neighbors, "cutoff": c.cutoff, "metric": c.metric, "variant": c.variant,
@@ -69,7 +70,7 @@ def tree_job(scenario) -> dict:
            "history": res.history, "iterations": res.iterations, "vertices": res.vertices,
            "wall_s": wall, "counters": res.counters, "segments": Controls.json_of(res.segments),
            "scenario": scenario.to_json(), "schema_version": SCHEMA_VERSION,
-           "versions": versions()}
+           "versions": versions(), "interrupted": stop_requested()}
     chk = verify_plan(arm, p, obstacles)
     if chk is not None:
         out.update(verified=chk.verified, collision_free=chk.collision_free,
