@@ -176,6 +176,17 @@ def _call(fn, job, numba_threads, stop_name=None):
         _STOP.update(name=None, set=False)
 
 
+def end_study(stopped, failed: int = 0, saved_in: str | None = None) -> None:
+    """How a study ends once it has reported what it has: after Ctrl-C (``stopped``, the
+    :class:`SweepInterrupted` it caught) its one summary line on stderr and exit status
+    :data:`INTERRUPTED_EXIT`; with ``failed`` jobs exit status 1; else it returns."""
+    if stopped is not None:
+        print(stopped.summary(saved_in), file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT)
+    if failed:
+        raise SystemExit(1)
+
+
 def _one_line(exc) -> str:
     text = " ".join(str(exc).split())
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 
 import numpy as np
 
@@ -157,7 +156,7 @@ def main(argv=None):
         cases = [c[:5] + (args.budget,) for c in cases]
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_defaults.jsonl")
-    from resarm_drake.sweep import INTERRUPTED_EXIT, SweepInterrupted
+    from resarm_drake.sweep import SweepInterrupted, end_study
     stopped = None
     if args.from_log:
         results = [json.loads(line) for line in open(args.from_log)]
@@ -182,12 +181,7 @@ def main(argv=None):
     summarize(successes(results), cases, args.out)
     if args.ompl_log or args.quick:
         write_ompl_logs(args.ompl_log or os.path.join(args.out, "ompl_logs"), successes(results))
-    failed = failure_report(results)
-    if stopped:
-        print(stopped.summary(log), file=sys.stderr)
-        raise SystemExit(INTERRUPTED_EXIT)
-    if failed:
-        raise SystemExit(1)
+    end_study(stopped, failure_report(results), log)
 
 
 def summarize(results, cases, out):

@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 
 import numpy as np
@@ -118,7 +117,7 @@ def main(argv=None):
     from resarm_drake.collision import Obstacle
     from resarm_drake.planning.jobs import best_at, ra2_scenario, time_to, tree_job
     from resarm_drake.steering.verify import check_segments
-    from resarm_drake.sweep import INTERRUPTED_EXIT, SweepInterrupted, run_sweep
+    from resarm_drake.sweep import SweepInterrupted, end_study, run_sweep
 
     arm = rd.load_arm("ra2")
     steer = rd.make_steering(arm, "bang-bang", all_optima=True)
@@ -247,9 +246,7 @@ def main(argv=None):
         print(f"\n# figure {png}")
     else:
         print("\n# no finished run: no figure")
-    if stopped:
-        print(stopped.summary(log), file=sys.stderr)
-        raise SystemExit(INTERRUPTED_EXIT)
+    end_study(stopped, 0, log)  # the failed runs were reported above
 
 
 def write_ompl_logs(folder, results, names):

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import csv
 import os
-import sys
 import time
 
 import numpy as np
@@ -124,8 +123,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.vertices, args.targets, args.neighbors, args.tree_budget = 300, 2, 8, 5.0
-    from resarm_drake.sweep import (INTERRUPTED_EXIT, SweepInterrupted, failure_report,
-                                    run_sweep, successes)
+    from resarm_drake.sweep import (SweepInterrupted, end_study, failure_report, run_sweep,
+                                    successes)
 
     t0 = time.perf_counter()
     S = grow_states(args.vertices + args.targets, args.seed)
@@ -146,9 +145,7 @@ def main(argv=None):
     res = successes(results)  # a failed target is reported at the end; the others count
     if not res:
         failure_report(results)
-        if stopped:
-            print(stopped.summary(), file=sys.stderr)
-            raise SystemExit(INTERRUPTED_EXIT)
+        end_study(stopped)
         raise SystemExit("every target failed; no CSV written")
     rows = []
     for label, name, w, fac in metric_list():
@@ -189,12 +186,7 @@ def main(argv=None):
     plt.close(fig)
     plot_close_but_far(os.path.join(args.out, "fig6_16_17_close_but_far.png"))
     print(f"wrote {args.out} ({time.perf_counter() - t0:.0f} s)")
-    failed = failure_report(results)
-    if stopped:
-        print(stopped.summary(), file=sys.stderr)
-        raise SystemExit(INTERRUPTED_EXIT)
-    if failed:
-        raise SystemExit(1)
+    end_study(stopped, failure_report(results))
 
 
 def plot_close_but_far(path):

@@ -32,7 +32,6 @@ import csv
 import json
 import math
 import os
-import sys
 
 import numpy as np
 
@@ -152,8 +151,8 @@ def main(argv=None):
     if args.only:
         todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
     import resarm_drake as rd
-    from resarm_drake.sweep import (INTERRUPTED_EXIT, SweepInterrupted, failure_report,
-                                    is_result, run_sweep)
+    from resarm_drake.sweep import (SweepInterrupted, end_study, failure_report, is_result,
+                                    run_sweep)
 
     arm = rd.load_arm("ra2")
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
@@ -205,9 +204,7 @@ def main(argv=None):
                      "interrupted": bool(r.get("interrupted")), "thesis": note})
     if not rows:
         failure_report(results)
-        if stopped:
-            print(stopped.summary(log), file=sys.stderr)
-            raise SystemExit(INTERRUPTED_EXIT)
+        end_study(stopped, 0, log)
         raise SystemExit("every run failed; no CSV written")
     with open(os.path.join(args.out, "study_6_9.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -240,12 +237,7 @@ def main(argv=None):
                                             f"{gaps[-1]:.2f} ({len(gaps)} of {len(mine)} with a path)")
             print(f"  {label:34s} {g}; success {min(succ):.1f}-{max(succ):.1f}")
     print(f"wrote {args.out}")
-    failed = failure_report(results)
-    if stopped:
-        print(stopped.summary(log), file=sys.stderr)
-        raise SystemExit(INTERRUPTED_EXIT)
-    if failed:
-        raise SystemExit(1)
+    end_study(stopped, failure_report(results), log)
 
 
 if __name__ == "__main__":

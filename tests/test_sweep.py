@@ -41,9 +41,36 @@ def test_run_sweep_keeps_the_other_results_when_a_job_fails():
     assert sorted(failed) == [2, 4] and failures(out) == [bad, died]
 
 
+def _ctrl_c_after_two_jobs(tmp_path, script_text, settle_s):
+    """Run a sweep script in a session of its own; once it reports two jobs done, wait
+    ``settle_s`` and send SIGINT to its whole process group, as a terminal's Ctrl-C does.
+    Returns (exit status, stdout, stderr)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "sweep_then_ctrl_c.py"
+    script.write_text(script_text)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        done = [proc.stdout.readline() for _ in range(2)]
+        assert all(line.startswith("done") for line in done), done
+        time.sleep(settle_s)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return proc.returncode, "".join(done) + out, err
+
+
 _INTERRUPTED_SCRIPT = '''
-import sys, time
-from resarm_drake.sweep import SweepInterrupted, run_sweep, successes
+import time
+from resarm_drake.sweep import SweepInterrupted, end_study, run_sweep, successes
 
 def job(i):
     end = time.time() + (0.1 if i < 2 else 120.0)
@@ -57,8 +84,7 @@ if __name__ == "__main__":  # the spawned workers import this file too
                   on_result=lambda i, r: print("done", i, flush=True))
     except SweepInterrupted as stop:
         print("kept", successes(stop.results), flush=True)
-        print(stop.summary("LOG"), file=sys.stderr)
-        raise SystemExit(130)
+        end_study(stop, 0, "LOG")
 '''
 
 
@@ -66,35 +92,17 @@ def test_ctrl_c_stops_a_sweep_without_traceback_and_keeps_the_finished_jobs(tmp_
     """Ctrl-C on the terminal reaches the whole process group (the Dask workers too): the
     sweep stops, the workers do not print tracebacks (an idle one did, before they ignored
     SIGINT), and the finished jobs come back."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    script = tmp_path / "sweep_then_ctrl_c.py"
-    script.write_text(_INTERRUPTED_SCRIPT)
-    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        done = [proc.stdout.readline() for _ in range(2)]  # the two short jobs
-        assert all(line.startswith("done") for line in done), done
-        time.sleep(1.0)  # one worker runs the long job, the other one idles
-        os.killpg(proc.pid, signal.SIGINT)
-        out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130, err
+    # after the two short jobs, one worker runs the long job and the other one idles
+    rc, out, err = _ctrl_c_after_two_jobs(tmp_path, _INTERRUPTED_SCRIPT, 1.0)
+    assert rc == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert "kept [0, 10]" in out
     assert "interrupted: 2 of 3 jobs had finished; the finished ones are saved in LOG" in err
 
 
 _STOPPABLE_SCRIPT = '''
-import sys, time
-from resarm_drake.sweep import SweepInterrupted, run_sweep, stop_requested, successes
+import time
+from resarm_drake.sweep import SweepInterrupted, end_study, run_sweep, stop_requested, successes
 
 def job(i):
     if i < 2:
@@ -112,8 +120,7 @@ if __name__ == "__main__":
                   on_result=lambda i, r: print("done", i, flush=True))
     except SweepInterrupted as stop:
         print("kept", successes(stop.results), stop.stopped_early, flush=True)
-        print(stop.summary("LOG"), file=sys.stderr)
-        raise SystemExit(130)
+        end_study(stop, 0, "LOG")
 '''
 
 
@@ -121,27 +128,9 @@ def test_ctrl_c_asks_a_stoppable_sweep_for_what_its_running_jobs_have(tmp_path):
     """With ``stoppable=True`` the running jobs see :func:`stop_requested` and return early,
     their results are kept (and reported to ``on_result``), and the job not yet started does
     not start."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    script = tmp_path / "stoppable_sweep.py"
-    script.write_text(_STOPPABLE_SCRIPT)
-    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        done = [proc.stdout.readline() for _ in range(2)]  # jobs 0 and 1
-        assert all(line.startswith("done") for line in done), done
-        time.sleep(1.5)  # jobs 2 and 3 run on the two workers, job 4 waits
-        os.killpg(proc.pid, signal.SIGINT)
-        out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130, err
+    # after jobs 0 and 1, jobs 2 and 3 run on the two workers and job 4 waits
+    rc, out, err = _ctrl_c_after_two_jobs(tmp_path, _STOPPABLE_SCRIPT, 1.5)
+    assert rc == 130, err
     assert "Traceback" not in err, err
     assert "done 2" in out and "done 3" in out and "done 4" not in out
     assert "kept [0, 10, 'stopped 2', 'stopped 3'] [2, 3]" in out
