@@ -108,6 +108,29 @@ def singular_arc_check(scenario, segments) -> dict:
             "singular_arc_pct": 100 * c.off_limit_share_any if c.success else None}
 
 
+def run_key(label, scenario) -> tuple:
+    """What makes a saved run the same run: its row, seed and planner settings."""
+    return (label, scenario.config.seed, json.dumps(scenario.config.to_json(), sort_keys=True))
+
+
+def saved_runs(log) -> dict:
+    """The finished runs of a study log (JSONL) by :func:`run_key`, the last of each; runs
+    stopped early by Ctrl-C and a truncated last line (a killed study) are left out."""
+    out = {}
+    if not os.path.exists(log):
+        return out
+    with open(log) as f:
+        for line in f:
+            try:
+                r = json.loads(line)
+                key = (r["label"], r["seed"], json.dumps(r["settings"], sort_keys=True))
+            except (ValueError, KeyError, TypeError):
+                continue
+            if not r.get("interrupted"):
+                out[key] = r
+    return out
+
+
 def _job(scenario_json):
     import resarm_drake as rd
     from resarm_drake.planning.scenario import Scenario
@@ -142,6 +165,10 @@ def main(argv=None):
                          "beat, as the thesis did: its steering success rates count the same "
                          "way (the same tree, about a third slower)")
     ap.add_argument("--quick", action="store_true", help="8 s per run, three rows")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs already saved in <out>/study_6_9.jsonl (the same row, "
+                         "seed and settings, not stopped early) and run only the others: "
+                         "after a Ctrl-C, the rest of the study")
     args = ap.parse_args(argv)
     todo = runs(8.0 if args.quick else args.budget, None if args.quick else args.iterations,
                 seeds=tuple(args.seeds), full_steering=args.full_steering)
@@ -158,11 +185,16 @@ def main(argv=None):
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "study_6_9.jsonl")
+    saved = saved_runs(log) if args.resume else {}
+    results = [saved.get(run_key(label, sc)) for label, _n, sc in todo]
+    pending = [i for i, r in enumerate(results) if r is None]
+    kept = f"; {len(todo) - len(pending)} kept from {log}" if args.resume else ""
     print(f"# {len(todo)} runs of {todo[0][2].config.study_columns()['budget']}; optimum of our model "
-          f"{opt:.6f} s",
+          f"{opt:.6f} s{kept}",
           flush=True)
 
-    def done(i, r):
+    def done(j, r):
+        i = pending[j]
         r["label"] = todo[i][0]
         r["seed"] = todo[i][2].config.seed
         with open(log, "a") as f:
@@ -172,11 +204,14 @@ def main(argv=None):
               f"{early}", flush=True)
 
     stopped = None
-    try:
-        results = run_sweep(_job, [(sc.to_json(),) for _l, _n, sc in todo], args.scheduler,
+    if pending:
+        try:
+            new = run_sweep(_job, [(todo[i][2].to_json(),) for i in pending], args.scheduler,
                             args.workers, on_result=done, stoppable=True)
-    except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
-        stopped, results = stop, stop.results
+        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
+            stopped, new = stop, stop.results
+        for i, r in zip(pending, new):
+            results[i] = r
     rows = []
     for (label, note, sc), r in zip(todo, results):
         if not is_result(r):

@@ -60,3 +60,25 @@ def test_study_6_9_reports_every_seed(tmp_path):
     rows = list(csv.DictReader((tmp_path / "study_6_9.csv").open()))
     assert [(r["run"], r["seed"]) for r in rows] == [("6.6 greedy", "0"), ("6.6 greedy", "1")]
     assert "per row over seeds [0, 1]" in p.stdout
+
+
+def test_study_6_9_resume_keeps_the_saved_runs(tmp_path):
+    """``--resume`` (after a Ctrl-C) keeps the runs saved in the study's JSONL for the same
+    row, seed and settings, and runs only the others; a truncated last line (a killed study)
+    is skipped.  Here every run is saved, so nothing runs and the table is the same."""
+    env = {**__import__("os").environ, "MPLBACKEND": "Agg"}
+    args = [sys.executable, str(STUDIES / "study_6_9_planner.py"), "--quick", "--only", "6.6",
+            "--out", str(tmp_path)]
+    first = subprocess.run(args, capture_output=True, text=True, timeout=900, env=env)
+    assert first.returncode == 0, first.stdout[-2000:] + first.stderr[-2000:]
+    rows = list(csv.DictReader((tmp_path / "study_6_9.csv").open()))
+    log = tmp_path / "study_6_9.jsonl"
+    with log.open("a") as f:
+        f.write('{"best_s": 0.5, "label": "6.6 gre')  # what a killed study leaves
+    lines = log.read_text().count("\n")
+    again = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=900,
+                           env=env)
+    assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
+    assert "1 runs of 8 s" in again.stdout and "1 kept from" in again.stdout
+    assert log.read_text().count("\n") == lines  # nothing ran, nothing was appended
+    assert list(csv.DictReader((tmp_path / "study_6_9.csv").open())) == rows
