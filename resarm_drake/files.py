@@ -5,6 +5,8 @@
   folder, so that a reader (or a run killed at any moment) sees the old file
   or the new one, never half of one.
 * :func:`save_figure`: a matplotlib figure, the same way.
+* :func:`append_jsonl`: one record appended to a JSON-lines log (a study's
+  runs as they finish), always on a line of its own.
 * :func:`strict_json`: ``json.dumps`` that never writes ``NaN`` / ``Infinity``
   (not JSON): non-finite numbers become ``null``; numpy scalars and arrays
   become numbers and lists.
@@ -88,6 +90,17 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 def atomic_write_text(path, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def append_jsonl(path, record) -> None:
+    """Append ``record`` as one JSON line.  After a partial last line (a study killed while
+    it wrote) the record starts a new line, so that the partial line costs only itself."""
+    with open(path, "a+b") as f:
+        if f.tell() > 0:
+            f.seek(-1, os.SEEK_END)
+            if f.read(1) != b"\n":
+                f.write(b"\n")
+        f.write((json.dumps(record) + "\n").encode())
 
 
 def save_figure(fig, path, **kwargs) -> None:

@@ -176,6 +176,24 @@ def _call(fn, job, numba_threads, stop_name=None):
         _STOP.update(name=None, set=False)
 
 
+def run_study_sweep(fn, jobs, *args, **kwargs):
+    """:func:`run_sweep` for a study that reports what it has after a Ctrl-C:
+    ``(results, stopped)``, where ``stopped`` is the :class:`SweepInterrupted` (whose results
+    these are) or None.  The study ends with :func:`end_study`."""
+    try:
+        return run_sweep(fn, jobs, *args, **kwargs), None
+    except SweepInterrupted as stop:
+        return stop.results, stop
+
+
+def stopped_early_note(result: dict, wall_s: float | None = None) -> str:
+    """The mark of a job result that a stoppable sweep's Ctrl-C ended early (its
+    ``interrupted`` key): " [stopped early by Ctrl-C after N s]", or "" for the others."""
+    if not result.get("interrupted"):
+        return ""
+    return f" [stopped early by Ctrl-C{'' if wall_s is None else f' after {wall_s:.0f} s'}]"
+
+
 def end_study(stopped, failed: int = 0, saved_in: str | None = None) -> None:
     """How a study ends once it has reported what it has: after Ctrl-C (``stopped``, the
     :class:`SweepInterrupted` it caught) its one summary line on stderr and exit status
@@ -206,7 +224,7 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
 
     try:
         import dask
-        from distributed import Client, Event, LocalCluster, as_completed
+        from distributed import Client, LocalCluster, as_completed
     except ImportError:
         from .errors import ParameterError
         raise ParameterError("the sweeps need Dask's distributed: pip install "
@@ -280,8 +298,7 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
         interrupted = True
         early = []
         if stoppable:
-            early = _stop_jobs(client, Event, as_completed, stop_name, submitted, results,
-                               settle, stop_grace_s)
+            early = _stop_jobs(client, stop_name, submitted, results, settle, stop_grace_s)
         raise SweepInterrupted(results, early) from None
     finally:
         # after a Ctrl-C, a second one does not cut the shutdown of the workers short
@@ -291,9 +308,11 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
                 cluster.close()
 
 
-def _stop_jobs(client, Event, as_completed, stop_name, submitted, results, settle, grace_s):
+def _stop_jobs(client, stop_name, submitted, results, settle, grace_s):
     """Ask the running jobs of an interrupted sweep to stop and settle what they return;
     the indices of the jobs that returned.  A second Ctrl-C or ``grace_s`` ends the wait."""
+    from distributed import Event, as_completed
+
     waiting = {f: i for i, f in submitted.items() if isinstance(results[i], Unfinished)}
     if not waiting:
         return []

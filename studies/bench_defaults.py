@@ -156,27 +156,23 @@ def main(argv=None):
         cases = [c[:5] + (args.budget,) for c in cases]
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_defaults.jsonl")
-    from resarm_drake.sweep import SweepInterrupted, end_study
+    from resarm_drake.files import append_jsonl
+    from resarm_drake.sweep import end_study, run_study_sweep, stopped_early_note
     stopped = None
     if args.from_log:
         results = [json.loads(line) for line in open(args.from_log)]
     else:
-        from resarm_drake.sweep import run_sweep
         jobs = [(c[0], scenario(*c[1:], s).to_json())
                 for c in sorted(cases, key=lambda c: -c[5]) for s in args.seeds]
         print(f"# {len(jobs)} runs, default settings only", flush=True)
 
         def done(i, r):
-            with open(log, "a") as f:
-                f.write(json.dumps(r) + "\n")
-            early = " [stopped early by Ctrl-C]" if r.get("interrupted") else ""
+            append_jsonl(log, r)
             print(f"  {r['name']} seed {r['seed']}: {r['duration']} ({r['class']}, {r['source']})"
-                  f"{early}", flush=True)
-        try:
-            results = run_sweep(_job, jobs, args.scheduler, args.workers, on_result=done,
-                                stoppable=True)
-        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are summarized all the same
-            stopped, results = stop, stop.results
+                  f"{stopped_early_note(r)}", flush=True)
+        # after a Ctrl-C the finished runs are summarized all the same
+        results, stopped = run_study_sweep(_job, jobs, args.scheduler, args.workers,
+                                           on_result=done, stoppable=True)
     from resarm_drake.sweep import failure_report, successes
     summarize(successes(results), cases, args.out)
     if args.ompl_log or args.quick:
@@ -185,6 +181,7 @@ def main(argv=None):
 
 
 def summarize(results, cases, out):
+    from resarm_drake.sweep import stopped_early_note
     by = {}
     for r in results:
         by.setdefault(r["name"], []).append(r)
@@ -234,7 +231,7 @@ def summarize(results, cases, out):
             lines.append(f"   {r['seed']:>4d} {''.join(fmt(m) + ' ' for m in marks)}"
                          f"{fmt(b60, 9, 5)} {fmt(r['duration'], 9, 5)} {fmt(gap, 7, 3)} "
                          f"{fmt(r['planned'], 9, 5)} {fmt(tg, 8, 2)}  {r['class']} / {r['source']}"
-                         + (" [stopped early by Ctrl-C]" if r.get("interrupted") else ""))
+                         f"{stopped_early_note(r)}")
     text = "\n".join(lines)
     print(text)
     with open(os.path.join(out, "bench_defaults.txt"), "w") as f:

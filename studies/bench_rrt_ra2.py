@@ -117,7 +117,8 @@ def main(argv=None):
     from resarm_drake.collision import Obstacle
     from resarm_drake.planning.jobs import best_at, ra2_scenario, time_to, tree_job
     from resarm_drake.steering.verify import check_segments
-    from resarm_drake.sweep import SweepInterrupted, end_study, run_sweep
+    from resarm_drake.files import append_jsonl
+    from resarm_drake.sweep import end_study, run_study_sweep, stopped_early_note
 
     arm = rd.load_arm("ra2")
     steer = rd.make_steering(arm, "bang-bang", all_optima=True)
@@ -168,15 +169,14 @@ def main(argv=None):
     def done(i, r):
         case, s = names[i]
         r["case"] = case
-        with open(log, "a") as f:
-            f.write(json.dumps(r) + "\n")
+        append_jsonl(log, r)
         b = r["best_s"]
         print(f"  [{time.perf_counter() - t0:6.0f} s] {case} seed {s}: best "
               f"{'-' if b is None else f'{b:.4f} s ({100 * (b / opt - 1):+.2f} %)'}, "
               f"{r['vertices']} vertices, {r['iterations']} iterations, steer "
               f"{r['counters']['steer_successes']}/{r['counters']['steer_calls']}, "
-              f"verified {r.get('verified')}, {r.get('motion', '')}"
-              + (" [stopped early by Ctrl-C]" if r.get("interrupted") else ""), flush=True)
+              f"verified {r.get('verified')}, {r.get('motion', '')}{stopped_early_note(r)}",
+              flush=True)
 
     for case, ref in clear_ref.items():
         print(f"# {case}: fastest unobstructed bang-bang optimum clear of it: {ref} s", flush=True)
@@ -186,12 +186,10 @@ def main(argv=None):
             results = [json.loads(line) for line in f if line.strip()]
         names = [(r["case"], r["seed"]) for r in results]
     else:
-        try:
-            results = run_sweep(tree_job, [(j.to_json(),) for j in jobs],
-                                scheduler=args.scheduler, workers=args.workers, on_result=done,
-                                stoppable=True)
-        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
-            stopped, results = stop, stop.results
+        # after a Ctrl-C the finished runs are reported all the same
+        results, stopped = run_study_sweep(tree_job, [(j.to_json(),) for j in jobs],
+                                           scheduler=args.scheduler, workers=args.workers,
+                                           on_result=done, stoppable=True)
         from resarm_drake.sweep import failure_report, is_result
         failure_report(results)  # the failed runs are left out below; the others are reported
         names = [n for n, r in zip(names, results) if is_result(r)]
@@ -205,9 +203,7 @@ def main(argv=None):
         t10 = [time_to(r["history"], 1.01 * opt) for r in free]
         for r, a, b in zip(free, t25, t10):
             print(f"  seed {r['seed']}: best {r['best_s']}, t(2.5 %) {a}, t(1 %) {b} s "
-                  f"(budget {r['budget_s']:.0f} s"
-                  + (f", stopped early by Ctrl-C after {r['wall_s']:.0f} s)"
-                     if r.get("interrupted") else ")"))
+                  f"(budget {r['budget_s']:.0f} s){stopped_early_note(r, r['wall_s'])}")
 
         def med(v):
             # runs that never got there count as longer than the budget
@@ -223,9 +219,7 @@ def main(argv=None):
                   f"{r['budget_s'] / 60:.0f} min {r['best_s']} ({r.get('motion', '-')}, "
                   f"collision-free on re-simulation: {r.get('collision_free')}); thesis "
                   f"{THESIS_OBSTACLE[case]}; unobstructed optimum clear of it "
-                  f"{clear_ref.get(case)}"
-                  + (f" [stopped early by Ctrl-C after {r['wall_s']:.0f} s]"
-                     if r.get("interrupted") else ""))
+                  f"{clear_ref.get(case)}{stopped_early_note(r, r['wall_s'])}")
         if rs and not args.no_collocation:
             # --quick: from the planner's path only (the smoke test's time)
             refs = collocation_refs(arm, [Obstacle(*OBSTACLES[case])], rs,

@@ -123,8 +123,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.vertices, args.targets, args.neighbors, args.tree_budget = 300, 2, 8, 5.0
-    from resarm_drake.sweep import (SweepInterrupted, end_study, failure_report, run_sweep,
-                                    successes)
+    from resarm_drake.sweep import end_study, failure_report, run_study_sweep, successes
 
     t0 = time.perf_counter()
     S = grow_states(args.vertices + args.targets, args.seed)
@@ -135,13 +134,10 @@ def main(argv=None):
                   f"RRT* tree (thesis-6.9c, {args.tree_budget:g} s, {len(X)} vertices)")
     print(f"# {len(X)} tree vertices, {len(targets)} targets, {args.neighbors} neighbours each",
           flush=True)
-    stopped = None
-    try:
-        results = run_sweep(one_target, [(X, t, args.neighbors) for t in targets],
-                            args.scheduler, args.workers,
-                            on_result=lambda i, r: print(f"  target {i} done", flush=True))
-    except SweepInterrupted as stop:  # Ctrl-C: the finished targets are counted all the same
-        stopped, results = stop, stop.results
+    # after a Ctrl-C the finished targets are counted all the same
+    results, stopped = run_study_sweep(
+        one_target, [(X, t, args.neighbors) for t in targets], args.scheduler, args.workers,
+        on_result=lambda i, r: print(f"  target {i} done", flush=True))
     res = successes(results)  # a failed target is reported at the end; the others count
     if not res:
         failure_report(results)

@@ -108,9 +108,9 @@ def singular_arc_check(scenario, segments) -> dict:
             "singular_arc_pct": 100 * c.off_limit_share_any if c.success else None}
 
 
-def run_key(label, scenario) -> tuple:
-    """What makes a saved run the same run: its row, seed and planner settings."""
-    return (label, scenario.config.seed, json.dumps(scenario.config.to_json(), sort_keys=True))
+def run_key(label, seed, settings) -> tuple:
+    """What makes a saved run the same run: its row, seed and planner settings (JSON form)."""
+    return (label, seed, json.dumps(settings, sort_keys=True))
 
 
 def saved_runs(log) -> dict:
@@ -123,7 +123,7 @@ def saved_runs(log) -> dict:
         for line in f:
             try:
                 r = json.loads(line)
-                key = (r["label"], r["seed"], json.dumps(r["settings"], sort_keys=True))
+                key = run_key(r["label"], r["seed"], r["settings"])
             except (ValueError, KeyError, TypeError):
                 continue
             if not r.get("interrupted"):
@@ -178,15 +178,17 @@ def main(argv=None):
     if args.only:
         todo = [t for t in todo if any(t[0].startswith(p) for p in args.only)]
     import resarm_drake as rd
-    from resarm_drake.sweep import (SweepInterrupted, end_study, failure_report, is_result,
-                                    run_sweep)
+    from resarm_drake.files import append_jsonl
+    from resarm_drake.sweep import (end_study, failure_report, is_result, run_study_sweep,
+                                    stopped_early_note)
 
     arm = rd.load_arm("ra2")
     opt = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal).duration
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "study_6_9.jsonl")
     saved = saved_runs(log) if args.resume else {}
-    results = [saved.get(run_key(label, sc)) for label, _n, sc in todo]
+    results = [saved.get(run_key(label, sc.config.seed, sc.config.to_json()))
+               for label, _n, sc in todo]
     pending = [i for i, r in enumerate(results) if r is None]
     kept = f"; {len(todo) - len(pending)} kept from {log}" if args.resume else ""
     print(f"# {len(todo)} runs of {todo[0][2].config.study_columns()['budget']}; optimum of our model "
@@ -197,19 +199,15 @@ def main(argv=None):
         i = pending[j]
         r["label"] = todo[i][0]
         r["seed"] = todo[i][2].config.seed
-        with open(log, "a") as f:
-            f.write(json.dumps(r) + "\n")
-        early = f" (stopped early by Ctrl-C after {r['wall_s']:.0f} s)" if r.get("interrupted") else ""
+        append_jsonl(log, r)
         print(f"  {todo[i][0]} seed {r['seed']}: best {r['best_s']}, {r['vertices']} vertices"
-              f"{early}", flush=True)
+              f"{stopped_early_note(r, r['wall_s'])}", flush=True)
 
     stopped = None
-    if pending:
-        try:
-            new = run_sweep(_job, [(todo[i][2].to_json(),) for i in pending], args.scheduler,
-                            args.workers, on_result=done, stoppable=True)
-        except SweepInterrupted as stop:  # Ctrl-C: the finished runs are reported all the same
-            stopped, new = stop, stop.results
+    if pending:  # after a Ctrl-C the finished runs are reported all the same
+        new, stopped = run_study_sweep(_job, [(todo[i][2].to_json(),) for i in pending],
+                                       args.scheduler, args.workers, on_result=done,
+                                       stoppable=True)
         for i, r in zip(pending, new):
             results[i] = r
     rows = []
@@ -255,8 +253,7 @@ def main(argv=None):
         print(f"{r['run']:34s} {r['seed']:>4s} {b:>9s} {pct:>7s} {tp:>9s} {r['vertices_per_hour']:8.0f} "
               f"{r['steer_success_pct']:7.1f} {str(r['motion']):>6s} "
               f"{r['switches_per_motor']:>8s}  {r['thesis']}"
-              + (f" [stopped early by Ctrl-C after {r['planner_wall_s']:.0f} s]"
-                 if r["interrupted"] else ""))
+              f"{stopped_early_note(r, r['planner_wall_s'])}")
         if r["collocation_s"] is not None:
             print(f"{'':34s} singular-arc check: collocation with the obstacle from this path "
                   f"{r['collocation_s']:.4f} s, torque off its limits {r['singular_arc_pct']:.1f} "

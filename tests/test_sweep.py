@@ -136,3 +136,20 @@ def test_ctrl_c_asks_a_stoppable_sweep_for_what_its_running_jobs_have(tmp_path):
     assert "kept [0, 10, 'stopped 2', 'stopped 3'] [2, 3]" in out
     assert ("interrupted: 4 of 5 jobs had finished, 2 of them stopped early with their results "
             "so far; the finished ones are saved in LOG; 1 unfinished job left out") in err
+
+
+def test_a_study_log_record_after_a_partial_line_starts_a_line_of_its_own(tmp_path):
+    """A study killed while appending leaves a partial last line; the next record (a resumed
+    study's) must not be glued to it, or both would be lost to a reader of the log."""
+    import json
+
+    from resarm_drake.files import append_jsonl
+    log = tmp_path / "study.jsonl"
+    append_jsonl(log, {"run": 1})
+    with log.open("a") as f:
+        f.write('{"run": 2, "be')  # killed here
+    append_jsonl(log, {"run": 3})
+    lines = log.read_text().split("\n")
+    assert lines[-1] == ""  # every record ends its line
+    assert [json.loads(x) for x in (lines[0], lines[2])] == [{"run": 1}, {"run": 3}]
+    assert lines[1] == '{"run": 2, "be'
