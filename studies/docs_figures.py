@@ -81,11 +81,24 @@ def main(argv=None):
         best.animate(html=html)
         exe = shutil.which("chromium") or shutil.which("chromium-browser")
         if exe:
-            subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
-                            "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                            "--window-size=640,640", "--virtual-time-budget=5000",
-                            f"--screenshot={os.path.abspath(out('meshcat_ra2_obstacle.png'))}",
-                            f"file://{html}"], check=True, capture_output=True, timeout=180)
+            png = os.path.abspath(out("meshcat_ra2_obstacle.png"))
+            # headless Chromium with --virtual-time-budget sometimes never exits (it hung 180 s
+            # in CI on 2026-12-17): a fresh profile and a 60 s guard per try, three tries
+            for attempt in range(3):
+                try:
+                    subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
+                                    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+                                    f"--user-data-dir={out(f'chromium_profile{attempt}')}",
+                                    "--window-size=640,640", "--virtual-time-budget=5000",
+                                    f"--screenshot={png}", f"file://{html}"],
+                                   check=True, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL, timeout=60)
+                    break
+                except subprocess.TimeoutExpired:
+                    if attempt == 2:
+                        raise
+            for attempt in range(3):
+                shutil.rmtree(out(f"chromium_profile{attempt}"), ignore_errors=True)
         else:
             print("chromium is not installed: no Meshcat screenshot")
         os.remove(html)  # 2 MB; the README shows the screenshot
