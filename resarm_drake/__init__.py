@@ -20,6 +20,7 @@ from .errors import (
                      InvalidStateError,
                      ParameterError,
                      ResarmError,
+                     ScreenshotError,
                      UnknownArmError,
                      UnknownSteeringError,
 )
@@ -33,5 +34,6 @@ __version__ = "0.1.0"
 
 __all__ = ["ArmModel", "CollocationResult", "CollocationStatus", "InvalidStateError",
            "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "ResarmError",
-           "Scenario", "SteerResult", "SteerStatus", "UnknownArmError", "UnknownSteeringError", "animate",
-           "collocate", "load_arm", "make_steering", "plan", "polish"]
+           "Scenario", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
+           "UnknownSteeringError", "animate", "collocate", "load_arm", "make_steering", "plan",
+           "polish"]

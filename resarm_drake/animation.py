@@ -177,3 +177,73 @@ def animate(result=None, *, arm=None, start=None, segments=None, obstacles=(),
 
 
 __all__ = ["animate", "view_box"]
+
+
+#: Real seconds one headless Chromium run may take; it normally takes 4-8 s on a 2-core machine.
+CHROMIUM_WALL_S = 60
+#: Chromium runs tried before :func:`screenshot` gives up.  Headless Chromium with
+#: ``--virtual-time-budget`` sometimes never exits (CI, 2026-12-17: one run hung 180 s) and
+#: sometimes writes the screenshot and then hangs on shutdown, so each run is guarded, gets a
+#: fresh profile, and the file it wrote decides, not its exit code.
+CHROMIUM_ATTEMPTS = 3
+
+
+def chromium_executable() -> str | None:
+    """The headless-capable Chromium on PATH (Debian package ``chromium``), or None."""
+    import shutil
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def screenshot(html, png, size: int = 600, *, exe: str | None = None,
+               wall_s: float = CHROMIUM_WALL_S, attempts: int = CHROMIUM_ATTEMPTS):
+    """Headless Chromium's ``size`` x ``size`` screenshot of the animation file ``html`` at
+    the end of its 5 s of virtual time, written to ``png``; returns the picture as an
+    (size, size, 3) float array.
+
+    Each try runs Chromium in its own session with a fresh profile, and kills the whole
+    process group after ``wall_s`` real seconds.  A try counts when ``png`` reads back as a
+    picture, whatever Chromium's exit status.  Raises :class:`~resarm_drake.errors.ScreenshotError`
+    (each try's status and the tail of its log) when no try gave one, or when Chromium is not
+    installed.
+    """
+    import os
+    import signal
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    import matplotlib.image as mpimg
+
+    from .errors import ScreenshotError
+    exe = exe or chromium_executable()
+    if exe is None:
+        raise ScreenshotError("headless Chromium is not installed (apt-get install chromium)")
+    html, png = Path(html).resolve(), Path(png).resolve()
+    failures = []
+    for attempt in range(attempts):
+        png.unlink(missing_ok=True)
+        with tempfile.TemporaryDirectory(prefix="resarm_chromium_", ignore_cleanup_errors=True) as profile, \
+                tempfile.TemporaryFile() as log:
+            cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu",
+                   "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+                   f"--user-data-dir={profile}", "--no-first-run",
+                   "--no-default-browser-check", "--disable-dev-shm-usage",
+                   f"--window-size={size},{size}", "--virtual-time-budget=5000",
+                   f"--screenshot={png}", f"file://{html}"]
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log,
+                                    start_new_session=True)
+            try:
+                rc = proc.wait(timeout=wall_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                rc = f"killed after {wall_s:g} s"
+            try:
+                return mpimg.imread(str(png))[:, :, :3]
+            except (OSError, ValueError, SyntaxError) as exc:  # no file, or a truncated one
+                log.seek(0)
+                tail = log.read()[-400:].decode(errors="replace").strip()
+                failures.append(f"try {attempt + 1}: rc {rc}, {type(exc).__name__}: {exc}; "
+                                f"{tail}")
+    raise ScreenshotError(f"headless Chromium gave no screenshot of {html} in {attempts} "
+                          "tries:\n" + "\n".join(failures))

@@ -64,3 +64,7 @@ def require_number(name: str, value, lo: float | None = None, hi: float | None =
         hi_s = "inf" if hi is None else f"{hi:g}"
         raise ParameterError(f"{name} must lie in {left}{lo_s}, {hi_s}], got {value:g}")
     return value
+
+
+class ScreenshotError(ResarmError, RuntimeError):
+    """Headless Chromium gave no readable screenshot of an animation in any of its tries."""

@@ -16,10 +16,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
-import subprocess
 
 import resarm_drake as rd
+from resarm_drake import animation as anim
 from resarm_drake.plots import plot_motion_2dof, plot_optimal_1dof, plot_workspace
 
 OBSTACLE = (0.8, 0.0, 0.2)
@@ -79,26 +78,9 @@ def main(argv=None):
                        [Obstacle(*OBSTACLE)], out("ra2_plan_workspace.png"))
         html = os.path.abspath(out("ra2_plan.html"))
         best.animate(html=html)
-        exe = shutil.which("chromium") or shutil.which("chromium-browser")
-        if exe:
-            png = os.path.abspath(out("meshcat_ra2_obstacle.png"))
-            # headless Chromium with --virtual-time-budget sometimes never exits (it hung 180 s
-            # in CI on 2026-12-17): a fresh profile and a 60 s guard per try, three tries
-            for attempt in range(3):
-                try:
-                    subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
-                                    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                                    f"--user-data-dir={out(f'chromium_profile{attempt}')}",
-                                    "--window-size=640,640", "--virtual-time-budget=5000",
-                                    f"--screenshot={png}", f"file://{html}"],
-                                   check=True, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL, timeout=60)
-                    break
-                except subprocess.TimeoutExpired:
-                    if attempt == 2:
-                        raise
-            for attempt in range(3):
-                shutil.rmtree(out(f"chromium_profile{attempt}"), ignore_errors=True)
+        png = out("meshcat_ra2_obstacle.png")
+        if anim.chromium_executable():
+            anim.screenshot(html, png, 640)  # guarded tries; ScreenshotError if none worked
         else:
             print("chromium is not installed: no Meshcat screenshot")
         os.remove(html)  # 2 MB; the README shows the screenshot

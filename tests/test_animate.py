@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -40,44 +41,14 @@ def _chromium():
     return exe
 
 
-#: Real seconds one Chromium run may take; it normally takes 4-8 s here.
-CHROMIUM_WALL_S = 60
-#: Chromium runs tried before the test fails. Headless Chromium with --virtual-time-budget
-#: sometimes never exits (CI, 2026-12-17: one run hung for 180 s on this test) and sometimes
-#: writes the screenshot and then hangs on shutdown; each run gets a fresh profile.
-CHROMIUM_ATTEMPTS = 3
-
-
 def _screenshot(html, png):
-    """Chromium's screenshot of ``html``: the file a run wrote decides, not its exit code."""
-    import matplotlib.image as mpimg
-
+    """Chromium's screenshot of ``html`` (:func:`animation.screenshot`: guarded tries, the
+    file decides); the test fails with each try's status when none gave one."""
     exe = _chromium()
-    failures = []
-    for attempt in range(CHROMIUM_ATTEMPTS):
-        png.unlink(missing_ok=True)
-        log = png.with_suffix(f".{attempt}.log")
-        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu",
-               "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-               f"--user-data-dir={png.parent / f'profile{attempt}'}", "--no-first-run",
-               "--no-default-browser-check", "--disable-dev-shm-usage",
-               f"--window-size={SIZE},{SIZE}", "--virtual-time-budget=5000",
-               f"--screenshot={png}", f"file://{html}"]
-        with open(log, "wb") as err:
-            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err,
-                                    start_new_session=True)
-            try:
-                rc = proc.wait(timeout=CHROMIUM_WALL_S)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-                rc = f"killed after {CHROMIUM_WALL_S} s"
-        try:
-            return mpimg.imread(str(png))[:, :, :3]
-        except (OSError, ValueError, SyntaxError) as exc:  # no file, or a truncated one
-            tail = log.read_bytes()[-400:].decode(errors="replace")
-            failures.append(f"run {attempt}: rc {rc}, {type(exc).__name__}: {exc}; {tail}")
-    pytest.fail("headless Chromium gave no screenshot:\n" + "\n".join(failures))
+    try:
+        return anim.screenshot(html, png, SIZE, exe=exe)
+    except rd.ScreenshotError as exc:
+        pytest.fail(str(exc))
 
 
 def _pixel(x, y, box):
@@ -133,6 +104,57 @@ def test_animation_renders_the_arm_obstacle_and_path_in_chromium(ra2_motion, tmp
     start = _pixel(*end_effector(arm, X[:1])[0], box)
     rows, cols = np.nonzero(green)
     assert np.min(np.hypot(cols - start[0], rows - start[1])) < PIXEL_TOLERANCE
+
+
+def _fake_chromium(tmp_path, body):
+    """A stand-in for the browser (this unit test is of the guard, not of Chromium): a shell
+    script that gets Chromium's arguments; ``$SHOT`` is the --screenshot path."""
+    exe = tmp_path / "fake_chromium"
+    exe.write_text("#!/bin/sh\nfor a in \"$@\"; do case $a in --screenshot=*) "
+                   "SHOT=${a#--screenshot=};; esac; done\n" + body + "\n")
+    exe.chmod(0o755)
+    return str(exe)
+
+
+def test_screenshot_guard_kills_a_hung_browser_and_says_why(tmp_path):
+    # the CI hang: Chromium never exits and writes nothing; its child must die with it
+    pidfile = tmp_path / "child.pid"
+    exe = _fake_chromium(tmp_path, f"sleep 300 & echo $! > {pidfile}; wait")
+    with pytest.raises(rd.ScreenshotError) as err:
+        anim.screenshot(tmp_path / "a.html", tmp_path / "shot.png", 50, exe=exe, wall_s=1,
+                        attempts=2)
+    msg = str(err.value)
+    assert msg.count("killed after 1 s") == 2 and "try 2" in msg
+    child = int(pidfile.read_text())
+    for _ in range(50):  # the whole process group was killed, the browser's child too
+        if not _alive(child):
+            break
+        time.sleep(0.1)
+    assert not _alive(child)
+
+
+def _alive(pid):
+    """Whether process ``pid`` runs (a zombie waiting for its reaper does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_screenshot_takes_the_written_file_even_if_the_browser_hangs_after(tmp_path):
+    # the other CI hang: the picture is written, then Chromium never exits
+    import matplotlib.image as mpimg
+    ref = np.zeros((50, 50, 3))
+    ref[:, :25, 2] = 1.0
+    mpimg.imsave(tmp_path / "ref.png", ref)
+    exe = _fake_chromium(tmp_path, f'cp {tmp_path / "ref.png"} "$SHOT"; sleep 300')
+    img = anim.screenshot(tmp_path / "a.html", tmp_path / "shot.png", 50, exe=exe, wall_s=1)
+    assert img.shape == (50, 50, 3) and np.allclose(img, ref)
+    # a truncated file is not a picture: the next try is taken, and the error says so
+    exe = _fake_chromium(tmp_path, f'head -c 100 {tmp_path / "ref.png"} > "$SHOT"')
+    with pytest.raises(rd.ScreenshotError, match="try 3: rc 0"):
+        anim.screenshot(tmp_path / "a.html", tmp_path / "shot.png", 50, exe=exe)
 
 
 def test_animate_takes_a_plan_result_dict_and_refuses_nothing_to_show(arms, tmp_path):
