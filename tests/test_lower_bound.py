@@ -51,3 +51,38 @@ def test_bound_never_exceeds_the_steering_optimum(name):
         lb = float(steer.time_lower_bound(x0, xg[None, :])[0])
         assert 0.0 < lb <= res.duration, (x0, xg, lb, res.duration)
     assert n >= 50
+
+
+def test_compiled_bound_gives_the_bits_of_the_array_version():
+    """The compiled bound replaced some thirty numpy operations per call; on random pairs,
+    reachable or not, and every broadcast shape it gives the same bits as the array code."""
+    from resarm_drake.steering.common import (BOUND_SLACK, double_integrator_min_time,
+                                              double_integrator_min_time_numpy)
+    rng = np.random.default_rng(5)
+    for name in ("ra1", "ra2"):
+        steer = rd.make_steering(rd.load_arm(name))
+        n = 2 * steer.arm.ndof
+        A = rng.uniform(-3.0, 3.0, (500, n)) * rng.uniform(0.0, 1.0, (500, 1))
+        B = rng.uniform(-3.0, 3.0, (500, n))
+        B[:50] = A[:50]  # zero-length pairs
+        if name == "ra1":
+            ref = double_integrator_min_time_numpy(A, B, steer.max_acceleration)
+        else:
+            a1, a2, a12 = steer.max_acceleration
+            ref = np.maximum(double_integrator_min_time_numpy(A[:, [0, 2]], B[:, [0, 2]], a1),
+                             double_integrator_min_time_numpy(A[:, [1, 3]], B[:, [1, 3]], a2))
+            ref = np.maximum(ref, double_integrator_min_time_numpy(
+                A[:, [0, 2]] + A[:, [1, 3]], B[:, [0, 2]] + B[:, [1, 3]], a12))
+            ref = np.maximum(ref - BOUND_SLACK, 0.0)
+        assert np.array_equal(steer.time_lower_bound(A, B), ref)
+        assert np.array_equal(steer.time_lower_bound(A[7], B), steer.time_lower_bound(
+            np.repeat(A[7:8], 500, axis=0), B))
+        assert np.array_equal(steer.time_lower_bound(A, B[3]), steer.time_lower_bound(
+            A, np.repeat(B[3:4], 500, axis=0)))
+        assert steer.time_lower_bound(A[0], B[:0]).shape == (0,)
+        with pytest.raises(rd.ParameterError, match="broadcast"):
+            steer.time_lower_bound(A[:3], B[:4])
+    X = rng.uniform(-2, 2, (300, 2))
+    Y = rng.uniform(-2, 2, (300, 2))
+    assert np.array_equal(double_integrator_min_time(X, Y, 7.0),
+                          double_integrator_min_time_numpy(X, Y, 7.0))

@@ -412,8 +412,8 @@ class BangBang2Steering(SteeringBase):
             cap = _budget_cap(max_duration)
             out = [g * min(1.0, cap / g.sum()) if g.sum() > 0 else g for g in out]
         unique = []
-        for g in out:
-            if not any(np.allclose(g, u, rtol=0.1, atol=1e-3) for u in unique):
+        for g in out:  # np.allclose(g, u, rtol=0.1, atol=1e-3), without its overhead
+            if not any(bool(np.all(np.abs(g - u) <= 1e-3 + 0.1 * np.abs(u))) for u in unique):
                 unique.append(g)
         return unique
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from ..arms.fast import FastArm
 from ..arms.model import ArmModel
@@ -33,6 +36,68 @@ def goal_distance(x, goal, velocity_weight: float = VELOCITY_WEIGHT) -> float:
     return float(np.sqrt(d @ d))
 
 
+@njit(cache=True)
+def _double_integrator_time(th0, w0, th1, w1, accel):
+    """:func:`double_integrator_min_time` of one pair (the same operations, in the same
+    order, as the array version it replaced: the same bits)."""
+    best = math.inf
+    for s in (1.0, -1.0):
+        v2 = s * accel * (th1 - th0) + 0.5 * (w0 * w0 + w1 * w1)
+        if v2 >= 0:
+            v = s * math.sqrt(v2)
+            t1 = s * (v - w0) / accel
+            t2 = s * (v - w1) / accel
+            if t1 >= -1e-12 and t2 >= -1e-12 and t1 + t2 < best:
+                best = t1 + t2
+    return best
+
+
+@njit(cache=True)
+def _double_integrator_times(A, B, accel, n):
+    """Rows of A (n, 2) or (1, 2) against rows of B (n, 2) or (1, 2)."""
+    out = np.empty(n)
+    for i in range(n):
+        a = A[i if A.shape[0] > 1 else 0]
+        b = B[i if B.shape[0] > 1 else 0]
+        out[i] = _double_integrator_time(a[0], a[1], b[0], b[1], accel)
+    return out
+
+
+@njit(cache=True)
+def _two_dof_time_bounds(A, B, a1, a2, a12, slack, n):
+    """:meth:`SteeringBase.time_lower_bound` of the two-dof arm for rows of A (n, 4) or
+    (1, 4) against rows of B (m, 4) or (1, 4): one compiled loop instead of some thirty
+    small numpy operations (about 0.35 ms per standalone steering call, which asks for the
+    bound of its pair)."""
+    out = np.empty(n)
+    for i in range(n):
+        a = A[i if A.shape[0] > 1 else 0]
+        b = B[i if B.shape[0] > 1 else 0]
+        t = max(_double_integrator_time(a[0], a[2], b[0], b[2], a1),
+                _double_integrator_time(a[1], a[3], b[1], b[3], a2))
+        t = max(t, _double_integrator_time(a[0] + a[1], a[2] + a[3], b[0] + b[1], b[2] + b[3],
+                                           a12))
+        out[i] = max(t - slack, 0.0)
+    return out
+
+
+def _rows(x, width):
+    """x as a C-contiguous float (rows, width) array; ParameterError when its rows cannot be
+    states of that size."""
+    a = np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+    if a.ndim != 2 or a.shape[1] != width:
+        raise ParameterError(f"states of size {width} expected, got shape {np.shape(x)}")
+    return a
+
+
+def _broadcast_rows(A, B):
+    """The number of rows A and B broadcast to (numpy's rule); ParameterError if they do not."""
+    if A.shape[0] != B.shape[0] and 1 not in (A.shape[0], B.shape[0]):
+        raise ParameterError(f"{A.shape[0]} start rows do not broadcast against "
+                             f"{B.shape[0]} goal rows")
+    return 0 if 0 in (A.shape[0], B.shape[0]) else max(A.shape[0], B.shape[0])
+
+
 def double_integrator_min_time(x_from, X_to, accel):
     """Minimum time of a double integrator with |acceleration| <= accel, vectorized.
 
@@ -42,6 +107,13 @@ def double_integrator_min_time(x_from, X_to, accel):
     in magnitude needs at least this long, so it is an admissible lower bound
     for pruning in the planner.
     """
+    A, B = _rows(x_from, 2), _rows(X_to, 2)
+    return _double_integrator_times(A, B, float(accel), _broadcast_rows(A, B))
+
+
+def double_integrator_min_time_numpy(x_from, X_to, accel):
+    """:func:`double_integrator_min_time` in numpy array operations: the reference the
+    compiled loop is tested against bit for bit."""
     A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
     th0, w0, th1, w1 = np.broadcast_arrays(A[:, 0], A[:, 1], B[:, 0], B[:, 1])
     best = np.full(th1.shape, np.inf)
@@ -159,13 +231,9 @@ class SteeringBase:
             return double_integrator_min_time(x_from, X_to, self.max_acceleration)
         if self.arm.ndof != 2:
             return np.zeros(max(len(np.atleast_2d(x_from)), len(np.atleast_2d(X_to))))
-        A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
-        a1, a2, a12 = self.max_acceleration
-        t = np.maximum(double_integrator_min_time(A[:, [0, 2]], B[:, [0, 2]], a1),
-                       double_integrator_min_time(A[:, [1, 3]], B[:, [1, 3]], a2))
-        t = np.maximum(t, double_integrator_min_time(A[:, [0, 2]] + A[:, [1, 3]],
-                                                     B[:, [0, 2]] + B[:, [1, 3]], a12))
-        return np.maximum(t - BOUND_SLACK, 0.0)
+        A, B = _rows(x_from, 4), _rows(X_to, 4)
+        a1, a2, a12 = (float(a) for a in self.max_acceleration)
+        return _two_dof_time_bounds(A, B, a1, a2, a12, BOUND_SLACK, _broadcast_rows(A, B))
 
     def estimate(self, x_from, x_to) -> float:
         """A cheap estimate of the steering time; the default is the admissible bound."""
