@@ -156,3 +156,50 @@ def test_segment_ends_are_the_prefix_simulations(arms, rng, name):
             for k in range(1, 4):
                 np.testing.assert_array_equal(r.segment_ends[k - 1],
                                               fast.simulate(x0, tq[:k], durs[:k]).xf)
+
+
+def test_screen_spring_table_is_the_closed_form_within_its_stated_error(arms, rng):
+    """The two-dof screen's spring table (layout.with_spring_table at the screen's
+    spacing): within 1e-9 Nm (torque) and 1e-5 Nm/rad (slope) of the closed form, measured
+    1.8e-10 and 2.7e-7 at 2 mrad; the closed form outside the table's range."""
+    from resarm_drake.arms.fast.kernels import spring_torque_and_slope
+    from resarm_drake.arms.fast.layout import SP_TN, with_spring_table
+    from resarm_drake.steering.bangbang2 import SCREEN_SPRING_TABLE
+    arm = arms["ra2"]
+    P = FastArm(arm.params).P
+    pad, spacing = SCREEN_SPRING_TABLE
+    lo, hi = arm.joint_lower[0] - pad, arm.joint_upper[0] + pad
+    Pt = with_spring_table(P, lo, hi, spacing)
+    inside = np.concatenate([rng.uniform(lo, hi, 20000), lo + spacing * np.arange(50)])
+    exact = np.array([spring_torque_and_slope(t, P) for t in inside])
+    table = np.array([spring_torque_and_slope(t, Pt) for t in inside])
+    assert np.max(np.abs(table[:, 0] - exact[:, 0])) < 1e-9
+    assert np.max(np.abs(table[:, 1] - exact[:, 1])) < 1e-5
+    assert np.max(np.abs(table[:, 0] - exact[:, 0])) > 0.0  # it is the table, not the formula
+    last = lo + spacing * (Pt[SP_TN] - 1)  # the last knot, at or just above the range
+    assert hi <= last < hi + spacing
+    for t in (lo - 0.3, lo - 1e-9, last + 1e-9, last + 2.0):
+        assert spring_torque_and_slope(t, Pt) == spring_torque_and_slope(t, P)
+    # an arm without a spring (linear1) has nothing to tabulate
+    P1 = FastArm(arms["linear1"].params).P
+    assert spring_torque_and_slope(0.3, with_spring_table(P1, -1.0, 1.0, 1e-3)) == (0.0, 0.0)
+
+
+def test_screen_with_the_spring_table_finds_the_closed_forms_answers(arms):
+    """The screen on the table and on the closed form give the same answers: the same
+    candidate and the duration within 1e-9 s (the refinement's own tolerance is 1e-9 on the
+    scaled goal residual), on 15 pairs of the 6.7 protocol."""
+    from resarm_drake.steering.pairs import reachable_pairs
+    import resarm_drake as rd
+    arm = arms["ra2"]
+    steer = rd.make_steering(arm, "bang-bang", enforce_limits=False)
+    assert steer._P_screen is not steer.fast.P and len(steer._P_screen) > len(steer.fast.P)
+    tabled = steer._P_screen
+    for x0, xg, _T in reachable_pairs(arm, 15, 0.1, seed=21):
+        steer._P_screen = tabled
+        a = steer(x0, xg)
+        steer._P_screen = steer.fast.P
+        b = steer(x0, xg)
+        assert a.success and b.success
+        assert (a.info["signs"], a.info["switches"]) == (b.info["signs"], b.info["switches"])
+        assert abs(a.duration - b.duration) < 1e-9

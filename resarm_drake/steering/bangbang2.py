@@ -61,6 +61,7 @@ from numba import njit, prange
 from pydrake.solvers import MathematicalProgram, SnoptSolver
 
 from ..arms.fast import simulate_2dof
+from ..arms.fast.layout import with_spring_table
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
@@ -132,6 +133,14 @@ SAME_ROOT = 2e-3
 #: guess alone reached 87.5 % and a slower optimum on 27; with this guess beside it 100 %
 #: and the faster one on all 27 (bench_steering_kinds.py has the figures per pair kind).
 BOUND_GUESS_FACTOR = 2.2
+#: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
+#: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
+#: :func:`resarm_drake.arms.fast.layout.with_spring_table`).  A fifth less per RK4 step;
+#: within 2e-10 Nm of the closed form (tests/test_fast.py), far inside the screen's own
+#: 20 ms-step error.  Paired against the closed form, call by call, on 100 pairs of each
+#: kind (bench_steering_kinds.py), seeds 0-1, standalone: 7-14 % less wall time on every
+#: reachable kind, the same answer (candidate, and duration within 1e-9 s) on all 900.
+SCREEN_SPRING_TABLE = (1.0, 2e-3)
 BOUND_GUESS_RANGE = (0.04, 0.6)
 
 
@@ -353,6 +362,12 @@ class BangBang2Steering(SteeringBase):
         self.options = snopt_options(feasibility_tolerance, 1e-8, max_iterations)
         self.candidates = candidate_sequences(self.tmax)
         self._cand_torques = np.ascontiguousarray(np.array([c[2] for c in self.candidates]))
+        # the screen's spring is tabulated (SCREEN_SPRING_TABLE); refinement and checks use
+        # the closed form
+        pad, spacing = SCREEN_SPRING_TABLE
+        lo, hi = float(arm.joint_lower[0]), float(arm.joint_upper[0])
+        self._P_screen = (with_spring_table(self.fast.P, lo - pad, hi + pad, spacing)
+                          if spacing > 0 else self.fast.P)
         self._problem = {}
         self._programs = [self._build_program(i) for i in range(len(self.candidates))]
         self._prescreened = {}  # screens made by prescreen(), by their exact inputs
@@ -447,7 +462,7 @@ class BangBang2Steering(SteeringBase):
         X0 = np.ascontiguousarray(np.array(X_from, dtype=float).reshape(k, 4))
         XG = np.ascontiguousarray(np.array(X_to, dtype=float).reshape(k, 4))
         to_rest = np.array([bool(np.all(x[2:] == 0.0)) for x in XG])
-        T, R = screen_pairs(X0, XG, self._cand_torques, G, n_g, self.fast.P, SCREEN_H,
+        T, R = screen_pairs(X0, XG, self._cand_torques, G, n_g, self._P_screen, SCREEN_H,
                             self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
                             SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations))

@@ -22,7 +22,8 @@ import numpy as np
 from numba import njit
 
 from .layout import (A1, C2, FC0, FC1, FV0, FV1, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
-                     NDOF, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO)
+                     NDOF, NPARAMS, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO,
+                     SP_T0, SP_TABLE, SP_TINV, SP_TN)
 
 
 #: A resting axis is held while its holding torque |lambda| <= fc (1 + HOLD_TOLERANCE):
@@ -36,6 +37,22 @@ def spring_torque_and_slope(theta, P):
     """Spring torque Ts(theta) [Nm] and dTs/dtheta [Nm/rad]; zeros without spring."""
     if P[HAS_SPRING] == 0.0:
         return 0.0, 0.0
+    if P[SP_TABLE] != 0.0:
+        # the cubic Hermite interpolant of layout.with_spring_table's knots
+        u = (theta - P[SP_T0]) * P[SP_TINV]
+        if u >= 0.0 and u < P[SP_TN] - 1.0:
+            k = int(u)
+            s = u - k
+            b = NPARAMS + 2 * k
+            y0, d0, y1, d1 = P[b], P[b + 1], P[b + 2], P[b + 3]
+            dx = 1.0 / P[SP_TINV]
+            s2 = s * s
+            s3 = s2 * s
+            ts = ((2.0 * s3 - 3.0 * s2 + 1.0) * y0 + (s3 - 2.0 * s2 + s) * dx * d0
+                  + (3.0 * s2 - 2.0 * s3) * y1 + (s3 - s2) * dx * d1)
+            dts = ((6.0 * s2 - 6.0 * s) * (y0 - y1) * P[SP_TINV]
+                   + (3.0 * s2 - 4.0 * s + 1.0) * d0 + (3.0 * s2 - 2.0 * s) * d1)
+            return ts, dts
     r1, r2, R = P[SP_R1], P[SP_R2], P[SP_RATIO]
     sR, cR = math.sin(R * theta), math.cos(R * theta)
     s1, c1 = math.sin(theta), math.cos(theta)

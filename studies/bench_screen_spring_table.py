@@ -1,0 +1,101 @@
+"""The two-dof screen's spring table against the closed form, paired call by call.
+
+The screen of the ra2 bang-bang steering evaluates the spring torque from a cubic
+Hermite table (``bangbang2.SCREEN_SPRING_TABLE``, ``layout.with_spring_table``)
+instead of its closed form; refinement and checks use the closed form.  This
+script times the same steering object both ways on the pairs of
+``bench_steering_kinds.py``, alternating which goes first from call to call (so
+that a machine whose speed drifts slows both alike), and compares the answers:
+the same candidate and a duration within 1e-9 s counts as the same answer.
+
+Per row: median wall time of each side, the ratio of the sums and the median of
+the per-call ratios (table / closed form), and how many answers agree.
+
+``--quick``: 3 pairs of two kinds, one seed, the standalone set-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+import resarm_drake as rd
+from bench_steering_kinds import KINDS, pairs_of
+from resarm_drake.steering import planner_steering
+
+
+def answer(res):
+    return (res.duration, res.info.get("signs"), res.info.get("switches")) if res.success \
+        else None
+
+
+def same(a, b):
+    if a is None or b is None:
+        return a is None and b is None
+    return a[1:] == b[1:] and abs(a[0] - b[0]) < 1e-9
+
+
+def paired(steer, pairs):
+    tabled, closed = steer._P_screen, steer.fast.P
+    times = {"table": [], "closed": []}
+    agree = 0
+    for i, (x0, xg, _T) in enumerate(pairs):
+        got = {}
+        for side in (("table", "closed") if i % 2 == 0 else ("closed", "table")):
+            steer._P_screen = tabled if side == "table" else closed
+            t0 = time.perf_counter()
+            got[side] = answer(steer(x0, xg))
+            times[side].append(time.perf_counter() - t0)
+        agree += same(got["table"], got["closed"])
+    steer._P_screen = tabled
+    t, c = (1e3 * np.array(times[s]) for s in ("table", "closed"))
+    return {"median_closed_ms": float(np.median(c)), "median_table_ms": float(np.median(t)),
+            "sum_ratio": float(t.sum() / c.sum()), "median_ratio": float(np.median(t / c)),
+            "same_answers": agree, "pairs": len(pairs)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=100)
+    ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--setups", nargs="+", default=["standalone", "planner"],
+                    choices=["standalone", "planner"])
+    ap.add_argument("--out", default="results/bench_screen_spring_table")
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.pairs, args.kinds, args.seeds, args.setups = 3, ["6.7", "near-limits"], [0], \
+            ["standalone"]
+    os.makedirs(args.out, exist_ok=True)
+    arm = rd.load_arm("ra2")
+    steers = {"standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False),
+              "planner": planner_steering(arm, "bang-bang")}
+    rows = []
+    print(f"{'set-up':10s} {'kind':13s} {'seed':>4s} {'closed ms':>9s} {'table ms':>8s} "
+          f"{'sum ratio':>9s} {'med ratio':>9s} {'same':>8s}")
+    for setup in args.setups:
+        st = steers[setup]
+        st(arm.default_start, arm.default_goal)  # compile before timing
+        for seed in args.seeds:
+            for kind in args.kinds:
+                row = {"setup": setup, "kind": kind, "seed": seed,
+                       **paired(st, pairs_of(arm, kind, args.pairs, seed))}
+                rows.append(row)
+                print(f"{setup:10s} {kind:13s} {seed:4d} {row['median_closed_ms']:9.2f} "
+                      f"{row['median_table_ms']:8.2f} {row['sum_ratio']:9.3f} "
+                      f"{row['median_ratio']:9.3f} {row['same_answers']:4d}/{row['pairs']:<3d}",
+                      flush=True)
+    with open(os.path.join(args.out, "bench_screen_spring_table.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
