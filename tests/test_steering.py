@@ -263,3 +263,49 @@ def test_verification_json_form_and_failures(arms):
     # a torque of the wrong size: the reference integration raises, the verdict says so
     bad = check_segments(arm, res.x_from, res.x_to, [(np.array([np.nan, 0.0]), 0.1)])
     assert not bad.verified and bad.simulation is None and "re-simulation failed" in bad.error
+
+
+def test_compiled_curve_crossings_give_the_bits_of_the_numpy_version(arms):
+    """The one-dof switch-point guesses: the compiled crossings (half of a ra1 call in numpy
+    before) equal the numpy reference bit for bit on the traced curves of 150 pairs of each
+    of three kinds, both sequences, and on hand-made curves that touch, cross at a sample,
+    run apart or turn back."""
+    from resarm_drake.steering import bangbang as bb
+    from resarm_drake.steering.pairs import reachable_pairs
+    arm = arms["ra1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    lo = float(arm.joint_lower[0]) - bb.GUESS_MARGIN
+    hi = float(arm.joint_upper[0]) + bb.GUESS_MARGIN
+    wb = 4.0 * float(max(abs(arm.velocity_lower[0]), abs(arm.velocity_upper[0])))
+    rng = np.random.default_rng(3)
+    pairs = [p[:2] for p in reachable_pairs(arm, 150, 0.1, seed=4)]
+    pairs += [p[:2] for p in reachable_pairs(arm, 150, 0.01, seed=5, start_speed=5.0)]
+    pairs += [(rng.uniform([-1.2, -8], [1.2, 8]), rng.uniform([-1.2, -8], [1.2, 8]))
+              for _ in range(150)]
+    cases = []
+    for a, b in pairs:
+        for seq in steer.sequences:
+            u1, u2 = seq[:, 0]
+            t1s, x1s = steer.fast.trace(a, u1, h=steer.h_max, t_max=bb.T_SEGMENT_MAX,
+                                        theta_bounds=(lo, hi), omega_bound=wb)
+            t2s, x2s = steer.fast.trace(b, u2, h=steer.h_max, backward=True,
+                                        t_max=bb.T_SEGMENT_MAX, theta_bounds=(lo, hi),
+                                        omega_bound=wb)
+            cases.append((t1s, x1s, t2s, x2s, np.sign(u1)))
+    t = np.linspace(0.0, 1.0, 11)
+    line = lambda th, w: np.column_stack([th, w])  # noqa: E731
+    cases += [(t, line(t, t), t, line(1.0 - t, t), 1.0),        # cross at a sample (0.5)
+              (t, line(t, t), t, line(0.97 - t, t), 1.0),       # cross between samples
+              (t, line(t, t), t, line(t, t), 1.0),              # the same curve
+              (t, line(t, t), t, line(t + 5e-4, t), 1.0),       # never cross, within 1e-3
+              (t, line(t, t), t, line(t + 0.5, t), 1.0),        # apart
+              (t, line(t, np.r_[t[:5], t[5:][::-1]]), t, line(t, t), 1.0),  # turns back
+              (t, line(t, -t), t, line(1.0 - t, -t), -1.0)]     # the negative direction
+    found = 0
+    for c in cases:
+        ref = bb.curve_crossings_numpy(*c)
+        got = bb.curve_crossings(*c)
+        assert len(got) == len(ref) and all(
+            x == y for p, q in zip(got, ref) for x, y in zip(p, q)), (ref, got)
+        found += len(ref)
+    assert found > 300  # the cases do have crossings to compare

@@ -102,13 +102,14 @@ def newton_1dof(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end)
     return t, rn
 
 
-def curve_crossings(t1s, x1s, t2s, x2s, direction):
+def curve_crossings_numpy(t1s, x1s, t2s, x2s, direction):
     """Crossings of two sampled curves that are monotone in omega.
 
     Curve 1 (forward from the start) moves in omega with sign ``direction``;
     curve 2 (backward from the goal) with the same sign.  Returns a list of
     (t1, t2): the time along each curve at every crossing, by linear
-    interpolation on the samples.
+    interpolation on the samples.  The reference that :func:`curve_crossings` (compiled,
+    the same bits) is tested against.
     """
     w1, w2 = direction * x1s[:, 1], direction * x2s[:, 1]
     if w1.size < 2 or w2.size < 2:
@@ -139,6 +140,64 @@ def curve_crossings(t1s, x1s, t2s, x2s, direction):
         if abs(gap[k]) < 1e-3:
             out.append((float(np.interp(grid[k], w1, t1s)), float(np.interp(grid[k], w2, t2s))))
     return out
+
+
+@njit(cache=True)
+def _crossings(t1s, w1, th1, t2s, w2, th2):
+    """:func:`curve_crossings_numpy` from its monotonicity check on (both curves with at
+    least two samples), compiled: the same operations in the same order.  Returns (n, 2)."""
+    out = np.empty((0, 2))
+    for i in range(w1.size - 1):
+        if w1[i + 1] - w1[i] < 0:
+            return out
+    for i in range(w2.size - 1):
+        if w2[i + 1] - w2[i] < 0:
+            return out
+    lo, hi = max(w1[0], w2[0]), min(w1[-1], w2[-1])
+    if lo > hi:
+        return out
+    grid = np.unique(np.concatenate((w1[(w1 >= lo) & (w1 <= hi)], w2[(w2 >= lo) & (w2 <= hi)],
+                                     np.array([lo, hi]))))
+    if grid.size < 2:
+        grid = np.array([lo, lo])
+    gap = np.interp(grid, w1, th1) - np.interp(grid, w2, th2)
+    rows = []
+    for i in range(grid.size - 1):
+        g0, g1 = gap[i], gap[i + 1]
+        if g0 == 0.0 or g0 * g1 < 0.0 or (i == grid.size - 2 and g1 == 0.0):
+            if g0 == 0.0:
+                w = grid[i]
+            elif g1 == 0.0 and g0 != 0.0 and g0 * g1 >= 0:
+                w = grid[i + 1]
+            else:
+                w = grid[i] - g0 * (grid[i + 1] - grid[i]) / (g1 - g0)
+            rows.append((np.interp(w, w1, t1s), np.interp(w, w2, t2s)))
+    if len(rows) == 0 and grid.size >= 2:
+        k = np.argmin(np.abs(gap))
+        if abs(gap[k]) < 1e-3:
+            rows.append((np.interp(grid[k], w1, t1s), np.interp(grid[k], w2, t2s)))
+    out = np.empty((len(rows), 2))
+    for i in range(len(rows)):
+        out[i, 0], out[i, 1] = rows[i]
+    return out
+
+
+def curve_crossings(t1s, x1s, t2s, x2s, direction):
+    """Crossings of two sampled curves that are monotone in omega.
+
+    Curve 1 (forward from the start) moves in omega with sign ``direction``;
+    curve 2 (backward from the goal) with the same sign.  Returns a list of
+    (t1, t2): the time along each curve at every crossing, by linear
+    interpolation on the samples.  Compiled (:func:`_crossings`); the numpy code it replaced
+    (:func:`curve_crossings_numpy`, about half of a ra1 steering call) gives the same bits.
+    """
+    w1, w2 = direction * x1s[:, 1], direction * x2s[:, 1]
+    if w1.size < 2 or w2.size < 2:  # the rare short curves: the reference itself
+        return curve_crossings_numpy(t1s, x1s, t2s, x2s, direction)
+    out = _crossings(np.ascontiguousarray(t1s, dtype=float), np.ascontiguousarray(w1),
+                     np.ascontiguousarray(x1s[:, 0]), np.ascontiguousarray(t2s, dtype=float),
+                     np.ascontiguousarray(w2), np.ascontiguousarray(x2s[:, 0]))
+    return [(float(a), float(b)) for a, b in out]
 
 
 class BangBangSteering(SteeringBase):

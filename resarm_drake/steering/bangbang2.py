@@ -133,15 +133,18 @@ SAME_ROOT = 2e-3
 #: guess alone reached 87.5 % and a slower optimum on 27; with this guess beside it 100 %
 #: and the faster one on all 27 (bench_steering_kinds.py has the figures per pair kind).
 BOUND_GUESS_FACTOR = 2.2
+BOUND_GUESS_RANGE = (0.04, 0.6)
 #: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
 #: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
 #: :func:`resarm_drake.arms.fast.layout.with_spring_table`).  A fifth less per RK4 step;
 #: within 2e-10 Nm of the closed form (tests/test_fast.py), far inside the screen's own
-#: 20 ms-step error.  Paired against the closed form, call by call, on 100 pairs of each
-#: kind (bench_steering_kinds.py), seeds 0-1, standalone: 7-14 % less wall time on every
-#: reachable kind, the same answer (candidate, and duration within 1e-9 s) on all 900.
+#: 20 ms-step error.  Paired against the closed form call by call
+#: (studies/bench_screen_spring_table.py; 100 pairs per kind of bench_steering_kinds.py,
+#: seeds 0-2, both set-ups, 29 rows): run alone, 7-14 % less wall time per call on every
+#: reachable kind (0-2 % on the standalone random pairs, whose SNOPT fallback it does not
+#: touch; 2-11 % on the planner rows of seeds 0-1, which ran beside a test suite), and the
+#: same answer (candidate, and duration within 1e-9 s) on every one of the 2900 calls.
 SCREEN_SPRING_TABLE = (1.0, 2e-3)
-BOUND_GUESS_RANGE = (0.04, 0.6)
 
 
 def candidate_sequences(tmax):
