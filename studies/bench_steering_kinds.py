@@ -34,6 +34,12 @@ off, so that the tree's own rate is measured) for S seconds per seed, with
 batched rewire screens (the default) and without, and prints iterations per
 second and steering calls per iteration.
 
+The wall times move with the machine (on this 2-core machine by up to 1.9x within hours
+with the same code), so the run starts and ends with a machine reference: a fixed compiled
+loop and a fixed Python loop that no change to the project touches.  Compare runs only
+beside it; changes are measured paired, call by call in one process
+(``bench_screen_spring_table.py`` is one such comparison).
+
 Targets (issue 12): ra1 feasible pairs <= 2 ms median, ra2 <= 10 ms median
 on every kind with 100 % success on reachable pairs without joint limits;
 the thesis: about 3 s per ra2 call (MATLAB).
@@ -43,10 +49,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import time
 
 import numpy as np
+from numba import njit
 
 import resarm_drake as rd
 from resarm_drake.planning.presets import REGION_1DOF, REGION_RA2
@@ -143,6 +151,43 @@ def run_kind(arm, steer, pairs):
     return row
 
 
+@njit(cache=True)
+def _reference_loop(n):
+    """RK4 of a pendulum, n steps of 1 ms: fixed compiled arithmetic and sin calls."""
+    x, v, h = 1.0, 0.0, 1e-3
+    for _ in range(n):
+        k1x, k1v = v, -math.sin(x)
+        k2x, k2v = v + 0.5 * h * k1v, -math.sin(x + 0.5 * h * k1x)
+        k3x, k3v = v + 0.5 * h * k2v, -math.sin(x + 0.5 * h * k2x)
+        k4x, k4v = v + h * k3v, -math.sin(x + h * k3x)
+        x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return x
+
+
+def machine_reference():
+    """Best of five [ms]: 1e6 compiled pendulum RK4 steps, and a pure-Python loop of 2e5
+    float operations (both independent of the project's code)."""
+    _reference_loop(10)
+    compiled, python = [], []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        _reference_loop(1_000_000)
+        compiled.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        acc = 0.0
+        for i in range(200_000):
+            acc += math.sqrt(i + acc * 1e-9)
+        python.append(time.perf_counter() - t0)
+    return 1e3 * min(compiled), 1e3 * min(python)
+
+
+def print_machine_reference(when):
+    c, p = machine_reference()
+    print(f"# machine reference ({when}): compiled loop {c:.1f} ms, Python loop {p:.1f} ms",
+          flush=True)
+
+
 def planner_rate(seconds, seeds):
     """The ra2 planner's rate per seed, with batched rewire screens (the default) and
     without (one steering call at a time), one after the other on the same machine."""
@@ -172,6 +217,7 @@ def main(argv=None):
     if args.quick:
         args.pairs, args.planner, args.planner_seeds = 3, 5.0, [0]
     os.makedirs(args.out, exist_ok=True)
+    print_machine_reference("start")
     rows = []
     print(f"{'arm':4s} {'steering':10s} {'kind':13s} {'median ms':>9s} {'p90 ms':>8s} "
           f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s} "
@@ -212,6 +258,7 @@ def main(argv=None):
             w = csv.DictWriter(f, fieldnames=list(prow[0]))
             w.writeheader()
             w.writerows(prow)
+    print_machine_reference("end")
     print("thesis: ~3000 ms per ra2 call (MATLAB fmincon, 32 programs)")
 
 
