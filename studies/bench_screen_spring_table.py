@@ -1,7 +1,7 @@
 """The two-dof screen's spring table against the closed form, paired call by call.
 
 The screen of the ra2 bang-bang steering evaluates the spring torque from a cubic
-Hermite table (``bangbang2.SCREEN_SPRING_TABLE``, ``layout.with_spring_table``)
+Hermite table (``bangbang2.SCREEN_SPRING_TABLE``, ``kernels.with_spring_table``)
 instead of its closed form; refinement and checks use the closed form.  This
 script times the same steering object both ways on the pairs of
 ``bench_steering_kinds.py``, alternating which goes first from call to call (so

@@ -159,11 +159,12 @@ def test_segment_ends_are_the_prefix_simulations(arms, rng, name):
 
 
 def test_screen_spring_table_is_the_closed_form_within_its_stated_error(arms, rng):
-    """The two-dof screen's spring table (layout.with_spring_table at the screen's
+    """The two-dof screen's spring table (kernels.with_spring_table at the screen's
     spacing): within 1e-9 Nm (torque) and 1e-5 Nm/rad (slope) of the closed form, measured
     1.8e-10 and 2.7e-7 at 2 mrad; the closed form outside the table's range."""
     from resarm_drake.arms.fast.kernels import spring_torque_and_slope
-    from resarm_drake.arms.fast.layout import SP_TN, with_spring_table
+    from resarm_drake.arms.fast.kernels import with_spring_table
+    from resarm_drake.arms.fast.layout import SP_TN
     from resarm_drake.steering.bangbang2 import SCREEN_SPRING_TABLE
     arm = arms["ra2"]
     P = FastArm(arm.params).P

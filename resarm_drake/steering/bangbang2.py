@@ -61,7 +61,7 @@ from numba import njit, prange
 from pydrake.solvers import MathematicalProgram, SnoptSolver
 
 from ..arms.fast import simulate_2dof
-from ..arms.fast.layout import with_spring_table
+from ..arms.fast.kernels import with_spring_table
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
@@ -136,7 +136,7 @@ BOUND_GUESS_FACTOR = 2.2
 BOUND_GUESS_RANGE = (0.04, 0.6)
 #: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
 #: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
-#: :func:`resarm_drake.arms.fast.layout.with_spring_table`).  A fifth less per RK4 step;
+#: :func:`resarm_drake.arms.fast.kernels.with_spring_table`).  A fifth less per RK4 step;
 #: within 2e-10 Nm of the closed form (tests/test_fast.py), far inside the screen's own
 #: 20 ms-step error.  Paired against the closed form call by call
 #: (studies/bench_screen_spring_table.py; 100 pairs per kind of bench_steering_kinds.py,

@@ -38,7 +38,7 @@ def spring_torque_and_slope(theta, P):
     if P[HAS_SPRING] == 0.0:
         return 0.0, 0.0
     if P[SP_TABLE] != 0.0:
-        # the cubic Hermite interpolant of layout.with_spring_table's knots
+        # the cubic Hermite interpolant of with_spring_table's knots (below)
         u = (theta - P[SP_T0]) * P[SP_TINV]
         if u >= 0.0 and u < P[SP_TN] - 1.0:
             k = int(u)
@@ -69,6 +69,28 @@ def spring_torque_and_slope(theta, P):
     ts = -tension * g / L
     dts = -(P[SP_K] * g * g / (L * L) + tension * (dg / L - g * g / (L * L * L)))
     return ts, dts
+
+
+def with_spring_table(P: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray:
+    """A copy of the packed parameters ``P`` whose spring torque is the cubic Hermite
+    interpolant of the closed form, from its value and slope at knots ``spacing`` apart over
+    [lo, hi] (the closed form outside).  The closed form's two sine-cosine pairs and square
+    root are about a quarter of the two-dof RK4 step's price; the table is a few loads and
+    multiplies.  At 2 mrad the torque is within 1e-9 Nm of the closed form and its slope
+    within 1e-5 Nm/rad (``tests/test_fast.py``).  For the two-dof screen, whose 20 ms steps
+    are far coarser than that; its points are refined on the closed form.  (sin and cos of
+    q2 tabulated alike were measured no faster than the library's sincos.)
+    """
+    P = np.asarray(P[:NPARAMS], dtype=float)
+    if P[HAS_SPRING] == 0.0:
+        return P.copy()
+    n = int(np.ceil((hi - lo) / spacing)) + 1
+    table = np.empty(2 * n)
+    for k in range(n):
+        table[2 * k], table[2 * k + 1] = spring_torque_and_slope(float(lo + spacing * k), P)
+    out = np.concatenate([P, table])
+    out[SP_TABLE], out[SP_T0], out[SP_TINV], out[SP_TN] = 1.0, lo, 1.0 / spacing, n
+    return out
 
 
 @njit(cache=True)

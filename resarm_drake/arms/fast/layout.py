@@ -19,9 +19,10 @@ FC0, FV0, FC1, FV1 = range(10, 14)
 TMAX0, TMAX1 = 14, 15
 A1, I2P, M2, L1, C2 = range(16, 21)  # A1: link 1 + rotor 1 about joint 1
 J00, J01, J10, J11 = range(21, 25)
-#: Tabulated spring (:func:`with_spring_table`): 1 when the table is present, the angle of
-#: its first knot [rad], 1 / knot spacing [1/rad], the number of knots; the knots' torque
-#: and slope follow the NPARAMS fixed entries, interleaved (torque, slope, torque, ...).
+#: Tabulated spring (:func:`resarm_drake.arms.fast.kernels.with_spring_table`): 1 when the
+#: table is present, the angle of its first knot [rad], 1 / knot spacing [1/rad], the number
+#: of knots; the knots' torque and slope follow the NPARAMS fixed entries, interleaved
+#: (torque, slope, torque, ...).
 SP_TABLE, SP_T0, SP_TINV, SP_TN = range(25, 29)
 NPARAMS = 29
 
@@ -50,25 +51,3 @@ def pack_params(p: ArmParams) -> np.ndarray:
         raise ParameterError("the compiled path supports one- and two-dof arms")
     return v
 
-
-def with_spring_table(P: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray:
-    """A copy of the packed parameters ``P`` whose spring torque is the cubic Hermite
-    interpolant of the closed form, from its value and slope at knots ``spacing`` apart over
-    [lo, hi] (the closed form outside).  The closed form's two sine-cosine pairs and square
-    root are about a quarter of the two-dof RK4 step's price; the table is a few loads and
-    multiplies.  At 2 mrad the torque is within 1e-9 Nm of the closed form and its slope
-    within 1e-5 Nm/rad (``tests/test_fast.py``).  For the two-dof screen, whose 20 ms steps
-    are far coarser than that; its points are refined on the closed form.  (sin and cos of
-    q2 tabulated alike were measured no faster than the library's sincos.)
-    """
-    from .kernels import spring_torque_and_slope
-    P = np.asarray(P[:NPARAMS], dtype=float)
-    if P[HAS_SPRING] == 0.0:
-        return P.copy()
-    n = int(np.ceil((hi - lo) / spacing)) + 1
-    table = np.empty(2 * n)
-    for k in range(n):
-        table[2 * k], table[2 * k + 1] = spring_torque_and_slope(float(lo + spacing * k), P)
-    out = np.concatenate([P, table])
-    out[SP_TABLE], out[SP_T0], out[SP_TINV], out[SP_TN] = 1.0, lo, 1.0 / spacing, n
-    return out
