@@ -11,7 +11,6 @@ tip starts.
 
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -33,7 +32,7 @@ PIXEL_TOLERANCE = 8.0
 
 
 def _chromium():
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    exe = anim.chromium_executable()
     if exe is None:
         if os.environ.get("CI"):
             pytest.fail("headless Chromium is missing in CI (.ci/run installs it)")

@@ -53,11 +53,27 @@ def test_bound_never_exceeds_the_steering_optimum(name):
     assert n >= 50
 
 
+def _double_integrator_min_time_numpy(x_from, X_to, accel):
+    """The numpy array code that the compiled ``double_integrator_min_time`` replaced, kept
+    here as the reference it is tested against bit for bit."""
+    A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
+    th0, w0, th1, w1 = np.broadcast_arrays(A[:, 0], A[:, 1], B[:, 0], B[:, 1])
+    best = np.full(th1.shape, np.inf)
+    for s in (1.0, -1.0):
+        v2 = s * accel * (th1 - th0) + 0.5 * (w0 * w0 + w1 * w1)
+        ok = v2 >= 0
+        v = s * np.sqrt(np.where(ok, v2, 0.0))
+        t1 = s * (v - w0) / accel
+        t2 = s * (v - w1) / accel
+        ok &= (t1 >= -1e-12) & (t2 >= -1e-12)
+        best = np.where(ok, np.minimum(best, t1 + t2), best)
+    return best
+
+
 def test_compiled_bound_gives_the_bits_of_the_array_version():
     """The compiled bound replaced some thirty numpy operations per call; on random pairs,
     reachable or not, and every broadcast shape it gives the same bits as the array code."""
-    from resarm_drake.steering.common import (BOUND_SLACK, double_integrator_min_time,
-                                              double_integrator_min_time_numpy)
+    from resarm_drake.steering.common import BOUND_SLACK, double_integrator_min_time
     rng = np.random.default_rng(5)
     for name in ("ra1", "ra2"):
         steer = rd.make_steering(rd.load_arm(name))
@@ -66,12 +82,12 @@ def test_compiled_bound_gives_the_bits_of_the_array_version():
         B = rng.uniform(-3.0, 3.0, (500, n))
         B[:50] = A[:50]  # zero-length pairs
         if name == "ra1":
-            ref = double_integrator_min_time_numpy(A, B, steer.max_acceleration)
+            ref = _double_integrator_min_time_numpy(A, B, steer.max_acceleration)
         else:
             a1, a2, a12 = steer.max_acceleration
-            ref = np.maximum(double_integrator_min_time_numpy(A[:, [0, 2]], B[:, [0, 2]], a1),
-                             double_integrator_min_time_numpy(A[:, [1, 3]], B[:, [1, 3]], a2))
-            ref = np.maximum(ref, double_integrator_min_time_numpy(
+            ref = np.maximum(_double_integrator_min_time_numpy(A[:, [0, 2]], B[:, [0, 2]], a1),
+                             _double_integrator_min_time_numpy(A[:, [1, 3]], B[:, [1, 3]], a2))
+            ref = np.maximum(ref, _double_integrator_min_time_numpy(
                 A[:, [0, 2]] + A[:, [1, 3]], B[:, [0, 2]] + B[:, [1, 3]], a12))
             ref = np.maximum(ref - BOUND_SLACK, 0.0)
         assert np.array_equal(steer.time_lower_bound(A, B), ref)
@@ -85,4 +101,4 @@ def test_compiled_bound_gives_the_bits_of_the_array_version():
     X = rng.uniform(-2, 2, (300, 2))
     Y = rng.uniform(-2, 2, (300, 2))
     assert np.array_equal(double_integrator_min_time(X, Y, 7.0),
-                          double_integrator_min_time_numpy(X, Y, 7.0))
+                          _double_integrator_min_time_numpy(X, Y, 7.0))

@@ -111,23 +111,6 @@ def double_integrator_min_time(x_from, X_to, accel):
     return _double_integrator_times(A, B, float(accel), _broadcast_rows(A, B))
 
 
-def double_integrator_min_time_numpy(x_from, X_to, accel):
-    """:func:`double_integrator_min_time` in numpy array operations: the reference the
-    compiled loop is tested against bit for bit."""
-    A, B = np.atleast_2d(x_from), np.atleast_2d(X_to)
-    th0, w0, th1, w1 = np.broadcast_arrays(A[:, 0], A[:, 1], B[:, 0], B[:, 1])
-    best = np.full(th1.shape, np.inf)
-    for s in (1.0, -1.0):
-        v2 = s * accel * (th1 - th0) + 0.5 * (w0 * w0 + w1 * w1)
-        ok = v2 >= 0
-        v = s * np.sqrt(np.where(ok, v2, 0.0))
-        t1 = s * (v - w0) / accel
-        t2 = s * (v - w1) / accel
-        ok &= (t1 >= -1e-12) & (t2 >= -1e-12)
-        best = np.where(ok, np.minimum(best, t1 + t2), best)
-    return best
-
-
 #: The two-dof time bound is lowered by this much [s]: a steering answer ends within the
 #: goal tolerance of its target, not on it.
 BOUND_SLACK = 1e-4
