@@ -339,3 +339,46 @@ def test_answer_trajectory_is_the_checked_simulation_bit_for_bit():
         assert np.array_equal(res.final_state, fresh.xf)
         assert np.array_equal(res.times, fresh.times) and np.array_equal(res.states, fresh.states)
         assert np.array_equal(np.array(res.info["switch_states"]), fresh.segment_ends[:-1])
+
+
+#: Connection attempts of a seed-0 ra2 planner run (60 iterations) in which a screened point
+#: lay on a segment's zero bound and its refinement did not converge: (from, to, budget).
+ZERO_BOUND_CALLS = [
+    ([-0.88, 0.0, 0.0, 0.0],
+     [-0.010417394033212981, 1.5302484871866076, 7.176377117527721, -4.043948975503933], None),
+    ([-0.010417394032927654, 1.5302484871862128, 7.1763771175347015, -4.043948975516166],
+     [0.88, 0.0, 0.0, 0.0], 0.21223138722846574),
+    ([-0.8873113498446668, 0.5296845323928728, 0.3683357296428996, 9.699419813006903],
+     [-0.7130366433841184, 1.3965203296608175, 4.703403500492173, 8.329743372621898],
+     0.20766127134772855),
+]
+
+
+def test_no_snopt_program_from_a_screened_point_on_a_zero_bound():
+    """A screened point with a zero-length segment whose refinement fails does not go on
+    to SNOPT (the default); with SNOPT from such points (as before) the programs run and
+    are infeasible, and every call gives the same answer either way."""
+    from resarm_drake.steering import planner_steering
+    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm("ra2")
+    st = planner_steering(arm, "bang-bang")
+    assert not bb.SNOPT_FROM_ZERO_BOUND and not st._snopt_from_zero_bound
+    for x0, xg, budget in ZERO_BOUND_CALLS:
+        new = st(x0, xg, max_duration=budget)
+        st._snopt_from_zero_bound = True
+        try:
+            old = st(x0, xg, max_duration=budget)
+        finally:
+            st._snopt_from_zero_bound = False
+        skipped = [c for c in new.info["candidates"] if "zero bound" in c["solver_status"]]
+        assert skipped and all(not c["reached"] for c in skipped)
+        by_seq = {(c["signs"], c["switches"]): c for c in old.info["candidates"]}
+        for c in skipped:  # the same candidates went to SNOPT before, and it found nothing
+            o = by_seq[(c["signs"], c["switches"])]
+            assert o["solver_status"].startswith("SolutionResult.") and not o["reached"]
+        assert new.success == old.success
+        if new.success:
+            assert new.duration == old.duration
+            assert check_segments(arm, np.array(x0), np.array(xg),
+                                  new.segments).resim_goal_error <= st.goal_tolerance

@@ -123,6 +123,16 @@ THESIS_GUESS = 0.1
 REFINE_ITERATIONS = 12
 REFINE_MAX_STEP = 0.05
 _NO_ABORT = (np.zeros(0, dtype=np.int64), np.zeros(0))
+#: A screened point with a segment of zero duration (the screen's projected Newton pushed
+#: it onto its bound) whose refinement does not converge goes on to SNOPT no more: its
+#: program is all but certain to be infeasible.  Measured on the planner's calls (seeds
+#: 0-2, 30 s each, polish off) and on 100 pairs of each kind of bench_steering_kinds.py
+#: (seeds 0-1, both set-ups): of 803 such SNOPT fallbacks, the 558 from a point on a zero
+#: bound found nothing (556 infeasible, 2 at SNOPT's iteration limit) at about 17 ms
+#: each, about a tenth of the planner's time; the 23 that found a root all started from
+#: points inside the bounds, and those keep their SNOPT program.  The refinement itself
+#: still runs from such points (13 of 103 converged in a planner sample).
+SNOPT_FROM_ZERO_BOUND = False
 #: A candidate already solved by an earlier screen is solved again only when a later
 #: screen's duration is shorter than that solution by more than this [s] (a different
 #: root; the same one is screened within ~1e-3 s of its solution).
@@ -352,6 +362,7 @@ class BangBang2Steering(SteeringBase):
         self._fallback_shortest_first = sorted(self._fallback_guesses,
                                                key=lambda g: float(np.sum(g)))
         self.fallback_snopt = bool(fallback_snopt)
+        self._snopt_from_zero_bound = SNOPT_FROM_ZERO_BOUND  # the tests compare both
         self.limits_in_program = bool(limits_in_program)
         self.enforce_limits = bool(enforce_limits)
         self.all_optima = bool(all_optima)
@@ -547,10 +558,17 @@ class BangBang2Steering(SteeringBase):
             if index in solved and float(np.sum(guess)) > solved[index] - SAME_ROOT:
                 continue  # this candidate's root from an earlier screen, or a slower one
             converged, sim = False, None
-            if self.newton and self.screen:
+            refined = self.newton and self.screen
+            if refined:
                 tv, converged, sim = self._refine(index, guess)
                 status = "compiled Newton"
-            if not converged:
+            if (not converged and refined and not self._snopt_from_zero_bound
+                    and not np.all(guess > 0.0)):
+                # a screened point on a segment's zero bound that the refinement cannot
+                # solve is not handed to SNOPT (SNOPT_FROM_ZERO_BOUND)
+                tv = np.asarray(tv, dtype=float)
+                status = "compiled Newton: no root (screened point on a zero bound)"
+            elif not converged:
                 prog, t = self._programs[index]
                 res = self.solver.Solve(prog, guess, self.options)
                 tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
