@@ -382,3 +382,87 @@ def test_no_snopt_program_from_a_screened_point_on_a_zero_bound():
             assert new.duration == old.duration
             assert check_segments(arm, np.array(x0), np.array(xg),
                                   new.segments).resim_goal_error <= st.goal_tolerance
+
+
+def test_screen_with_shared_prefixes_is_each_candidates_own_screen_bit_for_bit():
+    """screen_pairs simulates the segments that candidates share at their common start
+    once (prefix_tree: 4, 8, 16, 32 distinct prefixes) and gives, bit for bit, the
+    durations and residuals of each candidate's own screen_newton, over several kinds of
+    pairs, guesses, budget caps, coarse and exact iterations, batched and alone."""
+    from resarm_drake.steering import bangbang2 as bb
+    arm = rd.load_arm("ra2")
+    st = make_steering(arm, "bang-bang", enforce_limits=False)
+    reps, nodes, n_nodes = st._prefix_tree
+    assert n_nodes.tolist() == [4, 8, 16, 32]
+    tq = st._cand_torques
+    for j in range(4):  # every candidate's prefix representative has the same first torques
+        assert all(np.array_equal(tq[reps[j, c], :j + 1], tq[c, :j + 1]) for c in range(32))
+    rng = np.random.default_rng(5)
+    lo, hi = np.array([-1.0, -1.5, -6.0, -8.0]), np.array([1.0, 1.5, 6.0, 8.0])
+    pairs = [(x0, xg) for x0, xg, _T in reachable_pairs(arm, 4, 0.1, seed=12)]
+    pairs += [(x0, xg) for x0, xg, _T in reachable_pairs(arm, 3, 0.02, seed=4, start_speed=8.0)]
+    pairs += [(rng.uniform(lo, hi), rng.uniform(lo, hi)) for _ in range(2)]
+    # goals at rest: the screen smooths the end of the last segment there
+    pairs += [(arm.default_start, arm.default_goal), (arm.default_goal, arm.default_start)]
+    pairs += [(x0, np.r_[xg[:2], 0.0, 0.0])
+              for x0, xg, _T in reachable_pairs(arm, 3, 0.1, seed=13)]
+    k = len(pairs)
+    X0 = np.array([p[0] for p in pairs])
+    XG = np.array([p[1] for p in pairs])
+    G = np.stack([np.stack([np.full(4, 0.1), rng.uniform(0.0, 0.4, 4)]) for _ in range(k)])
+    n_g = np.array([2 if p % 3 else 1 for p in range(k)], dtype=np.int64)
+    to_rest = np.array([bool(np.all(x[2:] == 0.0)) for x in XG])
+    assert to_rest.sum() == 5
+    caps = np.array([np.inf if p % 2 else 0.35 for p in range(k)])
+    for coarse in (bb.SCREEN_COARSE_ITERATIONS, 0):
+        args = (st._P_screen, bb.SCREEN_H, st.scale, bb.T_SEGMENT_MAX, bb.SCREEN_ITERATIONS,
+                bb.SCREEN_TOLERANCE * 1e-2)
+        rest = (bb.SCREEN_ABORT[0], bb.SCREEN_ABORT[1], bb.SCREEN_MAX_STEP)
+        T, R = bb.screen_pairs(X0, XG, tq, G, n_g, *args, to_rest, *rest, caps, coarse,
+                               reps, nodes, n_nodes)
+        converged = 0
+        for p in range(k):
+            T1, R1 = bb.screen_pairs(X0[p:p + 1], XG[p:p + 1], tq, G[p:p + 1], n_g[p:p + 1],
+                                     *args, to_rest[p:p + 1], *rest, caps[p:p + 1], coarse,
+                                     reps, nodes, n_nodes)
+            assert np.array_equal(T1[0], T[p]) and np.array_equal(R1[0], R[p])
+            for c in range(32):
+                for g in range(2):
+                    if g >= n_g[p]:
+                        assert R[p, c, g] == np.inf
+                        continue
+                    tv, rn, _it, _h, _s = bb.screen_newton(
+                        X0[p], XG[p], tq[c], G[p, g], *args, to_rest[p], *rest, caps[p], coarse)
+                    assert np.array_equal(tv, T[p, c, g]) and rn == R[p, c, g]
+                    converged += rn <= bb.SCREEN_TOLERANCE
+        assert converged > 5  # the comparison includes screens that find a root
+
+
+def test_segments_chained_are_the_simulation_bit_for_bit(arms, rng):
+    """segment_end chained over the segments, with duration_gradient, gives
+    simulate_2dof's end state and duration gradient bit for bit (with end smoothing,
+    coarse events, friction events and zero-length segments)."""
+    from resarm_drake.arms.fast import simulate_2dof
+    from resarm_drake.arms.fast.two_dof import duration_gradient, segment_end
+    arm = arms["ra2"]
+    P = FastArm(arm.params).P
+    tq = np.array([c[2] for c in candidate_sequences(np.asarray(arm.torque_limits))])
+    events = 0
+    for trial in range(60):
+        x0 = rng.uniform([-1.0, -1.5, -6.0, -8.0], [1.0, 1.5, 6.0, 8.0])
+        if trial % 4 == 0:
+            x0[2:] = 0.0
+        u = tq[trial % 32]
+        d = rng.uniform(0.0, 0.3, 4)
+        if trial % 5 == 0:
+            d[trial % 4] = 0.0
+        smooth, coarse = bool(trial % 2), bool(trial % 3 == 0)
+        ref = simulate_2dof(x0, u, d, P, 2e-2, False, smooth, True, coarse)
+        events += ref.n_events
+        x = x0.copy()
+        phis, fs = np.zeros((4, 4, 4)), np.zeros((4, 4))
+        for i in range(4):
+            x, phis[i], fs[i] = segment_end(x, u[i], d[i], P, 2e-2, smooth and i == 3, coarse)
+        assert np.array_equal(x, ref.xf)
+        assert np.array_equal(duration_gradient(phis, fs), ref.grad)
+    assert events > 30  # friction events happen along these trajectories
