@@ -638,7 +638,6 @@ def segment_end(x, u, T, P, h_max, smooth_here, coarse_events=False):
     :func:`simulate_2dof` are these, chained, bit for bit; :func:`duration_gradient` makes
     its ``grad`` from them."""
     wk = _work()
-    dummy2 = np.zeros(2)
     dummy_seg = np.zeros(4, dtype=np.int64)
     dummy_phi = np.zeros((4, 4, 4))
     dummy_f0 = np.zeros(4)
