@@ -349,8 +349,10 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
     with the same first torques (:func:`prefix_tree`: ``reps``, ``nodes``, ``n_nodes``)
     share the first segments of their starting simulations: these are simulated once per
     distinct prefix, the subtrees of the first segment's prefixes spread over the cores (60
-    segments instead of 128 for 32 candidates), and chained into each candidate's end state and duration gradient, bit for
-    bit those of its own simulation (:func:`~resarm_drake.arms.fast.two_dof.segment_end`).
+    segments instead of 128 for 32 candidates), and chained into each candidate's end state
+    and duration gradient, bit for bit those of its own simulation
+    (:func:`~resarm_drake.arms.fast.two_dof.segment_end`).  Paired against simulating each
+    candidate's start alone: 4-8 % less screen time, the same bits on 1104 screens.
 
     X0, XG (k, 4): the pairs; guesses (k, g, 4) with the first ``n_guesses[p]`` used for
     pair p; smooth_end (k,) and sum_max (k,) per pair.  Each (pair, candidate, guess) is
