@@ -61,8 +61,6 @@ from numba import njit, prange
 from pydrake.solvers import MathematicalProgram, SnoptSolver
 
 from ..arms.fast import simulate_2dof
-from ..arms.fast.results import TwoDofSimResult
-from ..arms.fast.two_dof import duration_gradient, segment_end
 from ..arms.fast.kernels import with_spring_table
 from ..errors import ParameterError
 from .common import SteeringBase, goal_distance, state_scale
@@ -208,7 +206,7 @@ def _finite(rn, grad):
 @njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
                   abort_at, abort_ratio, max_step=0.15, sum_max=np.inf, coarse_iterations=0,
-                  record=False, start_xf=None, start_grad=None):
+                  record=False):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
 
     Projected Newton steps (least squares when the Jacobian is near
@@ -238,26 +236,15 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     ``record``: record the simulations' samples (the refinement: its last simulation is the
     answer's trajectory when the goal is not at rest; the samples cost next to nothing).
 
-    ``start_xf``, ``start_grad``: the end state and its duration gradient at the (capped)
-    starting durations, simulated by the caller exactly as here (:func:`screen_pairs`, whose
-    candidates share their first segments); the simulation returned when no step is
-    accepted is then an empty one (no segment simulated).
-
     Returns (t, scaled residual norm, iterations used, residual history, the simulation
     at t: a :data:`~resarm_drake.arms.fast.results.TwoDofSimResult`).
     """
     t = t0.copy()
     _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
-    if start_xf is None:
-        sim = simulate_2dof(x0, torques, t, P, h, record, smooth_end, True,
-                            coarse_iterations > 0)
-        xf, grad = sim.xf, sim.grad
-    else:
-        xf, grad = start_xf, start_grad
-        sim = TwoDofSimResult(xf, grad, x0[:2].copy(), x0[:2].copy(), np.zeros((4, 4)),
-                              np.zeros(0), np.zeros((0, 4)), 0, np.zeros((4, 4)), 0)
+    sim = simulate_2dof(x0, torques, t, P, h, record, smooth_end, True, coarse_iterations > 0)
     at_t = sim
+    xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
     rn = math.sqrt(np.sum(r * r))
     if not _finite(rn, grad):
@@ -318,41 +305,12 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     return t, rn, it, hist, at_t
 
 
-def prefix_tree(cand_torques):
-    """The candidates' shared prefixes: ``reps[j, c]``, the first candidate whose first j + 1
-    torque rows are candidate c's; ``nodes[j, :n_nodes[j]]``, the distinct ones at level j
-    (4, 8, 16, 32 for the 32 three-switch candidates)."""
-    cand_torques = np.asarray(cand_torques, dtype=float)
-    nc, m = cand_torques.shape[:2]
-    reps = np.zeros((m, nc), dtype=np.int64)
-    nodes = np.zeros((m, nc), dtype=np.int64)
-    n_nodes = np.zeros(m, dtype=np.int64)
-    for j in range(m):
-        for c in range(nc):
-            reps[j, c] = next(c2 for c2 in range(c + 1)
-                              if np.array_equal(cand_torques[c2, :j + 1], cand_torques[c, :j + 1]))
-            if reps[j, c] == c:
-                nodes[j, n_nodes[j]] = c
-                n_nodes[j] += 1
-    return reps, nodes, n_nodes
-
-
 @njit(cache=True, parallel=True)
 def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters, tol,
-                 smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations,
-                 reps, nodes, n_nodes):
+                 smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations=0):
     """:func:`screen_newton` for every pair, candidate and guess (its first
     ``coarse_iterations`` with friction events placed by interpolation): the pairs'
     candidates spread over the cores (one call screens k pairs x 32 candidates).
-
-    Every candidate of a (pair, guess) starts from the same durations, so the candidates
-    with the same first torques (:func:`prefix_tree`: ``reps``, ``nodes``, ``n_nodes``)
-    share the first segments of their starting simulations: these are simulated once per
-    distinct prefix, the subtrees of the first segment's prefixes spread over the cores (60
-    segments instead of 128 for 32 candidates), and chained into each candidate's end state
-    and duration gradient, bit for bit those of its own simulation
-    (:func:`~resarm_drake.arms.fast.two_dof.segment_end`).  Paired against simulating each
-    candidate's start alone: 4-8 % less screen time, the same bits on 1104 screens.
 
     X0, XG (k, 4): the pairs; guesses (k, g, 4) with the first ``n_guesses[p]`` used for
     pair p; smooth_end (k,) and sum_max (k,) per pair.  Each (pair, candidate, guess) is
@@ -361,56 +319,16 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
     Returns (t (k, n_cand, g, 4), residual norms (k, n_cand, g), inf where unused).
     """
     k, nc, ng = X0.shape[0], cand_torques.shape[0], guesses.shape[1]
-    m = cand_torques.shape[1]
     T = np.zeros((k, nc, ng, 4))
     R = np.full((k, nc, ng), np.inf)
-    # the starting durations, capped as screen_newton caps them
-    TS = np.zeros((k, ng, m))
-    for p in range(k):
-        for g in range(n_guesses[p]):
-            tg = guesses[p, g].copy()
-            _cap_sum(tg, sum_max[p])
-            TS[p, g] = tg
-    XE = np.zeros((k, ng, m, nc, 4))
-    PH = np.zeros((k, ng, m, nc, 4, 4))
-    FE = np.zeros((k, ng, m, nc, 4))
-    coarse = coarse_iterations > 0
-    # one task per (pair, guess, first-segment prefix): its subtree, level by level
-    n0 = n_nodes[0]
-    for idx in prange(k * ng * n0):
-        p = idx // (ng * n0)
-        rem = idx - p * ng * n0
-        g = rem // n0
-        root = nodes[0, rem - g * n0]
-        if g < n_guesses[p]:
-            for lev in range(m):
-                for a in range(n_nodes[lev]):
-                    c = nodes[lev, a]
-                    if reps[0, c] == root:
-                        if lev == 0:
-                            xs = X0[p].copy()
-                        else:
-                            xs = XE[p, g, lev - 1, reps[lev - 1, c]].copy()
-                        xe, ph, fe = segment_end(xs, cand_torques[c, lev], TS[p, g, lev], P, h,
-                                                 smooth_end[p] and lev == m - 1, coarse)
-                        XE[p, g, lev, c] = xe
-                        PH[p, g, lev, c] = ph
-                        FE[p, g, lev, c] = fe
     for idx in prange(k * nc):
         p = idx // nc
         c = idx - p * nc
-        seg_phi = np.empty((m, 4, 4))
-        seg_f = np.empty((m, 4))
         for g in range(n_guesses[p]):
-            for j in range(m):
-                seg_phi[j] = PH[p, g, j, reps[j, c]]
-                seg_f[j] = FE[p, g, j, reps[j, c]]
-            xf = XE[p, g, m - 1, reps[m - 1, c]].copy()
-            grad = duration_gradient(seg_phi, seg_f)
             tv, rn, _it, _h, _s = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g],
                                                 P, h, W, t_max, iters, tol, smooth_end[p],
                                                 abort_at, abort_ratio, max_step, sum_max[p],
-                                                coarse_iterations, False, xf, grad)
+                                                coarse_iterations)
             T[p, c, g] = tv
             R[p, c, g] = rn
     return T, R
@@ -458,7 +376,6 @@ class BangBang2Steering(SteeringBase):
         self.options = snopt_options(feasibility_tolerance, 1e-8, max_iterations)
         self.candidates = candidate_sequences(self.tmax)
         self._cand_torques = np.ascontiguousarray(np.array([c[2] for c in self.candidates]))
-        self._prefix_tree = prefix_tree(self._cand_torques)
         # the screen's spring is tabulated (SCREEN_SPRING_TABLE); refinement and checks use
         # the closed form
         pad, spacing = SCREEN_SPRING_TABLE
@@ -562,8 +479,7 @@ class BangBang2Steering(SteeringBase):
         T, R = screen_pairs(X0, XG, self._cand_torques, G, n_g, self._P_screen, SCREEN_H,
                             self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
-                            SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations),
-                            *self._prefix_tree)
+                            SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations))
         # per pair and candidate, the shortest of the guesses' points that converged (the
         # first of equal ones)
         ok = R <= SCREEN_TOLERANCE
@@ -776,5 +692,5 @@ def _distinct(found, tol=1e-6):
     return out
 
 
-__all__ = ["T_SEGMENT_MAX", "BangBang2Steering", "candidate_sequences", "prefix_tree",
-           "screen_newton", "screen_pairs"]
+__all__ = ["T_SEGMENT_MAX", "BangBang2Steering", "candidate_sequences", "screen_newton",
+           "screen_pairs"]

@@ -524,142 +524,6 @@ def _matmul4(A, B, out):
 
 
 @njit(cache=True)
-def _run_segment(x, u, T, P, h_max, smooth_here, with_phi, coarse_events, wk, i, qmin, qmax,
-                 ext_seg, ext_phi, ext_f0, record, rec_phi, times, states, rec_seg, rec_Phi, k,
-                 cap, t_now):
-    """One segment of :func:`_simulate_2dof_impl`: constant torques ``u`` for ``T`` seconds
-    from state ``x`` (which is not modified), the segment's Phi starting at the identity.
-
-    ``smooth_here``: the end smoothing applies in this segment (the last one).  The joint
-    extrema and the records (segment index ``i``, ``k`` samples so far of ``cap``, the
-    segment starting at ``t_now``) are updated in place.  Returns (end state, Phi over the
-    segment, mode at its end, events, forced steps, k).
-    """
-    Phi = np.eye(4)
-    mode = _choose_mode2(x, u, P, wk)
-    nsteps = int(math.ceil(T / h_max)) if T > 0.0 else 0
-    h = T / nsteps if nsteps > 0 else 0.0
-    t_seg = 0.0
-    n_events = 0
-    forced = 0
-    for s in range(nsteps):
-        left = h
-        guard = 0
-        while left > 0.0:
-            guard += 1
-            if mode[0] == 0 and mode[1] == 0:
-                # both axes held: the arm stays at rest unless a holding torque exceeds fc
-                jb = _first_event(x, x, u, mode, P, left)
-                if jb < 0:
-                    for r in range(4):
-                        for c in range(4):
-                            if r >= 2:
-                                Phi[r, c] = 0.0
-                    t_seg += left
-                    left = 0.0
-                    break
-            xn, Pn = _rk4_2(x, Phi, u, mode, P, left, with_phi, wk)
-            jb = _first_event(x, xn, u, mode, P, left)
-            in_window = smooth_here and (t_seg + left) > T - SMOOTH_END_WINDOW
-            if jb >= 0 and in_window and mode[jb] != 0:
-                jb = -1
-            if jb < 0 or guard > MAX_EVENTS_PER_STEP:
-                if jb >= 0:
-                    forced += 1  # the step is taken across an event it could not resolve
-                x, Phi = xn, Pn
-                for jj in range(2):
-                    if mode[jj] == 0:  # keep a held axis exactly at rest (rounding)
-                        x = _project_rest(x, P, jj)
-                t_seg += left
-                left = 0.0
-                break
-            tau = _locate(x, xn, u, mode, P, left, jb, wk, coarse_events)
-            xn, Pn = _rk4_2(x, Phi, u, mode, P, tau, with_phi, wk)
-            # the axis whose speed reached zero and every held axis are set exactly at
-            # rest (rounding of the step); both at rest: v = 0
-            r0 = mode[0] == 0 or jb == 0
-            r1 = mode[1] == 0 or jb == 1
-            if r0 and r1:
-                xn = xn.copy()
-                xn[2], xn[3] = 0.0, 0.0
-            elif r0 or r1:
-                xn = _project_rest(xn, P, 0 if r0 else 1)
-            new_mode = _choose_mode2(xn, u, P, wk)
-            if mode[jb] == 0 and new_mode[jb] == 0:
-                # at the located instant the rule still holds it (|lambda| = fc within
-                # rounding): release it in the direction the holding torque gives way
-                _field2_into(xn, u, mode[0], mode[1], P, wk[0][0], wk[1][0], wk[2], wk[3])
-                new_mode[jb] = -1 if wk[2][jb] > 0.0 else 1
-            if with_phi:
-                Pn = _saltation_apply(xn, u, mode, new_mode, P, jb, Pn, wk)
-            x, Phi, mode = xn, Pn, new_mode
-            n_events += 1
-            t_seg += tau
-            left -= tau
-            _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
-            if record and k < cap:
-                times[k], states[k] = t_now + t_seg, x
-                if rec_phi:
-                    rec_seg[k], rec_Phi[k] = i, Phi
-                k += 1
-            if left <= 1e-15:
-                left = 0.0
-        _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
-        if record and k < cap:
-            times[k], states[k] = t_now + h * (s + 1), x
-            if rec_phi:
-                rec_seg[k], rec_Phi[k] = i, Phi
-            k += 1
-    return x, Phi, mode, n_events, forced, k
-
-
-@njit(cache=True)
-def _duration_grad(seg_phi, seg_f, grad):
-    """d xf / d t_i = (Phi_{m-1} ... Phi_{i+1}) f_i into ``grad`` (4, m), from the segments'
-    transition matrices and end fields (4x4 loops: no BLAS call per product)."""
-    m = seg_f.shape[0]
-    B = np.eye(4)
-    Bn = np.empty((4, 4))
-    for i in range(m - 1, -1, -1):
-        for r in range(4):
-            acc = 0.0
-            for c in range(4):
-                acc += B[r, c] * seg_f[i, c]
-            grad[r, i] = acc
-        if i > 0:
-            _matmul4(B, seg_phi[i], Bn)
-            B, Bn = Bn, B
-
-
-@njit(cache=True)
-def segment_end(x, u, T, P, h_max, smooth_here, coarse_events=False):
-    """One segment alone (as inside :func:`simulate_2dof`, with Phi): (end state, Phi over
-    the segment, the field at its end in the segment's end mode).  The segments of
-    :func:`simulate_2dof` are these, chained, bit for bit; :func:`duration_gradient` makes
-    its ``grad`` from them."""
-    wk = _work()
-    dummy_seg = np.zeros(4, dtype=np.int64)
-    dummy_phi = np.zeros((4, 4, 4))
-    dummy_f0 = np.zeros(4)
-    xe, Phi, mode, _ne, _fo, _k = _run_segment(
-        x, u, T, P, h_max, smooth_here, True, coarse_events, wk, 0, x[:2].copy(), x[:2].copy(),
-        dummy_seg, dummy_phi, dummy_f0, False, False, np.zeros(0), np.zeros((0, 4)),
-        np.zeros(0, dtype=np.int64), np.zeros((0, 4, 4)), 0, 0, 0.0)
-    f = np.zeros(4)
-    _field2_into(xe, u, mode[0], mode[1], P, f, wk[1][0], wk[2], wk[3])
-    return xe, Phi, f
-
-
-@njit(cache=True)
-def duration_gradient(seg_phi, seg_f):
-    """(4, m) d xf / d durations from the segments of :func:`segment_end` (as
-    :func:`simulate_2dof`'s ``grad``, bit for bit)."""
-    grad = np.zeros((4, seg_f.shape[0]))
-    _duration_grad(seg_phi, seg_f, grad)
-    return grad
-
-
-@njit(cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi,
                         coarse_events=False):
     """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
@@ -699,12 +563,79 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
     for i in range(m):
         u = torques[i].copy()
         T = durations[i]
-        x, Phi, mode, ne, fo, k = _run_segment(
-            x, u, T, P, h_max, smooth_end and i == m - 1, with_phi, coarse_events, wk, i, qmin,
-            qmax, ext_seg, ext_phi, ext_f0, record, rec_phi, times, states, rec_seg, rec_Phi,
-            k, cap, t_now)
-        n_events += ne
-        forced += fo
+        Phi = np.eye(4)
+        mode = _choose_mode2(x, u, P, wk)
+        nsteps = int(math.ceil(T / h_max)) if T > 0.0 else 0
+        h = T / nsteps if nsteps > 0 else 0.0
+        t_seg = 0.0
+        for s in range(nsteps):
+            left = h
+            guard = 0
+            while left > 0.0:
+                guard += 1
+                if mode[0] == 0 and mode[1] == 0:
+                    # both axes held: the arm stays at rest unless a holding torque exceeds fc
+                    jb = _first_event(x, x, u, mode, P, left)
+                    if jb < 0:
+                        for r in range(4):
+                            for c in range(4):
+                                if r >= 2:
+                                    Phi[r, c] = 0.0
+                        t_seg += left
+                        left = 0.0
+                        break
+                xn, Pn = _rk4_2(x, Phi, u, mode, P, left, with_phi, wk)
+                jb = _first_event(x, xn, u, mode, P, left)
+                in_window = smooth_end and i == m - 1 and (t_seg + left) > T - SMOOTH_END_WINDOW
+                if jb >= 0 and in_window and mode[jb] != 0:
+                    jb = -1
+                if jb < 0 or guard > MAX_EVENTS_PER_STEP:
+                    if jb >= 0:
+                        forced += 1  # the step is taken across an event it could not resolve
+                    x, Phi = xn, Pn
+                    for jj in range(2):
+                        if mode[jj] == 0:  # keep a held axis exactly at rest (rounding)
+                            x = _project_rest(x, P, jj)
+                    t_seg += left
+                    left = 0.0
+                    break
+                tau = _locate(x, xn, u, mode, P, left, jb, wk, coarse_events)
+                xn, Pn = _rk4_2(x, Phi, u, mode, P, tau, with_phi, wk)
+                # the axis whose speed reached zero and every held axis are set exactly at
+                # rest (rounding of the step); both at rest: v = 0
+                r0 = mode[0] == 0 or jb == 0
+                r1 = mode[1] == 0 or jb == 1
+                if r0 and r1:
+                    xn = xn.copy()
+                    xn[2], xn[3] = 0.0, 0.0
+                elif r0 or r1:
+                    xn = _project_rest(xn, P, 0 if r0 else 1)
+                new_mode = _choose_mode2(xn, u, P, wk)
+                if mode[jb] == 0 and new_mode[jb] == 0:
+                    # at the located instant the rule still holds it (|lambda| = fc within
+                    # rounding): release it in the direction the holding torque gives way
+                    _field2_into(xn, u, mode[0], mode[1], P, wk[0][0], wk[1][0], wk[2], wk[3])
+                    new_mode[jb] = -1 if wk[2][jb] > 0.0 else 1
+                if with_phi:
+                    Pn = _saltation_apply(xn, u, mode, new_mode, P, jb, Pn, wk)
+                x, Phi, mode = xn, Pn, new_mode
+                n_events += 1
+                t_seg += tau
+                left -= tau
+                _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
+                if record and k < cap:
+                    times[k], states[k] = t_now + t_seg, x
+                    if rec_phi:
+                        rec_seg[k], rec_Phi[k] = i, Phi
+                    k += 1
+                if left <= 1e-15:
+                    left = 0.0
+            _track_extrema(x, i, Phi, qmin, qmax, ext_seg, ext_phi, ext_f0)
+            if record and k < cap:
+                times[k], states[k] = t_now + h * (s + 1), x
+                if rec_phi:
+                    rec_seg[k], rec_Phi[k] = i, Phi
+                k += 1
         t_now += T
         seg_phi[i] = Phi
         seg_x[i] = x
@@ -712,7 +643,19 @@ def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, wi
     grad = np.zeros((4, m))
     ext_grad = np.zeros((4, m))
     if with_phi:
-        _duration_grad(seg_phi, seg_f, grad)
+        # d xf / d t_i = (Phi_{m-1} ... Phi_{i+1}) f_i: B is the product of later
+        # transition matrices (4x4 loops: no BLAS call per product)
+        B = np.eye(4)
+        Bn = np.empty((4, 4))
+        for i in range(m - 1, -1, -1):
+            for r in range(4):
+                acc = 0.0
+                for c in range(4):
+                    acc += B[r, c] * seg_f[i, c]
+                grad[r, i] = acc
+            if i > 0:
+                _matmul4(B, seg_phi[i], Bn)
+                B, Bn = Bn, B
         row = np.empty(4)
         rown = np.empty(4)
         for e in range(4):
