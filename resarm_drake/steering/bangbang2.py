@@ -128,10 +128,11 @@ _NO_ABORT = (np.zeros(0, dtype=np.int64), np.zeros(0))
 #: program is all but certain to be infeasible.  Measured on the planner's calls (seeds
 #: 0-2, 30 s each, polish off) and on 100 pairs of each kind of bench_steering_kinds.py
 #: (seeds 0-1, both set-ups): of 803 such SNOPT fallbacks, the 558 from a point on a zero
-#: bound found nothing (556 infeasible, 2 at SNOPT's iteration limit) at about 17 ms
-#: each, about a tenth of the planner's time; the 23 that found a root all started from
-#: points inside the bounds, and those keep their SNOPT program.  The refinement itself
-#: still runs from such points (13 of 103 converged in a planner sample).
+#: bound found nothing (556 infeasible, 2 at SNOPT's iteration limit); the 23 that found a
+#: root all started from points inside the bounds, and those keep their SNOPT program.  The
+#: skipped programs took 5-7 ms each, 4.1 / 3.3 / 2.7 % of the planner's time (seeds 0-2,
+#: 300 iterations, timed within the runs), and the trees are the same.  The refinement
+#: itself still runs from such points (13 of 103 converged in a planner sample).
 SNOPT_FROM_ZERO_BOUND = False
 #: A candidate already solved by an earlier screen is solved again only when a later
 #: screen's duration is shorter than that solution by more than this [s] (a different
