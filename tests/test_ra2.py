@@ -364,6 +364,7 @@ def test_no_snopt_program_from_a_screened_point_on_a_zero_bound():
     arm = rd.load_arm("ra2")
     st = planner_steering(arm, "bang-bang")
     assert not bb.SNOPT_FROM_ZERO_BOUND and not st._snopt_from_zero_bound
+    answered = 0
     for x0, xg, budget in ZERO_BOUND_CALLS:
         new = st(x0, xg, max_duration=budget)
         st._snopt_from_zero_bound = True
@@ -377,8 +378,10 @@ def test_no_snopt_program_from_a_screened_point_on_a_zero_bound():
         for c in skipped:  # the same candidates went to SNOPT before, and it found nothing
             o = by_seq[(c["signs"], c["switches"])]
             assert o["solver_status"].startswith("SolutionResult.") and not o["reached"]
-        assert new.success == old.success
+        assert new.success == old.success and new.status == old.status
         if new.success:
+            answered += 1
             assert new.duration == old.duration
             assert check_segments(arm, np.array(x0), np.array(xg),
                                   new.segments).resim_goal_error <= st.goal_tolerance
+    assert answered >= 1  # the comparison of answers is exercised, not only of failures

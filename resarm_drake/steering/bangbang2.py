@@ -563,17 +563,16 @@ class BangBang2Steering(SteeringBase):
             if refined:
                 tv, converged, sim = self._refine(index, guess)
                 status = "compiled Newton"
-            if (not converged and refined and not self._snopt_from_zero_bound
-                    and not np.all(guess > 0.0)):
-                # a screened point on a segment's zero bound that the refinement cannot
-                # solve is not handed to SNOPT (SNOPT_FROM_ZERO_BOUND)
-                tv = np.asarray(tv, dtype=float)
-                status = "compiled Newton: no root (screened point on a zero bound)"
-            elif not converged:
-                prog, t = self._programs[index]
-                res = self.solver.Solve(prog, guess, self.options)
-                tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
-                status = str(res.get_solution_result())
+            if not converged:
+                if refined and not self._snopt_from_zero_bound and not np.all(guess > 0.0):
+                    # a screened point on a segment's zero bound that the refinement cannot
+                    # solve is not handed to SNOPT (SNOPT_FROM_ZERO_BOUND)
+                    status = "compiled Newton: no root (screened point on a zero bound)"
+                else:
+                    prog, t = self._programs[index]
+                    res = self.solver.Solve(prog, guess, self.options)
+                    tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
+                    status = str(res.get_solution_result())
             if sim is None:
                 # recorded (at no extra cost): the answer's trajectory if it wins (make_result)
                 sim = simulate_2dof(x_from, self.candidates[index][2], tv, self.fast.P,
