@@ -297,6 +297,48 @@ def test_coarse_screen_iterations_keep_the_answers(monkeypatch):
         assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= st.goal_tolerance
 
 
+def test_coarse_screen_steps_hand_over_to_the_screen_step():
+    """The primary screens' first iterations step SCREEN_H_COARSE; a candidate converges on
+    SCREEN_H's model only.  Every converged candidate's residual is that of an exact
+    SCREEN_H simulation at its durations, and a start that already meets the tolerance on
+    the coarse model is simulated again on the fine one before it counts (the hand-over)."""
+    from resarm_drake.arms.fast import simulate_2dof
+    from resarm_drake.steering import bangbang2 as bb
+    arm = rd.load_arm("ra2")
+    st = make_steering(arm, "bang-bang", enforce_limits=False)
+    assert bb.SCREEN_H_COARSE > bb.SCREEN_H and bb.SCREEN_COARSE_ITERATIONS > 0
+    P = st._P_screen
+    args = (P, bb.SCREEN_H, st.scale, bb.T_SEGMENT_MAX, bb.SCREEN_ITERATIONS)
+
+    def residual(x0, xg, tq, tv, h, coarse):
+        sim = simulate_2dof(x0, tq, tv, P, h, False, False, True, coarse)
+        return float(np.linalg.norm(st.scale * (sim.xf - xg)))
+
+    converged = 0
+    for x0, xg, _T in reachable_pairs(arm, 4, 0.1, seed=5):
+        g = st.guesses(x0, xg)[0]
+        for tq in st._cand_torques:
+            tv, rn, _it, _h, _s = bb.screen_newton(
+                x0, xg, tq, g, *args, bb.SCREEN_TOLERANCE * 1e-2, False, bb.SCREEN_ABORT[0],
+                bb.SCREEN_ABORT[1], bb.SCREEN_MAX_STEP, np.inf, bb.SCREEN_COARSE_ITERATIONS,
+                False, bb.SCREEN_H_COARSE)
+            if rn <= bb.SCREEN_TOLERANCE * 1e-2:
+                converged += 1
+                # the same simulation as the iteration's last: equal bits
+                assert rn == residual(x0, xg, tq, tv, bb.SCREEN_H, False)
+        # the hand-over: a tolerance that the coarse start already meets
+        tq = st._cand_torques[0]
+        coarse = residual(x0, xg, tq, g, bb.SCREEN_H_COARSE, True)
+        fine = residual(x0, xg, tq, g, bb.SCREEN_H, False)
+        assert coarse != fine  # the premise: the two models differ here
+        tv, rn, it, _h, _s = bb.screen_newton(
+            x0, xg, tq, g, *args, 2.0 * max(coarse, fine), False, bb.SCREEN_ABORT[0],
+            bb.SCREEN_ABORT[1], bb.SCREEN_MAX_STEP, np.inf, bb.SCREEN_COARSE_ITERATIONS,
+            False, bb.SCREEN_H_COARSE)
+        assert it == 0 and np.array_equal(tv, g) and rn == fine
+    assert converged >= 4  # the premise: each pair has a root among the candidates
+
+
 def test_fallback_guesses_one_at_a_time_lose_no_answer():
     """The fallback guesses screened one at a time, each later one capped at the answer
     so far (the default), answer the 6.7 pairs that need the fallback as fast as one

@@ -89,6 +89,18 @@ SCREEN_TOLERANCE = 1e-3
 #: 2).  Coarse events in every iteration changed 8, at least 4 of them in the fallback
 #: screen.
 SCREEN_COARSE_ITERATIONS = 3
+#: Those first iterations also step up to this long [s] (the start, the line searches; from
+#: the fourth iteration on, or once the residual meets the tolerance, the iterate is simulated
+#: again at SCREEN_H, on whose model alone a candidate converges).  Paired call by call
+#: against 20 ms throughout (100 pairs of each kind of bench_steering_kinds.py, seeds 0-2,
+#: both set-ups, 3000 calls; studies/results_logs/screen_coarse_step_2026-12-18_paired.txt):
+#: median 0.88-0.92 of the time per call on the reachable kinds, 0.95-0.99 on the standalone
+#: random pairs; 2976 answers the same, 9 faster, 4 slower (by up to 7.8 %), 7 lost (6 of the
+#: planner set-up's 1500 connections, 1 standalone random pair), 4 gained; every reachable
+#: standalone pair still answered.  The ra2 planner: 1.11-1.19x the iterations per second,
+#: the same path (seeds 0-2).  35 ms: 0.87-0.92 with a like count of changes; 50 ms:
+#: 0.81-0.88, but about 3x the changes (11 planner connections lost, 12 answers slower).
+SCREEN_H_COARSE = 4e-2
 #: Screen abort schedule: after ``SCREEN_ABORT[0][k]`` Newton iterations a
 #: candidate whose residual is still above ``SCREEN_ABORT[1][k]`` times its
 #: start is dropped.  Measured on 960 candidates (30 random pairs of the 6.7
@@ -207,7 +219,7 @@ def _finite(rn, grad):
 @njit(cache=True)
 def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_end,
                   abort_at, abort_ratio, max_step=0.15, sum_max=np.inf, coarse_iterations=0,
-                  record=False):
+                  record=False, h_coarse=0.0):
     """Damped Newton on W (x(t) - x_goal) = 0 with 0 <= t <= t_max (compiled screen).
 
     Projected Newton steps (least squares when the Jacobian is near
@@ -221,7 +233,11 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     events placed by interpolation (``simulate_2dof(coarse_events=True)``), the later
     ones exactly: most candidates without a root stop within three iterations, while a
     converging one ends on exact simulations (the screen's setting; the refinement
-    uses 0).
+    uses 0).  ``h_coarse`` (> 0): those iterations also take RK4 steps of up to this
+    length instead of ``h`` (:data:`SCREEN_H_COARSE`); at the first exact iteration, or
+    when the residual falls below ``tol`` before it, the iterate is simulated again with
+    ``h``, so the line search compares residuals of one model and a candidate converges
+    on ``h``'s only.
 
     ``sum_max``: a caller's budget on the total duration.  The iterates are
     kept within it (scaled down when a step would leave it): a root within
@@ -243,7 +259,10 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     t = t0.copy()
     _cap_sum(t, sum_max)
     hist = np.full(iters + 1, np.nan)
-    sim = simulate_2dof(x0, torques, t, P, h, record, smooth_end, True, coarse_iterations > 0)
+    coarse = coarse_iterations > 0
+    # the coarse iterations' step: a longer one (h_coarse) only where it differs from h
+    h_c = h_coarse if (coarse and h_coarse > 0.0 and h_coarse != h) else h
+    sim = simulate_2dof(x0, torques, t, P, h_c, record, smooth_end, True, coarse)
     at_t = sim
     xf, grad = sim.xf, sim.grad
     r = W * (xf - x_goal)
@@ -254,7 +273,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     hist[0] = rn
     it = 0
     while it < iters:
-        if rn <= tol:
+        if rn <= tol and (not coarse or h_c == h):
             break
         stop = False
         for k in range(abort_at.shape[0]):
@@ -262,6 +281,22 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
                 stop = True
         if stop:
             break
+        if coarse and (it >= coarse_iterations or rn <= tol):
+            coarse = False
+            if h_c != h:
+                # from here on h's model: the iterate's residual and gradient on it (after
+                # the abort schedule, which compares the coarse residuals)
+                sim = simulate_2dof(x0, torques, t, P, h, record, smooth_end, True, False)
+                at_t = sim
+                xf, grad = sim.xf, sim.grad
+                r = W * (xf - x_goal)
+                rn = math.sqrt(np.sum(r * r))
+                hist[it] = rn
+                if not _finite(rn, grad):
+                    rn = np.inf
+                    break
+                if rn <= tol:
+                    break
         Jm = np.empty((4, 4))
         for a in range(4):
             for b in range(4):
@@ -289,8 +324,8 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
         for _ls in range(3):
             tn = np.minimum(np.maximum(t + lam * dt, 0.0), t_max)
             _cap_sum(tn, sum_max)
-            sim = simulate_2dof(x0, torques, tn, P, h, record, smooth_end, True,
-                                it < coarse_iterations)
+            sim = simulate_2dof(x0, torques, tn, P, h_c if coarse else h, record, smooth_end,
+                                True, coarse)
             xn, gn = sim.xf, sim.grad
             rr = W * (xn - x_goal)
             rnn = math.sqrt(np.sum(rr * rr))
@@ -308,10 +343,12 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
 
 @njit(cache=True, parallel=True)
 def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters, tol,
-                 smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations=0):
+                 smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations=0,
+                 h_coarse=0.0):
     """:func:`screen_newton` for every pair, candidate and guess (its first
-    ``coarse_iterations`` with friction events placed by interpolation): the pairs'
-    candidates spread over the cores (one call screens k pairs x 32 candidates).
+    ``coarse_iterations`` with friction events placed by interpolation and RK4 steps of up
+    to ``h_coarse`` where that is > 0): the pairs' candidates spread over the cores (one
+    call screens k pairs x 32 candidates).
 
     X0, XG (k, 4): the pairs; guesses (k, g, 4) with the first ``n_guesses[p]`` used for
     pair p; smooth_end (k,) and sum_max (k,) per pair.  Each (pair, candidate, guess) is
@@ -329,7 +366,7 @@ def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters
             tv, rn, _it, _h, _s = screen_newton(X0[p], XG[p], cand_torques[c], guesses[p, g],
                                                 P, h, W, t_max, iters, tol, smooth_end[p],
                                                 abort_at, abort_ratio, max_step, sum_max[p],
-                                                coarse_iterations)
+                                                coarse_iterations, False, h_coarse)
             T[p, c, g] = tv
             R[p, c, g] = rn
     return T, R
@@ -480,7 +517,8 @@ class BangBang2Steering(SteeringBase):
         T, R = screen_pairs(X0, XG, self._cand_torques, G, n_g, self._P_screen, SCREEN_H,
                             self.scale, T_SEGMENT_MAX, SCREEN_ITERATIONS,
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
-                            SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations))
+                            SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations),
+                            SCREEN_H_COARSE)
         # per pair and candidate, the shortest of the guesses' points that converged (the
         # first of equal ones)
         ok = R <= SCREEN_TOLERANCE

@@ -1,0 +1,151 @@
+"""The two-dof screen's longer first steps against 20 ms throughout, paired call by call.
+
+The primary screens of the ra2 bang-bang steering take their first
+``bangbang2.SCREEN_COARSE_ITERATIONS`` Newton iterations with RK4 steps of up to
+``bangbang2.SCREEN_H_COARSE`` (most candidates without a root stop there), then
+simulate the iterate again at ``SCREEN_H`` and go on at that step, on whose model
+alone a candidate converges.  This script times the same steering object with
+that setting (``--h-coarse``, default the module's) and with 20 ms steps
+throughout (``SCREEN_H_COARSE = 0``, the code before), on the pairs of
+``bench_steering_kinds.py``, alternating which goes first from call to call (so
+that a machine whose speed drifts slows both alike), and compares the answers.
+
+Per row: median wall time of each side, the ratio of the sums and the median of
+the per-call ratios (coarse / 20 ms), then how many answers are the same
+(candidate, and duration within 1e-9 s; or both without an answer), how many
+the coarse steps made faster or slower (and the largest change), and how many
+answers they lost or gained.
+
+``--planner S`` also runs the ra2 planner (default settings, polish off) for S
+seconds per seed both ways, in one process, alternating which goes first from seed
+to seed, and prints iterations per second and the path's duration.
+
+``--quick``: 3 pairs of two kinds, one seed, the standalone set-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+import resarm_drake as rd
+from bench_screen_spring_table import answer, same
+from bench_steering_kinds import KINDS, pairs_of
+from resarm_drake.steering import bangbang2 as bb
+from resarm_drake.steering import planner_steering
+
+
+def compare(steer, pairs, h_coarse):
+    times = {"coarse": [], "fine": []}
+    counts = {"same": 0, "faster": 0, "slower": 0, "lost": 0, "gained": 0}
+    worst_slower, best_faster = 0.0, 0.0
+    try:
+        for i, (x0, xg, _T) in enumerate(pairs):
+            got = {}
+            for side in (("coarse", "fine") if i % 2 == 0 else ("fine", "coarse")):
+                bb.SCREEN_H_COARSE = h_coarse if side == "coarse" else 0.0
+                t0 = time.perf_counter()
+                got[side] = answer(steer(x0, xg))
+                times[side].append(time.perf_counter() - t0)
+            a, b = got["coarse"], got["fine"]
+            if same(a, b):
+                counts["same"] += 1
+            elif a is None:
+                counts["lost"] += 1
+            elif b is None:
+                counts["gained"] += 1
+            else:
+                rel = a[0] / b[0] - 1.0
+                counts["slower" if rel > 0 else "faster"] += 1
+                worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
+    finally:
+        bb.SCREEN_H_COARSE = h_coarse
+    c, f = (1e3 * np.array(times[s]) for s in ("coarse", "fine"))
+    return {"median_fine_ms": float(np.median(f)), "median_coarse_ms": float(np.median(c)),
+            "sum_ratio": float(c.sum() / f.sum()), "median_ratio": float(np.median(c / f)),
+            **counts, "worst_slower_pct": 100.0 * worst_slower,
+            "best_faster_pct": 100.0 * best_faster, "pairs": len(pairs)}
+
+
+def planner_rows(seconds, seeds, h_coarse):
+    rows = []
+    try:
+        for seed in seeds:
+            for hc in ((h_coarse, 0.0) if seed % 2 == 0 else (0.0, h_coarse)):
+                bb.SCREEN_H_COARSE = hc
+                out = rd.plan("ra2", time_budget=seconds, polish=False, seed=seed)
+                rows.append({"seed": seed, "h_coarse": hc, "iterations": out["iterations"],
+                             "it_per_s": out["iterations"] / out["planner_wall_s"],
+                             "steer_per_it": out["steer_calls"] / max(1, out["iterations"]),
+                             "best_s": out["duration"]})
+                r = rows[-1]
+                print(f"planner seed {seed} h_coarse {hc}: {r['iterations']} iterations, "
+                      f"{r['it_per_s']:.2f} it/s, {r['steer_per_it']:.1f} steering calls per "
+                      f"iteration, best {r['best_s']:.6f} s", flush=True)
+    finally:
+        bb.SCREEN_H_COARSE = h_coarse
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--h-coarse", type=float, default=bb.SCREEN_H_COARSE)
+    ap.add_argument("--pairs", type=int, default=100)
+    ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--setups", nargs="+", default=["standalone", "planner"],
+                    choices=["standalone", "planner"])
+    ap.add_argument("--out", default="results/bench_screen_coarse_step")
+    ap.add_argument("--planner", type=float, default=0.0, metavar="S")
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.pairs, args.kinds, args.seeds, args.setups = 3, ["6.7", "near-limits"], [0], \
+            ["standalone"]
+    if not args.h_coarse > 0.0:
+        ap.error("--h-coarse must be positive")
+    os.makedirs(args.out, exist_ok=True)
+    arm = rd.load_arm("ra2")
+    steers = {"standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False),
+              "planner": planner_steering(arm, "bang-bang")}
+    print(f"SCREEN_H_COARSE {args.h_coarse} s against {bb.SCREEN_H} s throughout")
+    print(f"{'set-up':10s} {'kind':13s} {'seed':>4s} {'20ms ms':>7s} {'coarse':>6s} "
+          f"{'sum ratio':>9s} {'med ratio':>9s} {'same':>8s} {'faster':>6s} {'slower':>6s} "
+          f"{'lost':>4s} {'gained':>6s} {'worst':>6s}")
+    rows = []
+    for setup in args.setups:
+        st = steers[setup]
+        st(arm.default_start, arm.default_goal)  # compile before timing
+        for seed in args.seeds:
+            for kind in args.kinds:
+                row = {"setup": setup, "kind": kind, "seed": seed, "h_coarse": args.h_coarse,
+                       **compare(st, pairs_of(arm, kind, args.pairs, seed), args.h_coarse)}
+                rows.append(row)
+                print(f"{setup:10s} {kind:13s} {seed:4d} {row['median_fine_ms']:7.2f} "
+                      f"{row['median_coarse_ms']:6.2f} {row['sum_ratio']:9.3f} "
+                      f"{row['median_ratio']:9.3f} {row['same']:4d}/{row['pairs']:<3d} "
+                      f"{row['faster']:6d} {row['slower']:6d} {row['lost']:4d} "
+                      f"{row['gained']:6d} {row['worst_slower_pct']:+5.1f}%", flush=True)
+    total = {k: sum(r[k] for r in rows) for k in ("same", "faster", "slower", "lost", "gained",
+                                                   "pairs")}
+    print("in all: " + ", ".join(f"{k} {v}" for k, v in total.items()))
+    with open(os.path.join(args.out, "bench_screen_coarse_step.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    if args.planner > 0:
+        rd.plan("ra2", time_budget=3, polish=False, seed=9)  # compile the planner's paths
+        prow = planner_rows(args.planner, args.seeds, args.h_coarse)
+        with open(os.path.join(args.out, "planner_coarse_step.csv"), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(prow[0]))
+            w.writeheader()
+            w.writerows(prow)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
