@@ -16,6 +16,10 @@ the per-call ratios (coarse / 20 ms), then how many answers are the same
 the coarse steps made faster or slower (and the largest change), and how many
 answers they lost or gained.
 
+``--iterations-against K`` compares the module's settings with the same steps over
+K coarse iterations instead (``SCREEN_COARSE_ITERATIONS``; "coarse" is then the
+module's, "fine" the other).
+
 ``--planner S`` also runs the ra2 planner (default settings, polish off) for S
 seconds per seed both ways, in one process, alternating which goes first from seed
 to seed, and prints iterations per second and the path's duration.
@@ -39,7 +43,8 @@ from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering import planner_steering
 
 
-def compare(steer, pairs, h_coarse):
+def compare(steer, pairs, h_coarse, iterations_against=None):
+    n_coarse = bb.SCREEN_COARSE_ITERATIONS
     times = {"coarse": [], "fine": []}
     counts = {"same": 0, "faster": 0, "slower": 0, "lost": 0, "gained": 0}
     worst_slower, best_faster = 0.0, 0.0
@@ -47,7 +52,12 @@ def compare(steer, pairs, h_coarse):
         for i, (x0, xg, _T) in enumerate(pairs):
             got = {}
             for side in (("coarse", "fine") if i % 2 == 0 else ("fine", "coarse")):
-                bb.SCREEN_H_COARSE = h_coarse if side == "coarse" else 0.0
+                if iterations_against is None:
+                    bb.SCREEN_H_COARSE = h_coarse if side == "coarse" else 0.0
+                else:
+                    bb.SCREEN_H_COARSE = h_coarse
+                    bb.SCREEN_COARSE_ITERATIONS = (n_coarse if side == "coarse"
+                                                   else iterations_against)
                 t0 = time.perf_counter()
                 got[side] = answer(steer(x0, xg))
                 times[side].append(time.perf_counter() - t0)
@@ -63,7 +73,7 @@ def compare(steer, pairs, h_coarse):
                 counts["slower" if rel > 0 else "faster"] += 1
                 worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
     finally:
-        bb.SCREEN_H_COARSE = h_coarse
+        bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS = h_coarse, n_coarse
     c, f = (1e3 * np.array(times[s]) for s in ("coarse", "fine"))
     return {"median_fine_ms": float(np.median(f)), "median_coarse_ms": float(np.median(c)),
             "sum_ratio": float(c.sum() / f.sum()), "median_ratio": float(np.median(c / f)),
@@ -100,6 +110,7 @@ def main(argv=None):
     ap.add_argument("--setups", nargs="+", default=["standalone", "planner"],
                     choices=["standalone", "planner"])
     ap.add_argument("--out", default="results/bench_screen_coarse_step")
+    ap.add_argument("--iterations-against", type=int, default=None, metavar="K")
     ap.add_argument("--planner", type=float, default=0.0, metavar="S")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
@@ -112,7 +123,12 @@ def main(argv=None):
     arm = rd.load_arm("ra2")
     steers = {"standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False),
               "planner": planner_steering(arm, "bang-bang")}
-    print(f"SCREEN_H_COARSE {args.h_coarse} s against {bb.SCREEN_H} s throughout")
+    if args.iterations_against is None:
+        print(f"SCREEN_H_COARSE {args.h_coarse} s against {bb.SCREEN_H} s throughout "
+              f"({bb.SCREEN_COARSE_ITERATIONS} coarse iterations)")
+    else:
+        print(f"{bb.SCREEN_COARSE_ITERATIONS} coarse iterations ('coarse') against "
+              f"{args.iterations_against} ('20ms' column), both at {args.h_coarse} s")
     print(f"{'set-up':10s} {'kind':13s} {'seed':>4s} {'20ms ms':>7s} {'coarse':>6s} "
           f"{'sum ratio':>9s} {'med ratio':>9s} {'same':>8s} {'faster':>6s} {'slower':>6s} "
           f"{'lost':>4s} {'gained':>6s} {'worst':>6s}")
@@ -123,7 +139,8 @@ def main(argv=None):
         for seed in args.seeds:
             for kind in args.kinds:
                 row = {"setup": setup, "kind": kind, "seed": seed, "h_coarse": args.h_coarse,
-                       **compare(st, pairs_of(arm, kind, args.pairs, seed), args.h_coarse)}
+                       **compare(st, pairs_of(arm, kind, args.pairs, seed), args.h_coarse,
+                                 args.iterations_against)}
                 rows.append(row)
                 print(f"{setup:10s} {kind:13s} {seed:4d} {row['median_fine_ms']:7.2f} "
                       f"{row['median_coarse_ms']:6.2f} {row['sum_ratio']:9.3f} "

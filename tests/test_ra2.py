@@ -349,10 +349,11 @@ def test_fallback_guesses_one_at_a_time_lose_no_answer():
     together = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
     together._fallback_sequential = False
     assert seq._fallback_sequential
-    # seed 3, pairs 20, 21 and 23 of the 6.7 protocol: no primary guess answers them
-    # (measured); the test checks that premise on each
-    pairs = reachable_pairs(arm, 24, 0.1, seed=3)
-    for j in (20, 21, 23):
+    # seed 3, pairs 20 and 21 of the 6.7 protocol: no primary guess answers them (measured;
+    # the only two among its first 60 pairs since the screen's coarse 40 ms iterations, which
+    # answer pair 23 from a primary guess); the test checks that premise on each
+    pairs = reachable_pairs(arm, 22, 0.1, seed=3)
+    for j in (20, 21):
         x0, xg, _T = pairs[j]
         a, b = seq(x0, xg), together(x0, xg)
         n_primary = len(seq.guesses(x0, xg))

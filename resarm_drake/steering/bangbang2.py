@@ -87,11 +87,18 @@ SCREEN_TOLERANCE = 1e-3
 #: 18 % less CPU time in all than with an exact screen and 2 answers changed: one
 #: planner connection lost (6.7, seed 0) and one answer 7 % slower (near-limits, seed
 #: 2).  Coarse events in every iteration changed 8, at least 4 of them in the fallback
-#: screen.
-SCREEN_COARSE_ITERATIONS = 3
+#: screen.  Since SCREEN_H_COARSE (below) the coarse iterations are eight: paired call by
+#: call against three (both at 40 ms; the same 3000 calls; bench_screen_coarse_step.py
+#: --iterations-against 3; studies/results_logs/screen_coarse_iterations_2026-12-18_paired.txt)
+#: median 0.88-0.93 of the time per call on the reachable kinds but the standalone
+#: short-moving ones (0.97), 0.97-0.98 on the standalone random pairs; 2994 answers the same,
+#: 2 faster, 2 slower (standalone random pairs, by 0.1 and 10 %), 1 planner connection lost
+#: and 1 gained.  Twelve saved no more than eight (600 calls of seed 0).
+SCREEN_COARSE_ITERATIONS = 8
 #: Those first iterations also step up to this long [s] (the start, the line searches; from
-#: the fourth iteration on, or once the residual meets the tolerance, the iterate is simulated
-#: again at SCREEN_H, on whose model alone a candidate converges).  Paired call by call
+#: the first exact iteration on, or once the residual meets the tolerance, the iterate is
+#: simulated again at SCREEN_H, on whose model alone a candidate converges).  With three
+#: coarse iterations, paired call by call
 #: against 20 ms throughout (100 pairs of each kind of bench_steering_kinds.py, seeds 0-2,
 #: both set-ups, 3000 calls; studies/results_logs/screen_coarse_step_2026-12-18_paired.txt):
 #: median 0.88-0.92 of the time per call on the reachable kinds, 0.95-0.99 on the standalone
