@@ -30,15 +30,14 @@ to seed, and prints iterations per second and the path's duration.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import time
 
 import numpy as np
 
 import resarm_drake as rd
-from bench_screen_spring_table import answer, same
-from bench_steering_kinds import KINDS, pairs_of
+from bench_screen_spring_table import answer, parse_paired, paired_arguments, same, write_rows
+from bench_steering_kinds import pairs_of
 from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering import planner_steering
 
@@ -104,19 +103,10 @@ def planner_rows(seconds, seeds, h_coarse):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--h-coarse", type=float, default=bb.SCREEN_H_COARSE)
-    ap.add_argument("--pairs", type=int, default=100)
-    ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--setups", nargs="+", default=["standalone", "planner"],
-                    choices=["standalone", "planner"])
-    ap.add_argument("--out", default="results/bench_screen_coarse_step")
     ap.add_argument("--iterations-against", type=int, default=None, metavar="K")
     ap.add_argument("--planner", type=float, default=0.0, metavar="S")
-    ap.add_argument("--quick", action="store_true")
-    args = ap.parse_args(argv)
-    if args.quick:
-        args.pairs, args.kinds, args.seeds, args.setups = 3, ["6.7", "near-limits"], [0], \
-            ["standalone"]
+    paired_arguments(ap, "results/bench_screen_coarse_step")
+    args = parse_paired(ap, argv)
     if not args.h_coarse > 0.0:
         ap.error("--h-coarse must be positive")
     os.makedirs(args.out, exist_ok=True)
@@ -150,17 +140,11 @@ def main(argv=None):
     total = {k: sum(r[k] for r in rows) for k in ("same", "faster", "slower", "lost", "gained",
                                                    "pairs")}
     print("in all: " + ", ".join(f"{k} {v}" for k, v in total.items()))
-    with open(os.path.join(args.out, "bench_screen_coarse_step.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(os.path.join(args.out, "bench_screen_coarse_step.csv"), rows)
     if args.planner > 0:
         rd.plan("ra2", time_budget=3, polish=False, seed=9)  # compile the planner's paths
-        prow = planner_rows(args.planner, args.seeds, args.h_coarse)
-        with open(os.path.join(args.out, "planner_coarse_step.csv"), "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(prow[0]))
-            w.writeheader()
-            w.writerows(prow)
+        write_rows(os.path.join(args.out, "planner_coarse_step.csv"),
+                   planner_rows(args.planner, args.seeds, args.h_coarse))
     return 0
 
 

@@ -39,6 +39,14 @@ def same(a, b):
     return a[1:] == b[1:] and abs(a[0] - b[0]) < 1e-9
 
 
+def write_rows(path, rows):
+    """The rows (dicts with the same keys) as a CSV table."""
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
 def paired(steer, pairs):
     tabled, closed = steer._P_screen, steer.fast.P
     times = {"table": [], "closed": []}
@@ -58,19 +66,32 @@ def paired(steer, pairs):
             "same_answers": agree, "pairs": len(pairs)}
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def paired_arguments(ap, out):
+    """The pair sets of a paired comparison (``--pairs --kinds --seeds --setups --out
+    --quick``) on the parser ``ap``."""
     ap.add_argument("--pairs", type=int, default=100)
     ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--setups", nargs="+", default=["standalone", "planner"],
                     choices=["standalone", "planner"])
-    ap.add_argument("--out", default="results/bench_screen_spring_table")
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=out)
+    ap.add_argument("--quick", action="store_true",
+                    help="3 pairs of two kinds, one seed, the standalone set-up")
+
+
+def parse_paired(ap, argv):
+    """``ap.parse_args(argv)`` with ``--quick`` applied."""
     args = ap.parse_args(argv)
     if args.quick:
         args.pairs, args.kinds, args.seeds, args.setups = 3, ["6.7", "near-limits"], [0], \
             ["standalone"]
+    return args
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    paired_arguments(ap, "results/bench_screen_spring_table")
+    args = parse_paired(ap, argv)
     os.makedirs(args.out, exist_ok=True)
     arm = rd.load_arm("ra2")
     steers = {"standalone": rd.make_steering(arm, "bang-bang", enforce_limits=False),
@@ -90,10 +111,7 @@ def main(argv=None):
                       f"{row['median_table_ms']:8.2f} {row['sum_ratio']:9.3f} "
                       f"{row['median_ratio']:9.3f} {row['same_answers']:4d}/{row['pairs']:<3d}",
                       flush=True)
-    with open(os.path.join(args.out, "bench_screen_spring_table.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(os.path.join(args.out, "bench_screen_spring_table.csv"), rows)
     return 0
 
 
