@@ -37,13 +37,13 @@ import numpy as np
 
 import resarm_drake as rd
 from bench_screen_spring_table import answer, parse_paired, paired_arguments, same, write_rows
-from bench_steering_kinds import pairs_of
+from bench_steering_kinds import pairs_of, planner_run
 from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering import planner_steering
 
 
 def compare(steer, pairs, h_coarse, iterations_against=None):
-    n_coarse = bb.SCREEN_COARSE_ITERATIONS
+    h0, n_coarse = bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS
     times = {"coarse": [], "fine": []}
     counts = {"same": 0, "faster": 0, "slower": 0, "lost": 0, "gained": 0}
     worst_slower, best_faster = 0.0, 0.0
@@ -72,7 +72,7 @@ def compare(steer, pairs, h_coarse, iterations_against=None):
                 counts["slower" if rel > 0 else "faster"] += 1
                 worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
     finally:
-        bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS = h_coarse, n_coarse
+        bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS = h0, n_coarse
     c, f = (1e3 * np.array(times[s]) for s in ("coarse", "fine"))
     return {"median_fine_ms": float(np.median(f)), "median_coarse_ms": float(np.median(c)),
             "sum_ratio": float(c.sum() / f.sum()), "median_ratio": float(np.median(c / f)),
@@ -81,22 +81,19 @@ def compare(steer, pairs, h_coarse, iterations_against=None):
 
 
 def planner_rows(seconds, seeds, h_coarse):
+    h0 = bb.SCREEN_H_COARSE
     rows = []
     try:
         for seed in seeds:
             for hc in ((h_coarse, 0.0) if seed % 2 == 0 else (0.0, h_coarse)):
                 bb.SCREEN_H_COARSE = hc
-                out = rd.plan("ra2", time_budget=seconds, polish=False, seed=seed)
-                rows.append({"seed": seed, "h_coarse": hc, "iterations": out["iterations"],
-                             "it_per_s": out["iterations"] / out["planner_wall_s"],
-                             "steer_per_it": out["steer_calls"] / max(1, out["iterations"]),
-                             "best_s": out["duration"]})
+                rows.append({"seed": seed, "h_coarse": hc, **planner_run(seconds, seed)})
                 r = rows[-1]
                 print(f"planner seed {seed} h_coarse {hc}: {r['iterations']} iterations, "
                       f"{r['it_per_s']:.2f} it/s, {r['steer_per_it']:.1f} steering calls per "
                       f"iteration, best {r['best_s']:.6f} s", flush=True)
     finally:
-        bb.SCREEN_H_COARSE = h_coarse
+        bb.SCREEN_H_COARSE = h0
     return rows
 
 

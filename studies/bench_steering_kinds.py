@@ -188,18 +188,21 @@ def print_machine_reference(when):
           flush=True)
 
 
+def planner_run(seconds, seed, **kw):
+    """One ra2 planner run with the default settings, polish off (``kw`` to ``rd.plan``):
+    its iterations, iterations per second, steering calls per iteration and best path."""
+    out = rd.plan("ra2", time_budget=seconds, polish=False, seed=seed, **kw)
+    return {"iterations": out["iterations"],
+            "it_per_s": out["iterations"] / out["planner_wall_s"],
+            "steer_per_it": out["steer_calls"] / max(1, out["iterations"]),
+            "best_s": out["duration"]}
+
+
 def planner_rate(seconds, seeds):
     """The ra2 planner's rate per seed, with batched rewire screens (the default) and
     without (one steering call at a time), one after the other on the same machine."""
-    rows = []
-    for seed in seeds:
-        for batch in (True, False):
-            out = rd.plan("ra2", time_budget=seconds, polish=False, seed=seed, batch=batch)
-            rows.append({"seed": seed, "batch": batch, "iterations": out["iterations"],
-                         "it_per_s": out["iterations"] / out["planner_wall_s"],
-                         "steer_per_it": out["steer_calls"] / max(1, out["iterations"]),
-                         "best_s": out["duration"]})
-    return rows
+    return [{"seed": seed, "batch": batch, **planner_run(seconds, seed, batch=batch)}
+            for seed in seeds for batch in (True, False)]
 
 
 def main(argv=None):
