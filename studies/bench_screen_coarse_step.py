@@ -36,7 +36,8 @@ import time
 import numpy as np
 
 import resarm_drake as rd
-from bench_screen_spring_table import answer, parse_paired, paired_arguments, same, write_rows
+from bench_screen_spring_table import (answer, count_answer, new_counts, parse_paired,
+                                       paired_arguments, write_rows)
 from bench_steering_kinds import pairs_of, planner_run
 from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering import planner_steering
@@ -45,7 +46,7 @@ from resarm_drake.steering import planner_steering
 def compare(steer, pairs, h_coarse, iterations_against=None):
     h0, n_coarse = bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS
     times = {"coarse": [], "fine": []}
-    counts = {"same": 0, "faster": 0, "slower": 0, "lost": 0, "gained": 0}
+    counts = new_counts()
     worst_slower, best_faster = 0.0, 0.0
     try:
         for i, (x0, xg, _T) in enumerate(pairs):
@@ -60,17 +61,8 @@ def compare(steer, pairs, h_coarse, iterations_against=None):
                 t0 = time.perf_counter()
                 got[side] = answer(steer(x0, xg))
                 times[side].append(time.perf_counter() - t0)
-            a, b = got["coarse"], got["fine"]
-            if same(a, b):
-                counts["same"] += 1
-            elif a is None:
-                counts["lost"] += 1
-            elif b is None:
-                counts["gained"] += 1
-            else:
-                rel = a[0] / b[0] - 1.0
-                counts["slower" if rel > 0 else "faster"] += 1
-                worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
+            rel = count_answer(counts, got["coarse"], got["fine"])
+            worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
     finally:
         bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS = h0, n_coarse
     c, f = (1e3 * np.array(times[s]) for s in ("coarse", "fine"))

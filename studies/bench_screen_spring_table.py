@@ -39,6 +39,28 @@ def same(a, b):
     return a[1:] == b[1:] and abs(a[0] - b[0]) < 1e-9
 
 
+def new_counts():
+    """The answer counts of a paired comparison, all zero (:func:`count_answer`)."""
+    return {"same": 0, "faster": 0, "slower": 0, "lost": 0, "gained": 0}
+
+
+def count_answer(counts, a, b):
+    """Count answer ``a`` (the side measured) against ``b`` (the reference), both from
+    :func:`answer`, in ``counts``; returns the relative change of the duration (0 unless
+    both answered differently)."""
+    if same(a, b):
+        counts["same"] += 1
+    elif a is None:
+        counts["lost"] += 1
+    elif b is None:
+        counts["gained"] += 1
+    else:
+        rel = a[0] / b[0] - 1.0
+        counts["slower" if rel > 0 else "faster"] += 1
+        return rel
+    return 0.0
+
+
 def write_rows(path, rows):
     """The rows (dicts with the same keys) as a CSV table."""
     with open(path, "w", newline="") as f:

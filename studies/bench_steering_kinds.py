@@ -19,15 +19,15 @@ A call counts as a success only when its answer, re-simulated independently
 time is split into the screen (ra2), the programs and the rest (Python,
 re-simulation of the answer) from the call's own ``info``.  Two steering
 set-ups on ra2: ``planner`` (as ``plan()`` builds it: joint limits enforced,
-no multi-start fallback, no second screen guess) and ``standalone`` (as
-``resarm optimal`` without joint limits: the default fallback and the
-second guess from the time bound; the thesis 6.7 comparison, where every
-reachable pair must succeed).  Every successful answer is re-simulated
-independently (DOP853) and the largest goal error printed.
+no multi-start fallback, no second screen guess, no long guess) and
+``standalone`` (as ``resarm optimal`` without joint limits: the second guess
+from the time bound, the long guess and the default fallbacks; the thesis 6.7
+comparison, where every reachable pair must succeed).  Every successful answer
+is re-simulated independently (DOP853) and the largest goal error printed.
 
-The rows of calls that needed a fallback stage are followed by how many calls
-each stage answered (the primary screens, the fallback screens, the SNOPT
-programs) and their median times.
+The rows of calls that needed a later stage are followed by how many calls
+each stage answered (the primary screens, the long guess's screen, the fallback
+screens, the SNOPT programs) and their median times.
 
 ``--planner S`` also runs the ra2 planner with the default settings (polish
 off, so that the tree's own rate is measured) for S seconds per seed, with
@@ -101,16 +101,19 @@ def steerings(arm):
     return {"planner": rd.make_steering(arm, "bang-bang")}
 
 
-STAGE_CLASSES = ("primary", "fallback", "snopt")
+STAGE_CLASSES = ("primary", "long", "fallback", "snopt")
 
 
 def stage_class(stages):
-    """The last class of stage a ra2 call ran: only the primary screens, the fallback
-    screens, or the SNOPT programs too (``info["stages"]``; "primary" for ra1)."""
+    """The last class of stage a ra2 call ran: only the primary screens, the long guess's
+    screen, the fallback screens, or the SNOPT programs too (``info["stages"]``; "primary"
+    for ra1)."""
     if any(s.startswith("snopt") for s in stages[1:]):
         return "snopt"  # the fallback programs (screen=False solves them as its first stage)
     if any(s.startswith("fallback") for s in stages):
         return "fallback"
+    if any(s.startswith("long") for s in stages):
+        return "long"
     return "primary"
 
 
@@ -240,7 +243,7 @@ def main(argv=None):
                       f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
                       f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
                       f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d}", flush=True)
-                if row["n_fallback"] or row["n_snopt"]:
+                if row["n_long"] or row["n_fallback"] or row["n_snopt"]:
                     print("     answered by " + ", ".join(
                         f"{cls} {row['n_' + cls]} ({row['ms_' + cls]:.1f} ms)"
                         for cls in STAGE_CLASSES)

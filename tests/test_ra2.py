@@ -345,8 +345,11 @@ def test_fallback_guesses_one_at_a_time_lose_no_answer():
     screen of all eight guesses does, each answer re-simulated to the goal."""
     from resarm_drake.steering.verify import check_segments
     arm = rd.load_arm("ra2")
-    seq = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
-    together = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
+    # without the long guess, which screens before the fallbacks (its own tests are below)
+    seq = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False,
+                        long_guess=0.0)
+    together = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False,
+                             long_guess=0.0)
     together._fallback_sequential = False
     assert seq._fallback_sequential
     # seed 3, pairs 20 and 21 of the 6.7 protocol: no primary guess answers them (measured;
@@ -363,6 +366,61 @@ def test_fallback_guesses_one_at_a_time_lose_no_answer():
         # the same root refined to 1e-9, or a faster one from a capped later guess
         assert a.duration <= b.duration + 1e-6
         assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= seq.goal_tolerance
+
+
+def test_long_guess_answers_a_pair_that_no_primary_guess_answers():
+    """A far pair that neither primary guess answers: the long guess answers it, re-simulated
+    to the goal, and the call ends there; without the long guess the fallback guesses run
+    (the premise) and answer it with the same root."""
+    from resarm_drake.planning.presets import REGION_RA2
+    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering.verify import check_segments
+    arm = rd.load_arm("ra2")
+    on = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
+    off = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False,
+                        long_guess=0.0)
+    assert on.long_guess == bb.LONG_GUESS > 0.0
+    # pair 11 of these draws (start, goal, start, goal, ...) in the planner's region: the
+    # only one of the first 40 that the long guess answers (measured)
+    lo, hi = (np.array(b) for b in REGION_RA2)
+    rng = np.random.default_rng(7)
+    for _ in range(12):
+        x0, xg = rng.uniform(lo, hi), rng.uniform(lo, hi)
+    a, b = on(x0, xg), off(x0, xg)
+    n_primary = len(on.guesses(x0, xg))
+    assert a.success and a.info["stages"] == ["screenx1"] * n_primary + ["longx1"]
+    assert check_segments(arm, x0, xg, a.segments).resim_goal_error <= on.goal_tolerance
+    assert b.success and b.info["stages"][:n_primary + 1] == ["screenx1"] * n_primary + [
+        "fallbackx1"]
+    assert (a.info["signs"], a.info["switches"]) == (b.info["signs"], b.info["switches"])
+    # the same root, each refined by compiled Newton to the program's 1e-9 tolerance
+    assert abs(a.duration - b.duration) <= 1e-6
+
+
+def test_long_guess_only_where_the_primary_guesses_find_nothing():
+    """Pairs that a primary guess answers never screen the long guess: the same answer, bit
+    for bit, as without it.  Within a caller's budget the long guess is scaled to fit it and
+    dropped where it then coincides with a primary guess; a planner has none."""
+    from resarm_drake.errors import ParameterError
+    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import planner_steering
+    arm = rd.load_arm("ra2")
+    on = make_steering(arm, "bang-bang", enforce_limits=False)
+    off = make_steering(arm, "bang-bang", enforce_limits=False, long_guess=0.0)
+    for x0, xg, _T in reachable_pairs(arm, 6, 0.1, seed=5):
+        a, b = on(x0, xg), off(x0, xg)
+        assert a.success and "longx1" not in a.info["stages"]
+        assert a.info["stages"] == b.info["stages"] and a.duration == b.duration
+    # a budget of 0.3 s: the thesis guess (0.4 s) and the long one (0.6 s) both scale to it
+    assert len(on.guesses(None, None, 0.3)) == 1
+    assert on._long_guesses(on.guesses(None, None, 0.3), 0.3) == []
+    long_within = on._long_guesses(on.guesses(None, None, 0.5), 0.5)
+    assert len(long_within) == 1 and abs(long_within[0].sum() - (0.5 + bb.BUDGET_SLACK)) < 1e-12
+    assert off._long_guesses(off.guesses(None, None, 0.5), 0.5) == []
+    assert planner_steering(arm, "bang-bang").long_guess == 0.0
+    for bad in (float("nan"), -0.1, bb.T_SEGMENT_MAX + 0.1):
+        with pytest.raises(ParameterError):
+            make_steering(arm, "bang-bang", long_guess=bad)
 
 
 def test_answer_trajectory_is_the_checked_simulation_bit_for_bit():

@@ -54,7 +54,7 @@ def make_steering(arm, name: str | None = None, **options):
 
     ``name`` defaults to the arm's usual steering (:data:`DEFAULT_STEERING`).
     Raises :class:`UnknownSteeringError` for an unknown name or one that does
-    not apply to this arm.
+    not apply to this arm, and :class:`ParameterError` for an option out of its range.
     """
     if name is None:
         name = DEFAULT_STEERING[arm.name]
@@ -64,6 +64,8 @@ def make_steering(arm, name: str | None = None, **options):
     try:
         return STEERINGS[name](arm, **options)
     except ParameterError as exc:
+        if options and name in steering_names_for(arm):
+            raise  # the steering applies to the arm; an option is out of its range
         raise UnknownSteeringError(f"steering {name!r} does not apply to arm {arm.name}: {exc}") from None
 
 
@@ -72,7 +74,8 @@ def make_steering(arm, name: str | None = None, **options):
 #: multi-start fallback, no SNOPT fallback, and no second screen guess from the time
 #: bound (ra2 at 60 s: 2.0-2.2 iterations/s with the second guess, 3.2-4.0 without it, the
 #: same best paths; measured before issue 12's speed-ups).
-PLANNER_OPTIONS = {"fallback_starts": 0, "bound_guess": False, "fallback_snopt": False}
+PLANNER_OPTIONS = {"fallback_starts": 0, "bound_guess": False, "fallback_snopt": False,
+                   "long_guess": 0.0}
 
 
 def planner_steering(arm, name: str | None = None, **options):

@@ -28,12 +28,14 @@ converge).  The starting guesses (the pair's time-bound guess, then the
 thesis's) are screened one after the other, each later screen capped at the
 fastest answer so far plus :data:`POLISH_MARGIN`: only a faster root is of
 use, and a capped screen stalls early on candidates without one.  When
-nothing survives, the screen runs again from :data:`FALLBACK_STARTS` seeded
+nothing survives, one longer guess (:data:`LONG_GUESS`, 0.6 s in all) is
+screened alike, and a call it answers ends there.  When that finds nothing
+either, the screen runs again from :data:`FALLBACK_STARTS` seeded
 random guesses, one after another (shortest first, each after the first answer
 capped alike), and when they find nothing too, all 32 programs go to SNOPT
 from the thesis guess (``fallback_snopt``, default on: one reachable long pair
 in 100 that no screen solves, found in 0.1-0.7 s; a planner, whose connection
-attempts mostly have no answer, does without both fallbacks:
+attempts mostly have no answer, does without the long guess and both fallbacks:
 :data:`resarm_drake.steering.PLANNER_OPTIONS`).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
 than it is of use) bounds the screen's iterates too, so a candidate that
@@ -62,7 +64,7 @@ from pydrake.solvers import MathematicalProgram, SnoptSolver
 
 from ..arms.fast import simulate_2dof
 from ..arms.fast.kernels import with_spring_table
-from ..errors import ParameterError
+from ..errors import ParameterError, require_number
 from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
 from .solvers import autodiff_constraint, snopt_options
@@ -164,6 +166,23 @@ SAME_ROOT = 2e-3
 #: and the faster one on all 27 (bench_steering_kinds.py has the figures per pair kind).
 BOUND_GUESS_FACTOR = 2.2
 BOUND_GUESS_RANGE = (0.04, 0.6)
+#: The long guess [s per segment]: screened (as the primary guesses are, coarse iterations
+#: first) only when the primary guesses found nothing, and a call it answers ends there,
+#: without the fallback stages.  Pairs that no primary guess answers are mostly far apart
+#: (on the random pairs of bench_steering_kinds.py, seeds 0-2, the fallbacks' answers were
+#: 0.80-0.86 s, median, against 0.52-0.58 s for the primary ones, and 3.5-6 times the pair's
+#: time bound) while the primary guesses total at most 0.6 s (BOUND_GUESS_RANGE) and 0.4 s.
+#: The eight fallback guesses cost 30-70 ms even where the first of them answers (the seven
+#: capped ones after it run on); one 0.6 s guess costs one more screen.  Paired call by call
+#: (studies/bench_long_guess.py, standalone set-up, 100 pairs of each kind x seeds 0-5, 3000
+#: calls; studies/results_logs/long_guess_2026-12-18_paired.txt): 2988 answers the same, 1
+#: faster, 8 slower (7 random pairs, by 1.9-17.8 %: the fallback guesses it skips would have
+#: found a faster root; one 6.7 pair by 0.3 %), 3 gained, none lost.  The random pairs
+#: again (..._random_rerun_paired.txt, a slow hour of the machine): median 11.5-14.3 ms
+#: against 12.1-49.5 ms per seed, the calls within 10 ms 35-40 against 30-42.  0.125 and 0.175 s did alike, and a second long guess after it cost
+#: more than it answered (a prototype, seeds 0-5).  0: none (PLANNER_OPTIONS: a planner does
+#: without every fallback).
+LONG_GUESS = 0.15
 #: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
 #: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
 #: :func:`resarm_drake.arms.fast.kernels.with_spring_table`).  A fifth less per RK4 step;
@@ -390,7 +409,8 @@ class BangBang2Steering(SteeringBase):
                  max_iterations: int = 100, feasibility_tolerance: float = 1e-9,
                  all_optima: bool = False, polish_margin: float = POLISH_MARGIN,
                  fallback_starts: int = FALLBACK_STARTS, fallback_snopt: bool = True,
-                 newton: bool = True, bound_guess: bool = True, **kw):
+                 newton: bool = True, bound_guess: bool = True,
+                 long_guess: float = LONG_GUESS, **kw):
         super().__init__(arm, **kw)
         if arm.ndof != 2:
             raise ParameterError("the three-switch steering is for the two-dof arm")
@@ -414,6 +434,8 @@ class BangBang2Steering(SteeringBase):
         self.polish_margin = float(polish_margin)
         self.newton = bool(newton) and not self.limits_in_program
         self.bound_guess = bool(bound_guess)
+        self.long_guess = require_number("long_guess [s per segment]", long_guess, 0.0,
+                                         T_SEGMENT_MAX)
         self.feasibility_tolerance = float(feasibility_tolerance)
         self.solver = SnoptSolver()
         if not self.solver.available() or not self.solver.enabled():
@@ -486,10 +508,21 @@ class BangBang2Steering(SteeringBase):
             cap = _budget_cap(max_duration)
             out = [g * min(1.0, cap / g.sum()) if g.sum() > 0 else g for g in out]
         unique = []
-        for g in out:  # np.allclose(g, u, rtol=0.1, atol=1e-3), without its overhead
-            if not any(bool(np.all(np.abs(g - u) <= 1e-3 + 0.1 * np.abs(u))) for u in unique):
+        for g in out:
+            if not any(_coincide(g, u) for u in unique):
                 unique.append(g)
         return unique
+
+    def _long_guesses(self, primary, max_duration=None):
+        """The long guess (:data:`LONG_GUESS`) as a list of at most one: scaled to fit a
+        caller's budget as the primary guesses are, and none where it is off or coincides
+        with a primary guess (the bound's guess at the top of its range)."""
+        if self.long_guess <= 0.0:
+            return []
+        g = np.full(4, self.long_guess)
+        if max_duration is not None:
+            g = g * min(1.0, _budget_cap(max_duration) / g.sum())
+        return [] if any(_coincide(g, u) for u in primary) else [g]
 
     def _screen(self, x_from, x_to, guesses, max_duration=None, coarse_iterations=None):
         """Screened starts [(candidate index, durations)], at most one per candidate.
@@ -645,14 +678,16 @@ class BangBang2Steering(SteeringBase):
         t_screen = 0.0
         # stages (kind, guesses, role): the primary guesses are screened one after
         # another, each later screen capped at the fastest answer found so far (only a
-        # faster root is of use, and a capped screen stalls early on the others); the
-        # fallback stages run only when the primary ones found nothing, the fallback
-        # guesses one after another too (shortest first, each later one capped alike), and
-        # the last stage only when they found nothing either
+        # faster root is of use, and a capped screen stalls early on the others); the long
+        # guess only when they found nothing; the fallback stages only when it found
+        # nothing either, the fallback guesses one after another too (shortest first, each
+        # later one capped alike), and the last stage only when they found nothing either
         if not self.screen:
             plan = [("snopt", self.guesses()[:1] + list(self._multistart_guesses), "primary")]
         else:
-            plan = [("screen", [g], "primary") for g in self.guesses(x_from, x_to, max_duration)]
+            primary = self.guesses(x_from, x_to, max_duration)
+            plan = [("screen", [g], "primary") for g in primary]
+            plan += [("screen", [g], "long") for g in self._long_guesses(primary, max_duration)]
             if self._fallback_sequential:
                 plan += [("screen", [g], "fallback") for g in self._fallback_shortest_first]
             elif self._fallback_guesses:
@@ -662,9 +697,9 @@ class BangBang2Steering(SteeringBase):
         beyond = 0
         previous = "primary"
         for kind, guesses, role in plan:
-            primary = role == "primary"
-            # entering the fallback or the last stage: only for calls that found nothing, not
-            # even too slow roots (later fallback guesses run on, capped at what they found)
+            # entering the long guess, the fallback or the last stage: only for calls that
+            # found nothing, not even too slow roots (later fallback guesses run on, capped
+            # at what they found)
             if role != previous and ((found and not self.all_optima) or (not found and beyond)):
                 break
             previous = role
@@ -677,11 +712,11 @@ class BangBang2Steering(SteeringBase):
             if kind == "screen":
                 # the fallback screen, for the hard pairs, simulates exactly throughout
                 starts = self._screen(x_from, x_to, guesses, budget,
-                                      SCREEN_COARSE_ITERATIONS if primary else 0)
+                                      0 if role == "fallback" else SCREEN_COARSE_ITERATIONS)
             else:
                 starts = [(i, g) for i in range(len(self.candidates)) for g in guesses]
             t_screen += time.perf_counter() - ts
-            stages.append(f"{'fallback' if role == 'fallback' else kind}x{len(guesses)}")
+            stages.append(f"{role if role in ('fallback', 'long') else kind}x{len(guesses)}")
             if budget is not None and kind == "screen":
                 # the screen's durations are within ~1e-6 s of the solved ones (measured): a
                 # candidate screened longer than the budget cannot be of use
@@ -726,6 +761,12 @@ def _screen_key(x_from, x_to, guesses, cap):
     """The exact inputs of one screen, as a dictionary key."""
     return (np.asarray(x_from, dtype=float).tobytes(), np.asarray(x_to, dtype=float).tobytes(),
             np.asarray(guesses, dtype=float).tobytes(), float(cap))
+
+
+def _coincide(g, u):
+    """Whether guess g is guess u for the screen: ``np.allclose(g, u, rtol=0.1, atol=1e-3)``
+    without its overhead."""
+    return bool(np.all(np.abs(g - u) <= 1e-3 + 0.1 * np.abs(u)))
 
 
 def _distinct(found, tol=1e-6):
