@@ -25,13 +25,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
 import resarm_drake as rd
-from bench_screen_spring_table import (answer, count_answer, new_counts, paired_arguments,
-                                       parse_paired, write_rows)
+from bench_screen_spring_table import paired_arguments, paired_calls, parse_paired, write_rows
 from bench_steering_kinds import pairs_of
 from resarm_drake.steering import bangbang2 as bb
 
@@ -41,22 +39,14 @@ TARGET_MS = 10.0
 
 def compare(steer, pairs, value):
     """Each pair with ``steer.long_guess = value`` and with 0, alternating the order."""
-    times = {"long": [], "none": []}
-    counts = new_counts()
-    worst_slower, best_faster = 0.0, 0.0
+    def setup(side):
+        steer.long_guess = value if side == "long" else 0.0
     try:
-        for i, (x0, xg, _T) in enumerate(pairs):
-            got = {}
-            for side in (("long", "none") if i % 2 == 0 else ("none", "long")):
-                steer.long_guess = value if side == "long" else 0.0
-                t0 = time.perf_counter()
-                got[side] = answer(steer(x0, xg))
-                times[side].append(time.perf_counter() - t0)
-            rel = count_answer(counts, got["long"], got["none"])
-            worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
+        times, counts, worst_slower, best_faster = paired_calls(steer, pairs, ("long", "none"),
+                                                                setup)
     finally:
         steer.long_guess = bb.LONG_GUESS
-    a, b = (1e3 * np.array(times[s]) for s in ("long", "none"))
+    a, b = times["long"], times["none"]
     return {"median_none_ms": float(np.median(b)), "median_long_ms": float(np.median(a)),
             "p90_none_ms": float(np.percentile(b, 90)), "p90_long_ms": float(np.percentile(a, 90)),
             "within_none": int(np.sum(b <= TARGET_MS)), "within_long": int(np.sum(a <= TARGET_MS)),

@@ -31,13 +31,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
 import resarm_drake as rd
-from bench_screen_spring_table import (answer, count_answer, new_counts, parse_paired,
-                                       paired_arguments, write_rows)
+from bench_screen_spring_table import paired_arguments, paired_calls, parse_paired, write_rows
 from bench_steering_kinds import pairs_of, planner_run
 from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering import planner_steering
@@ -45,27 +43,19 @@ from resarm_drake.steering import planner_steering
 
 def compare(steer, pairs, h_coarse, iterations_against=None):
     h0, n_coarse = bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS
-    times = {"coarse": [], "fine": []}
-    counts = new_counts()
-    worst_slower, best_faster = 0.0, 0.0
+
+    def setup(side):
+        if iterations_against is None:
+            bb.SCREEN_H_COARSE = h_coarse if side == "coarse" else 0.0
+        else:
+            bb.SCREEN_H_COARSE = h_coarse
+            bb.SCREEN_COARSE_ITERATIONS = n_coarse if side == "coarse" else iterations_against
     try:
-        for i, (x0, xg, _T) in enumerate(pairs):
-            got = {}
-            for side in (("coarse", "fine") if i % 2 == 0 else ("fine", "coarse")):
-                if iterations_against is None:
-                    bb.SCREEN_H_COARSE = h_coarse if side == "coarse" else 0.0
-                else:
-                    bb.SCREEN_H_COARSE = h_coarse
-                    bb.SCREEN_COARSE_ITERATIONS = (n_coarse if side == "coarse"
-                                                   else iterations_against)
-                t0 = time.perf_counter()
-                got[side] = answer(steer(x0, xg))
-                times[side].append(time.perf_counter() - t0)
-            rel = count_answer(counts, got["coarse"], got["fine"])
-            worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
+        times, counts, worst_slower, best_faster = paired_calls(steer, pairs,
+                                                                ("coarse", "fine"), setup)
     finally:
         bb.SCREEN_H_COARSE, bb.SCREEN_COARSE_ITERATIONS = h0, n_coarse
-    c, f = (1e3 * np.array(times[s]) for s in ("coarse", "fine"))
+    c, f = times["coarse"], times["fine"]
     return {"median_fine_ms": float(np.median(f)), "median_coarse_ms": float(np.median(c)),
             "sum_ratio": float(c.sum() / f.sum()), "median_ratio": float(np.median(c / f)),
             **counts, "worst_slower_pct": 100.0 * worst_slower,

@@ -61,6 +61,29 @@ def count_answer(counts, a, b):
     return 0.0
 
 
+def paired_calls(steer, pairs, sides, setup):
+    """Each pair steered on both ``sides`` (two names), alternating which goes first from
+    call to call (so that a machine whose speed drifts slows both alike); ``setup(side)``
+    sets the steering up before each call.  Returns the wall times per side [ms], the
+    counts of the first side's answers against the second's (:func:`count_answer`), and the
+    largest relative slow-down and speed-up of the first side's durations."""
+    first, second = sides
+    times = {first: [], second: []}
+    counts = new_counts()
+    worst_slower, best_faster = 0.0, 0.0
+    for i, (x0, xg, _T) in enumerate(pairs):
+        got = {}
+        for side in (sides if i % 2 == 0 else sides[::-1]):
+            setup(side)
+            t0 = time.perf_counter()
+            got[side] = answer(steer(x0, xg))
+            times[side].append(time.perf_counter() - t0)
+        rel = count_answer(counts, got[first], got[second])
+        worst_slower, best_faster = max(worst_slower, rel), min(best_faster, rel)
+    return ({k: 1e3 * np.array(v) for k, v in times.items()}, counts, worst_slower,
+            best_faster)
+
+
 def write_rows(path, rows):
     """The rows (dicts with the same keys) as a CSV table."""
     with open(path, "w", newline="") as f:
@@ -71,21 +94,17 @@ def write_rows(path, rows):
 
 def paired(steer, pairs):
     tabled, closed = steer._P_screen, steer.fast.P
-    times = {"table": [], "closed": []}
-    agree = 0
-    for i, (x0, xg, _T) in enumerate(pairs):
-        got = {}
-        for side in (("table", "closed") if i % 2 == 0 else ("closed", "table")):
-            steer._P_screen = tabled if side == "table" else closed
-            t0 = time.perf_counter()
-            got[side] = answer(steer(x0, xg))
-            times[side].append(time.perf_counter() - t0)
-        agree += same(got["table"], got["closed"])
-    steer._P_screen = tabled
-    t, c = (1e3 * np.array(times[s]) for s in ("table", "closed"))
+
+    def setup(side):
+        steer._P_screen = tabled if side == "table" else closed
+    try:
+        times, counts, _w, _b = paired_calls(steer, pairs, ("table", "closed"), setup)
+    finally:
+        steer._P_screen = tabled
+    t, c = times["table"], times["closed"]
     return {"median_closed_ms": float(np.median(c)), "median_table_ms": float(np.median(t)),
             "sum_ratio": float(t.sum() / c.sum()), "median_ratio": float(np.median(t / c)),
-            "same_answers": agree, "pairs": len(pairs)}
+            "same_answers": counts["same"], "pairs": len(pairs)}
 
 
 def paired_arguments(ap, out):
