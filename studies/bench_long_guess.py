@@ -39,13 +39,15 @@ TARGET_MS = 10.0
 
 def compare(steer, pairs, value):
     """Each pair with ``steer.long_guess = value`` and with 0, alternating the order."""
+    before = steer.long_guess
+
     def setup(side):
         steer.long_guess = value if side == "long" else 0.0
     try:
         times, counts, worst_slower, best_faster = paired_calls(steer, pairs, ("long", "none"),
                                                                 setup)
     finally:
-        steer.long_guess = bb.LONG_GUESS
+        steer.long_guess = before
     a, b = times["long"], times["none"]
     return {"median_none_ms": float(np.median(b)), "median_long_ms": float(np.median(a)),
             "p90_none_ms": float(np.percentile(b, 90)), "p90_long_ms": float(np.percentile(a, 90)),

@@ -179,9 +179,10 @@ BOUND_GUESS_RANGE = (0.04, 0.6)
 #: faster, 8 slower (7 random pairs, by 1.9-17.8 %: the fallback guesses it skips would have
 #: found a faster root; one 6.7 pair by 0.3 %), 3 gained, none lost.  The random pairs
 #: again (..._random_rerun_paired.txt, a slow hour of the machine): median 11.5-14.3 ms
-#: against 12.1-49.5 ms per seed, the calls within 10 ms 35-40 against 30-42.  0.125 and 0.175 s did alike, and a second long guess after it cost
-#: more than it answered (a prototype, seeds 0-5).  0: none (PLANNER_OPTIONS: a planner does
-#: without every fallback).
+#: against 12.1-49.5 ms per seed, the calls within 10 ms 35-40 against 30-42.  0.125 and
+#: 0.175 s did alike, and a second long guess after it cost more than it answered (a
+#: prototype, seeds 0-5).  0: none (PLANNER_OPTIONS: a planner does without every
+#: fallback).
 LONG_GUESS = 0.15
 #: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
 #: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
@@ -505,8 +506,7 @@ class BangBang2Steering(SteeringBase):
                                   / 4.0))
         out += list(self._multistart_guesses)
         if max_duration is not None:
-            cap = _budget_cap(max_duration)
-            out = [g * min(1.0, cap / g.sum()) if g.sum() > 0 else g for g in out]
+            out = [_within_budget(g, max_duration) for g in out]
         unique = []
         for g in out:
             if not any(_coincide(g, u) for u in unique):
@@ -521,7 +521,7 @@ class BangBang2Steering(SteeringBase):
             return []
         g = np.full(4, self.long_guess)
         if max_duration is not None:
-            g = g * min(1.0, _budget_cap(max_duration) / g.sum())
+            g = _within_budget(g, max_duration)
         return [] if any(_coincide(g, u) for u in primary) else [g]
 
     def _screen(self, x_from, x_to, guesses, max_duration=None, coarse_iterations=None):
@@ -755,6 +755,11 @@ class BangBang2Steering(SteeringBase):
 def _budget_cap(max_duration):
     """The screen's cap on the total duration for a caller's budget (inf without one)."""
     return np.inf if max_duration is None else float(max_duration) + BUDGET_SLACK
+
+
+def _within_budget(g, max_duration):
+    """Guess g scaled down so that its total fits a caller's budget (:func:`_budget_cap`)."""
+    return g * min(1.0, _budget_cap(max_duration) / g.sum()) if g.sum() > 0 else g
 
 
 def _screen_key(x_from, x_to, guesses, cap):
