@@ -242,17 +242,48 @@ def test_piecewise_linear_hold_and_piecewise_constant_steering(arms):
     assert chk.resim_goal_error <= pwc.goal_tolerance, chk.resim_goal_error
 
 
+def test_a_grazing_friction_event_is_confirmed_at_fine_steps(arms):
+    """A path whose first axis comes back to rest for about 1 ms (its speed touching zero between
+    two 10 ms steps, 50.5 ms in) is verified: the 10 ms re-simulation steps over that event
+    and misses the goal, so the verdict is confirmed at 1 ms before it is given.  A path that
+    does miss the goal is still not verified."""
+    from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.steering.pairs import reachable_pairs
+    from resarm_drake.steering.verify import RESIM_STEP, RESIM_STEP_FINE, check_segments
+    arm = arms["ra2"]
+    # the pair (found among 600 pairs starting at up to 12 rad/s) and the bang-bang steering's
+    # answer to it
+    x0, goal, _ = reachable_pairs(arm, 45, 0.04, seed=0, start_speed=12.0)[44]
+    t1, t2 = arm.torque_limits
+    segments = [(np.array([t1, t2]), 0.14188415378344765),
+                (np.array([t1, -t2]), 0.026014718525273182),
+                (np.array([-t1, -t2]), 0.03802469806794474),
+                (np.array([-t1, t2]), 0.05127890662787258)]
+    # the premise: at 10 ms steps the event is missed and the end is off the goal
+    coarse = resimulate(arm, x0, segments, max_step=RESIM_STEP)
+    assert goal_distance(coarse.final_state, goal) > 1e-6
+    assert not any(abs(t - 0.0505) < 1e-3 for t, _j, _k in coarse.events)
+    chk = check_segments(arm, x0, goal, segments)
+    assert chk.verified and chk.max_step == RESIM_STEP_FINE
+    assert chk.resim_goal_error <= 1e-8  # the steering's own integrator: 1.8e-10
+    assert any(abs(t - 0.0505) < 1e-3 and kind == "rest" for t, _j, kind in chk.simulation.events)
+    late = segments[:-1] + [(segments[-1][0], segments[-1][1] + 1e-3)]
+    miss = check_segments(arm, x0, goal, late)
+    assert not miss.verified and miss.max_step == RESIM_STEP_FINE and miss.resim_goal_error > 1e-3
+
+
 def test_verification_json_form_and_failures(arms):
     """One JSON form of the verdict (no simulation in it); a path that is not there or whose
     re-simulation fails is not verified."""
     import json
 
     from resarm_drake.files import strict_json
-    from resarm_drake.steering.verify import Verification, check_segments
+    from resarm_drake.steering.verify import RESIM_STEP, Verification, check_segments
     arm = arms["ra2"]
     res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
     v = verify(arm, res)
     assert v.verified and v.simulation is not None and v.resim_vs_steering < 1e-6
+    assert v.max_step == RESIM_STEP  # verified at the first, 10 ms re-simulation
     js = json.loads(strict_json(v.to_json()))
     assert list(js) == list(Verification.JSON_KEYS) and js["verified"] is True
     small = v.without_simulation()

@@ -7,6 +7,14 @@ from dataclasses import dataclass, field, replace
 from ..arms.simulate import Simulation, resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
+#: The re-simulation's largest DOP853 step without obstacles [s] (fast), and the step of a
+#: re-simulation with obstacles, of the confirmation of a failing verdict and of the export
+#: [s]: a friction event that only grazes (an axis's speed touching zero and leaving it
+#: again within one step) can be stepped over at the longer step, and the re-simulated end
+#: then misses a goal that the path does reach.
+RESIM_STEP = 0.01
+RESIM_STEP_FINE = 1e-3
+
 
 @dataclass(frozen=True)
 class Verification:
@@ -27,11 +35,12 @@ class Verification:
     min_clearance_m: float | None = None  # with obstacles: Drake's smallest signed distance [m]
     error: str | None = None  # why nothing could be verified
     resim_vs_steering: float | None = None  # verify(): re-simulated end vs the steering's own
+    max_step: float | None = None  # the re-simulation's largest step [s]
     simulation: Simulation | None = field(default=None, repr=False, compare=False)
 
     #: The keys of :meth:`to_json`, in order.
     JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "collision_free",
-                 "min_clearance_m", "tolerance")
+                 "min_clearance_m", "tolerance", "max_step")
 
     @classmethod
     def failed(cls, reason: str, tolerance: float | None = None) -> Verification:
@@ -58,16 +67,24 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
                    obstacles=None) -> Verification:
     """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
 
-    With obstacles the re-simulation takes steps of at most 1 ms and every state
-    is checked with Drake's SceneGraph
-    (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
+    The re-simulation takes steps of at most :data:`RESIM_STEP` (10 ms); with
+    obstacles, of at most :data:`RESIM_STEP_FINE` (1 ms), and every state is checked
+    with Drake's SceneGraph (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
+    A path that the 10 ms re-simulation finds off the goal or beyond a joint limit is
+    re-simulated at 1 ms before that verdict is given (a grazing friction event can fall
+    between two 10 ms steps).
     """
-    try:
-        sim = resimulate(arm, x_from, segments, max_step=1e-3 if obstacles else 0.01)
-    except RuntimeError as exc:  # the reference integration gave up: nothing is verified
-        return Verification.failed(f"re-simulation failed: {exc}", tolerance)
-    err = goal_distance(sim.final_state, x_to)
-    within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
+    step = RESIM_STEP_FINE if obstacles else RESIM_STEP
+    while True:
+        try:
+            sim = resimulate(arm, x_from, segments, max_step=step)
+        except RuntimeError as exc:  # the reference integration gave up: nothing is verified
+            return Verification.failed(f"re-simulation failed: {exc}", tolerance)
+        err = goal_distance(sim.final_state, x_to)
+        within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
+        if (err <= tolerance and within) or step <= RESIM_STEP_FINE:
+            break
+        step = RESIM_STEP_FINE
     free = True
     clearance = None
     if obstacles:
@@ -76,7 +93,7 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
         clearance = min(drake.distance(x[:arm.ndof]) for x in sim.states)
         free = bool(clearance >= 0.0)
     return Verification(bool(err <= tolerance and within and free), tolerance, err, bool(within),
-                        free, clearance, simulation=sim)
+                        free, clearance, max_step=step, simulation=sim)
 
 
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
