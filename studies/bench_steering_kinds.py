@@ -10,6 +10,9 @@ controls from its start, :func:`resarm_drake.steering.pairs.reachable_pairs`):
 * ``long``         20 intervals of at most 0.04 s (0.2 to 0.8 s apart), starts with
                    speeds in +-8 rad/s;
 * ``near-limits``  the 6.7 protocol from starts within 0.15 rad of a joint limit;
+* ``fast-moving``  20 intervals of at most 0.04 s, starts with speeds in +-12 rad/s (the
+                   sampling region's bound on the first joint; added after the targets were
+                   met on the other kinds, as a kind that no setting was tuned on);
 * ``random``       start and goal uniform in the default sampling region: many are
                    infeasible (how fast a call says no).
 
@@ -62,7 +65,7 @@ from resarm_drake.steering import planner_steering
 from resarm_drake.steering.pairs import reachable_pairs
 from resarm_drake.steering.verify import check_segments
 
-KINDS = ("6.7", "short-moving", "long", "near-limits", "random")
+KINDS = ("6.7", "short-moving", "long", "near-limits", "fast-moving", "random")
 
 
 def pairs_of(arm, kind, n, seed):
@@ -78,6 +81,8 @@ def pairs_of(arm, kind, n, seed):
                     if p[2] >= 0.2]
             s += 1000
         return out[:n]
+    if kind == "fast-moving":
+        return reachable_pairs(arm, n, 0.04, seed=seed, start_speed=12.0)
     rng = np.random.default_rng(seed)
     if kind == "near-limits":
         out = []

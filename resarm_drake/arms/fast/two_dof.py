@@ -698,8 +698,9 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
         segment keep a slipping mode through a zero crossing of its speed (an
         optimizer steering to rest meets those switches exactly at its
         solution; the extension is smooth there).  Re-check with False.
-    with_phi : propagate the state-transition matrix (gradients); False is
-        about three times cheaper for plain propagation.
+    with_phi : propagate the state-transition matrix (gradients); False saves
+        only about an eighth of a simulation (measured 1.14-1.16x at 20 ms and 1 ms
+        steps): the field evaluations dominate.
     coarse_events : place each friction event at the root of the cubic Hermite
         interpolant of its event function over the step, without locating it by
         further RK4 steps (:func:`_locate`).  About a fifth cheaper on bang-bang
