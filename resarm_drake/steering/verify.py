@@ -7,11 +7,11 @@ from dataclasses import dataclass, field, replace
 from ..arms.simulate import Simulation, resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
-#: The re-simulation's largest DOP853 step without obstacles [s] (fast), and the step of a
-#: re-simulation with obstacles, of the confirmation of a failing verdict and of the export
-#: [s]: a friction event that only grazes (an axis's speed touching zero and leaving it
-#: again within one step) can be stepped over at the longer step, and the re-simulated end
-#: then misses a goal that the path does reach.
+#: The re-simulation's largest DOP853 step without obstacles [s] (fast), and its step with
+#: obstacles and in the confirmation of a failing verdict [s]: a friction event that only
+#: grazes (an axis's speed touching zero and leaving it again within one step) can be
+#: stepped over at the longer step, and the re-simulated end then misses a goal that the
+#: path does reach.
 RESIM_STEP = 0.01
 RESIM_STEP_FINE = 1e-3
 
