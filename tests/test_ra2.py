@@ -1,5 +1,7 @@
 """Two-dof arm: the compiled integrator, its gradients, and the three-switch steering."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -311,8 +313,11 @@ def test_coarse_screen_steps_hand_over_to_the_screen_step():
     args = (P, bb.SCREEN_H, st.scale, bb.T_SEGMENT_MAX, bb.SCREEN_ITERATIONS)
 
     def residual(x0, xg, tq, tv, h, coarse):
+        # the screen's own formula, summed in the same order: its bits can be compared
+        # exactly (np.linalg.norm sums otherwise, and may differ in the last bit)
         sim = simulate_2dof(x0, tq, tv, P, h, False, False, True, coarse)
-        return float(np.linalg.norm(st.scale * (sim.xf - xg)))
+        r = st.scale * (sim.xf - xg)
+        return math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3])
 
     converged = 0
     for x0, xg, _T in reachable_pairs(arm, 4, 0.1, seed=5):
