@@ -74,17 +74,15 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
     re-simulated at 1 ms before that verdict is given (a grazing friction event can fall
     between two 10 ms steps).
     """
-    step = RESIM_STEP_FINE if obstacles else RESIM_STEP
-    while True:
+    for step in (RESIM_STEP_FINE,) if obstacles else (RESIM_STEP, RESIM_STEP_FINE):
         try:
             sim = resimulate(arm, x_from, segments, max_step=step)
         except RuntimeError as exc:  # the reference integration gave up: nothing is verified
             return Verification.failed(f"re-simulation failed: {exc}", tolerance)
         err = goal_distance(sim.final_state, x_to)
         within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
-        if (err <= tolerance and within) or step <= RESIM_STEP_FINE:
+        if err <= tolerance and within:
             break
-        step = RESIM_STEP_FINE
     free = True
     clearance = None
     if obstacles:
