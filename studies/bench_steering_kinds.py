@@ -37,9 +37,14 @@ off, so that the tree's own rate is measured) for S seconds per seed, with
 batched rewire screens (the default) and without, and prints iterations per
 second and steering calls per iteration.
 
+Each row also counts the calls that end within the arm's target (``<=target``): the median
+is within it only when they are at least half of the calls.
+
 The wall times move with the machine (on this 2-core machine by up to 1.9x within hours
 with the same code), so the run starts and ends with a machine reference: a fixed compiled
-loop and a fixed Python loop that no change to the project touches.  Compare runs only
+loop, the same kind of loop on two threads at once with a small allocation per step (as
+the steering's screen runs), and a fixed Python loop, none of which a change to the project
+touches.  Compare runs only
 beside it; changes are measured paired, call by call in one process
 (``bench_screen_spring_table.py`` is one such comparison).
 
@@ -57,7 +62,7 @@ import os
 import time
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 import resarm_drake as rd
 from resarm_drake.planning.presets import REGION_1DOF, REGION_RA2
@@ -66,6 +71,9 @@ from resarm_drake.steering.pairs import reachable_pairs
 from resarm_drake.steering.verify import check_segments
 
 KINDS = ("6.7", "short-moving", "long", "near-limits", "fast-moving", "random")
+#: Issue 12's targets for the median call [ms] by the arm's number of joints: each row
+#: counts the calls within its arm's.
+TARGET_MS = {1: 2.0, 2: 10.0}
 
 
 def pairs_of(arm, kind, n, seed):
@@ -144,6 +152,9 @@ def run_kind(arm, steer, pairs):
     ok = np.array(ok)
     row = {"median_ms": float(np.median(t)), "p90_ms": float(np.percentile(t, 90)),
            "success_pct": 100.0 * ok.mean(),
+           # the calls that end within the target: the median is within it only when these
+           # are at least half of the calls
+           "within_target": int(np.sum(t <= TARGET_MS[arm.ndof])),
            "median_ok_ms": float(np.median(t[ok])) if ok.any() else float("nan"),
            "median_failed_ms": float(np.median(t[~ok])) if (~ok).any() else float("nan"),
            "screen_share_pct": 100.0 * s.sum() / max(t.sum(), 1e-12),
@@ -173,27 +184,48 @@ def _reference_loop(n):
     return x
 
 
+@njit(cache=True, parallel=True)
+def _reference_loop_threads(n):
+    """:func:`_reference_loop` on two threads at once, n steps each, with one small array
+    allocated per step (as the steering's screen runs: two threads, fresh small arrays)."""
+    out = np.zeros(2)
+    for k in prange(2):
+        x, v, h = 1.0 + k, 0.0, 1e-3
+        for _ in range(n):
+            s = np.empty(2)
+            s[0] = x + 0.5 * h * v
+            s[1] = v - 0.5 * h * math.sin(x)
+            x, v = x + h * s[1], v - h * math.sin(s[0])
+        out[k] = x
+    return out
+
+
 def machine_reference():
-    """Best of five [ms]: 1e6 compiled pendulum RK4 steps, and a pure-Python loop of 2e5
-    float operations (both independent of the project's code)."""
+    """Best of five [ms]: 1e6 compiled pendulum RK4 steps; 1e6 midpoint steps on each of
+    two threads at once, with a small allocation per step; and a pure-Python loop of 2e5
+    float operations (all independent of the project's code)."""
     _reference_loop(10)
-    compiled, python = [], []
+    _reference_loop_threads(10)
+    compiled, threads, python = [], [], []
     for _ in range(5):
         t0 = time.perf_counter()
         _reference_loop(1_000_000)
         compiled.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
+        _reference_loop_threads(1_000_000)
+        threads.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
         acc = 0.0
         for i in range(200_000):
             acc += math.sqrt(i + acc * 1e-9)
         python.append(time.perf_counter() - t0)
-    return 1e3 * min(compiled), 1e3 * min(python)
+    return 1e3 * min(compiled), 1e3 * min(threads), 1e3 * min(python)
 
 
 def print_machine_reference(when):
-    c, p = machine_reference()
-    print(f"# machine reference ({when}): compiled loop {c:.1f} ms, Python loop {p:.1f} ms",
-          flush=True)
+    c, t, p = machine_reference()
+    print(f"# machine reference ({when}): compiled loop {c:.1f} ms, two-thread loop {t:.1f} ms, "
+          f"Python loop {p:.1f} ms", flush=True)
 
 
 def planner_run(seconds, seed, **kw):
@@ -232,7 +264,7 @@ def main(argv=None):
     rows = []
     print(f"{'arm':4s} {'steering':10s} {'kind':13s} {'median ms':>9s} {'p90 ms':>8s} "
           f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s} "
-          f"{'unverif':>7s}")
+          f"{'unverif':>7s} {'<=target':>8s}")
     for name in args.arms:
         arm = rd.load_arm(name)
         steers = steerings(arm)
@@ -247,7 +279,8 @@ def main(argv=None):
                 print(f"{name:4s} {label:10s} {kind:13s} {row['median_ms']:9.2f} "
                       f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
                       f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
-                      f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d}", flush=True)
+                      f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d} "
+                      f"{row['within_target']:8d}", flush=True)
                 if row["n_long"] or row["n_fallback"] or row["n_snopt"]:
                     print("     answered by " + ", ".join(
                         f"{cls} {row['n_' + cls]} ({row['ms_' + cls]:.1f} ms)"
