@@ -44,9 +44,8 @@ The wall times move with the machine (on this 2-core machine by up to 1.9x withi
 with the same code), so the run starts and ends with a machine reference: a fixed compiled
 loop, the same kind of loop on two threads at once with a small allocation per step (as
 the steering's screen runs), and a fixed Python loop, none of which a change to the project
-touches.  Compare runs only
-beside it; changes are measured paired, call by call in one process
-(``bench_screen_spring_table.py`` is one such comparison).
+touches.  Compare runs only beside it; changes are measured paired, call by call in one
+process (``bench_screen_spring_table.py`` is one such comparison).
 
 Targets (issue 12): ra1 feasible pairs <= 2 ms median, ra2 <= 10 ms median
 on every kind with 100 % success on reachable pairs without joint limits;
@@ -186,8 +185,9 @@ def _reference_loop(n):
 
 @njit(cache=True, parallel=True)
 def _reference_loop_threads(n):
-    """:func:`_reference_loop` on two threads at once, n steps each, with one small array
-    allocated per step (as the steering's screen runs: two threads, fresh small arrays)."""
+    """A pendulum loop like :func:`_reference_loop` (midpoint steps of 1 ms) on two threads
+    at once, n steps each, with one small array allocated per step (as the steering's screen
+    runs: two threads, fresh small arrays)."""
     out = np.zeros(2)
     for k in prange(2):
         x, v, h = 1.0 + k, 0.0, 1e-3

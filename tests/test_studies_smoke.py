@@ -82,3 +82,30 @@ def test_study_6_9_resume_keeps_the_saved_runs(tmp_path):
     assert "1 runs of 8 s" in again.stdout and "1 kept from" in again.stdout
     assert log.read_text().count("\n") == lines  # nothing ran, nothing was appended
     assert list(csv.DictReader((tmp_path / "study_6_9.csv").open())) == rows
+
+
+def test_bench_steering_kinds_counts_the_calls_within_the_arms_target(monkeypatch):
+    """Each row of bench_steering_kinds.py counts the calls that end within its arm's
+    target (2 ms for ra1, 10 ms for ra2), whether they answered or not.  A stand-in
+    steering that answers nothing, after sleeping a given time (a sleep never ends
+    early): calls of 3 ms are beyond ra1's target and within ra2's."""
+    import time
+    from types import SimpleNamespace
+
+    monkeypatch.syspath_prepend(str(STUDIES))
+    import bench_steering_kinds as bench
+
+    class Steer:
+        def __init__(self, seconds):
+            self.seconds = seconds
+
+        def __call__(self, x0, xg):
+            time.sleep(self.seconds)
+            return SimpleNamespace(success=False, info={})
+
+    pairs = [(None, None, 0.0)] * 4
+    assert bench.TARGET_MS == {1: 2.0, 2: 10.0}
+    ra1, ra2 = SimpleNamespace(ndof=1), SimpleNamespace(ndof=2)
+    assert bench.run_kind(ra1, Steer(0.003), pairs)["within_target"] == 0
+    assert bench.run_kind(ra2, Steer(0.003), pairs)["within_target"] == 4
+    assert bench.run_kind(ra2, Steer(0.011), pairs)["within_target"] == 0
