@@ -30,11 +30,11 @@ import numpy as np
 
 import resarm_drake as rd
 from bench_screen_spring_table import paired_arguments, paired_calls, parse_paired, write_rows
-from bench_steering_kinds import pairs_of
+from bench_steering_kinds import TARGET_MS as TARGETS, pairs_of
 from resarm_drake.steering import bangbang2 as bb
 
-#: issue 12's target on the median call [ms]
-TARGET_MS = 10.0
+#: issue 12's target on the median ra2 call [ms] (the long guess is ra2's)
+TARGET_MS = TARGETS[2]
 
 
 def compare(steer, pairs, value):

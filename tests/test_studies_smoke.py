@@ -86,26 +86,30 @@ def test_study_6_9_resume_keeps_the_saved_runs(tmp_path):
 
 def test_bench_steering_kinds_counts_the_calls_within_the_arms_target(monkeypatch):
     """Each row of bench_steering_kinds.py counts the calls that end within its arm's
-    target (2 ms for ra1, 10 ms for ra2), whether they answered or not.  A stand-in
-    steering that answers nothing, after sleeping a given time (a sleep never ends
-    early): calls of 3 ms are beyond ra1's target and within ra2's."""
-    import time
+    target (2 ms for ra1, 10 ms for ra2), whether they answered or not.  The benchmark's
+    clock is a stand-in that a stand-in steering (answering nothing) advances by a fixed
+    time per call, so the count does not depend on this machine's load: calls of 3 ms are
+    beyond ra1's target and within ra2's."""
     from types import SimpleNamespace
 
     monkeypatch.syspath_prepend(str(STUDIES))
     import bench_steering_kinds as bench
+
+    now = [0.0]
+    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: now[0]))
 
     class Steer:
         def __init__(self, seconds):
             self.seconds = seconds
 
         def __call__(self, x0, xg):
-            time.sleep(self.seconds)
+            now[0] += self.seconds
             return SimpleNamespace(success=False, info={})
 
     pairs = [(None, None, 0.0)] * 4
     assert bench.TARGET_MS == {1: 2.0, 2: 10.0}
     ra1, ra2 = SimpleNamespace(ndof=1), SimpleNamespace(ndof=2)
     assert bench.run_kind(ra1, Steer(0.003), pairs)["within_target"] == 0
-    assert bench.run_kind(ra2, Steer(0.003), pairs)["within_target"] == 4
+    row = bench.run_kind(ra2, Steer(0.003), pairs)
+    assert row["within_target"] == 4 and row["median_ms"] == pytest.approx(3.0)
     assert bench.run_kind(ra2, Steer(0.011), pairs)["within_target"] == 0
