@@ -47,6 +47,11 @@ the steering's screen runs), and a fixed Python loop, none of which a change to 
 touches.  Compare runs only beside it; changes are measured paired, call by call in one
 process (``bench_screen_spring_table.py`` is one such comparison).
 
+Each row also prints the share of the CPUs' time that the virtual machine's host took while
+the row ran (``steal %``, from ``/proc/stat``; nan where there is none).  On this 2-core
+machine it read 0-35 % in 5 s samples on 2026-12-21, and a row measured in such a spell can
+read up to twice the time of the same calls a minute later.
+
 Targets (issue 12): ra1 feasible pairs <= 2 ms median, ra2 <= 10 ms median
 on every kind with 100 % success on reachable pairs without joint limits;
 the thesis: about 3 s per ra2 call (MATLAB).
@@ -129,8 +134,33 @@ def stage_class(stages):
     return "primary"
 
 
+def cpu_times(path="/proc/stat"):
+    """(all, stolen) CPU time in clock ticks since boot, summed over the CPUs, from the first
+    line of ``/proc/stat`` (Linux); None where it cannot be read.  Stolen time is the time
+    a virtual machine's host ran something else while this machine had work to run."""
+    try:
+        with open(path) as f:
+            fields = f.readline().split()
+        if not fields or fields[0] != "cpu":
+            return None
+        # user nice system idle iowait irq softirq steal (guest time is counted in user)
+        ticks = [int(x) for x in fields[1:9]]
+    except (OSError, ValueError):
+        return None
+    return sum(ticks), (ticks[7] if len(ticks) > 7 else 0)
+
+
+def steal_pct(before, after):
+    """The share of the CPUs' time [%] that the host took between two :func:`cpu_times`
+    (nan where either is missing or no time passed)."""
+    if before is None or after is None or after[0] <= before[0]:
+        return float("nan")
+    return 100.0 * (after[1] - before[1]) / (after[0] - before[0])
+
+
 def run_kind(arm, steer, pairs):
     times, screen, ok, worst, unverified, reach = [], [], [], 0.0, 0, []
+    cpu0 = cpu_times()
     for x0, xg, _T in pairs:
         t0 = time.perf_counter()
         res = steer(x0, xg)
@@ -146,6 +176,7 @@ def run_kind(arm, steer, pairs):
             if good:
                 worst = max(worst, chk.resim_goal_error)
         ok.append(good)
+    cpu1 = cpu_times()
     t = 1e3 * np.array(times)
     s = 1e3 * np.array(screen)
     ok = np.array(ok)
@@ -157,7 +188,10 @@ def run_kind(arm, steer, pairs):
            "median_ok_ms": float(np.median(t[ok])) if ok.any() else float("nan"),
            "median_failed_ms": float(np.median(t[~ok])) if (~ok).any() else float("nan"),
            "screen_share_pct": 100.0 * s.sum() / max(t.sum(), 1e-12),
-           "max_resim_goal_error": worst, "unverified": unverified}
+           "max_resim_goal_error": worst, "unverified": unverified,
+           # the CPU time the virtual machine's host took during the row: a row measured in
+           # a spell of it is slower with the same code
+           "steal_pct": steal_pct(cpu0, cpu1)}
     # which stage the calls needed: answered by the primary screens, by the fallback
     # screens, by the SNOPT programs, or not at all (and their median times)
     reach = np.array(reach)
@@ -264,7 +298,7 @@ def main(argv=None):
     rows = []
     print(f"{'arm':4s} {'steering':10s} {'kind':13s} {'median ms':>9s} {'p90 ms':>8s} "
           f"{'ok %':>6s} {'ok ms':>7s} {'fail ms':>7s} {'screen %':>8s} {'resim err':>9s} "
-          f"{'unverif':>7s} {'<=target':>8s}")
+          f"{'unverif':>7s} {'<=target':>8s} {'steal %':>7s}")
     for name in args.arms:
         arm = rd.load_arm(name)
         steers = steerings(arm)
@@ -280,7 +314,7 @@ def main(argv=None):
                       f"{row['p90_ms']:8.2f} {row['success_pct']:6.1f} {row['median_ok_ms']:7.2f} "
                       f"{row['median_failed_ms']:7.2f} {row['screen_share_pct']:8.1f} "
                       f"{row['max_resim_goal_error']:9.1e} {row['unverified']:7d} "
-                      f"{row['within_target']:8d}", flush=True)
+                      f"{row['within_target']:8d} {row['steal_pct']:7.1f}", flush=True)
                 if row["n_long"] or row["n_fallback"] or row["n_snopt"]:
                     print("     answered by " + ", ".join(
                         f"{cls} {row['n_' + cls]} ({row['ms_' + cls]:.1f} ms)"

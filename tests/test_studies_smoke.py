@@ -1,6 +1,7 @@
 """Every study / benchmark script runs in --quick mode (Agg backend, temporary output)."""
 
 import csv
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -113,3 +114,23 @@ def test_bench_steering_kinds_counts_the_calls_within_the_arms_target(monkeypatc
     row = bench.run_kind(ra2, Steer(0.003), pairs)
     assert row["within_target"] == 4 and row["median_ms"] == pytest.approx(3.0)
     assert bench.run_kind(ra2, Steer(0.011), pairs)["within_target"] == 0
+
+
+def test_bench_steering_kinds_reports_the_hosts_share_of_the_cpus(tmp_path, monkeypatch):
+    """The steal column: the stolen share of all CPU time between two readings of
+    /proc/stat's first line (user nice system idle iowait irq softirq steal ...), and nan
+    where a reading is missing or no time passed."""
+    monkeypatch.syspath_prepend(str(STUDIES))
+    import bench_steering_kinds as bench
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.write_text("cpu  100 0 50 800 10 0 0 40 7 0\ncpu0 1 2 3 4 5 6 7 8\n")
+    b.write_text("cpu  400 0 100 1200 10 0 0 140 9 0\n")
+    before, after = bench.cpu_times(str(a)), bench.cpu_times(str(b))
+    assert before == (1000, 40) and after == (1850, 140)  # guest (7, 9) is within user
+    assert bench.steal_pct(before, after) == pytest.approx(100.0 * 100 / 850)
+    assert math.isnan(bench.steal_pct(None, after))
+    assert math.isnan(bench.steal_pct(after, after))
+    assert bench.cpu_times(str(tmp_path / "missing")) is None
+    (tmp_path / "odd").write_text("intr 1 2 3\n")
+    assert bench.cpu_times(str(tmp_path / "odd")) is None
