@@ -54,14 +54,17 @@ class Trajectory(WithControls):
         sim = simulation
         if sim is None:
             from .arms.simulate import resimulate
-            sim = resimulate(arm, np.asarray(start, dtype=float), controls, max_step=1e-3)
+            from .steering.verify import RESIM_STEP_FINE
+            sim = resimulate(arm, np.asarray(start, dtype=float), controls,
+                             max_step=RESIM_STEP_FINE)
         return cls(sim.times, sim.states, controls,
                    controls.duration if duration is None else float(duration))
 
 
 def _resimulated(arm, start, segments):
     from .arms.simulate import resimulate
-    sim = resimulate(arm, np.asarray(start, dtype=float), segments, max_step=1e-3)
+    from .steering.verify import RESIM_STEP_FINE
+    sim = resimulate(arm, np.asarray(start, dtype=float), segments, max_step=RESIM_STEP_FINE)
     t = np.asarray(sim.times, dtype=float)
     X = np.asarray(sim.states, dtype=float)
     # an event repeats its instant (or one 1e-12 s away): keep the later sample of such a

@@ -11,7 +11,7 @@ from .common import GOAL_TOLERANCE, goal_distance
 #: obstacles and in the confirmation of a failing verdict [s]: a friction event that only
 #: grazes (an axis's speed touching zero and leaving it again within one step) can be
 #: stepped over at the longer step, and the re-simulated end then misses a goal that the
-#: path does reach.
+#: path does reach.  The export (:mod:`resarm_drake.export`) re-simulates at the fine step.
 RESIM_STEP = 0.01
 RESIM_STEP_FINE = 1e-3
 
