@@ -657,6 +657,17 @@ def _plan(args, stop) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
+def _gap_pct(duration, optimum):
+    """The gap of ``duration`` over ``optimum`` as printed: two decimals, or four where two
+    would read as zero (a path a few microseconds from the optimum, either side of it: the
+    optimum is itself an answer within the steering's tolerance), so that no gap prints as
+    "-0.00 %"."""
+    gap = 100.0 * (duration / optimum - 1.0)
+    if gap == 0.0:
+        return "+0.00 %"
+    return f"{gap:+.2f} %" if abs(gap) >= 0.005 else f"{gap:+.4f} %"
+
+
 def _print_plan(out, all_classes):
     d = out["duration"]
     p = out["planned"]
@@ -673,7 +684,7 @@ def _print_plan(out, all_classes):
         print(f"  polished: {q['duration']:.6f} s ({q['class']}, from {q['source']})")
     if out.get("optimum"):
         print(f"  unobstructed optimum {out['optimum']:.6f} s"
-              + (f"; best is {100 * (d / out['optimum'] - 1):+.2f} %" if d else ""))
+              + (f"; best is {_gap_pct(d, out['optimum'])}" if d else ""))
     if all_classes:
         for c in out.get("classes", []):
             print(f"    class {c['class']}: {c['duration']:.6f} s ({c['source']})")

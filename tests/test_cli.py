@@ -134,3 +134,15 @@ def test_collocate_around_an_obstacle_json():
     pts = np.array([arm.link_points(x[:2]) for x in out["states"]])
     travel = np.max(np.linalg.norm(np.diff(pts, axis=0), axis=2))
     assert out["min_clearance_m"] >= -travel ** 2 / (8 * (0.23 + 0.05))
+
+
+def test_the_gap_to_the_optimum_never_prints_as_minus_zero():
+    """A path 3 microseconds below the unobstructed optimum (a Ctrl-C run's polished push,
+    0.521372 against 0.521375 s) printed "-0.00 %": the gap now keeps four decimals where
+    two would round it to zero, and two otherwise."""
+    from resarm_drake.cli import _gap_pct
+
+    assert _gap_pct(0.521372, 0.521375) == "-0.0006 %"
+    assert _gap_pct(0.534396, 0.521375) == "+2.50 %"
+    assert _gap_pct(0.521375, 0.521375) == "+0.00 %"
+    assert _gap_pct(0.521400, 0.521375) == "+0.0048 %"
