@@ -388,7 +388,7 @@ def cmd_collocate(args) -> int:
         print(f"arm {arm.name}: collocation ({knots} knots, init {args.init}, friction width "
               f"{width:g} rad/s): {res.solver_status}, {res.duration:.6f} s in {res.wall_s:.1f} s")
         if bb_t is not None:
-            print(f"bang-bang optimum {bb_t:.6f} s; collocation is {out['difference_pct']:+.3f} %"
+            print(f"bang-bang optimum {bb_t:.6f} s; collocation is {_signed_pct(out['difference_pct'], 3)}"
                   f" ({'faster' if out['faster_than_bang_bang'] else 'not faster'})")
         print("singular-arc check: torque more than 5 % inside its limit for "
               f"{100 * res.off_limit_share[0]:.1f} % (motor 1), {100 * res.off_limit_share[-1]:.1f} % "
@@ -657,15 +657,21 @@ def _plan(args, stop) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
+def _signed_pct(pct, decimals=2):
+    """A signed percentage as printed: ``decimals`` decimals, or two more where those would
+    round it to zero, so that a small gap never prints as "-0.00 %"."""
+    if pct == 0.0:
+        return f"{0.0:+.{decimals}f} %"
+    if abs(pct) < 0.5 * 10.0 ** -decimals:
+        decimals += 2
+    return f"{pct:+.{decimals}f} %"
+
+
 def _gap_pct(duration, optimum):
-    """The gap of ``duration`` over ``optimum`` as printed: two decimals, or four where two
-    would read as zero (a path a few microseconds from the optimum, either side of it: the
-    optimum is itself an answer within the steering's tolerance), so that no gap prints as
-    "-0.00 %"."""
-    gap = 100.0 * (duration / optimum - 1.0)
-    if gap == 0.0:
-        return "+0.00 %"
-    return f"{gap:+.2f} %" if abs(gap) >= 0.005 else f"{gap:+.4f} %"
+    """The gap of ``duration`` over ``optimum`` as printed (:func:`_signed_pct`): a path a
+    few microseconds from the optimum may lie on either side of it, the optimum being itself
+    an answer within the steering's tolerance."""
+    return _signed_pct(100.0 * (duration / optimum - 1.0))
 
 
 def _print_plan(out, all_classes):

@@ -146,3 +146,14 @@ def test_the_gap_to_the_optimum_never_prints_as_minus_zero():
     assert _gap_pct(0.534396, 0.521375) == "+2.50 %"
     assert _gap_pct(0.521375, 0.521375) == "+0.00 %"
     assert _gap_pct(0.521400, 0.521375) == "+0.0048 %"
+
+
+def test_the_collocation_difference_keeps_its_sign_readable():
+    """``resarm collocate``'s difference to the bang-bang optimum: three decimals, or five
+    where three would print "-0.000 %"."""
+    from resarm_drake.cli import _signed_pct
+
+    assert _signed_pct(0.0421, 3) == "+0.042 %"
+    assert _signed_pct(-0.0001, 3) == "-0.00010 %"
+    assert _signed_pct(0.0, 3) == "+0.000 %"
+    assert _signed_pct(-1.5) == "-1.50 %"
