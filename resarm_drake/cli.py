@@ -388,7 +388,8 @@ def cmd_collocate(args) -> int:
         print(f"arm {arm.name}: collocation ({knots} knots, init {args.init}, friction width "
               f"{width:g} rad/s): {res.solver_status}, {res.duration:.6f} s in {res.wall_s:.1f} s")
         if bb_t is not None:
-            print(f"bang-bang optimum {bb_t:.6f} s; collocation is {_signed_pct(out['difference_pct'], 3)}"
+            print(f"bang-bang optimum {bb_t:.6f} s; collocation is "
+                  f"{_signed_pct(out['difference_pct'], 3)}"
                   f" ({'faster' if out['faster_than_bang_bang'] else 'not faster'})")
         print("singular-arc check: torque more than 5 % inside its limit for "
               f"{100 * res.off_limit_share[0]:.1f} % (motor 1), {100 * res.off_limit_share[-1]:.1f} % "
