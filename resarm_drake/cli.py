@@ -15,6 +15,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -544,8 +545,20 @@ def _load_scene(path):
     return data, settings
 
 
-def plan_request(args):
-    """(arm name, start, goal, obstacles, preset, settings) of ``resarm plan``'s flags and scene."""
+class PlanRequest(NamedTuple):
+    """What ``resarm plan``'s flags and scene ask for, the flags first, before any check
+    against the arm (:func:`plan_request`)."""
+
+    arm: str  #: the arm's name
+    start: list | None  #: the start state as given, None for the arm's default
+    goal: list | None  #: the goal state as given, None for the arm's default
+    obstacles: list  #: :class:`~resarm_drake.collision.Obstacle` s
+    preset: str | None  #: the preset's name, if any
+    settings: dict  #: the planner settings given (``resolve_config``'s keywords)
+
+
+def plan_request(args) -> PlanRequest:
+    """The :class:`PlanRequest` of ``resarm plan``'s flags and scene."""
     scene, scene_settings = ({}, {}) if not args.scene else _load_scene(args.scene)
     arm = args.arm if args.arm_given else scene.get("arm", args.arm)
     start = args.start if args.start is not None else scene.get("start")
@@ -567,7 +580,7 @@ def plan_request(args):
     if args.region is not None:
         settings["region"] = args.region
     from .collision import Obstacle
-    return arm, start, goal, [Obstacle(*o) for o in obstacles], preset, settings
+    return PlanRequest(arm, start, goal, [Obstacle(*o) for o in obstacles], preset, settings)
 
 
 def cmd_plan(args) -> int:
@@ -585,7 +598,9 @@ def _plan(args, stop) -> int:
     from .planning.api import plan, resolve_config, resumed_config
     from .planning.scenario import Scenario
 
-    arm_name, start, goal, obstacles, preset, settings = plan_request(args)
+    req = plan_request(args)
+    start, goal, obstacles, preset, settings = (req.start, req.goal, req.obstacles,
+                                                req.preset, req.settings)
     if args.resume:
         saved = Scenario.load(args.resume)
         extra = [k for k in settings if k not in ("iterations", "time_budget")]
@@ -597,7 +612,7 @@ def _plan(args, stop) -> int:
         arm = load_arm(saved.arm)
         config = resumed_config(saved.config, **settings)
     else:
-        arm = load_arm(arm_name)
+        arm = load_arm(req.arm)
         if start is not None:
             start = _state(arm, start, None, "start")
         if goal is not None:

@@ -157,3 +157,26 @@ def test_the_collocation_difference_keeps_its_sign_readable():
     assert _signed_pct(-0.0001, 3) == "-0.00010 %"
     assert _signed_pct(0.0, 3) == "+0.000 %"
     assert _signed_pct(-1.5) == "-1.50 %"
+
+
+def test_the_plan_request_is_typed_and_its_flags_override_the_scene(tmp_path):
+    """plan_request: a PlanRequest whose fields come from the scene file unless a flag gives
+    them (the arm, the goal, the obstacles and a setting here)."""
+    from resarm_drake import cli
+    from resarm_drake.collision import Obstacle
+
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("arm: ra2\nstart: [-0.88, 0, 0, 0]\ngoal: [0.88, 0, 0, 0]\n"
+                     "obstacles: [[0.8, 0.0, 0.2]]\nsettings: {neighbors: 5, seed: 3}\n")
+    parser = cli._build_parser()
+    req = cli.plan_request(parser.parse_args(["plan", "--scene", str(scene)]))
+    assert isinstance(req, cli.PlanRequest)
+    assert req.arm == "ra2" and req.start == [-0.88, 0, 0, 0] and req.preset is None
+    assert req.obstacles == [Obstacle(0.8, 0.0, 0.2)]
+    assert req.settings["neighbors"] == 5 and req.settings["seed"] == 3
+    req = cli.plan_request(parser.parse_args(
+        ["plan", "--scene", str(scene), "--goal", "0.5", "0", "0", "0", "--obstacle", "0.5", "0.1",
+         "0.1", "--seed", "7"]))
+    assert req.goal == [0.5, 0.0, 0.0, 0.0] and req.start == [-0.88, 0, 0, 0]
+    assert req.obstacles == [Obstacle(0.5, 0.1, 0.1)]
+    assert req.settings["seed"] == 7 and req.settings["neighbors"] == 5
