@@ -546,8 +546,8 @@ def _load_scene(path):
 
 
 class PlanRequest(NamedTuple):
-    """What ``resarm plan``'s flags and scene ask for, the flags first, before any check
-    against the arm (:func:`plan_request`)."""
+    """What ``resarm plan``'s flags and scene file ask for (a flag over the scene's value),
+    before any check against the arm (:func:`plan_request`)."""
 
     arm: str  #: the arm's name
     start: list | None  #: the start state as given, None for the arm's default
