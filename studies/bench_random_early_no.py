@@ -15,7 +15,7 @@ every answer re-simulated independently: DOP853 on the plant) and through the sa
 steering without its later stages (the time a stop after the primary screens takes), and
 screens the pair's primary guesses once more, untimed, for the smallest scaled residual
 that any candidate reached (``best residual``; a candidate converges below
-``bangbang2.SCREEN_TOLERANCE``).  It prints
+``steering.bangbang2.SCREEN_TOLERANCE``).  It prints
 
 * per stage that answered (``primary``, ``long``, ``fallback``, ``snopt``, ``none``: no
   answer) the calls, their median time and the 10th / 50th / 90th percentile of the best
@@ -41,7 +41,6 @@ import numpy as np
 import resarm_drake as rd
 from bench_screen_spring_table import write_rows
 from bench_steering_kinds import TARGET_MS as TARGETS, pairs_of, stage_class
-from resarm_drake.steering import bangbang2 as bb
 from resarm_drake.steering.verify import check_segments
 
 TARGET_MS = TARGETS[2]
@@ -51,16 +50,9 @@ THRESHOLDS = (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
 
 def best_primary_residual(steer, x0, xg):
     """The smallest scaled residual that any candidate's screen from the call's primary
-    guesses reaches (the screen of :meth:`BangBang2Steering._screen_many`, uncapped)."""
+    guesses reaches (the steering's own first screen, uncapped, converged or not)."""
     x0, xg = steer._checked_pair(x0, xg)
-    guesses = steer.guesses(x0, xg, None)
-    G = np.array(guesses, dtype=float)[None]
-    _T, R = bb.screen_pairs(
-        x0[None].copy(), xg[None].copy(), steer._cand_torques, G, np.array([len(guesses)]),
-        steer._P_screen, bb.SCREEN_H, steer.scale, bb.T_SEGMENT_MAX, bb.SCREEN_ITERATIONS,
-        bb.SCREEN_TOLERANCE * 1e-2, np.array([bool(np.all(xg[2:] == 0.0))]), bb.SCREEN_ABORT[0],
-        bb.SCREEN_ABORT[1], bb.SCREEN_MAX_STEP, np.array([np.inf]), bb.SCREEN_COARSE_ITERATIONS,
-        bb.SCREEN_H_COARSE)
+    _T, R = steer._screen_points([x0], [xg], [steer.guesses(x0, xg, None)], [np.inf])
     return float(R.min())
 
 

@@ -542,6 +542,19 @@ class BangBang2Steering(SteeringBase):
     def _screen_many(self, X_from, X_to, guesses, caps, coarse_iterations=None):
         """:meth:`_screen` of several pairs in one compiled call (:func:`screen_pairs`);
         ``coarse_iterations`` defaults to :data:`SCREEN_COARSE_ITERATIONS`."""
+        T, R = self._screen_points(X_from, X_to, guesses, caps, coarse_iterations)
+        # per pair and candidate, the shortest of the guesses' points that converged (the
+        # first of equal ones)
+        ok = R <= SCREEN_TOLERANCE
+        best = np.argmin(np.where(ok, T.sum(axis=3), np.inf), axis=2)
+        has = ok.any(axis=2)
+        return [[(int(c), T[p, c, best[p, c]].copy()) for c in np.flatnonzero(has[p])]
+                for p in range(len(X_from))]
+
+    def _screen_points(self, X_from, X_to, guesses, caps, coarse_iterations=None):
+        """The screen's end points of several pairs (:func:`screen_pairs`' durations (k, 32,
+        g, 4) and scaled residuals (k, 32, g), inf where a pair has fewer guesses), whether
+        they converged or not; :meth:`_screen_many` keeps those that did."""
         if coarse_iterations is None:
             coarse_iterations = SCREEN_COARSE_ITERATIONS
         k = len(X_from)
@@ -559,13 +572,7 @@ class BangBang2Steering(SteeringBase):
                             SCREEN_TOLERANCE * 1e-2, to_rest, SCREEN_ABORT[0], SCREEN_ABORT[1],
                             SCREEN_MAX_STEP, np.array(caps, dtype=float), int(coarse_iterations),
                             SCREEN_H_COARSE)
-        # per pair and candidate, the shortest of the guesses' points that converged (the
-        # first of equal ones)
-        ok = R <= SCREEN_TOLERANCE
-        best = np.argmin(np.where(ok, T.sum(axis=3), np.inf), axis=2)
-        has = ok.any(axis=2)
-        return [[(int(c), T[p, c, best[p, c]].copy()) for c in np.flatnonzero(has[p])]
-                for p in range(k)]
+        return T, R
 
     def prescreen(self, x_from, X_to, max_durations=None):
         """Screen the first stage of several calls from ``x_from`` (or from each row of it)
