@@ -242,15 +242,17 @@ def plot_collocation(arm, res, bang_bang, path=None):
     return fig
 
 
-def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=None):
+def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=None,
+                   cspace=None, routes=()):
     """Figures of a two-dof RRT* run (thesis Figs. 6.26-6.33); returns their paths.
 
     ``reported``: (label, simulation, segments, duration) of the reported path
     when it is not the tree's (the polished one); it is drawn in configuration
     space beside the tree's best, and ``motion.png`` / ``workspace.png`` show it.
 
-    ``cspace.png``: the tree and the best path in configuration space with the
-    obstacles' configuration-space regions (grid of the closed-form check);
+    ``cspace.png``: the tree and the best path in configuration space over the
+    configuration-space map (``cspace``: a :class:`~resarm_drake.planning.cspace.CSpaceMap`,
+    with its ``routes``; built here when not given);
     ``motion.png``: states and torques against time and the arm's motion in
     the workspace with the obstacles; ``cost_history.png``.
     """
@@ -258,7 +260,6 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
 
     from matplotlib.collections import LineCollection
 
-    from .collision import FastCollisionChecker
     from .export import Trajectory
 
     folder = Path(folder)
@@ -266,14 +267,11 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     X = planner.states
     res = planner.result()
     fig, ax = _subplots(figsize=(7.5, 6))
-    if obstacles:
-        fc = FastCollisionChecker(arm, obstacles)
-        g1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 241)
-        g2 = np.linspace(arm.joint_lower[1], arm.joint_upper[1], 241)
-        G1, G2 = np.meshgrid(g1, g2)
-        C = fc.clearance(np.c_[G1.ravel(), G2.ravel()]).reshape(G1.shape)
-        ax.contourf(G1, G2, C < 0, levels=[0.5, 1.5], colors=["0.75"])
-        ax.plot([], [], "s", color="0.75", label="obstacle (+ margin) in C-space")
+    if cspace is not None:
+        draw_cspace_map(ax, cspace, routes)
+    elif obstacles:
+        from .planning.cspace import build_map
+        draw_cspace_map(ax, build_map(arm, obstacles))
     segs = [[X[p][:2], X[v][:2]] for v, p in enumerate(planner.parent) if p >= 0]
     ax.add_collection(LineCollection(segs, colors="C0", linewidths=0.3, alpha=0.5))
     ax.plot(X[:, 0], X[:, 1], ".", color="C0", ms=2, label=f"{planner.n} vertices")
@@ -315,6 +313,44 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     plot_cost_history(res, optimum, paths["cost"],
                                        "optimum without obstacles")
     return paths
+
+
+def draw_cspace_map(ax, cspace, routes=(), certificate=None):
+    """The map's cells on ``ax`` (blocked dark, boundary light, free white) with its routes."""
+    from matplotlib.colors import ListedColormap
+    cls = cspace.classes.T.astype(float)
+    ax.imshow(cls, origin="lower", extent=(cspace.lower[0], cspace.upper[0], cspace.lower[1],
+                                           cspace.upper[1]),
+              cmap=ListedColormap(["0.55", "0.85", "1.0"]), vmin=-1, vmax=1, aspect="auto",
+              interpolation="nearest")
+    ax.plot([], [], "s", color="0.55", label="surely blocked (obstacle + margin)")
+    ax.plot([], [], "s", color="0.85", label=f"boundary (within {1e3 * cspace.bound:.1f} mm)")
+    for k, r in enumerate(routes):
+        ax.plot(r.q[:, 0], r.q[:, 1], ":", color=f"C{(k + 2) % 10}", lw=1.5,
+                label=f"route {k + 1} ({', '.join(r.sides) or 'direct'})")
+    if certificate is not None:
+        ax.set_title("no motion exists: start and goal in separate components", fontsize=9)
+
+
+def plot_cspace(arm, cspace, start, goal, routes=(), certificate=None, path=None, paths=()):
+    """The configuration-space map alone (``cspace.png`` of a run that did not plan, e.g.
+    one with a certificate that no motion exists); ``paths``: (label, q (m, 2)) to draw."""
+    fig, ax = _subplots(figsize=(7.5, 6))
+    draw_cspace_map(ax, cspace, routes, certificate)
+    for k, (label, q) in enumerate(paths):
+        ax.plot(q[:, 0], q[:, 1], "-", color=("m", "C1")[k % 2], lw=2.5, label=label)
+    ax.plot(start[0], start[1], "bs", label="start")
+    ax.plot(goal[0], goal[1], "r*", ms=12, label="goal")
+    ax.set_xlim(cspace.lower[0], cspace.upper[0])
+    ax.set_ylim(cspace.lower[1], cspace.upper[1])
+    ax.set_xlabel(r"$\theta_1$ [rad]")
+    ax.set_ylabel(r"$\theta_2$ [rad]")
+    ax.legend(fontsize=7, loc="lower right")
+    if certificate is None:
+        ax.set_title(f"{arm.name}: configuration-space map, {len(routes)} routes", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path, 110)
+    return fig
 
 
 def plot_workspace(arm, tr, obstacles=(), path=None, ax=None, frames: int = 14):
