@@ -691,6 +691,13 @@ def _gap_pct(duration, optimum):
 
 
 def _print_plan(out, all_classes):
+    if out["status"] == "infeasible":
+        c = out["certificate"]
+        print(f"arm {out['arm']}: infeasible, {out['reason']} ({c['grid'][0]} x {c['grid'][1]} "
+              f"cells within {1e3 * c['bound_m']:.2f} mm; the certificate is in the JSON)")
+        if out.get("out"):
+            print(f"results in {out['out']}")
+        return
     d = out["duration"]
     p = out["planned"]
     pd = p.get("duration")

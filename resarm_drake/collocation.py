@@ -21,6 +21,7 @@ time where a torque is more than 5 % inside its limit.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from enum import Enum
@@ -160,24 +161,31 @@ class CollocationResult:
 
 def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
               width: float = FRICTION_WIDTH, initial=None, max_iterations: int = 3000,
-              hold_step: float = 1e-3, obstacles=()) -> CollocationResult:
+              hold_step: float = 1e-3, obstacles=(), route=None,
+              check: bool = True) -> CollocationResult:
     """Minimum-time trajectory from ``start`` to ``goal`` by DirectCollocation on the plant.
 
     ``init``: ``"bang-bang"`` starts from the three-switch steering's answer
     (or ``initial``: anything with ``success``, ``duration``, ``times``,
     ``states``, ``durations`` and ``torques``, e.g. a SteerResult or a
     planner's path), ``"linear"`` from a straight line in state space with
-    zero torque over 0.6 s.  ``obstacles``: round obstacles (grown by the
+    zero torque over 0.6 s, ``"route"`` from configurations ``route`` (m, n) from the
+    start to the goal (a route of :mod:`resarm_drake.planning.cspace`), followed at rest-to-
+    rest speed over a time that grows with its length.  ``obstacles``: round obstacles (grown by the
     safety margin) kept clear at every knot (:func:`obstacle_clearance`);
-    between knots the result's ``min_clearance_m`` tells.
+    between knots the result's ``min_clearance_m`` tells.  ``check=False`` skips the
+    open-loop re-simulation and that clearance (a seed that is snapped and verified later).
     """
     from .arms.simulate import resimulate
     from .steering.common import goal_distance
 
     if knots < 5:
         raise ParameterError(f"need at least 5 knots, got {knots}")
-    if init not in ("bang-bang", "linear"):
+    if init not in ("bang-bang", "linear", "route"):
         raise ParameterError(f"unknown --init {init!r}; choose bang-bang or linear")
+    if init == "route" and (route is None or np.asarray(route).ndim != 2
+                            or len(route) < 2 or np.asarray(route).shape[1] != arm.ndof):
+        raise ParameterError(f"init 'route' needs configurations of shape (m >= 2, {arm.ndof})")
     if not width > 0:
         raise ParameterError(f"friction width must be > 0, got {width}")
     start = np.asarray(start, dtype=float)
@@ -219,9 +227,13 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         # from a straight line SNOPT does not converge at a narrow friction width (iteration
         # limit after 3000 iterations at 0.05 rad/s); it does at 1 rad/s, and from there at any
         # width: continuation in the width
-        first = collocate(arm, start, goal, init="linear", knots=knots, width=LINEAR_STAGE_WIDTH,
-                          max_iterations=max_iterations, hold_step=hold_step, obstacles=obstacles)
+        first = collocate(arm, start, goal, init=init, knots=knots, width=LINEAR_STAGE_WIDTH,
+                          max_iterations=max_iterations, hold_step=hold_step, obstacles=obstacles,
+                          route=route, check=False)
         ts, xs, us = first.times, first.states, first.inputs
+    elif init == "route":
+        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
+        us = np.zeros((knots, n))
     else:
         ts = np.linspace(0.0, 0.6, knots)
         xs = np.array([start + (goal - start) * t / 0.6 for t in ts])
@@ -254,6 +266,8 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     segs = [(np.clip(out.input_at(t), -tmax, tmax), float(edges[i + 1] - edges[i]))
             for i, t in enumerate(mids)]
     out.segments = segs
+    if not check:
+        return out
     try:
         sim = resimulate(arm, start, segs)
     except RuntimeError:  # the reference integration gave up (chattering): not verified
@@ -272,6 +286,28 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         grid = np.linspace(0.0, duration, max(2, int(np.ceil(duration / 1e-3)) + 1))
         out.min_clearance_m = float(min(drake.distance(traj.value(t).ravel()[:n]) for t in grid))
     return out
+
+
+#: Duration [s] of the straight-line guess; a route's guess scales it by the square root
+#: of its length over the straight line's (time ~ sqrt(distance) at full acceleration).
+LINEAR_GUESS_S = 0.6
+
+
+def route_guess(start, goal, route, knots: int):
+    """Knot times and states along ``route`` (configurations), rest-to-rest in arc length
+    (3 tau^2 - 2 tau^3), with the start's and goal's own speeds at the ends."""
+    n = route.shape[1]
+    seg = np.linalg.norm(np.diff(route, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(seg)]
+    straight = max(float(np.linalg.norm(goal[:n] - start[:n])), 1e-6)
+    T = LINEAR_GUESS_S * math.sqrt(max(1.0, s[-1] / straight))
+    ts = np.linspace(0.0, T, knots)
+    tau = ts / T
+    arc = s[-1] * (3 * tau ** 2 - 2 * tau ** 3)
+    q = np.column_stack([np.interp(arc, s, route[:, i]) for i in range(n)])
+    v = np.gradient(q, ts, axis=0)
+    v[0], v[-1] = start[n:], goal[n:]
+    return ts, np.hstack([q, v])
 
 
 def initial_from_segments(arm, x0, segments):

@@ -253,14 +253,27 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             sys.stderr.write(f"{chr(13) if sys.stderr.isatty() else ''}[resarm plan] {msg}\n")
             sys.stderr.flush()
 
+    deadline = Deadline(t_run, config.time_budget if config.iterations is None else None)
+    cspace, certificate, routes = None, None, []
+    if arm.ndof == 2 and obstacles:
+        from .cspace import map_and_certificate
+        cspace, certificate = map_and_certificate(arm, obstacles, start, goal)
+        if certificate is not None:
+            say(f"no motion exists: {certificate['reason']} ({cspace.shape[0]} x "
+                f"{cspace.shape[1]} cells, bound {1e3 * cspace.bound:.2f} mm)")
+            return _infeasible(arm, steer, scenario, cspace, certificate, out_dir, t_run)
+        if config.polish:
+            routes = cspace.routes(start, goal)
+            say(f"configuration-space map: {cspace.shape[0]} x {cspace.shape[1]} cells, "
+                f"{len(routes)} route(s) around the obstacles")
+
     optimum = steer(start, goal)
     polisher = None
-    collocation = None
     background = None
     if config.polish:
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
-                            t0=t_run, should_stop=stop)
+                            t0=t_run, should_stop=lambda: stop() or deadline.passed())
         direct_ok = False
         if optimum.success:
             from ..steering.verify import check_segments
@@ -273,8 +286,11 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
         # the obstacle seeds are skipped
         if obstacles and arm.ndof == 2 and not direct_ok and not stop():
             from .polishing import BackgroundCollocation
-            say("collocation from a straight line around the obstacles (second process) ...")
-            background = BackgroundCollocation(arm, start, goal, obstacles)
+            jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
+                    for k, r in enumerate(routes)] + [{"label": "linear start"}]
+            say(f"collocation along {len(routes)} route(s) and from a straight line around the "
+                "obstacles (second process) ...")
+            background = BackgroundCollocation(arm, start, goal, obstacles, jobs)
             say("polishing the unobstructed local optima around the obstacles ...")
             polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw))
         b = polisher.best()
@@ -283,12 +299,14 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
     seed_wall = time.perf_counter() - t_run
 
     rrt = config.rrt_settings()
-    if rrt.time_budget is not None and resume is None:
-        # the seeds' time counts against the run's budget (the planner gets at least 10 %)
-        rrt = dataclasses.replace(
-            rrt, time_budget=max(0.1 * rrt.time_budget, rrt.time_budget - seed_wall))
+    if rrt.time_budget is not None:
+        # the seeds' time counts against the run's budget, and the final polish of the
+        # classes keeps its share of it (the planner gets at least a second)
+        reserve = FINAL_POLISH_SHARE * rrt.time_budget if polisher is not None else 0.0
+        rrt = dataclasses.replace(rrt, time_budget=max(
+            min(1.0, rrt.time_budget), deadline.left() - reserve))
     planner = build_planner(arm, steer, start, goal, rrt, region, config.velocity_weight,
-                            config.metric, obstacles)
+                            config.metric, obstacles, cspace=cspace)
     if resume is not None:
         if checkpoint is not None:
             restore_tree(planner, checkpoint)
@@ -296,21 +314,31 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             say(f"{resume} has no checkpoint yet (the run ended before its first one): "
                 "the tree starts afresh")
 
+    route_states = _route_states(routes, start, goal)
+
     def guide():
         b = polisher.best() if polisher else None
         if b is not None:
             planner.guides = np.asarray(polisher.trajectory(b["segments"])[1])
+        elif route_states is not None:
+            planner.guides = route_states  # until a path is polished: near the routes
 
     guide()
     state = {"polished_cost": None}
 
+    seeds = []  # the collocation seeds' entries, in the order they came
+
+    def take_seeds(entries):
+        for entry in entries:
+            seeds.append(entry)
+            if not stop() and not deadline.passed():
+                polisher.seed_snapped(entry)
+        if entries:
+            guide()
+
     def on_progress(p):
-        nonlocal collocation
-        if background is not None and collocation is None and not stop():
-            collocation = background.poll()
-            if collocation is not None:
-                polisher.seed_snapped(collocation)
-                guide()
+        if background is not None and not background.done and not stop():
+            take_seeds(background.poll())
         _, c = p.best_goal()
         if polisher is not None and c is not None and c != state["polished_cost"] and not stop():
             elapsed = time.perf_counter() - t_run
@@ -337,15 +365,13 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
                 say(f"warning: cannot write the checkpoint ({exc}); the run goes on")
 
     try:
-        planner.run(progress=on_progress, checkpoint=checkpoint, should_stop=stop,
+        planner.run(progress=on_progress, checkpoint=checkpoint,
+                    should_stop=lambda: stop() or deadline.passed(),
                     checkpoint_every=checkpoint_every)
     finally:
-        if background is not None and collocation is None:
-            collocation = background.poll()  # done at the very end?
-            if collocation is not None and not stop():
-                polisher.seed_snapped(collocation)
-            elif collocation is None:
-                collocation = background.close()
+        if background is not None:
+            take_seeds(background.poll())  # done at the very end?
+            seeds.extend(background.close())
     interrupted = stop()
     if interrupted:
         say("interrupted: verifying and saving the best path so far")
@@ -364,6 +390,8 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             if label not in seen:
                 seen[label] = (cost, segs)
         for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:MAX_CLASSES]:
+            if deadline.passed():
+                break
             polisher.polish_path(segs, f"tree, best of class {label}")
     if polisher is not None and tree.segments and check is not None and check.verified:
         polisher.add_verified(tree.segments, "tree", check.without_simulation())
@@ -405,8 +433,15 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
         out["polish_log"] = polisher.log
         out["timeline"] = polisher.timeline
         out["polish_wall_s"] = polisher.wall_s
-    if collocation is not None:
-        out["collocation"] = {k: v for k, v in collocation.items() if k != "segments"}
+    linear = [e for e in seeds if e.get("label") == "linear start"]
+    if linear:
+        out["collocation"] = {k: v for k, v in linear[0].items() if k != "segments"}
+    if routes:
+        out["route_seeds"] = [{k: v for k, v in e.items() if k != "segments"} for e in seeds
+                              if e.get("label") != "linear start"]
+    if cspace is not None:
+        out["cspace"] = _map_json(cspace, routes)
+    out["budget_cut"] = deadline.cut
     # the reported path: the best verified one
     if best is not None:
         out.update(status="success", duration=best["duration"],
@@ -431,7 +466,7 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
         try:
             atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
             out["figures"] = _figures(arm, steer, planner, optimum, check, out_dir, obstacles,
-                                      best)
+                                      best, cspace, routes)
             atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
         except OSError as exc:  # e.g. the folder went away: the answer is still returned
             write_errors.append(f"{out_dir}: {exc}")
@@ -443,7 +478,8 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
     return out
 
 
-def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best):
+def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best, cspace=None,
+             routes=()):
     if arm.ndof == 1:
         from ..plots import plot_plan_1dof
         return plot_plan_1dof(arm, steer, planner, optimum, check, out_dir)
@@ -453,7 +489,77 @@ def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best):
     if best is not None and best["source"] != "tree":
         sim = resimulate(arm, planner.start, best["segments"], max_step=1e-3)
         reported = (f"reported ({best['class']})", sim, best["segments"], best["duration"])
-    return plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles, reported)
+    return plot_plan_2dof(arm, planner, optimum, check, out_dir, obstacles, reported, cspace,
+                          routes)
+
+
+#: Share of a time budget kept for the final polish of the classes.
+FINAL_POLISH_SHARE = 0.1
+
+
+class Deadline:
+    """The end of a run's time budget (none: no deadline), and what it cut short."""
+
+    def __init__(self, t0: float, budget: float | None):
+        self.end = None if budget is None else t0 + float(budget)
+        self.cut = False
+
+    def left(self) -> float:
+        return math.inf if self.end is None else self.end - time.perf_counter()
+
+    def passed(self) -> bool:
+        if self.end is not None and time.perf_counter() >= self.end:
+            self.cut = True
+        return self.cut
+
+
+def _route_states(routes, start, goal, per_route: int = 200):
+    """States along the routes (rest-to-rest speeds, :func:`~resarm_drake.collocation.
+    route_guess`) for the path-biased samples, or None without routes."""
+    if not routes:
+        return None
+    from ..collocation import route_guess
+    return np.vstack([route_guess(start, goal, r.q, per_route)[1] for r in routes])
+
+
+def _map_json(cspace, routes) -> dict:
+    return {"grid": list(cspace.shape), "bound_m": cspace.bound,
+            "free_share": float(np.mean(cspace.classes == 1)),
+            "blocked_share": float(np.mean(cspace.classes == -1)),
+            "routes": [r.to_json() for r in routes]}
+
+
+def _infeasible(arm, steer, scenario, cspace, certificate, out_dir, t_run) -> dict:
+    """The answer of a run whose map proves that no motion joins start and goal."""
+    from ..files import atomic_write_text, strict_json
+    out = dict(scenario.problem_json())
+    out.update({
+        "steering": steer.name, "settings": scenario.config.to_json(),
+        "status": "infeasible", "duration": None, "segments": [], "verified": False,
+        "reason": "no motion exists: " + certificate["reason"],
+        "certificate": certificate, "cspace": _map_json(cspace, []),
+        "iterations": 0, "vertices": 0, "planner_wall_s": 0.0, "seed_wall_s": 0.0,
+        "planned": {"status": "infeasible", "duration": None, "segments": []},
+        "interrupted": False, "approximate": False, "budget_cut": False,
+        "wall_s": time.perf_counter() - t_run,
+        "schema_version": SCHEMA_VERSION, "versions": versions(),
+    })
+    write_errors = []
+    if out_dir is not None:
+        out["out"] = str(out_dir)
+        try:
+            from ..plots import plot_cspace
+            path = str(out_dir / "cspace.png")
+            plot_cspace(arm, cspace, scenario.start_array, scenario.goal_array,
+                        certificate=certificate, path=path)
+            out["figures"] = {"cspace": path}
+            atomic_write_text(out_dir / RESULT_FILE, strict_json(out, indent=1))
+        except OSError as exc:
+            write_errors.append(f"{out_dir}: {exc}")
+    if write_errors:
+        out["write_errors"] = write_errors
+    out["ok"] = False
+    return out
 
 
 #: Seconds between progress lines when stderr is not a terminal (a log file).

@@ -178,22 +178,34 @@ class Polisher:
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing
         if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
-            r = self.polish_path(segs, "collocation (linear start), snapped", feasible_input=False)
+            r = self.polish_path(segs, f"collocation ({entry.get('label', 'linear start')}), "
+                                       "snapped", feasible_input=False)
             entry["snapped_polished_s"] = r.duration if r.status == "improved" else None
         return entry
 
 
-def collocation_seed(arm, start, goal, obstacles) -> dict:
-    """A collocation from a straight line around the obstacles, snapped to bang-bang.
+#: Major iterations of each collocation stage of a route seed (a route that leads nowhere
+#: good costs SNOPT about 0.3 s an iteration; the good ones converge in far fewer).
+ROUTE_ITERATIONS = 150
 
-    Returns a JSON-ready dict: the collocation's duration, status, wall time and
-    clearance, and ``segments`` of its bang-bang snap in the one JSON form of controls
+
+def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
+    """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
+    configuration-space map), around the obstacles, snapped to bang-bang.
+
+    Returns a JSON-ready dict: the collocation's duration, status, wall time, and
+    ``segments`` of its bang-bang snap in the one JSON form of controls
     (:meth:`resarm_drake.controls.Controls.to_json`).
     """
     from ..collocation import collocate
     t0 = time.perf_counter()
-    col = collocate(arm, start, goal, init="linear", obstacles=obstacles)
-    entry = {"duration": col.duration, "success": col.success, "status": col.solver_status,
+    if route is None:
+        col = collocate(arm, start, goal, init="linear", obstacles=obstacles)
+    else:
+        col = collocate(arm, start, goal, init="route", route=np.asarray(route, dtype=float),
+                        obstacles=obstacles, max_iterations=ROUTE_ITERATIONS, check=False)
+    entry = {"init": "linear" if route is None else "route", "duration": col.duration,
+             "success": col.success, "status": col.solver_status,
              "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
     segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
             if col.success and math.isfinite(col.duration) else [])
@@ -216,66 +228,91 @@ def _end_with_parent():
         pass
 
 
-def _collocation_process(arm_name, start, goal, obstacles, queue):
+def _collocation_process(arm_name, start, goal, obstacles, jobs, queue):
     import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends this process
     _end_with_parent()
     from ..arms import load_arm
     from ..collision import Obstacle
-    try:
-        entry = collocation_seed(load_arm(arm_name), np.asarray(start), np.asarray(goal),
-                                 [Obstacle(*o) for o in obstacles])
-    except Exception as exc:  # reported to the parent, which carries on without the seed
-        entry = {"success": False, "status": f"failed: {exc}", "segments": []}
-    queue.put(entry)
+    arm = load_arm(arm_name)
+    obstacles = [Obstacle(*o) for o in obstacles]
+    for job in jobs:
+        try:
+            entry = collocation_seed(arm, np.asarray(start), np.asarray(goal), obstacles,
+                                     job.get("route"))
+        except Exception as exc:  # reported to the parent, which carries on without the seed
+            entry = {"success": False, "status": f"failed: {exc}", "segments": []}
+        entry["label"] = job.get("label", "linear start")
+        queue.put(entry)
 
 
 class BackgroundCollocation:
-    """:func:`collocation_seed` in a second process, while the planner uses this one.
+    """:func:`collocation_seed` for each job in a second process, while the planner uses this one.
 
-    Its time is bounded by the run: :meth:`close` ends it when the run is over.
-    Where no child process can be started (a daemonic worker), it runs at once, inline.
+    ``jobs``: dicts with an optional ``route`` (configurations) and a ``label``; the
+    default is the one collocation from a straight line.  Its time is bounded by the
+    run: :meth:`close` ends it when the run is over.  Where no child process can be
+    started (a daemonic worker), the jobs run at once, inline.
     """
 
-    def __init__(self, arm, start, goal, obstacles):
+    def __init__(self, arm, start, goal, obstacles, jobs=None):
         import multiprocessing
-        self.result = None
+        self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
+        self.results = []
+        self.received = 0
         self.t0 = time.perf_counter()
         ctx = multiprocessing.get_context("spawn")
         self._queue = ctx.Queue()
         self._proc = ctx.Process(
             target=_collocation_process, daemon=True,
             args=(arm.name, list(map(float, start)), list(map(float, goal)),
-                  [[o.x, o.y, o.r] for o in obstacles], self._queue))
+                  [[o.x, o.y, o.r] for o in obstacles],
+                  [{k: (np.asarray(v).tolist() if k == "route" else v) for k, v in j.items()}
+                   for j in self.jobs], self._queue))
         try:
             self._proc.start()
         except AssertionError:  # "daemonic processes are not allowed to have children"
             self._proc = None
-            self.result = collocation_seed(arm, start, goal, obstacles)
+            for job in self.jobs:
+                entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
+                entry["label"] = job.get("label", "linear start")
+                self.results.append(entry)
 
-    def poll(self):
-        """The seed's dict once it is ready (once), else None."""
+    @property
+    def done(self) -> bool:
+        return self.received >= len(self.jobs)
+
+    def poll(self) -> list:
+        """The seeds' dicts that became ready since the last call (each once)."""
         if self._proc is None:
-            r, self.result = self.result, None
+            r, self.results = self.results, []
+            self.received += len(r)
             return r
         import queue
-        try:
-            r = self._queue.get_nowait()
-        except queue.Empty:
-            return None
-        self._proc.join(timeout=5)
-        self._proc = None
-        return r
+        out = []
+        while True:
+            try:
+                out.append(self._queue.get_nowait())
+            except queue.Empty:
+                break
+        self.received += len(out)
+        if self.done:
+            self._proc.join(timeout=5)
+            self._proc = None
+        return out
 
-    def close(self):
-        """End the process if it still runs; a dict saying so, else None."""
-        if self._proc is None or not self._proc.is_alive():
-            return None
-        self._proc.terminate()
-        self._proc.join(timeout=5)
+    def close(self) -> list:
+        """End the process if it still runs; one dict per job left unfinished."""
+        left = [{"label": j.get("label", "linear start"), "success": False,
+                 "status": "not finished when the run ended",
+                 "wall_s": time.perf_counter() - self.t0, "segments": []}
+                for j in self.jobs[self.received:]]
+        if self._proc is not None and self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(timeout=5)
         self._proc = None
-        return {"success": False, "status": "not finished when the run ended",
-                "wall_s": time.perf_counter() - self.t0, "segments": []}
+        self.received = len(self.jobs)
+        return left
 
 
 __all__ = ["MAX_CLASSES", "BackgroundCollocation", "Polisher", "collocation_seed",

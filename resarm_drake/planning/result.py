@@ -20,6 +20,7 @@ class PlanStatus(str, Enum):
 
     SUCCESS = "success"  # a path reaches the goal (see ``verified`` for the re-simulation)
     NO_SOLUTION = "no_solution"  # no path within the budget
+    INFEASIBLE = "infeasible"  # no motion exists (the ``certificate`` key holds the proof)
 
 
 class PlanResult(dict):

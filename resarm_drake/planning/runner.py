@@ -8,16 +8,23 @@ import numpy as np
 from ..errors import ParameterError
 from .metrics import make_metric
 from .rrt_star import RRTStar, RRTStarSettings
-from .sampling import BoxSampler
+from .sampling import BoxSampler, MapSampler
 from .validity import JointLimitValidity, ObstacleValidity
 
 
 
 def build_planner(arm, steer, start, goal, settings: RRTStarSettings, region, velocity_weight,
-                  metric: str = "euclidean", obstacles=(), penalty=(1.5, 1.5)):
-    """An RRT* on ``arm``: box sampler, the named metric, joint limits (and obstacles)."""
+                  metric: str = "euclidean", obstacles=(), penalty=(1.5, 1.5), cspace=None):
+    """An RRT* on ``arm``: box sampler, the named metric, joint limits (and obstacles).
+
+    ``cspace``: a configuration-space map; the sampler then draws only configurations whose
+    cell may be free (:class:`~resarm_drake.planning.sampling.MapSampler`).
+    """
     rng = np.random.default_rng(settings.seed)
-    sampler = BoxSampler(region[0], region[1], goal, settings.goal_bias, rng)
+    if cspace is not None:
+        sampler = MapSampler(region[0], region[1], goal, settings.goal_bias, rng, cspace)
+    else:
+        sampler = BoxSampler(region[0], region[1], goal, settings.goal_bias, rng)
     omega_max = np.maximum(np.abs(region[0][arm.ndof:]), np.abs(region[1][arm.ndof:]))
     metric_fn = make_metric(metric, arm.ndof, velocity_weight, penalty, omega_max)
     if obstacles:

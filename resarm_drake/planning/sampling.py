@@ -38,6 +38,33 @@ class BoxSampler:
         return self.rng.uniform(self.lower, self.upper), False
 
 
+class MapSampler(BoxSampler):
+    """A :class:`BoxSampler` that draws only states whose configuration may be free in a
+    configuration-space map (:class:`~resarm_drake.planning.cspace.CSpaceMap`): a state in
+    a surely blocked cell can lie on no path, so drawing it only costs a steering call."""
+
+    #: Batches drawn before giving up on a free state (the box's own state then).
+    TRIES = 64
+
+    def __init__(self, lower, upper, goal, goal_bias: float, rng: np.random.Generator, cspace):
+        super().__init__(lower, upper, goal, goal_bias, rng)
+        self.cspace = cspace
+
+    def sample_uniform(self, m: int) -> np.ndarray:
+        out = np.empty((0, self.lower.size))
+        for _ in range(self.TRIES):
+            X = super().sample_uniform(max(m, 16))
+            out = np.vstack([out, X[self.cspace.may_be_free(X)]])
+            if len(out) >= m:
+                return out[:m]
+        return np.vstack([out, super().sample_uniform(m - len(out))])
+
+    def sample(self, goal_in_tree: bool):
+        if not goal_in_tree and self.rng.random() < self.goal_bias:
+            return self.goal.copy(), True
+        return self.sample_uniform(1)[0], False
+
+
 class InformedSampler:
     """Uniform states of a box whose admissible cost bound start -> x -> goal lies below a
     given cost (informed RRT*, Gammell et al. 2014).
