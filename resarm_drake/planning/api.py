@@ -270,10 +270,26 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
     optimum = steer(start, goal)
     polisher = None
     background = None
+    seeds = []  # the collocation seeds' entries, in the order they came
+    planner = None
+
+    def take_seeds(entries):
+        for entry in entries:
+            seeds.append(entry)
+            if not stop() and not deadline.passed():
+                polisher.seed_snapped(entry)
+        if entries and planner is not None:
+            guide()
+
+    def poll_seeds():
+        if background is not None and not background.done and not stop():
+            take_seeds(background.poll())
+
     if config.polish:
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
-                            t0=t_run, should_stop=lambda: stop() or deadline.passed())
+                            t0=t_run, should_stop=lambda: stop() or deadline.passed(),
+                            time_left=deadline.left)
         direct_ok = False
         if optimum.success:
             from ..steering.verify import check_segments
@@ -292,7 +308,9 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
                 "obstacles (second process) ...")
             background = BackgroundCollocation(arm, start, goal, obstacles, jobs)
             say("polishing the unobstructed local optima around the obstacles ...")
-            polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw))
+            polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw),
+                                      between=poll_seeds)
+            poll_seeds()
         b = polisher.best()
         if b is not None:
             say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
@@ -326,19 +344,9 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
     guide()
     state = {"polished_cost": None}
 
-    seeds = []  # the collocation seeds' entries, in the order they came
-
-    def take_seeds(entries):
-        for entry in entries:
-            seeds.append(entry)
-            if not stop() and not deadline.passed():
-                polisher.seed_snapped(entry)
-        if entries:
-            guide()
 
     def on_progress(p):
-        if background is not None and not background.done and not stop():
-            take_seeds(background.poll())
+        poll_seeds()
         _, c = p.best_goal()
         if polisher is not None and c is not None and c != state["polished_cost"] and not stop():
             elapsed = time.perf_counter() - t_run

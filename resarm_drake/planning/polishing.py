@@ -65,7 +65,7 @@ class Polisher:
     """Best verified path per class of one planning problem; polishes what it is given."""
 
     def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None,
-                 should_stop=None):
+                 should_stop=None, time_left=None):
         from ..arms.fast import FastArm
         self.arm = arm
         self.start = np.asarray(start, dtype=float)
@@ -81,6 +81,15 @@ class Polisher:
         self.should_stop = should_stop or (lambda: False)
         #: [wall since t0 [s], duration [s], source] each time the best verified path improves
         self.timeline = []
+        #: seconds left of the run's budget; a polish that would likely not end within it is
+        #: not started (a SNOPT program cannot be stopped halfway)
+        self.time_left = time_left or (lambda: math.inf)
+        self._walls = []
+
+    def _fits(self) -> bool:
+        """Whether a polish as long as the longest so far (a second before any) fits the budget."""
+        typical = max(self._walls) if self._walls else 1.0
+        return self.time_left() >= typical
 
     def trajectory(self, segments):
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
@@ -113,7 +122,11 @@ class Polisher:
                                    "source": source, "planned": planned, "check": check}
 
     def polish_path(self, segments, source: str, feasible_input: bool = True):
-        """Polish one path; keep it if it is the best of its class.  Returns the PolishResult."""
+        """Polish one path; keep it if it is the best of its class.  Returns the PolishResult
+        (None when the budget left is too short to start it)."""
+        if not self._fits():
+            self.log.append({"source": source, "status": "skipped: the budget was spent"})
+            return None
         t0 = time.perf_counter()
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
                      fast=self.fast, feasible_input=feasible_input,
@@ -126,6 +139,7 @@ class Polisher:
                         else None, res.check)
         wall = time.perf_counter() - t0
         self.wall_s += wall
+        self._walls.append(wall)
         self.log.append({"source": source, "class": label, "input_s": planned,
                          "polished_s": res.duration if res.status == "improved" else None,
                          "status": res.status, "wall_s": wall})
@@ -139,7 +153,7 @@ class Polisher:
         return label
 
     # ------------------------------------------------------------------ seeds
-    def seed_free_optima(self, steer_factory):
+    def seed_free_optima(self, steer_factory, between=None):
         """Polish every unobstructed local optimum of the steering (push and pull) as a seed.
 
         By continuation in the obstacles' size (:data:`GROWTH`): each optimum is
@@ -147,7 +161,8 @@ class Polisher:
         around them at half, and so on up to their full size.  Polished at full size
         at once, an optimum that runs through a small obstacle does not come clear
         (measured on (0.6, 0.1, 0.1): SNOPT fails from all three optima); grown, the
-        push optimum does (0.5571 s).
+        push optimum does (0.5571 s).  ``between()`` is called before each polish (the run
+        takes the seeds that came from its second process there).
         """
         from ..collision import Obstacle
         steer = steer_factory(all_optima=True, multistart=16)
@@ -158,11 +173,15 @@ class Polisher:
         for cand in res.info.get("local_optima", []):
             segs = steer.candidate_result(self.start, self.goal, cand).segments
             for f in GROWTH[:-1]:
-                if self.should_stop():
+                if between is not None:
+                    between()
+                if self.should_stop() or not self._fits():
                     return n
                 grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
+                t0 = time.perf_counter()
                 r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
                            fast=self.fast, feasible_input=False, should_stop=self.should_stop)
+                self._walls.append(time.perf_counter() - t0)
                 if r.status != "improved":
                     break
                 segs = r.segments
@@ -180,7 +199,7 @@ class Polisher:
         if 0 < len(segs) <= MAX_SNAPPED_SEGMENTS:
             r = self.polish_path(segs, f"collocation ({entry.get('label', 'linear start')}), "
                                        "snapped", feasible_input=False)
-            entry["snapped_polished_s"] = r.duration if r.status == "improved" else None
+            entry["snapped_polished_s"] = r.duration if r is not None and r.improved else None
         return entry
 
 
