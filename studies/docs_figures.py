@@ -47,6 +47,27 @@ def plot_spring(arm, path):
     fig.savefig(path, dpi=110)
 
 
+#: A narrow-passage scene: two obstacles whose C-space regions leave one winding channel.
+CHANNEL = [(0.6, 0.25, 0.1), (0.6, -0.25, 0.1)]
+
+
+def plot_channel(arm, budget, path):
+    """The configuration-space map of the channel scene, its route and the reported path."""
+    from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.planning.cspace import map_and_certificate
+    from resarm_drake.plots import plot_cspace
+    s, g = arm.default_start, arm.default_goal
+    cspace, _cert = map_and_certificate(arm, CHANNEL, s, g)
+    routes = cspace.routes(s, g)
+    best = rd.plan("ra2", obstacles=CHANNEL, time_budget=max(budget, 30.0), seed=0)
+    print(f"channel plan: {best.status.value}, {best.duration} s, verified {best.verified}")
+    paths = []
+    if best.success:
+        sim = resimulate(arm, s, best.segments, max_step=1e-3)
+        paths.append((f"reported {best.duration:.4f} s (verified)", sim.states[:, :2]))
+    plot_cspace(arm, cspace, s, g, routes, path=path, paths=paths)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs")
@@ -84,6 +105,7 @@ def main(argv=None):
         else:
             print("chromium is not installed: no Meshcat screenshot")
         os.remove(html)  # 2 MB; the README shows the screenshot
+    plot_channel(ra2, args.budget, out("cspace_channel.png"))
     for name in sorted(os.listdir(args.out)):
         if name.endswith(".png"):
             print(out(name))
