@@ -265,14 +265,20 @@ def cmd_optimal(args) -> int:
     _check_output("plot", args.plot)
     _check_output("csv", args.csv)
     _check_output("html", args.html)
+    _require_distinct(start, goal)
+    stop = args.stop
     t0 = time.perf_counter()
     # the first call loads the compiled kernels: made on the arm's default pair (quick),
     # so that a hard pair (about 1 s without an answer) is not solved twice
     steer(arm.default_start, arm.default_goal)
     startup = time.perf_counter() - t0
+    if stop():
+        return _interrupted(args, arm, start, goal)
     t0 = time.perf_counter()
     result = steer(start, goal)
     wall = time.perf_counter() - t0
+    if stop():
+        return _interrupted(args, arm, start, goal)
     check = verify(arm, result)
     out = {
         "arm": arm.name,
@@ -298,7 +304,9 @@ def cmd_optimal(args) -> int:
     if arm.ndof == 2 and result.segments:
         out.update(_two_dof_summary(result))
         if args.all:
-            out["local_optima"] = _local_optima(arm, steer, start, goal, result)
+            out["local_optima"] = _local_optima(arm, steer, start, goal, result, stop)
+    if stop():
+        return _interrupted(args, arm, start, goal)
     if args.plot and result.segments:
         def draw():
             if arm.ndof == 1:
@@ -318,11 +326,14 @@ def cmd_optimal(args) -> int:
         _write_csv(out, args.csv, arm, start, result.segments)
     viewer = _animation(out, args, arm, start, result.segments)
     out.update(schema_version=SCHEMA_VERSION, versions=versions())
+    if stop():
+        return _interrupted(args, arm, start, goal)
     if args.json:
         print(strict_json(out))
     else:
         _print_summary(out, result)
-    _serve(viewer)
+    stop.clear()  # the answer is out: from here a signal ends the live view only
+    _serve(viewer, stop)
     # an exact steering's answer must survive the independent re-simulation; the
     # approximate steering reports its model error instead
     approximate = "model_error" in result.info
@@ -332,7 +343,7 @@ def cmd_optimal(args) -> int:
 
 def cmd_collocate(args) -> int:
     from .arms import load_arm
-    from .collocation import FRICTION_WIDTH, KNOTS, collocate
+    from .collocation import FRICTION_WIDTH, KNOTS
     from .steering import make_steering
 
     arm = load_arm(args.arm)
@@ -355,12 +366,26 @@ def cmd_collocate(args) -> int:
         raise UsageError("--obstacle applies to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise UsageError(msg)
+    _require_distinct(start, goal)
     bb = make_steering(arm, "bang-bang")(start, goal)
     initial = bb if bb.success else None
     if args.init_from:
         initial = _initial_from_file(arm, args.init_from, start)
-    res = collocate(arm, start, goal, init="bang-bang" if args.init_from else args.init,
-                    knots=knots, width=width, initial=initial, obstacles=obstacles)
+    from .collocation import collocate_named
+    from .interrupts import run_interruptible
+    stop = args.stop
+    if stop():
+        return _interrupted(args, arm, start, goal)
+    # one SNOPT program of seconds to minutes: in a child process that a signal ends at once
+    res = run_interruptible(collocate_named, (arm.name, start, goal),
+                            {"init": "bang-bang" if args.init_from else args.init,
+                             "knots": knots, "width": width, "initial": initial,
+                             "obstacles": obstacles}, stop)
+    if res is None:
+        return _interrupted(args, arm, start, goal)
+    check = _verify_collocation(arm, start, goal, res, obstacles, stop)
+    if stop():
+        return _interrupted(args, arm, start, goal)
     bb_t = bb.duration if bb.success else None
     out = {
         "arm": arm.name, "start": start.tolist(), "goal": goal.tolist(), "init": args.init,
@@ -373,7 +398,7 @@ def cmd_collocate(args) -> int:
         "resim_final_state": res.resim_final_state.tolist(), "wall_s": res.wall_s,
         "times": res.times.tolist(), "states": res.states.tolist(), "inputs": res.inputs.tolist(),
         "obstacles": [[o.x, o.y, o.r] for o in obstacles], "init_from": args.init_from,
-        "min_clearance_m": res.min_clearance_m,
+        "min_clearance_m": res.min_clearance_m, **check,
     }
     if args.plot:
         from .plots import plot_collocation
@@ -400,11 +425,58 @@ def cmd_collocate(args) -> int:
                   f"trajectory (1 ms, Drake): {1e3 * res.min_clearance_m:.2f} mm")
         print(f"open-loop re-simulation on the non-smooth model (1 ms hold): goal error "
               f"{res.resim_goal_error:.3g} (scaled), within joint limits: {res.resim_within_limits}")
+        if out["verified"]:
+            print(f"verified: snapped to bang-bang and polished, {out['verified_duration']:.6f} s "
+                  f"({_signed_pct(100 * (out['verified_duration'] / res.duration - 1), 3)} of "
+                  "the collocation), re-simulated on the plant"
+                  + (" and clear by Drake's geometry" if obstacles else ""))
+        else:
+            print(f"NOT verified: {out['verification']}")
         for key in ("plot", "csv", "html"):
             if key in out:
                 print(f"{key}: {out[key]}")
-    _serve(viewer)
-    return EXIT_OK if res.success and "write_errors" not in out else EXIT_FAILED
+    stop.clear()  # the answer is out: from here a signal ends the live view only
+    _serve(viewer, stop)
+    return EXIT_OK if res.success and out["verified"] and "write_errors" not in out \
+        else EXIT_FAILED
+
+
+def _interrupted(args, arm, start, goal) -> int:
+    """A command stopped by a signal before its answer: one line (and with --json one
+    strict JSON object saying so), exit 130."""
+    if getattr(args, "json", False):
+        print(strict_json({"arm": arm.name, "start": np.asarray(start).tolist(),
+                           "goal": np.asarray(goal).tolist(), "status": "interrupted",
+                           "interrupted": True, "verified": False, "duration": None}))
+    print("resarm: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _require_distinct(start, goal):
+    """Start == goal (within the goal tolerance) is bad input: there is nothing to move."""
+    from .steering.common import GOAL_TOLERANCE, goal_distance
+    if goal_distance(start, goal) <= GOAL_TOLERANCE:
+        raise UsageError("the start and goal states are the same (within the goal tolerance "
+                         f"{GOAL_TOLERANCE:g}): nothing to move")
+
+
+def _verify_collocation(arm, start, goal, res, obstacles, stop) -> dict:
+    """The collocation's answer, verified as ``plan`` verifies: snapped to bang-bang
+    (sign(u) Tmax), polished to the goal on the true model and re-simulated on the plant
+    (DOP853; with obstacles at 1 ms, checked with Drake's geometry).  The smoothed-friction
+    optimum itself never meets the true model's goal within the tolerance."""
+    from .controls import Controls
+    from .polish import polish, snap_to_bang_bang
+    if not res.success or not math.isfinite(res.duration):
+        return {"verified": False, "verification": "the collocation did not converge"}
+    segs = snap_to_bang_bang(res.times, res.inputs, arm.torque_limits)
+    pol = polish(arm, start, goal, segs, obstacles, feasible_input=False, should_stop=stop)
+    if not pol.improved:
+        return {"verified": False, "verification": f"its bang-bang snap ({len(segs)} segments) "
+                f"did not polish to a verified path ({pol.status})"}
+    return {"verified": True, "verification": "snapped to bang-bang, polished, re-simulated",
+            "verified_duration": pol.duration, "verified_segments": Controls.json_of(pol.segments),
+            **{f"verified_{k}": v for k, v in pol.check.to_json().items() if k != "verified"}}
 
 
 def _check_output(flag, path):
@@ -500,11 +572,14 @@ def _two_dof_summary(result) -> dict:
             "peak_speeds": peak_speeds(result.states)}
 
 
-def _local_optima(arm, steer, start, goal, best) -> list:
-    """Every distinct reached candidate, re-simulated and classified, fastest first."""
+def _local_optima(arm, steer, start, goal, best, stop=lambda: False) -> list:
+    """Every distinct reached candidate, re-simulated and classified, fastest first
+    (``stop()`` is asked between two: True ends the list)."""
     from .steering.verify import verify
     out = []
     for cand in best.info.get("local_optima", []):
+        if stop():
+            break
         res = steer.candidate_result(start, goal, cand)
         check = verify(arm, res)
         entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
@@ -758,26 +833,6 @@ def _print_summary(out, result):
         print(f"plot: {out['plot']}")
 
 
-class _Interrupted(Exception):
-    """Ctrl-C or SIGTERM outside a planning run (which handles them itself)."""
-
-
-def _raise_interrupt(signum, frame):
-    _raise_interrupt.seen = True
-    raise KeyboardInterrupt
-
-
-_raise_interrupt.seen = False
-
-
-def _interrupts_raise():
-    """Ctrl-C and SIGTERM raise KeyboardInterrupt (SIGTERM too: one documented exit code)."""
-    import signal
-    _raise_interrupt.seen = False
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _raise_interrupt)
-
-
 @contextlib.contextmanager
 def _solver_output_to_stderr():
     """SNOPT writes some messages straight to file descriptor 1: point it at stderr, so that
@@ -814,12 +869,11 @@ def main(argv=None) -> int:
     stderr), 130 interrupted (``plan`` prints and saves its best path first)."""
     parser = _build_parser()
     args = parser.parse_args(argv)
-    import threading
-    main_thread = threading.current_thread() is threading.main_thread()
-    if main_thread:
-        _interrupts_raise()
+    from .interrupts import InterruptFlag
+    flag = InterruptFlag()
+    args.stop = flag
     try:
-        with _solver_output_to_stderr():
+        with flag, _solver_output_to_stderr():
             return args.func(args)
     except ResarmError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the message holds
@@ -828,17 +882,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("resarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except RuntimeError as exc:
-        # a KeyboardInterrupt raised inside a SNOPT callback comes back as a RuntimeError
-        if _raise_interrupt.seen or "KeyboardInterrupt" in str(exc):
-            print("resarm: interrupted", file=sys.stderr)
-            return EXIT_INTERRUPTED
-        raise
-    finally:
-        if main_thread:
-            import signal
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    except BrokenPipeError:
+        # the reader of stdout went away (e.g. `| head`): nothing more can be said there
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -288,6 +288,13 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     return out
 
 
+def collocate_named(arm_name: str, *args, **kwargs) -> CollocationResult:
+    """:func:`collocate` on the arm of that name (what a child process is handed: a name
+    pickles, a model with its Drake plant does not)."""
+    from .arms import load_arm
+    return collocate(load_arm(arm_name), *args, **kwargs)
+
+
 #: Duration [s] of the straight-line guess; a route's guess scales it by the square root
 #: of its length over the straight line's (time ~ sqrt(distance) at full acceleration).
 LINEAR_GUESS_S = 0.6

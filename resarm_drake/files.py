@@ -166,3 +166,66 @@ def check_writable_file(path, what: str, suffix: str | None = None) -> Path:
     if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise ParameterError(f"{what} {path}: cannot write there")
     return path
+
+
+#: The lock file of a run folder, held (``fcntl.flock``) for the run's life.
+LOCK_FILE = ".resarm.lock"
+
+
+class RunFolderLock:
+    """An exclusive lock on a run folder for the run's life: a second run (``--overwrite``,
+    ``--resume`` or ``--out`` of the same folder) is refused while the first holds it.  The
+    lock goes with the process (a killed run leaves no stale lock)."""
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self._file = None
+
+    def acquire(self) -> RunFolderLock:
+        import fcntl
+        path = self.folder / LOCK_FILE
+        try:
+            f = open(path, "a+")
+        except OSError as exc:
+            raise ParameterError(f"{self.folder}: cannot create its lock file "
+                                 f"({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.seek(0)
+            holder = f.read().strip()
+            f.close()
+            raise ParameterError(f"{self.folder} is in use by another run"
+                                 f"{f' (process {holder})' if holder else ''}: wait for it to "
+                                 "end, or choose another folder") from None
+        f.seek(0)
+        f.truncate()
+        f.write(str(os.getpid()))
+        f.flush()
+        self._file = f
+        return self
+
+    def release(self):
+        if self._file is not None:
+            import fcntl
+            try:
+                fcntl.flock(self._file.fileno(), fcntl.LOCK_UN)
+            finally:
+                self._file.close()
+                self._file = None
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+        return False
+
+
+def foreign_entries(folder, own=()) -> list:
+    """The names in ``folder`` that a run did not write (hidden names aside)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    return sorted(p.name for p in folder.iterdir()
+                  if not p.name.startswith(".") and p.name not in own)

@@ -209,7 +209,8 @@ def segments_duration(segments) -> float:
 class _Program:
     """The duration program for one torque sequence (two-dof: obstacles and joint limits)."""
 
-    def __init__(self, arm, fast, start, goal, torques, obstacles, h_max, max_iterations):
+    def __init__(self, arm, fast, start, goal, torques, obstacles, h_max, max_iterations,
+                 deadline=None):
         from pydrake.solvers import MathematicalProgram
 
         from .collision import SAFETY_MARGIN, _capsules
@@ -231,6 +232,8 @@ class _Program:
         self.qhi = np.asarray(arm.joint_upper, dtype=float) - JOINT_MARGIN
         self.no = self.obs.shape[0]
         self._cache = (None, None)
+        #: perf_counter time after which the program stops simulating (see :meth:`_eval`)
+        self.deadline = deadline
         prog = MathematicalProgram()
         t = prog.NewContinuousVariables(self.m, "t")
         prog.AddBoundingBoxConstraint(0.0, T_MAX, t)
@@ -258,6 +261,12 @@ class _Program:
     def _eval(self, tv):
         key = tv.tobytes()
         if self._cache[0] == key:
+            return self._cache[1]
+        if (self.deadline is not None and self._cache[1] is not None
+                and time.perf_counter() > self.deadline):
+            # past the deadline SNOPT cannot be stopped from here (an exception in its
+            # callback is not safe): it gets the last values again, so its remaining
+            # iterations cost no simulation, and the answer is judged by the re-simulation
             return self._cache[1]
         if self.arm.ndof == 2:
             xf, grad, _T, val, g, _arg = self._envelopes(tv)
@@ -332,7 +341,7 @@ def _split(segments, splits, tmax, flip=(0, 1)):
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            max_iterations: int = 300, rounds: int = 3,
            tolerance: float = POLISH_TOLERANCE, fast=None,
-           feasible_input: bool = True, should_stop=None) -> PolishResult:
+           feasible_input: bool = True, should_stop=None, deadline=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
 
     Returns a :class:`PolishResult` whose ``segments`` are re-simulated and
@@ -341,7 +350,9 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     (a seed that may collide or miss the goal, e.g. an unobstructed optimum or
     a snapped collocation) any verified result counts, and ``not_improved``
     means none was found.  ``should_stop()`` is asked before every round after the
-    first (an interrupt flag): True ends the polish with what it has.
+    first (an interrupt flag): True ends the polish with what it has.  ``deadline``: a
+    ``time.perf_counter()`` time after which no program starts and a running one stops
+    simulating (its answer still has to pass the re-simulation).
     """
     from .arms.fast import FastArm
     from .collision import Obstacle
@@ -365,7 +376,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
 
     def solve(segs):
         prog = _Program(arm, fast, start, goal, [t for t, _d in segs], obstacles, h_max,
-                        max_iterations)
+                        max_iterations, deadline)
         tv, status = prog.solve([d for _t, d in segs])
         new = [(t, float(d)) for (t, _d), d in zip(segs, tv)]
         return prog, tv, new, status
@@ -381,6 +392,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
             break
         tried = []
         for current in frontier:
+            if tried and deadline is not None and time.perf_counter() > deadline:
+                break
             prog, tv, new, status = solve(current)
             simple = simplify_segments(new)
             if simple and len(simple) != len(new):  # structure changed: solve once more

@@ -152,16 +152,16 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         model = load_arm(scenario.arm)
     scenario = scenario.resolved(model)
     steer = planner_steering(model, scenario.config.steering)  # no fallbacks (PLANNER_OPTIONS)
+    lock = None
     if out_dir is not None:
-        from ..files import check_writable_folder
+        from ..files import RunFolderLock, check_writable_folder
         out_dir = check_writable_folder(out_dir, "--out")
-        if not resumed and (out_dir / SETTINGS_FILE).exists():
-            if not overwrite:
-                raise ParameterError(f"{out_dir} holds an earlier run: resume it, or overwrite "
-                                     "it, or choose another folder")
-            from .checkpoint import CHECKPOINT_FILE
-            for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
-                (out_dir / f).unlink(missing_ok=True)
+        lock = RunFolderLock(out_dir).acquire()  # held for the run's life
+        try:
+            _prepare_folder(out_dir, resumed, overwrite)
+        except BaseException:
+            lock.release()
+            raise
     checkpoint = None  # a resumed run's checked checkpoint (None: none was written yet)
     if resumed:
         from .checkpoint import check_checkpoint
@@ -174,52 +174,44 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     owner = saved.config.to_json() if resumed else None  # what the run's checkpoints belong to
     args = (model, steer, scenario, owner, checkpoint, resume if resumed else None, out_dir,
             progress, all_classes, checkpoint_every)
-    if should_stop is not None:
-        return PlanResult(_run(*args, should_stop))
-    with InterruptFlag() as stop:
-        return PlanResult(_run(*args, stop))
+    try:
+        if should_stop is not None:
+            return PlanResult(_run(*args, should_stop))
+        with InterruptFlag() as stop:
+            return PlanResult(_run(*args, stop))
+    finally:
+        if lock is not None:
+            lock.release()
 
 
-class InterruptFlag:
-    """Ctrl-C (SIGINT) and SIGTERM set a flag for the run's duration instead of raising.
+#: The files of a run folder (the figures' names come from the plots).
+RUN_FILES = ("settings.json", "result.json", "checkpoint.npz", "tree.png", "cspace.png",
+             "motion.png", "workspace.png", "cost_history.png")
 
-    The run checks it between planner iterations and between polish steps, so an
-    interrupt never lands inside a SNOPT callback (where it would surface as a
-    RuntimeError); the run then verifies and reports its best path as usual.  A
-    second interrupt during that verification is absorbed the same way.  Outside
-    the main thread (e.g. a Dask worker) signals stay as they are.
-    """
 
-    SIGNALS = ("SIGINT", "SIGTERM")
+def _prepare_folder(out_dir, resumed, overwrite):
+    """Refuse a folder that holds an earlier run (unless ``overwrite``) or files a run did not
+    write; with ``overwrite``, remove the earlier run's files."""
+    from ..files import foreign_entries
+    from .checkpoint import CHECKPOINT_FILE
+    from .scenario import SETTINGS_FILE
+    if resumed:
+        return
+    if (out_dir / SETTINGS_FILE).exists():
+        if not overwrite:
+            raise ParameterError(f"{out_dir} holds an earlier run: resume it, or overwrite "
+                                 "it, or choose another folder")
+        for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
+            (out_dir / f).unlink(missing_ok=True)
+        return
+    foreign = foreign_entries(out_dir, RUN_FILES)
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise ParameterError(f"{out_dir} is not empty and holds no run ({shown}): choose an "
+                             "empty or new folder")
 
-    def __init__(self):
-        self.set = False
-        self._old = {}
 
-    def __call__(self) -> bool:
-        return self.set
-
-    def _handler(self, signum, frame):
-        self.set = True
-
-    def clear(self):
-        """Forget an interrupt (the next one sets the flag again)."""
-        self.set = False
-
-    def __enter__(self):
-        import signal
-        import threading
-        if threading.current_thread() is threading.main_thread():
-            for name in self.SIGNALS:
-                sig = getattr(signal, name)
-                self._old[sig] = signal.signal(sig, self._handler)
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-        return False
+from ..interrupts import InterruptFlag  # noqa: E402  (re-exported: one mechanism)
 
 
 def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all_classes,
@@ -267,9 +259,16 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             say(f"configuration-space map: {cspace.shape[0]} x {cspace.shape[1]} cells, "
                 f"{len(routes)} route(s) around the obstacles")
 
+    background = None
+    if config.polish and cspace is not None and not stop():
+        # started before the direct answer is known (its process takes seconds to start);
+        # ended at once when that answer clears the obstacles
+        from .polishing import BackgroundCollocation
+        jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
+                for k, r in enumerate(routes)] + [{"label": "linear start"}]
+        background = BackgroundCollocation(arm, start, goal, obstacles, jobs)
     optimum = steer(start, goal)
     polisher = None
-    background = None
     seeds = []  # the collocation seeds' entries, in the order they came
     planner = None
 
@@ -289,7 +288,7 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
         from .polishing import Polisher
         polisher = Polisher(arm, start, goal, obstacles, fast=steer.fast, h_max=steer.h_max,
                             t0=t_run, should_stop=lambda: stop() or deadline.passed(),
-                            time_left=deadline.left)
+                            time_left=deadline.left, deadline=deadline.end)
         direct_ok = False
         if optimum.success:
             from ..steering.verify import check_segments
@@ -300,13 +299,12 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
                 polisher.add_verified(optimum.segments, "direct steering", chk)
         # when the unobstructed optimum clears the obstacles, no path around them is faster:
         # the obstacle seeds are skipped
-        if obstacles and arm.ndof == 2 and not direct_ok and not stop():
-            from .polishing import BackgroundCollocation
-            jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
-                    for k, r in enumerate(routes)] + [{"label": "linear start"}]
+        if background is not None and (direct_ok or stop()):
+            background.close()
+            background = None
+        if background is not None:
             say(f"collocation along {len(routes)} route(s) and from a straight line around the "
                 "obstacles (second process) ...")
-            background = BackgroundCollocation(arm, start, goal, obstacles, jobs)
             say("polishing the unobstructed local optima around the obstacles ...")
             polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw),
                                       between=poll_seeds)

@@ -65,7 +65,7 @@ class Polisher:
     """Best verified path per class of one planning problem; polishes what it is given."""
 
     def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None,
-                 should_stop=None, time_left=None):
+                 should_stop=None, time_left=None, deadline=None):
         from ..arms.fast import FastArm
         self.arm = arm
         self.start = np.asarray(start, dtype=float)
@@ -84,6 +84,8 @@ class Polisher:
         #: seconds left of the run's budget; a polish that would likely not end within it is
         #: not started (a SNOPT program cannot be stopped halfway)
         self.time_left = time_left or (lambda: math.inf)
+        #: perf_counter time after which a running polish stops simulating (None: none)
+        self.deadline = deadline
         self._walls = []
 
     def _fits(self) -> bool:
@@ -130,7 +132,7 @@ class Polisher:
         t0 = time.perf_counter()
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
                      fast=self.fast, feasible_input=feasible_input,
-                     should_stop=self.should_stop)
+                     should_stop=self.should_stop, deadline=self.deadline)
         planned = segments_duration(segments)
         label = None
         if res.status == "improved":
@@ -180,7 +182,8 @@ class Polisher:
                 grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
                 t0 = time.perf_counter()
                 r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
-                           fast=self.fast, feasible_input=False, should_stop=self.should_stop)
+                           fast=self.fast, feasible_input=False, should_stop=self.should_stop,
+                           deadline=self.deadline)
                 self._walls.append(time.perf_counter() - t0)
                 if r.status != "improved":
                     break
@@ -233,24 +236,11 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
     return entry
 
 
-def _end_with_parent():
-    """Linux: SIGTERM this process when its parent dies (even by SIGKILL), no orphans."""
-    import ctypes
-    import signal
-    import sys
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):  # pragma: no cover - no prctl: the child ends on its own
-        pass
-
-
 def _collocation_process(arm_name, start, goal, obstacles, jobs, queue):
     import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends this process
-    _end_with_parent()
+    from ..interrupts import end_with_parent
+    end_with_parent()
     from ..arms import load_arm
     from ..collision import Obstacle
     arm = load_arm(arm_name)
