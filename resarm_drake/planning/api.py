@@ -399,6 +399,7 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             if deadline.passed():
                 break
             polisher.polish_path(segs, f"tree, best of class {label}")
+        polisher.refine(MAX_CLASSES)
     if polisher is not None and tree.segments and check is not None and check.verified:
         polisher.add_verified(tree.segments, "tree", check.without_simulation())
 

@@ -32,6 +32,13 @@ GROWTH = (0.25, 0.5, 0.75, 1.0)
 MAX_SNAPPED_SEGMENTS = 16
 #: Share of the wall time the anytime polish may use while the planner runs.
 ANYTIME_SHARE = 0.25
+#: A quick polish: one round of at most this many SNOPT iterations.  On a path of 11
+#: segments it takes 2 s where the full polish (3 rounds of 300) takes 38 s, and ends within
+#: 1e-4 of it; every path is polished quickly first and the best of each class in full last.
+QUICK = {"rounds": 1, "max_iterations": 50}
+#: Seconds of budget a polish needs left to start (past its deadline a polish stops
+#: simulating, so its overrun is its last iterations and the re-simulation).
+MIN_POLISH_S = 1.0
 
 
 def end_effector(arm, Q) -> np.ndarray:
@@ -81,17 +88,13 @@ class Polisher:
         self.should_stop = should_stop or (lambda: False)
         #: [wall since t0 [s], duration [s], source] each time the best verified path improves
         self.timeline = []
-        #: seconds left of the run's budget; a polish that would likely not end within it is
-        #: not started (a SNOPT program cannot be stopped halfway)
+        #: seconds left of the run's budget (a polish needs :data:`MIN_POLISH_S` to start)
         self.time_left = time_left or (lambda: math.inf)
         #: perf_counter time after which a running polish stops simulating (None: none)
         self.deadline = deadline
-        self._walls = []
 
     def _fits(self) -> bool:
-        """Whether a polish as long as the longest so far (a second before any) fits the budget."""
-        typical = max(self._walls) if self._walls else 1.0
-        return self.time_left() >= typical
+        return self.time_left() >= MIN_POLISH_S
 
     def trajectory(self, segments):
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
@@ -112,7 +115,7 @@ class Polisher:
     def ranked(self) -> list:
         return sorted(self.classes.values(), key=lambda e: e["duration"])
 
-    def _offer(self, label, duration, segments, source, planned, check):
+    def _offer(self, label, duration, segments, source, planned, check, quick=False):
         cur = self.classes.get(label)
         b = self.best()
         if b is None or duration < b["duration"] - 1e-12:
@@ -121,31 +124,42 @@ class Polisher:
             self.classes[label] = {"class": label, "duration": float(duration),
                                    "segments": [(np.atleast_1d(t).copy(), float(d))
                                                 for t, d in segments],
-                                   "source": source, "planned": planned, "check": check}
+                                   "source": source, "planned": planned, "check": check,
+                                   "quick": quick}
 
-    def polish_path(self, segments, source: str, feasible_input: bool = True):
-        """Polish one path; keep it if it is the best of its class.  Returns the PolishResult
-        (None when the budget left is too short to start it)."""
+    def polish_path(self, segments, source: str, feasible_input: bool = True,
+                    quick: bool = True):
+        """Polish one path (``quick``: :data:`QUICK`, else in full); keep it if it is the best
+        of its class.  Returns the PolishResult (None when the budget left is too short)."""
         if not self._fits():
             self.log.append({"source": source, "status": "skipped: the budget was spent"})
             return None
         t0 = time.perf_counter()
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
                      fast=self.fast, feasible_input=feasible_input,
-                     should_stop=self.should_stop, deadline=self.deadline)
+                     should_stop=self.should_stop, deadline=self.deadline,
+                     **(QUICK if quick else {}))
         planned = segments_duration(segments)
         label = None
         if res.status == "improved":
             label = self.classify(res.segments)
             self._offer(label, res.duration, res.segments, source, planned if feasible_input
-                        else None, res.check)
+                        else None, res.check, quick)
         wall = time.perf_counter() - t0
         self.wall_s += wall
-        self._walls.append(wall)
         self.log.append({"source": source, "class": label, "input_s": planned,
                          "polished_s": res.duration if res.status == "improved" else None,
-                         "status": res.status, "wall_s": wall})
+                         "status": res.status, "quick": quick, "wall_s": wall})
         return res
+
+    def refine(self, limit: int = 6):
+        """Polish in full the best path of each class (fastest first, at most ``limit``) that
+        was polished quickly; stops when the budget is spent."""
+        for entry in self.ranked()[:limit]:
+            if not entry.get("quick") or not self._fits() or self.should_stop():
+                continue
+            entry["quick"] = False  # once
+            self.polish_path(entry["segments"], entry["source"] + ", in full", quick=False)
 
     def add_verified(self, segments, source: str, check):
         """Record an already verified path (e.g. the planner's) without polishing it."""
@@ -180,11 +194,9 @@ class Polisher:
                 if self.should_stop() or not self._fits():
                     return n
                 grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
-                t0 = time.perf_counter()
                 r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
                            fast=self.fast, feasible_input=False, should_stop=self.should_stop,
-                           deadline=self.deadline)
-                self._walls.append(time.perf_counter() - t0)
+                           deadline=self.deadline, **QUICK)
                 if r.status != "improved":
                     break
                 segs = r.segments

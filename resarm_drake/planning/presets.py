@@ -66,6 +66,9 @@ class PlannerConfig:
     #: roots early); False steers every attempt in full, as the thesis did, so that its
     #: success counts compare with the thesis's (the same tree, about a third slower)
     steer_budget: bool = True
+    #: share of the samples that no steering connects which are answered by a random
+    #: bang-bang extension of their nearest vertex (forward propagation, as SST does)
+    propagate: float = 0.0
     seed: int = 0
     preset: str | None = None  # the preset (or "default") this configuration came from
 
@@ -94,7 +97,7 @@ class PlannerConfig:
             object.__setattr__(self, "region", (tuple(map(float, lo)), tuple(map(float, hi))))
         rrt = self.rrt_settings()  # the RRT* settings check their own ranges and types
         for name in ("iterations", "time_budget", "neighbors", "cutoff", "goal_bias", "seed",
-                     "estimate_margin", "path_bias"):
+                     "estimate_margin", "path_bias", "propagate"):
             object.__setattr__(self, name, getattr(rrt, name))
 
     def rrt_settings(self):
@@ -105,7 +108,7 @@ class PlannerConfig:
                                informed=self.informed, estimate_margin=self.estimate_margin,
                                variant=self.variant, connect=self.connect,
                                path_bias=self.path_bias, batch=self.batch,
-                               steer_budget=self.steer_budget)
+                               steer_budget=self.steer_budget, propagate=self.propagate)
 
     def replace(self, **changes) -> PlannerConfig:
         return dataclasses.replace(self, **changes)

@@ -56,6 +56,7 @@ class RRTStarSettings:
     path_bias: float = 0.0  # once a solution exists, this share of samples lies near the best path
     batch: bool = True  # screen a rewire's connection attempts in one call (steering.prescreen)
     steer_budget: bool = True  # pass each attempt the time it must beat; False: steer in full
+    propagate: float = 0.0  # share of failed samples answered by a random bang-bang extension
 
     def __post_init__(self):
         def put(name, value):  # frozen: the checked value replaces the given one
@@ -88,6 +89,7 @@ class RRTStarSettings:
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         put("path_bias", require_number("path bias", self.path_bias, 0.0, 1.0))
+        put("propagate", require_number("propagate share", self.propagate, 0.0, 1.0))
         if self.path_bias >= 1.0:
             raise ParameterError(f"path bias must lie in [0, 1), got {self.path_bias}")
 
@@ -264,6 +266,8 @@ class RRTStar:
             if best is None or c < best[0]:
                 best = (c, v, res)
         if best is None:
+            if s.propagate > 0 and self.rng.random() < s.propagate:
+                self._propagate_towards(int(near[0]))
             return
         c_new, v_par, res = best
         edge = (res.torques, res.durations)
@@ -275,6 +279,33 @@ class RRTStar:
             self._try_goal(new)
         self._rewire(new, near)
         self._record()
+
+    #: Durations [s] of a random extension: drawn log-uniformly in this range.
+    PROPAGATE_DURATIONS = (0.01, 0.15)
+
+    def _propagate_towards(self, v):
+        """Where no steering connects (a narrow passage), extend vertex v by a random
+        bang-bang control held for a random time (forward propagation, as SST does): every
+        torque at +-its limit, the edge kept when it stays valid.  The tree then grows into
+        regions that two-point steering does not reach from its vertices."""
+        tmax = np.asarray(self.steer.arm.torque_limits, dtype=float)
+        torques = (self.rng.choice((-1.0, 1.0), size=tmax.size) * tmax)[None, :]
+        a, b = np.log(self.PROPAGATE_DURATIONS[0]), np.log(self.PROPAGATE_DURATIONS[1])
+        durations = np.array([float(np.exp(self.rng.uniform(a, b)))])
+        self.counters["propagations"] = self.counters.get("propagations", 0) + 1
+        xf, lo, hi, xs = self.steer.propagate(self._X[v], torques, durations, with_states=True)
+        if not self.validity.edge_valid(xs) or not self.sampler.contains(xf):
+            return None
+        self.counters["propagation_successes"] = self.counters.get("propagation_successes",
+                                                                   0) + 1
+        new = self._add_vertex(np.asarray(xf, dtype=float).copy(), v,
+                               self.cost[v] + float(durations[0]), (torques, durations))
+        if self.metric(self._X[new][None, :], self.goal)[0] <= self.settings.goal_tolerance:
+            self.goal_vertices.append(new)
+        elif self.settings.variant == "greedy":
+            self._try_goal(new)
+        self._record()
+        return new
 
     def _try_goal(self, v):
         """Greedy variant: steer from vertex v to the goal; add a goal vertex if it succeeds."""

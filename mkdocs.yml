@@ -1,0 +1,20 @@
+site_name: resarm_drake
+docs_dir: docs
+site_dir: site
+nav:
+  - Home: index.md
+  - Command line: cli.md
+  - Python API: api.md
+  - Layout: layout.md
+  - Benchmarks: benchmarks.md
+  - The thesis: thesis.md
+  - The model: model.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            show_source: false
+            docstring_style: sphinx
