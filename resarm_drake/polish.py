@@ -132,7 +132,56 @@ def clearance_and_gradient(q, link_len, cap_r, ox, oy, rho):
 
 
 @njit(cache=True)
-def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi):
+def _vertex(t0, t1, t2, dm, d0, dp):
+    """The smallest value of the parabola through (t0, dm), (t1, d0), (t2, dp) when it opens
+    upwards and its vertex lies between t0 and t2, else d0 (never below d0 by more than 1 mm)."""
+    a1 = (d0 - dm) / (t1 - t0)
+    a2 = (dp - d0) / (t2 - t1)
+    c2 = (a2 - a1) / (t2 - t0)
+    if c2 <= 0.0:
+        return d0
+    b = a1 + c2 * (t1 - t0)  # the slope at t1
+    low = d0 - b * b / (4.0 * c2)
+    return max(min(low, d0), d0 - 1e-3)
+
+
+@njit(cache=True)
+def _between_samples(T, states, dX, j, link_len, cap_r, ox, oy, rho, d0, g0, out_grad):
+    """The smallest clearance near sample j (the smallest sample, d0 with gradient g0 in the
+    durations) between the samples: the vertex of the parabola through samples j - 1, j and
+    j + 1 (:func:`_vertex`), with its gradient through the three samples' (written to
+    ``out_grad``).  Returns d0 (and g0) where j has no neighbour on either side."""
+    k = states.shape[0]
+    m = out_grad.shape[0]
+    nl = link_len.shape[0]
+    for v in range(m):
+        out_grad[v] = g0[v]
+    if j <= 0 or j >= k - 1:
+        return d0
+    t0, t1, t2 = T[j - 1], T[j], T[j + 1]
+    if not (t0 < t1 < t2):
+        return d0
+    dm, gm = clearance_and_gradient(states[j - 1], link_len, cap_r, ox, oy, rho)
+    dp, gp = clearance_and_gradient(states[j + 1], link_len, cap_r, ox, oy, rho)
+    low = _vertex(t0, t1, t2, dm, d0, dp)
+    if low >= d0:
+        return d0
+    eps = 1e-7  # the clearances are centimetres: a central difference is exact enough
+    wm = (_vertex(t0, t1, t2, dm + eps, d0, dp) - _vertex(t0, t1, t2, dm - eps, d0, dp)) / (2 * eps)
+    w0 = (_vertex(t0, t1, t2, dm, d0 + eps, dp) - _vertex(t0, t1, t2, dm, d0 - eps, dp)) / (2 * eps)
+    wp = (_vertex(t0, t1, t2, dm, d0, dp + eps) - _vertex(t0, t1, t2, dm, d0, dp - eps)) / (2 * eps)
+    for v in range(m):
+        accm = 0.0
+        accp = 0.0
+        for a in range(nl):
+            accm += gm[a] * dX[j - 1, a, v]
+            accp += gp[a] * dX[j + 1, a, v]
+        out_grad[v] = wm * accm + w0 * g0[v] + wp * accp
+    return low
+
+
+@njit(cache=True)
+def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi, T):
     """Per segment: the smallest clearance to each obstacle and the joint extrema, with gradients.
 
     The samples of segment i are its own plus the state where it starts (the
@@ -173,6 +222,19 @@ def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi):
                         for a in range(nl):
                             acc += g[a] * dX[j, a, v]
                         grad[i, o, v] = acc
+            if j == j1:
+                # the samples are 1 ms apart at most: between them the clearance dips below
+                # its smallest sample (by tens of um where an obstacle binds); the program
+                # keeps the parabola's vertex clear, so the re-simulation's certified bound
+                # holds too
+                gv = np.zeros(m)
+                for o in range(no):
+                    if val[i, o] < 1e299:
+                        val[i, o] = _between_samples(T, states, dX, arg[i, o], link_len, cap_r,
+                                                     obs[o, 0], obs[o, 1], obs[o, 2],
+                                                     val[i, o], grad[i, o].copy(), gv)
+                        for v in range(m):
+                            grad[i, o, v] = gv[v]
             for a in range(nl):
                 lo = states[j, a] - qlo[a]
                 if lo < val[i, no + a]:
@@ -254,7 +316,7 @@ class _Program:
         xf, grad, T, X, seg, dX = simulate_2dof_sensitivity(
             self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
         val, g, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
-                                         self.obs, self.qlo, self.qhi)
+                                         self.obs, self.qlo, self.qhi, T)
         return xf, grad, T, val, g, arg
 
     # evaluation (value and exact Jacobian), cached per duration vector

@@ -140,3 +140,25 @@ def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     v = check_segments(arm, res.start, res.goal, res.segments,
                        obstacles=[Obstacle(*o) for o in CHANNEL])
     assert v.verified and v.min_clearance_m >= 0.0
+
+
+def test_the_certified_clearance_bounds_the_clearance_between_samples(arm):
+    # a path that grazes the grown obstacle between its 1 ms samples: the certified bound
+    # lies below every clearance found on a 32x finer re-simulation of the same controls
+    from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.steering.verify import certified_clearance
+    res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    sim = resimulate(arm, arm.default_start, res.segments, max_step=1e-3)
+    fine = resimulate(arm, arm.default_start, res.segments, max_step=1e-3 / 32)
+    ee = np.cumsum(fine.states[:, :2], axis=1)
+    # an obstacle placed so that the free optimum passes it within a few millimetres
+    tip = np.column_stack([0.4 * np.cos(ee[:, 0]) + 0.4 * np.cos(ee[:, 1]),
+                           0.4 * np.sin(ee[:, 0]) + 0.4 * np.sin(ee[:, 1])])
+    k = len(tip) // 2
+    normal = np.array([tip[k, 0], tip[k, 1]]) / np.linalg.norm(tip[k])
+    obstacle = Obstacle(*(tip[k] + normal * (0.05 + 0.05 + 0.001 + 0.002)), 0.05)
+    drake = DrakeCollisionChecker(arm, [obstacle])
+    truth = min(drake.distance(x[:2]) for x in fine.states)
+    sampled, certified = certified_clearance(arm, sim, res.segments, [obstacle])
+    assert certified <= truth + 1e-9 <= sampled + 1e-9
+    assert certified > truth - 1e-3  # and it is not vacuous

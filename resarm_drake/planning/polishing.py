@@ -32,10 +32,11 @@ GROWTH = (0.25, 0.5, 0.75, 1.0)
 MAX_SNAPPED_SEGMENTS = 16
 #: Share of the wall time the anytime polish may use while the planner runs.
 ANYTIME_SHARE = 0.25
-#: A quick polish: one round of at most this many SNOPT iterations.  On a path of 11
-#: segments it takes 2 s where the full polish (3 rounds of 300) takes 38 s, and ends within
-#: 1e-4 of it; every path is polished quickly first and the best of each class in full last.
-QUICK = {"rounds": 1, "max_iterations": 50}
+#: A quick polish: two rounds (the second adds the switches where an obstacle binds) of at
+#: most 50 SNOPT iterations each.  On the collocation seeds of three scenes it ends within
+#: 1e-6 s of the full polish (3 rounds of 300) in a third of its time; every path is
+#: polished quickly first and the best of each class in full last.
+QUICK = {"rounds": 2, "max_iterations": 50}
 #: Seconds of budget a polish needs left to start (past its deadline a polish stops
 #: simulating, so its overrun is its last iterations and the re-simulation).
 MIN_POLISH_S = 1.0

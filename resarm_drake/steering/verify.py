@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from ..arms.simulate import Simulation, resimulate
 from .common import GOAL_TOLERANCE, goal_distance
 
@@ -36,11 +38,13 @@ class Verification:
     error: str | None = None  # why nothing could be verified
     resim_vs_steering: float | None = None  # verify(): re-simulated end vs the steering's own
     max_step: float | None = None  # the re-simulation's largest step [s]
+    #: with obstacles: a lower bound on the clearance everywhere between the samples [m]
+    certified_clearance_m: float | None = None
     simulation: Simulation | None = field(default=None, repr=False, compare=False)
 
     #: The keys of :meth:`to_json`, in order.
     JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "collision_free",
-                 "min_clearance_m", "tolerance", "max_step")
+                 "min_clearance_m", "certified_clearance_m", "tolerance", "max_step")
 
     @classmethod
     def failed(cls, reason: str, tolerance: float | None = None) -> Verification:
@@ -84,14 +88,91 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
         if err <= tolerance and within:
             break
     free = True
-    clearance = None
+    clearance = certified = None
     if obstacles:
-        from ..collision import DrakeCollisionChecker
-        drake = DrakeCollisionChecker(arm, obstacles)
-        clearance = min(drake.distance(x[:arm.ndof]) for x in sim.states)
-        free = bool(clearance >= 0.0)
+        clearance, certified = certified_clearance(arm, sim, segments, obstacles)
+        free = bool(certified >= 0.0)
     return Verification(bool(err <= tolerance and within and free), tolerance, err, bool(within),
-                        free, clearance, max_step=step, simulation=sim)
+                        free, clearance, max_step=step, simulation=sim,
+                        certified_clearance_m=certified)
+
+
+#: Sub-steps into which an interval between two samples is re-simulated where the bound
+#: between its samples does not prove it clear, and how often that is repeated.
+REFINE = 16
+REFINE_DEPTH = 2
+
+
+def _curvature_bound(arm, states, accel, obstacles) -> float:
+    """A bound M on |c''| of every point's distance to every obstacle centre over an interval
+    whose end states are ``states`` (2, 2n): |p''| + |p'|^2 / f with f at least the grown
+    radius, the speeds at most the larger end speed plus half the largest acceleration times
+    the interval... (the caller adds that), the accelerations at most ``accel``."""
+    L = np.array([link.length for link in arm.params.links])
+    w = np.max(np.abs(states[:, arm.ndof:]), axis=0)  # joint speeds [rad/s]
+    if arm.ndof == 2:
+        w_abs = np.array([w[0], w[0] + w[1]])  # link 1's and link 2's absolute angle
+        a_abs = np.array([accel[0], accel[2]])
+    else:
+        w_abs, a_abs = w, np.atleast_1d(accel)
+    v_point = float(L @ w_abs)
+    a_point = float(L @ (a_abs + w_abs ** 2))
+    f_min = min(o.r for o in obstacles) + _margin()
+    return a_point + v_point ** 2 / f_min
+
+
+def _margin():
+    from ..collision import SAFETY_MARGIN
+    return SAFETY_MARGIN
+
+
+def certified_clearance(arm, sim, segments, obstacles):
+    """(smallest sampled clearance, a certified lower bound on the clearance everywhere) [m].
+
+    Drake's signed distance at every re-simulated state, and between two samples at most
+    ``M dt^2 / 8`` below their linear interpolation (M: :func:`_curvature_bound`, a bound on
+    the second derivative of every point's distance, from the largest accelerations of
+    :func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`).  Where that bound
+    does not prove an interval clear, the interval is re-simulated in :data:`REFINE` steps
+    (the same torques), up to :data:`REFINE_DEPTH` times.
+    """
+    from ..arms.fast import FastArm
+    from ..collision import DrakeCollisionChecker, Obstacle
+    from .common import two_dof_acceleration_bounds
+    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+    drake = DrakeCollisionChecker(arm, obstacles)
+    n = arm.ndof
+    if n == 2:
+        accel = two_dof_acceleration_bounds(arm, FastArm(arm.params))
+    else:
+        accel = np.array([np.inf])
+    edges = np.cumsum([float(d) for _t, d in segments])
+    torques = [np.atleast_1d(np.asarray(t, dtype=float)) for t, _d in segments]
+
+    def torque_at(t):
+        k = min(int(np.searchsorted(edges, t + 1e-12, side="right")), len(torques) - 1)
+        return torques[k]
+
+    def bound(times, states, depth):
+        c = np.array([drake.distance(x[:n]) for x in states])
+        low = float(c.min())
+        for i in range(len(times) - 1):
+            dt = float(times[i + 1] - times[i])
+            if dt <= 0.0 or min(c[i], c[i + 1]) < 0.0:
+                continue
+            ends = states[i:i + 2].copy()
+            ends[:, n:] = np.abs(ends[:, n:]) + 0.5 * dt * accel[:n]
+            slack = _curvature_bound(arm, ends, accel, obstacles) * dt * dt / 8.0
+            lower = min(c[i], c[i + 1]) - slack
+            if lower < 0.0 and depth < REFINE_DEPTH:
+                sub = resimulate(arm, states[i], [(torque_at(float(times[i])), dt)],
+                                 max_step=dt / REFINE)
+                lower = bound(sub.times, sub.states, depth + 1)
+            low = min(low, lower)
+        return low
+
+    sampled = float(min(drake.distance(x[:n]) for x in sim.states))
+    return sampled, bound(sim.times, sim.states, 0)
 
 
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
