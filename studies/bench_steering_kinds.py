@@ -45,7 +45,7 @@ with the same code), so the run starts and ends with a machine reference: a fixe
 loop, the same kind of loop on two threads at once with a small allocation per step (as
 the steering's screen runs), and a fixed Python loop, none of which a change to the project
 touches.  Compare runs only beside it; changes are measured paired, call by call in one
-process (``bench_screen_spring_table.py`` is one such comparison).
+process.
 
 Each row also prints the share of the CPUs' time that the virtual machine's host took while
 the row ran (``steal %``, from ``/proc/stat``; nan where there is none).  On this 2-core

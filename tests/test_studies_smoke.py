@@ -134,22 +134,3 @@ def test_bench_steering_kinds_reports_the_hosts_share_of_the_cpus(tmp_path, monk
     assert bench.cpu_times(str(tmp_path / "missing")) is None
     (tmp_path / "odd").write_text("intr 1 2 3\n")
     assert bench.cpu_times(str(tmp_path / "odd")) is None
-
-
-def test_the_early_no_rule_stops_only_calls_without_a_primary_answer(monkeypatch):
-    """bench_random_early_no.py's rule: a call that the primary screens answered is never
-    stopped; any other call whose best primary residual is above the threshold is, at its
-    stop time, and counts as a stopped unanswered pair or as a lost answer."""
-    monkeypatch.syspath_prepend(str(STUDIES))
-    import bench_random_early_no as bench
-
-    rows = [{"stage": "primary", "best_residual": 5.0, "ms": 8.0, "stop_ms": 6.0},
-            {"stage": "none", "best_residual": 2.5, "ms": 900.0, "stop_ms": 5.0},
-            {"stage": "none", "best_residual": 0.5, "ms": 800.0, "stop_ms": 5.0},
-            {"stage": "fallback", "best_residual": 2.5, "ms": 70.0, "stop_ms": 6.0},
-            {"stage": "long", "best_residual": 0.1, "ms": 9.0, "stop_ms": 6.0}]
-    assert bench.rule(rows, float("inf")) == (0, 0, 2, 70.0)
-    # above 2: the second and fourth calls stop (one unanswered, one answer lost)
-    assert bench.rule(rows, 2.0) == (1, 1, 4, 8.0)
-    # above 0.3: the third too
-    assert bench.rule(rows, 0.3) == (2, 1, 5, 6.0)

@@ -69,131 +69,48 @@ from .common import SteeringBase, goal_distance, state_scale
 from .result import SteerResult, SteerStatus
 from .solvers import autodiff_constraint, snopt_options
 
-#: Longest segment a program may choose [s] (the thesis's bounds [0, 1]).
+#: Upper bound of each segment duration in the programs and screens [s].
 T_SEGMENT_MAX = 1.0
-#: Screen: RK4 step [s], iterations, and the scaled residual below which a
-#: candidate goes on to SNOPT.  On 100 pairs of each kind (bench_steering_kinds.py's
-#: 6.7, short-moving, long, near-limits; seed 0) steps of 20 ms kept every success of
-#: 10 ms steps but one long pair of the planner set-up (77 -> 76 %), and the screen took
-#: 15-30 % less time; the screened point is refined at the integrator's full accuracy.
-#: With coarse event location (below), 25 ms and 30 ms steps changed the fastest root on
-#: 1 and 3 random pairs of 40.
+#: RK4 step of the screen's integration [s].
 SCREEN_H = 2e-2
+#: Damped Newton iterations of one screen.
 SCREEN_ITERATIONS = 25
+#: A screened candidate survives when its scaled residual ends below this.
 SCREEN_TOLERANCE = 1e-3
-#: The primary screens' first iterations place friction events by the Hermite
-#: interpolant alone (``simulate_2dof(coarse_events=True)``), where most candidates
-#: without a root stop (it costs 18-21 % less than locating them); later iterations,
-#: the fallback screen and the refinement are exact.  On 100 pairs of each kind x seeds
-#: 0-2 x both set-ups (3000 calls; ``bench_steering_kinds.py``'s kinds) the calls took
-#: 18 % less CPU time in all than with an exact screen and 2 answers changed: one
-#: planner connection lost (6.7, seed 0) and one answer 7 % slower (near-limits, seed
-#: 2).  Coarse events in every iteration changed 8, at least 4 of them in the fallback
-#: screen.  Since SCREEN_H_COARSE (below) the coarse iterations are eight: paired call by
-#: call against three (both at 40 ms; the same 3000 calls; bench_screen_coarse_step.py
-#: --iterations-against 3; studies/results_logs/screen_coarse_iterations_2026-12-18_paired.txt)
-#: median 0.88-0.93 of the time per call on the reachable kinds but the standalone
-#: short-moving ones (0.97), 0.97-0.98 on the standalone random pairs; 2994 answers the same,
-#: 2 faster, 2 slower (standalone random pairs, by 0.1 and 10 %), 1 planner connection lost
-#: and 1 gained.  Twelve saved no more than eight (600 calls of seed 0).
+#: First screen iterations that place friction events by interpolation (coarse events).
 SCREEN_COARSE_ITERATIONS = 8
-#: Those first iterations also step up to this long [s] (the start, the line searches; from
-#: the first exact iteration on, or once the residual meets the tolerance, the iterate is
-#: simulated again at SCREEN_H, on whose model alone a candidate converges).  With three
-#: coarse iterations, paired call by call
-#: against 20 ms throughout (100 pairs of each kind of bench_steering_kinds.py, seeds 0-2,
-#: both set-ups, 3000 calls; studies/results_logs/screen_coarse_step_2026-12-18_paired.txt):
-#: median 0.88-0.92 of the time per call on the reachable kinds, 0.95-0.99 on the standalone
-#: random pairs; 2976 answers the same, 9 faster, 4 slower (by up to 7.8 %), 7 lost (6 of the
-#: planner set-up's 1500 connections, 1 standalone random pair), 4 gained; every reachable
-#: standalone pair still answered.  The ra2 planner: 1.11-1.19x the iterations per second,
-#: the same path (seeds 0-2).  35 ms: 0.87-0.92 with a like count of changes; 50 ms:
-#: 0.81-0.88, but about 3x the changes (11 planner connections lost, 12 answers slower).
+#: RK4 step of those coarse iterations [s].
 SCREEN_H_COARSE = 4e-2
-#: Screen abort schedule: after ``SCREEN_ABORT[0][k]`` Newton iterations a
-#: candidate whose residual is still above ``SCREEN_ABORT[1][k]`` times its
-#: start is dropped.  Measured on 960 candidates (30 random pairs of the 6.7
-#: protocol, seed 1, thesis guess): of the 44 that converged, the largest
-#: ratios after 3 / 6 / 9 / 12 iterations were 0.72 / 0.20 / 0.03 / 3e-4,
-#: while 59 % / 93 % / 99 % / 100 % of the others were above them.  The
-#: thresholds leave a margin over the converged ones.
-#: Trust region of the screen: largest change of one duration per iteration [s].
+#: Largest Newton step of the screen, per segment duration [s].
 SCREEN_MAX_STEP = 0.15
+#: Screen abort schedule: after iteration k[i] a residual above r[i] ends the screen.
 SCREEN_ABORT = (np.array([3, 6, 9, 12]), np.array([0.9, 0.4, 0.1, 3e-3]))
-#: A screened candidate is solved only while its screened duration is within
-#: this much of the best solved one [s] (the 10 ms screen's durations are
-#: within about 1e-3 s of the 1 ms solutions; ``all_optima`` solves them all).
+#: A candidate screened within this of the best answer is still refined [s].
 POLISH_MARGIN = 0.01
-#: When the screen from the primary guesses finds nothing, it is run again from
-#: this many seeded random guesses (durations uniform in [0, 0.4] s) before the
-#: call reports failure; ``fallback_snopt`` (default on) then also solves all 32
-#: programs with SNOPT from the thesis guess.  The guesses are screened one at a
-#: time, shortest first, each after the first answer capped at it plus
-#: :data:`POLISH_MARGIN`, as the primary ones are.  Against one screen of all eight,
-#: on 3 x 100 pairs of each kind: no answer lost or slower, four faster; on the random
-#: kind 14-19 % less CPU for the pairs the fallback answers, 1 % more for those it does not.
+#: Seeded random guesses of the fallback screen.
 FALLBACK_STARTS = 8
-#: Slack on a caller's duration budget when dropping screened candidates [s].
+#: Slack on a caller's time budget before an answer counts as beyond it [s].
 BUDGET_SLACK = 1e-3
-#: The thesis's initial guess for every duration [s] (6.7.2 tables).
+#: The thesis's starting guess, per segment [s] (6.3.2).
 THESIS_GUESS = 0.1
-#: Refinement of a screened candidate by compiled Newton at the integrator's full
-#: accuracy before (instead of) its SNOPT program: iterations and trust region [s].
-#: From the screen's point (residual <= SCREEN_TOLERANCE at 10 ms steps) it converges
-#: quadratically in two to four iterations.
+#: Newton iterations of the compiled refinement at full accuracy.
 REFINE_ITERATIONS = 12
+#: Largest Newton step of the refinement, per segment duration [s].
 REFINE_MAX_STEP = 0.05
 _NO_ABORT = (np.zeros(0, dtype=np.int64), np.zeros(0))
-#: A screened point with a segment of zero duration (the screen's projected Newton pushed
-#: it onto its bound) whose refinement does not converge goes on to SNOPT no more: its
-#: program is all but certain to be infeasible.  Measured on the planner's calls (seeds
-#: 0-2, 30 s each, polish off) and on 100 pairs of each kind of bench_steering_kinds.py
-#: (seeds 0-1, both set-ups): of 803 such SNOPT fallbacks, the 558 from a point on a zero
-#: bound found nothing (556 infeasible, 2 at SNOPT's iteration limit); the 23 that found a
-#: root all started from points inside the bounds, and those keep their SNOPT program.  The
-#: skipped programs took 5-7 ms each, 4.1 / 3.3 / 2.7 % of the planner's time (seeds 0-2,
-#: 300 iterations, timed within the runs), and the trees are the same.  The refinement
-#: itself still runs from such points (13 of 103 converged in a planner sample).
+#: Whether a screened point on a segment's zero bound that the refinement cannot solve
+#: still goes to SNOPT.
 SNOPT_FROM_ZERO_BOUND = False
-#: A candidate already solved by an earlier screen is solved again only when a later
-#: screen's duration is shorter than that solution by more than this [s] (a different
-#: root; the same one is screened within ~1e-3 s of its solution).
+#: A candidate already solved is solved again only from a screen faster by this [s].
 SAME_ROOT = 2e-3
-#: Second screen guess: the pair's time bound times this, split evenly over the four
-#: segments, within BOUND_GUESS_RANGE [s].  The bound is about 0.45 of the optimum (median
-#: on the 6.7 protocol).  On 80 short pairs (at most 0.2 s apart, moving) the thesis's 0.1 s
-#: guess alone reached 87.5 % and a slower optimum on 27; with this guess beside it 100 %
-#: and the faster one on all 27 (bench_steering_kinds.py has the figures per pair kind).
+#: Second screen guess: the pair's time bound times this, split over the four segments.
 BOUND_GUESS_FACTOR = 2.2
+#: Range of that guess, per segment [s].
 BOUND_GUESS_RANGE = (0.04, 0.6)
-#: The long guess [s per segment]: screened (as the primary guesses are, coarse iterations
-#: first) only when the primary guesses found nothing, and a call it answers ends there,
-#: without the fallback stages.  Pairs that no primary guess answers are mostly far apart
-#: (on the random pairs of bench_steering_kinds.py, seeds 0-2, the fallbacks' answers were
-#: 0.80-0.86 s, median, against 0.52-0.58 s for the primary ones, and 3.5-6 times the pair's
-#: time bound) while the primary guesses total at most 0.6 s (BOUND_GUESS_RANGE) and 0.4 s.
-#: The eight fallback guesses cost 30-70 ms even where the first of them answers (the seven
-#: capped ones after it run on); one 0.6 s guess costs one more screen.  Paired call by call
-#: (studies/bench_long_guess.py, standalone set-up, 100 pairs of each kind x seeds 0-5, 3000
-#: calls; studies/results_logs/long_guess_2026-12-18_paired.txt): 2988 answers the same, 1
-#: faster, 8 slower (7 random pairs, by 1.9-17.8 %: the fallback guesses it skips would have
-#: found a faster root; one 6.7 pair by 0.3 %), 3 gained, none lost.  The random pairs
-#: again (..._random_rerun_paired.txt, a slow hour of the machine): median 11.5-14.3 ms
-#: against 12.1-49.5 ms per seed, the calls within 10 ms 35-40 against 30-42.  0.125 and
-#: 0.175 s did alike, and a second long guess after it cost more than it answered (a
-#: prototype, seeds 0-5).  0: none (PLANNER_OPTIONS: a planner does without every
-#: fallback).
+#: The long guess screened when the primary guesses find nothing, per segment [s] (0: none).
 LONG_GUESS = 0.15
-#: The screen's spring torque: the cubic Hermite interpolant of the closed form over q1's
-#: joint range plus this padding [rad], knots this far apart [rad] (0: the closed form;
-#: :func:`resarm_drake.arms.fast.kernels.with_spring_table`).  A fifth less per RK4 step;
-#: within 2e-10 Nm of the closed form (tests/test_fast.py), far inside the screen's own
-#: 20 ms-step error.  Paired against the closed form call by call
-#: (studies/bench_screen_spring_table.py; 100 pairs per kind of bench_steering_kinds.py,
-#: seeds 0-2, both set-ups, 29 rows): run alone, 7-14 % less wall time per call on every
-#: reachable kind (0-2 % on the standalone random pairs, whose SNOPT fallback it does not
-#: touch; 2-11 % on the planner rows of seeds 0-1, which ran beside a test suite), and the
-#: same answer (candidate, and duration within 1e-9 s) on every one of the 2900 calls.
+#: The screen's spring torque table: (padding beyond q1's joint range [rad], knot spacing
+#: [rad]); 0: the closed form.
 SCREEN_SPRING_TABLE = (1.0, 2e-3)
 
 
