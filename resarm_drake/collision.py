@@ -129,6 +129,14 @@ class DrakeCollisionChecker:
     def in_collision(self, q) -> bool:
         return self.distance(q) < 0.0
 
+    def obstacle_distance(self, q, j: int) -> float:
+        """Smallest signed distance [m] between a link and grown obstacle ``j`` alone."""
+        self.plant.SetPositions(self._pctx, np.asarray(q, dtype=float))
+        query = self.scene_graph.get_query_output_port().Eval(self._sgctx)
+        b = self.obstacle_ids[j]
+        return min(query.ComputeSignedDistancePairClosestPoints(a, b).distance
+                   for a in self.link_ids)
+
 
 @njit(cache=True)
 def _min_clearance(Q, link_len, cap_r, obs, out):

@@ -188,8 +188,8 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         raise ParameterError(f"init 'route' needs configurations of shape (m >= 2, {arm.ndof})")
     if not width > 0:
         raise ParameterError(f"friction width must be > 0, got {width}")
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
+    start = arm.check_state(start, "start state")
+    goal = arm.check_state(goal, "goal state")
     t0 = time.perf_counter()
     diagram, _plant = smooth_diagram(arm, width)
     context = diagram.CreateDefaultContext()

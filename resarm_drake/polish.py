@@ -400,6 +400,31 @@ def _split(segments, splits, tmax, flip=(0, 1)):
     return out
 
 
+def _checked_segments(arm, segments) -> list:
+    """``segments`` as [(torque array (n,), duration), ...], or a ParameterError: each a pair
+    of n real finite torques and a real finite duration >= 0, at least one."""
+    bad = ParameterError(f"segments: a list of (torques ({arm.ndof} real numbers), duration "
+                         f"[s] >= 0) pairs, got {segments!r:.200}")
+    if isinstance(segments, (str, bytes)) or not hasattr(segments, "__iter__"):
+        raise bad
+    out = []
+    try:
+        for t, d in segments:
+            tq = np.atleast_1d(np.asarray(t))
+            if tq.dtype.kind not in "iuf" or tq.ndim != 1 or isinstance(d, (bool, complex, str)):
+                raise bad
+            out.append((tq.astype(float), float(d)))
+    except (TypeError, ValueError):
+        raise bad from None
+    if not out:
+        raise ParameterError("polish needs a path of at least one segment")
+    for tq, d in out:
+        if tq.size != arm.ndof or not np.all(np.isfinite(tq)) or not (math.isfinite(d) and d >= 0):
+            raise ParameterError(f"every segment needs {arm.ndof} finite torques and a finite "
+                                 "duration >= 0")
+    return out
+
+
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            max_iterations: int = 300, rounds: int = 3,
            tolerance: float = POLISH_TOLERANCE, fast=None,
@@ -424,13 +449,9 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
     if obstacles and arm.ndof != 2:
         raise ParameterError("obstacles apply to the two-dof arm (ra2)")
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
-    segments = [(np.atleast_1d(np.asarray(t, dtype=float)), float(d)) for t, d in segments]
-    if not segments:
-        raise ParameterError("polish needs a path of at least one segment")
-    if any(t.size != arm.ndof or not (math.isfinite(d) and d >= 0) for t, d in segments):
-        raise ParameterError(f"every segment needs {arm.ndof} torques and a finite duration >= 0")
+    start = arm.check_state(start, "start state")
+    goal = arm.check_state(goal, "goal state")
+    segments = _checked_segments(arm, segments)
     fast = fast or FastArm(arm.params)
     tmax = np.asarray(arm.torque_limits, dtype=float)
     initial = segments_duration(segments)

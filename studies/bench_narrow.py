@@ -55,13 +55,48 @@ def best_at(run, t):
     return min(ds) if ds else None
 
 
+def markdown_table(runs) -> str:
+    """The published table of a set of runs (docs/benchmarks.md is written from it): per
+    scene and seed the status, when the first verified path came, the best verified path at
+    30 s and at the end, and the gap to the best known for the scene (over every seed)."""
+    lines = ["| scene | kind | passage [cm] | seed | status | wall [s] | first path [s] | "
+             "best at 30 s [s] | best at the end [s] | vs best known |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    names = list(dict.fromkeys(r["scene"] for r in runs))
+    for name in names:
+        rows = [r for r in runs if r["scene"] == name]
+        ds = [r["duration"] for r in rows if r["verified"] and r["duration"] is not None]
+        best = min(ds) if ds else None
+        for r in rows:
+            tl = r["timeline"] or []
+            first = f"{tl[0][0]:.1f}" if tl else "-"
+            b30 = best_at(r, 30.0)
+            end = r["duration"] if r["verified"] else None
+            gap = "-" if end is None or best is None else f"{100 * (end / best - 1):+.3f} %"
+            pc = "-" if r["passage_cm"] is None else f"{r['passage_cm']:.2f}"
+            lines.append(f"| {name} | {r['kind']} | {pc} | {r['seed']} | {r['status']} | "
+                         f"{r['wall_s']:.1f} | {first} | "
+                         f"{'-' if b30 is None else f'{b30:.6f}'} | "
+                         f"{'-' if end is None else f'{end:.6f}'} | {gap} |")
+    return "\n".join(lines)
+
+
+def load_runs(path) -> list:
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two scenes, one seed, 30 s")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--budget", type=float, default=120.0)
     ap.add_argument("--out", default="bench_narrow_out")
+    ap.add_argument("--from-log", default=None, help="print the table of a saved JSONL")
     args = ap.parse_args(argv)
+    if args.from_log:
+        print(markdown_table(load_runs(args.from_log)))
+        return 0
     import numpy as np
 
     import resarm_drake as rd
@@ -91,23 +126,8 @@ def main(argv=None):
                 f.write(json.dumps(row) + "\n")
             print(f"  {name} seed {seed}: {row['status']} {row['duration']} in {wall:.1f} s",
                   flush=True)
-    print(f"\n{'scene':26s} {'kind':9s} {'gap cm':>6s} {'seed':>4s} {'status':11s} "
-          f"{'wall s':>6s} {'first s':>7s} {'@30 s':>8s} {'end':>8s} {'vs best':>8s}")
-    for name, kind, *_ in scenes:
-        rows = [r for r in runs if r["scene"] == name]
-        ds = [r["duration"] for r in rows if r["verified"] and r["duration"] is not None]
-        best = min(ds) if ds else None
-        for r in rows:
-            tl = r["timeline"] or []
-            first = f"{tl[0][0]:.1f}" if tl else "-"
-            b30 = best_at(r, 30.0)
-            end = r["duration"] if r["verified"] else None
-            gap = "-" if end is None or best is None else f"{100 * (end / best - 1):+.3f}%"
-            pc = "-" if r["passage_cm"] is None else f"{r['passage_cm']:.2f}"
-            print(f"{name:26s} {kind:9s} {pc:>6s} {r['seed']:>4d} {r['status']:11s} "
-                  f"{r['wall_s']:6.1f} {first:>7s} "
-                  f"{'-' if b30 is None else f'{b30:.4f}':>8s} "
-                  f"{'-' if end is None else f'{end:.4f}':>8s} {gap:>8s}")
+    print()
+    print(markdown_table(runs))
     return 0
 
 

@@ -45,3 +45,11 @@ def test_the_readme_is_for_users():
         body = page.read_text()
         assert not re.search(r"\b20\d\d-\d\d-\d\d\b", body), page.name
         assert "steal" not in body, page.name
+
+
+def test_the_published_tables_are_written_from_the_result_files():
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, str(ROOT / "studies" / "docs_tables.py"), "--check"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr

@@ -196,9 +196,16 @@ class ArmModel:
         Checks the size, finiteness, the joint limits and the velocity bounds.
         """
         try:
-            arr = np.asarray(x, dtype=float).reshape(-1)
+            raw = np.asarray(x)
         except (TypeError, ValueError) as exc:
             raise InvalidStateError(f"{what} must be numbers, got {x!r}") from exc
+        # real numbers only: booleans, complex values, strings and None are not states
+        if raw.dtype.kind not in "iuf":
+            raise InvalidStateError(f"{what} must be real numbers, got {x!r}")
+        if raw.ndim != 1:
+            raise InvalidStateError(f"{what} must be a flat list of {self.nx} numbers, "
+                                    f"got shape {raw.shape}")
+        arr = raw.astype(float)
         if arr.size != self.nx:
             raise InvalidStateError(
                 f"{what} of arm {self.name} needs {self.nx} values "

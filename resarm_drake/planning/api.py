@@ -249,7 +249,8 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
     cspace, certificate, routes = None, None, []
     if arm.ndof == 2 and obstacles:
         from .cspace import map_and_certificate
-        cspace, certificate = map_and_certificate(arm, obstacles, start, goal)
+        cspace, certificate = map_and_certificate(arm, obstacles, start, goal,
+                                                  deadline=deadline.end)
         if certificate is not None:
             say(f"no motion exists: {certificate['reason']} ({cspace.shape[0]} x "
                 f"{cspace.shape[1]} cells, bound {1e3 * cspace.bound:.2f} mm)")

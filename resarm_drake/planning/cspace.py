@@ -183,14 +183,20 @@ class CSpaceMap:
         return cert
 
     def _drake_wall_check(self, arm, wall) -> dict:
+        """Drake's signed distance at every wall cell's centre, to the obstacle that the closed
+        form finds nearest there (one obstacle closer than -B blocks the whole cell)."""
         from ..collision import DrakeCollisionChecker
         drake = DrakeCollisionChecker(arm, self.obstacles, self.margin)
-        q1, q2 = self.centres(0), self.centres(1)
+        cells = np.argwhere(wall)
+        Q = np.column_stack([self.centres(0)[cells[:, 0]], self.centres(1)[cells[:, 1]]])
+        per_obstacle = np.column_stack([
+            FastCollisionChecker(arm, [o], self.margin).clearance(Q) for o in self.obstacles])
+        nearest = np.argmin(per_obstacle, axis=1)
         worst = -math.inf
-        for i, j in zip(*np.nonzero(wall)):
-            worst = max(worst, drake.distance([q1[i], q2[j]]))
-        agrees = bool(worst < -self.bound) if np.any(wall) else True
-        return {"cells": int(wall.sum()), "max_signed_distance_m": worst, "agrees": agrees}
+        for q, j in zip(Q, nearest):
+            worst = max(worst, drake.obstacle_distance(q, int(j)))
+        agrees = bool(worst < -self.bound) if len(cells) else True
+        return {"cells": int(len(cells)), "max_signed_distance_m": worst, "agrees": agrees}
 
     # ------------------------------------------------------------------ routes
     def routes(self, start, goal, max_islands: int = MAX_ISLANDS,
@@ -329,18 +335,23 @@ def build_map(arm, obstacles, margin: float = SAFETY_MARGIN,
 
 
 def map_and_certificate(arm, obstacles, start, goal, margin: float = SAFETY_MARGIN,
-                        resolution: int = RESOLUTION, max_resolution: int = MAX_RESOLUTION):
+                        resolution: int = RESOLUTION, max_resolution: int = MAX_RESOLUTION,
+                        deadline: float | None = None):
     """The map, refined (doubling the grid) until it certifies that no motion joins start and
-    goal, or its free cells join them, or ``max_resolution`` is reached.
+    goal, or its free cells join them, or ``max_resolution`` is reached (or the
+    ``time.perf_counter()`` time ``deadline`` has passed).
 
     Returns (map, certificate or None).
     """
+    import time
     n = resolution
     while True:
         m = build_map(arm, obstacles, margin, n)
         cert = m.certificate(start, goal, arm)
         if cert is not None or m.free_connected(start, goal) or 2 * n > max_resolution:
             return m, cert
+        if deadline is not None and time.perf_counter() > deadline:
+            return m, None
         n *= 2
 
 

@@ -38,10 +38,13 @@ def _state_tuple(x, what):
     if x is None:
         return None
     try:
-        arr = np.asarray(x, dtype=float).reshape(-1)
+        raw = np.asarray(x)
     except (TypeError, ValueError):
         raise ParameterError(f"{what} must be numbers, got {x!r}") from None
-    return tuple(float(v) for v in arr)
+    # real numbers in a flat list: booleans, complex values, strings and None are not states
+    if raw.dtype.kind not in "iuf" or raw.ndim != 1:
+        raise ParameterError(f"{what} must be a flat list of real numbers, got {x!r}")
+    return tuple(float(v) for v in raw.astype(float))
 
 
 @dataclass(frozen=True)

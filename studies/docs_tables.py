@@ -1,0 +1,60 @@
+"""Write the published tables of docs/ from the committed result files in studies/results/.
+
+Each table sits in its page between ``<!-- table: NAME -->`` and ``<!-- end table -->``;
+this script replaces what lies between from ``studies/results/NAME.jsonl`` with the
+benchmark's own ``markdown_table``.  ``--check`` only says whether the pages are up to date
+(a test runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "studies" / "results"
+#: table name -> (page, module with markdown_table and load_runs)
+TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow")}
+
+
+def rendered(page_text: str) -> str:
+    sys.path.insert(0, str(ROOT / "studies"))
+    for name, (_page, module) in TABLES.items():
+        mod = __import__(module)
+        table = mod.markdown_table(mod.load_runs(RESULTS / f"{name}.jsonl"))
+        page_text = re.sub(rf"(<!-- table: {name} -->\n).*?(<!-- end table -->)",
+                           lambda m: m.group(1) + table + "\n" + m.group(2), page_text,
+                           flags=re.S)
+    return page_text
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="fail when a page is out of date")
+    ap.add_argument("--quick", action="store_true", help="the same as --check")
+    ap.add_argument("--out", default=None, help="also write the verdict to OUT/docs_tables.txt")
+    args = ap.parse_args(argv)
+    stale = []
+    for page in sorted({p for p, _m in TABLES.values()}):
+        path = ROOT / page
+        text = path.read_text()
+        new = rendered(text)
+        if new != text:
+            stale.append(page)
+            if not (args.check or args.quick):
+                path.write_text(new)
+    if (args.check or args.quick) and stale:
+        verdict, code = f"out of date: {', '.join(stale)} (run python studies/docs_tables.py)", 1
+    else:
+        verdict, code = ("tables up to date" if not stale else f"written: {', '.join(stale)}"), 0
+    print(verdict)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        (Path(args.out) / "docs_tables.txt").write_text(verdict + "\n")
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
