@@ -80,6 +80,7 @@ def test_html_is_one_self_contained_file(ra2_motion):
     assert not re.findall(r'<(?:script|link)[^>]+(?:src|href)="(?:https?:)?//', text)
 
 
+@pytest.mark.slow  # the browser
 def test_animation_renders_the_arm_obstacle_and_path_in_chromium(ra2_motion, tmp_path):
     arm, res, (ox, oy, _r), html = ra2_motion
     img = _screenshot(html, tmp_path / "shot.png")

@@ -149,3 +149,42 @@ def test_out_refuses_a_folder_of_foreign_files(tmp_path, capsys):
     assert main(["plan", "--arm", "ra1", "--iterations", "5", "--out", str(folder)]) == EXIT_USAGE
     assert "holds no run" in capsys.readouterr().err
     assert (folder / "notes.txt").read_text() == "not a run"
+
+
+class _BrokenStdout:
+    """A stdout whose reader went away (``resarm ... | head`` after head exits)."""
+
+    encoding = "utf-8"
+
+    def write(self, _text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def flush(self):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def fileno(self):
+        raise OSError("no file descriptor")
+
+
+def test_a_broken_stdout_is_one_exit_code_not_a_traceback(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdout", _BrokenStdout())
+    code = main(["optimal", "--arm", "ra1", "--json"])
+    assert code == 1
+    assert "Traceback" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("content", [
+    '{"segments": [{"torque": ["a", "b"], "duration": 0.1}]}',
+    '{"segments": [{"torque": [1e400, 0.0], "duration": 0.1}]}',
+    '{"segments": [{"torque": [1.0, 1.0], "duration": -1}]}',
+    '{"segments": [{"torque": [1.0, 1.0], "duration": 1e9}]}',
+    '{"segments": "none"}',
+    '[1, 2, 3]',
+    'not json at all',
+])
+def test_init_from_values_that_cannot_be_used_are_one_line(tmp_path, capsys, content):
+    f = tmp_path / "bad.json"
+    f.write_text(content)
+    code = main(["collocate", "--arm", "ra2", "--init-from", str(f)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == EXIT_USAGE and len(err) == 1 and err[0].startswith("resarm: error:"), err

@@ -24,6 +24,8 @@ import pytest
 
 from resarm_drake.cli import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, main
 
+pytestmark = pytest.mark.slow  # real runs signalled at random moments
+
 MARKER = "starting"
 RNG = np.random.default_rng(20261215)
 

@@ -54,6 +54,7 @@ def greedy_run(arms, request):
     return arm, steer, p, p.run()
 
 
+@pytest.mark.slow  # two greedy runs of 40 iterations (minutes)
 def test_ra2_planner_properties(greedy_run):
     arm, steer, p, res = greedy_run
     costs = [h[2] for h in res.history]
@@ -74,6 +75,7 @@ def test_ra2_planner_properties(greedy_run):
     assert res.counters["goal_attempts"] > 0
 
 
+@pytest.mark.slow
 def test_ra2_result_is_collision_free_on_drake_geometry(greedy_run):
     """Re-simulated on the plant at 1 ms and checked with Drake's SceneGraph."""
     arm, _steer, p, res = greedy_run

@@ -21,6 +21,8 @@ SETTINGS_COLUMNS = {"study_ch4_linear.py": PLANNER_COLUMNS,
                     "study_6_9_planner.py": PLANNER_COLUMNS,
                     "study_6_7_steering.py": ("seed", "budget")}
 
+pytestmark = pytest.mark.slow  # every study script runs in a fresh interpreter
+
 
 def test_there_are_studies():
     assert "bench_steering.py" in SCRIPTS

@@ -3,6 +3,10 @@
 from resarm_drake.planning.jobs import best_at, time_to
 from resarm_drake.sweep import run_sweep
 
+import pytest as _pytest
+
+pytestmark = _pytest.mark.slow  # Dask clusters
+
 
 def test_history_helpers():
     h = [[0.5, 10, 0.9], [2.0, 50, 0.6], [9.0, 300, 0.55]]
