@@ -377,7 +377,7 @@ def cmd_collocate(args) -> int:
     if stop():
         return _interrupted(args, arm, start, goal)
     # one SNOPT program of seconds to minutes: in a child process that a signal ends at once
-    res = run_interruptible(collocate_named, (arm.name, start, goal),
+    res = run_interruptible(collocate_named, (arm.source, start, goal),
                             {"init": "bang-bang" if args.init_from else args.init,
                              "knots": knots, "width": width, "initial": initial,
                              "obstacles": obstacles}, stop)

@@ -27,7 +27,10 @@ def find_resource(name: str) -> Path:
 
     Raises ``FileNotFoundError`` naming the folder searched if it is missing.
     """
-    path = urdf_dir() / name
+    if Path(name).is_absolute():  # an arm file's own or generated URDF
+        path = Path(name)
+    else:
+        path = urdf_dir() / name
     if not path.is_file():
         raise FileNotFoundError(f"resource {name!r} not found in {urdf_dir()}")
     return path

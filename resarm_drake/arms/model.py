@@ -25,7 +25,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from ..errors import InvalidStateError, UnknownArmError
+from ..errors import InvalidStateError, ParameterError, UnknownArmError
 from ..resources import find_resource
 from .params import ARMS, ArmParams
 from .spring import SpringForce, spring_torque
@@ -73,6 +73,9 @@ class ArmModel:
     def __init__(self, params: ArmParams):
         self.params = params
         self.name = params.name
+        #: what :func:`load_arm` takes to build this arm again (a child process does): the
+        #: name of a built-in arm, or the path of its arm file
+        self.source = params.name
         self.ndof = params.ndof
         self.nx = 2 * self.ndof
         builder = DiagramBuilder()
@@ -273,13 +276,37 @@ def _resolve_sticking(M, J, rhs, rest, fc):
 
 
 def load_arm(name: str) -> ArmModel:
-    """Build the model of arm ``name``: ``"linear1"``, ``"ra1"`` or ``"ra2"``.
+    """Build the model of arm ``name``: ``"linear1"``, ``"ra1"``, ``"ra2"``, or the path of
+    an arm file (``*.yaml``, :mod:`resarm_drake.arms.armfile`), whose compiled fast path is
+    checked against its plant at random states.
 
     Raises :class:`~resarm_drake.errors.UnknownArmError` for other names.
     """
+    from pathlib import Path
+    if isinstance(name, (str, Path)) and str(name).lower().endswith((".yaml", ".yml")):
+        from .armfile import check_fast_path, load_arm_file
+        params = load_arm_file(name)
+        if params.name in ("linear1", "ra1", "ra2") and params != ARMS[params.name]:
+            raise ParameterError(f"arm file {name}: the name {params.name!r} is a built-in "
+                                 "arm's; choose another")
+        ARMS.setdefault(params.name, params)
+        if ARMS[params.name] != params:
+            raise ParameterError(f"arm file {name}: another arm named {params.name!r} was "
+                                 "loaded in this process; choose another name")
+        model = ArmModel(params)
+        model.source = _SOURCES[params.name] = str(Path(name).resolve())
+        check_fast_path(model)
+        return model
     try:
         params = ARMS[name]
     except (KeyError, TypeError):
         raise UnknownArmError(
-            f"unknown arm {name!r}; choose one of {', '.join(sorted(ARMS))}") from None
-    return ArmModel(params)
+            f"unknown arm {name!r}; choose one of {', '.join(sorted(ARMS))} or an arm file "
+            "(*.yaml)") from None
+    model = ArmModel(params)
+    model.source = _SOURCES.get(name, name)
+    return model
+
+
+#: name -> arm file of the arm files loaded in this process (a child process loads the file)
+_SOURCES: dict = {}

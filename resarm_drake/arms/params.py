@@ -141,39 +141,12 @@ class ArmParams:
         return tuple(m.max_torque for m in self.motors)
 
 
-_DEG130 = 130.0 / 180.0 * math.pi
+def _builtin_arms() -> dict:
+    """The built-in arms, read from their shipped arm files (``resarm_drake/arms/files``)."""
+    from .armfile import builtin
+    return {name: builtin(name) for name in ("linear1", "ra1", "ra2")}
 
-#: The linear one-dof arm of chapter 4: no spring, no friction.
-LINEAR1 = ArmParams(
-    name="linear1",
-    urdf="linear1.urdf",
-    description="one-dof arm without spring or friction (thesis ch. 4)",
-)
 
-#: The one-dof Resonating Arm of chapter 5: spring and friction on joint 1.
-RA1 = ArmParams(
-    name="ra1",
-    urdf="ra1.urdf",
-    friction=(FrictionParams(coulomb=0.4793, viscous=0.0003),),
-    spring=SpringParams(),
-    description="one-dof Resonating Arm with parallel spring and friction (thesis ch. 5)",
-)
-
-#: The two-dof Resonating Arm of chapter 6 (reading of docs/model.md).
-RA2 = ArmParams(
-    name="ra2",
-    urdf="ra2.urdf",
-    links=(LinkParams(), LinkParams()),
-    motors=(MotorParams(), MotorParams(gear_ratio=198.0)),
-    friction=(FrictionParams(coulomb=0.4793, viscous=0.0003),
-              FrictionParams(coulomb=0.6, viscous=0.0006)),
-    spring=SpringParams(),
-    joint_limits=((-math.pi / 3, math.pi / 3), (-_DEG130, _DEG130)),
-    velocity_limits=((-15.0, 15.0), (-20.0, 20.0)),  # thesis 6.9: reachable maxima
-    motor_jacobian=((1.0, 0.0), (1.0, 1.0)),
-    description="two-dof Resonating Arm, motor 2 at the base driving link 2 (thesis ch. 6)",
-    default_start=(-0.88, 0.0, 0.0, 0.0),
-    default_goal=(0.88, 0.0, 0.0, 0.0),
-)
-
-ARMS: dict[str, ArmParams] = {p.name: p for p in (LINEAR1, RA1, RA2)}
+#: The built-in arms by name (an arm file loaded later joins under its own name).
+ARMS: dict[str, ArmParams] = _builtin_arms()
+LINEAR1, RA1, RA2 = ARMS["linear1"], ARMS["ra1"], ARMS["ra2"]

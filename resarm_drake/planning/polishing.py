@@ -287,7 +287,7 @@ class BackgroundCollocation:
         self._queue = ctx.Queue()
         self._proc = ctx.Process(
             target=_collocation_process, daemon=True,
-            args=(arm.name, list(map(float, start)), list(map(float, goal)),
+            args=(arm.source, list(map(float, start)), list(map(float, goal)),
                   [[o.x, o.y, o.r] for o in obstacles],
                   [{k: (np.asarray(v).tolist() if k == "route" else v) for k, v in j.items()}
                    for j in self.jobs], self._queue))

@@ -37,6 +37,12 @@ STEERINGS = {
 DEFAULT_STEERING = {"linear1": "analytic", "ra1": "bang-bang", "ra2": "bang-bang"}
 
 
+def default_steering(arm) -> str:
+    """The arm's usual steering: :data:`DEFAULT_STEERING` for the built-in arms, the
+    numerical bang-bang steering for an arm file's (the analytic one needs the linear arm)."""
+    return DEFAULT_STEERING.get(arm.name, "bang-bang")
+
+
 def steering_names_for(arm) -> list[str]:
     """The steering names that apply to ``arm``."""
     names = []
@@ -57,7 +63,7 @@ def make_steering(arm, name: str | None = None, **options):
     not apply to this arm, and :class:`ParameterError` for an option out of its range.
     """
     if name is None:
-        name = DEFAULT_STEERING[arm.name]
+        name = default_steering(arm)
     if name not in STEERINGS:
         raise UnknownSteeringError(
             f"unknown steering {name!r}; choose one of {', '.join(STEERINGS)}")
@@ -81,7 +87,7 @@ PLANNER_OPTIONS = {"fallback_starts": 0, "bound_guess": False, "fallback_snopt":
 def planner_steering(arm, name: str | None = None, **options):
     """:func:`make_steering` as a planner uses it: for the two-dof bang-bang steering with
     :data:`PLANNER_OPTIONS` (``options`` override them)."""
-    if arm.ndof == 2 and (name or DEFAULT_STEERING[arm.name]) == "bang-bang":
+    if arm.ndof == 2 and (name or default_steering(arm)) == "bang-bang":
         options = {**PLANNER_OPTIONS, **options}
     return make_steering(arm, name, **options)
 

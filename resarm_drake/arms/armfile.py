@@ -1,0 +1,284 @@
+"""Arm files: a one- or two-dof spring-and-friction arm described in YAML.
+
+``rd.load_arm("my_arm.yaml")`` and ``resarm plan|optimal|collocate --arm my_arm.yaml``
+read one; the three built-in arms are such files too (``resarm_drake/arms/files/``).  A
+file gives, with these units (every field is checked; a bad one raises a one-line
+:class:`~resarm_drake.errors.ParameterError` naming it)::
+
+    name: my_arm                      # letters, digits, - and _
+    description: one line
+    links:                            # proximal to distal, one or two
+      - {mass: 0.6, inertia_com: 0.03, length: 0.4, com_ratio: 0.5}   # kg, kg m^2, m, -
+    motors:                           # one per link: motor k drives link k's absolute angle
+      - {gear_ratio: 54.0, efficiency: 0.87, rotor_inertia: 3.35e-6, max_motor_torque: 0.085}
+    friction:                         # on each motor axis: Coulomb [Nm], viscous [Nm s/rad]
+      - {coulomb: 0.4793, viscous: 0.0003}
+    spring: {r1: 0.105, r2: 0.02, ratio: 5.4, dl: 0.1, d: 0.005, k: 150.0, l0: 0.1, f0: 6.0}
+                                      # thesis Appendix A (m, m, -, m, m, N/m, m, N); null: none
+    joint_limits: [[-1.0472, 1.0472]]            # rad, per joint
+    velocity_limits: [[-12.5, 12.5]]             # rad/s, per joint (the state bounds)
+    motor_jacobian: [[1.0]]                      # motor axis speeds = J v
+    default_start: [-0.88, 0.0]                  # angles [rad], then speeds [rad/s]
+    default_goal: [0.88, 0.0]
+    urdf: my_arm.urdf                 # optional; without it the URDF is generated
+
+The generated URDF puts each motor's reflected rotor inertia (rotor inertia times the
+gear ratio squared) on the link whose absolute angle it drives, the model of the compiled
+fast path; :func:`check_fast_path` compares the two at random states when a file is
+loaded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from .params import ArmParams, FrictionParams, LinkParams, MotorParams, SpringParams
+
+FILES = Path(__file__).resolve().parent / "files"
+
+#: field -> (unit, check) for each record; a check returns an error text or None
+_POSITIVE = (lambda v: None if v > 0 else "must be > 0")
+_NONNEGATIVE = (lambda v: None if v >= 0 else "must be >= 0")
+_ANY = (lambda v: None)
+LINK_FIELDS = {"mass": ("kg", _POSITIVE), "inertia_com": ("kg m^2", _NONNEGATIVE),
+               "length": ("m", _POSITIVE),
+               "com_ratio": ("-", lambda v: None if 0 <= v <= 1 else "must lie in [0, 1]")}
+MOTOR_FIELDS = {"gear_ratio": ("-", _POSITIVE),
+                "efficiency": ("-", lambda v: None if 0 < v <= 1 else "must lie in (0, 1]"),
+                "rotor_inertia": ("kg m^2", _NONNEGATIVE),
+                "max_motor_torque": ("Nm", _POSITIVE)}
+FRICTION_FIELDS = {"coulomb": ("Nm", _NONNEGATIVE), "viscous": ("Nm s/rad", _NONNEGATIVE)}
+SPRING_FIELDS = {"r1": ("m", _POSITIVE), "r2": ("m", _POSITIVE), "ratio": ("-", _POSITIVE),
+                 "dl": ("m", _NONNEGATIVE), "d": ("m", _NONNEGATIVE), "k": ("N/m", _POSITIVE),
+                 "l0": ("m", _NONNEGATIVE), "f0": ("N", _ANY)}
+TOP_FIELDS = ("name", "description", "links", "motors", "friction", "spring", "joint_limits",
+              "velocity_limits", "motor_jacobian", "default_start", "default_goal", "urdf")
+#: Largest |value| of any number of a file (the arm is a table-top robot, not a crane).
+MAX_VALUE = 1e6
+
+
+def _number(where: str, value, unit: str, check=_ANY) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{where} [{unit}] must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or abs(value) > MAX_VALUE:
+        raise ParameterError(f"{where} [{unit}] must be finite (at most {MAX_VALUE:g}), "
+                             f"got {value}")
+    problem = check(value)
+    if problem:
+        raise ParameterError(f"{where} [{unit}] {problem}, got {value:g}")
+    return value
+
+
+def _record(where: str, raw, fields: dict) -> dict:
+    if not isinstance(raw, dict):
+        raise ParameterError(f"{where} must be a mapping of {', '.join(fields)}, got {raw!r}")
+    unknown = sorted(set(raw) - set(fields))
+    if unknown:
+        raise ParameterError(f"{where}: unknown field {unknown[0]!r} (known: {', '.join(fields)})")
+    missing = [f for f in fields if f not in raw]
+    if missing:
+        raise ParameterError(f"{where}: missing field {missing[0]!r} [{fields[missing[0]][0]}]")
+    return {f: _number(f"{where}.{f}", raw[f], unit, check) for f, (unit, check) in fields.items()}
+
+
+def _list(where: str, raw, n: int | None = None) -> list:
+    if not isinstance(raw, (list, tuple)) or (n is not None and len(raw) != n):
+        size = "a list" if n is None else f"a list of {n}"
+        raise ParameterError(f"{where} must be {size}, got {raw!r}")
+    return list(raw)
+
+
+def _pairs(where: str, raw, n: int, unit: str) -> tuple:
+    out = []
+    for k, pair in enumerate(_list(where, raw, n)):
+        lo, hi = (_number(f"{where}[{k}]", v, unit) for v in _list(f"{where}[{k}]", pair, 2))
+        if not lo < hi:
+            raise ParameterError(f"{where}[{k}] [{unit}]: the lower bound must lie below the "
+                                 f"upper, got [{lo:g}, {hi:g}]")
+        out.append((lo, hi))
+    return tuple(out)
+
+
+def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
+    """An :class:`ArmParams` from the mapping of an arm file (see the module docstring)."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"an arm file holds a mapping of {', '.join(TOP_FIELDS)}")
+    unknown = sorted(set(data) - set(TOP_FIELDS))
+    if unknown:
+        raise ParameterError(f"arm file: unknown field {unknown[0]!r} "
+                             f"(known: {', '.join(TOP_FIELDS)})")
+    for f in ("name", "links", "motors", "friction", "joint_limits", "velocity_limits",
+              "motor_jacobian", "default_start", "default_goal"):
+        if f not in data:
+            raise ParameterError(f"arm file: missing field {f!r}")
+    name = data["name"]
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", name):
+        raise ParameterError(f"name must be 1-64 letters, digits, - or _, got {name!r}")
+    links = _list("links", data["links"])
+    n = len(links)
+    if n not in (1, 2):
+        raise ParameterError(f"links: one or two links (the compiled path's arms), got {n}")
+    links = tuple(LinkParams(**_record(f"links[{k}]", r, LINK_FIELDS))
+                  for k, r in enumerate(links))
+    motors = tuple(MotorParams(**_record(f"motors[{k}]", r, MOTOR_FIELDS))
+                   for k, r in enumerate(_list("motors", data["motors"], n)))
+    friction = tuple(FrictionParams(**_record(f"friction[{k}]", r, FRICTION_FIELDS))
+                     for k, r in enumerate(_list("friction", data["friction"], n)))
+    spring = data.get("spring")
+    spring = None if spring is None else SpringParams(**_record("spring", spring, SPRING_FIELDS))
+    joints = _pairs("joint_limits", data["joint_limits"], n, "rad")
+    if any(lo < -math.pi or hi > math.pi for lo, hi in joints):
+        raise ParameterError("joint_limits [rad] must lie within [-pi, pi]")
+    speeds = _pairs("velocity_limits", data["velocity_limits"], n, "rad/s")
+    J = tuple(tuple(_number(f"motor_jacobian[{i}][{j}]", v, "-")
+                    for j, v in enumerate(_list(f"motor_jacobian[{i}]", row, n)))
+              for i, row in enumerate(_list("motor_jacobian", data["motor_jacobian"], n)))
+    for k, row in enumerate(J):
+        # motor k drives link k's absolute angle: the model of the compiled fast path
+        if list(row) != [1.0] * (k + 1) + [0.0] * (n - k - 1):
+            raise ParameterError(f"motor_jacobian[{k}] must be {[1.0] * (k + 1) + [0.0] * (n - k - 1)}"
+                                 " (motor k drives link k's absolute angle)")
+    states = {}
+    for f in ("default_start", "default_goal"):
+        x = tuple(_number(f"{f}[{i}]", v, "rad" if i < n else "rad/s")
+                  for i, v in enumerate(_list(f, data[f], 2 * n)))
+        for i in range(n):
+            if not joints[i][0] <= x[i] <= joints[i][1]:
+                raise ParameterError(f"{f}[{i}] [rad] lies outside joint_limits[{i}]")
+            if not speeds[i][0] <= x[n + i] <= speeds[i][1]:
+                raise ParameterError(f"{f}[{n + i}] [rad/s] lies outside velocity_limits[{i}]")
+        states[f] = x
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ParameterError(f"description must be text, got {description!r}")
+    params = ArmParams(name=name, urdf="", links=links, motors=motors, friction=friction,
+                       spring=spring, joint_limits=joints, velocity_limits=speeds,
+                       motor_jacobian=J, description=description, **states)
+    urdf = data.get("urdf")
+    if urdf is None:
+        urdf = str(write_urdf(params))
+    elif not isinstance(urdf, str):
+        raise ParameterError(f"urdf must be a file name, got {urdf!r}")
+    else:
+        from ..resources import urdf_dir
+        given = Path(urdf) if folder is None or Path(urdf).is_absolute() else folder / urdf
+        if given.is_file():
+            urdf = str(given.resolve())
+        elif not (urdf_dir() / urdf).is_file():  # a URDF shipped with the package
+            raise ParameterError(f"urdf {urdf!r}: no such file")
+    import dataclasses
+    return dataclasses.replace(params, urdf=urdf)
+
+
+def load_arm_file(path) -> ArmParams:
+    """Read an arm file (YAML); a one-line ParameterError for anything wrong in it."""
+    import yaml
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ParameterError(f"arm file {path}: cannot read it ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"arm file {path}: not YAML ({' '.join(str(exc).split())})") \
+            from None
+    try:
+        return parse_arm(data, path.parent)
+    except ParameterError as exc:
+        raise ParameterError(f"arm file {path}: {exc}") from None
+    except (TypeError, ValueError) as exc:  # a dataclass's own check
+        raise ParameterError(f"arm file {path}: {exc}") from None
+
+
+def builtin(name: str) -> ArmParams:
+    """The built-in arm ``name`` from its shipped file."""
+    return load_arm_file(FILES / f"{name}.yaml")
+
+
+def urdf_text(p: ArmParams) -> str:
+    """A URDF of the arm: planar links about z, capsule collision geometry along each link,
+    each motor's reflected rotor inertia on the link whose absolute angle it drives."""
+    r = repr
+    out = ['<?xml version="1.0"?>',
+           f'<!-- generated by resarm_drake from the arm file of {p.name} -->',
+           f'<robot name="{p.name}" xmlns:drake="http://drake.mit.edu">', '  <link name="base"/>']
+    for k, (link, motor) in enumerate(zip(p.links, p.motors)):
+        izz = link.inertia_com + motor.reflected_inertia
+        c = link.com_distance
+        out += [f'  <link name="link{k + 1}">', '    <inertial>',
+                f'      <origin xyz="{r(c)} 0 0" rpy="0 0 0"/>',
+                f'      <mass value="{r(link.mass)}"/>',
+                f'      <inertia ixx="1e-4" ixy="0" ixz="0" iyy="{r(izz)}" iyz="0" '
+                f'izz="{r(izz)}"/>', '    </inertial>',
+                '    <visual>',
+                f'      <origin xyz="{r(link.length / 2)} 0 0" rpy="0 1.5707963267948966 0"/>',
+                f'      <geometry><cylinder radius="0.01" length="{r(link.length)}"/></geometry>',
+                '    </visual>', '    <collision>',
+                f'      <origin xyz="{r(link.length / 2)} 0 0" rpy="0 1.5707963267948966 0"/>',
+                f'      <geometry><capsule radius="0.001" length="{r(link.length - 0.002)}"/>'
+                '</geometry>', '    </collision>', '  </link>']
+    for k, (lo, hi) in enumerate(p.joint_limits):
+        x = 0.0 if k == 0 else p.links[k - 1].length
+        out += [f'  <joint name="joint{k + 1}" type="revolute">',
+                f'    <parent link="{"base" if k == 0 else f"link{k}"}"/>',
+                f'    <child link="link{k + 1}"/>',
+                f'    <origin xyz="{r(x)} 0 0" rpy="0 0 0"/>', '    <axis xyz="0 0 1"/>',
+                f'    <limit lower="{r(lo)}" upper="{r(hi)}" '
+                f'effort="{r(p.motors[k].max_torque)}" velocity="100"/>', '  </joint>']
+    for k, motor in enumerate(p.motors):
+        out += [f'  <transmission name="motor{k + 1}">',
+                '    <type>transmission_interface/SimpleTransmission</type>',
+                f'    <joint name="joint{k + 1}"><hardwareInterface>EffortJointInterface'
+                '</hardwareInterface></joint>',
+                f'    <actuator name="motor{k + 1}">', '      <drake:rotor_inertia value="0.0"/>',
+                f'      <drake:gear_ratio value="{r(motor.gear_ratio)}"/>', '    </actuator>',
+                '  </transmission>']
+    out.append('</robot>')
+    return "\n".join(out) + "\n"
+
+
+def write_urdf(p: ArmParams) -> Path:
+    """The generated URDF in a cache folder, named by its content (the same file gives the
+    same path)."""
+    import tempfile
+    text = urdf_text(p)
+    folder = Path(tempfile.gettempdir()) / "resarm_drake_urdf"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{p.name}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not path.is_file():
+        tmp = path.with_suffix(f".tmp{np.random.randint(1 << 30)}")
+        tmp.write_text(text)
+        tmp.replace(path)
+    return path
+
+
+def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
+    """The compiled path's accelerations against the plant's at random states of the arm's
+    bounds (every torque sign); a ParameterError naming the largest difference."""
+    from .fast import FastArm
+    fast = FastArm(model.params)
+    rng = np.random.default_rng(seed)
+    n = model.ndof
+    worst = 0.0
+    for _ in range(states):
+        x = np.r_[rng.uniform(model.joint_lower, model.joint_upper),
+                  rng.uniform(0.5 * model.velocity_lower, 0.5 * model.velocity_upper)]
+        tau = rng.choice((-1.0, 1.0), size=n) * model.torque_limits
+        a_plant = np.asarray(model.acceleration(x, tau)[0])
+        a_fast = np.asarray(fast.acceleration(x, tau)[0])
+        scale = max(1.0, float(np.max(np.abs(a_plant))))
+        worst = max(worst, float(np.max(np.abs(a_plant - a_fast))) / scale)
+    if worst > tol:
+        raise ParameterError(f"arm {model.name}: the compiled path and the plant disagree "
+                             f"(relative acceleration difference {worst:.2e} > {tol:g})")
+    return worst
+
+
+__all__ = ["builtin", "check_fast_path", "load_arm_file", "parse_arm", "urdf_text",
+           "write_urdf"]

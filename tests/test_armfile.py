@@ -1,0 +1,129 @@
+"""Arm files: the three built-in arms are files that give today's models bit for bit, an arm
+of our own plans and verifies, and every bad field is one line naming it."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import resarm_drake as rd
+from resarm_drake.arms.armfile import FILES, check_fast_path, load_arm_file, urdf_text
+from resarm_drake.cli import EXIT_USAGE, main
+from resarm_drake.errors import ParameterError
+
+#: Our own prototype: longer upper link, lighter forearm, a stiffer and more pre-stressed
+#: spring, other gears and motors.
+PROTO = {
+    "name": "proto2", "description": "a stiffer-spring prototype",
+    "links": [{"mass": 0.8, "inertia_com": 0.04, "length": 0.45, "com_ratio": 0.45},
+              {"mass": 0.5, "inertia_com": 0.02, "length": 0.35, "com_ratio": 0.5}],
+    "motors": [{"gear_ratio": 60.0, "efficiency": 0.85, "rotor_inertia": 3.0e-6,
+                "max_motor_torque": 0.1},
+               {"gear_ratio": 150.0, "efficiency": 0.85, "rotor_inertia": 3.0e-6,
+                "max_motor_torque": 0.1}],
+    "friction": [{"coulomb": 0.4, "viscous": 0.0003}, {"coulomb": 0.5, "viscous": 0.0005}],
+    "spring": {"r1": 0.105, "r2": 0.02, "ratio": 5.4, "dl": 0.1, "d": 0.005, "k": 250.0,
+               "l0": 0.1, "f0": 8.0},
+    "joint_limits": [[-1.0, 1.0], [-2.2, 2.2]],
+    "velocity_limits": [[-15.0, 15.0], [-20.0, 20.0]],
+    "motor_jacobian": [[1.0, 0.0], [1.0, 1.0]],
+    "default_start": [-0.8, 0.0, 0.0, 0.0], "default_goal": [0.8, 0.0, 0.0, 0.0],
+}
+
+
+@pytest.fixture(scope="module")
+def proto_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("arm") / "proto2.yaml"
+    path.write_text(yaml.safe_dump(PROTO))
+    return path
+
+
+@pytest.fixture(scope="module")
+def proto(proto_file):
+    return rd.load_arm(str(proto_file))
+
+
+@pytest.mark.parametrize("name,optimum", [("linear1", 0.335292), ("ra1", 0.329009),
+                                          ("ra2", 0.521375)])
+def test_the_built_in_files_give_todays_models_and_optima(name, optimum):
+    from resarm_drake.arms.params import ARMS
+    params = load_arm_file(FILES / f"{name}.yaml")
+    assert params == ARMS[name]  # every number the same double
+    model = rd.load_arm(str(FILES / f"{name}.yaml"))
+    res = rd.make_steering(model)(model.default_start, model.default_goal)
+    assert round(res.duration, 6) == optimum
+
+
+def test_an_arm_of_our_own_checks_its_fast_path_and_steers(proto):
+    assert proto.name == "proto2" and proto.ndof == 2
+    assert check_fast_path(proto, states=10, seed=3) <= 1e-9
+    res = rd.make_steering(proto)(proto.default_start, proto.default_goal)
+    assert res.success
+    from resarm_drake.steering.verify import verify
+    assert verify(proto, res).verified
+    # its own numbers, not the thesis arm's
+    assert proto.torque_limits[0] == pytest.approx(0.1 * 60 * 0.85)
+    assert "0.45" in urdf_text(proto.params) and "0.4 " not in urdf_text(proto.params)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("obstacles", [[], [(0.75, 0.0, 0.15)]])
+def test_an_arm_of_our_own_plans_and_verifies(proto, obstacles):
+    from resarm_drake.collision import Obstacle
+    from resarm_drake.steering.verify import check_segments
+    res = rd.plan(proto, obstacles=obstacles, seed=0, time_budget=30)
+    assert res.success, res["status"]
+    v = check_segments(proto, res.start, res.goal, res.segments,
+                       obstacles=[Obstacle(*o) for o in obstacles] or None)
+    assert v.verified
+
+
+def _bad(tmp_path, change):
+    data = json.loads(json.dumps(PROTO))
+    change(data)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+BAD = {
+    "missing link mass": (lambda d: d["links"][0].pop("mass"), "links[0]: missing field 'mass'"),
+    "negative stiffness": (lambda d: d["spring"].update(k=-5.0), "spring.k [N/m] must be > 0"),
+    "non-finite friction": (lambda d: d["friction"][1].update(coulomb=float("nan")),
+                            "friction[1].coulomb [Nm] must be finite"),
+    "unknown field": (lambda d: d.update(colour="red"), "unknown field 'colour'"),
+    "unknown link field": (lambda d: d["links"][1].update(width=0.1),
+                           "links[1]: unknown field 'width'"),
+    "efficiency above 1": (lambda d: d["motors"][0].update(efficiency=1.5),
+                           "motors[0].efficiency [-] must lie in (0, 1]"),
+    "start outside the limits": (lambda d: d.update(default_start=[2.0, 0, 0, 0]),
+                                 "default_start[0] [rad] lies outside joint_limits[0]"),
+    "a string for a number": (lambda d: d["links"][0].update(length="long"),
+                              "links[0].length [m] must be a number"),
+    "motor at the elbow": (lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.0, 1.0]]),
+                           "motor_jacobian[1] must be"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_a_bad_arm_file_is_one_line_naming_the_field(case, tmp_path, capsys):
+    change, needle = BAD[case]
+    path = _bad(tmp_path, change)
+    with pytest.raises(ParameterError, match=None) as err:
+        load_arm_file(path)
+    assert needle in str(err.value)
+    assert main(["optimal", "--arm", str(path)]) == EXIT_USAGE
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], lines
+
+
+def test_a_file_that_is_not_yaml_or_missing_is_one_line(tmp_path, capsys):
+    (tmp_path / "x.yaml").write_text("links: [unclosed\n")
+    for path in (tmp_path / "x.yaml", tmp_path / "missing.yaml"):
+        assert main(["optimal", "--arm", str(path)]) == EXIT_USAGE
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
