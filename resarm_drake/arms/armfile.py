@@ -196,6 +196,31 @@ def load_arm_file(path) -> ArmParams:
         raise ParameterError(f"arm file {path}: {exc}") from None
 
 
+def arm_dict(p: ArmParams) -> dict:
+    """The mapping of an arm file that gives ``p`` back (:func:`parse_arm`)."""
+    def rec(obj, fields):
+        return {f: float(getattr(obj, f)) for f in fields}
+    return {"name": p.name, "description": p.description,
+            "links": [rec(link, LINK_FIELDS) for link in p.links],
+            "motors": [rec(m, MOTOR_FIELDS) for m in p.motors],
+            "friction": [rec(f, FRICTION_FIELDS) for f in p.friction],
+            "spring": None if p.spring is None else rec(p.spring, SPRING_FIELDS),
+            "joint_limits": [[float(a), float(b)] for a, b in p.joint_limits],
+            "velocity_limits": [[float(a), float(b)] for a, b in p.velocity_limits],
+            "motor_jacobian": [[float(v) for v in row] for row in p.motor_jacobian],
+            "default_start": [float(v) for v in p.default_start],
+            "default_goal": [float(v) for v in p.default_goal],
+            "urdf": p.urdf}
+
+
+def dump_arm(p: ArmParams, path) -> Path:
+    """Write ``p`` as an arm file (numbers as Python writes them: read back, the same)."""
+    import yaml
+    path = Path(path)
+    path.write_text(yaml.safe_dump(arm_dict(p), sort_keys=False, default_flow_style=None))
+    return path
+
+
 def builtin(name: str) -> ArmParams:
     """The built-in arm ``name`` from its shipped file."""
     return load_arm_file(FILES / f"{name}.yaml")
@@ -280,5 +305,5 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
     return worst
 
 
-__all__ = ["builtin", "check_fast_path", "load_arm_file", "parse_arm", "urdf_text",
-           "write_urdf"]
+__all__ = ["arm_dict", "builtin", "check_fast_path", "dump_arm", "load_arm_file", "parse_arm",
+           "urdf_text", "write_urdf"]

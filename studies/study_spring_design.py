@@ -1,0 +1,149 @@
+"""Which parallel spring makes the pick-and-place fastest: a grid of stiffness and pre-stress.
+
+For each spring (stiffness k [N/m] x pre-stress f0 [N] around the thesis's 150 N/m and
+6 N, and no spring at all) the one-dof and the two-dof Resonating Arm's time-optimal
+pick-and-place between their default states is computed by the bang-bang steering (the
+exact optimum of each model: every three-switch candidate on ra2) and re-simulated on the
+plant (DOP853); only verified optima are reported.  With ``--obstacle`` the two-dof arm
+also plans around the thesis's (0.8, 0, 0.2) obstacle with the default settings on each
+point of a coarser grid.  The points are Dask jobs (:func:`resarm_drake.sweep.run_sweep`).
+
+Writes ``<out>/spring_design.csv`` (one row per arm and spring) and the contour figure
+``<out>/spring_design.png`` (the thesis's spring marked), and prints which spring is
+fastest and by how much the thesis's is slower.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+import os
+
+import numpy as np
+
+#: The thesis's spring (Appendix A): stiffness [N/m] and pre-stress [N].
+THESIS_K, THESIS_F0 = 150.0, 6.0
+#: The grid: shares of the thesis's values.
+SHARES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
+QUICK_SHARES = (0.5, 1.0, 1.5)
+
+
+def spring_arm_file(arm_name: str, k: float | None, f0: float | None, folder: str) -> str:
+    """An arm file of the built-in arm with another spring (None: without one); a file, so
+    that the planner's second process can load the same arm."""
+    from resarm_drake.arms.armfile import dump_arm
+    from resarm_drake.arms.params import ARMS
+    base = ARMS[arm_name]
+    if k is None:
+        p = dataclasses.replace(base, spring=None, name=f"{arm_name}-nospring")
+    else:
+        p = dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
+                                name=f"{arm_name}-k{round(10 * k)}-f{round(100 * f0)}")
+    return str(dump_arm(p, os.path.join(folder, f"{p.name}.yaml")))
+
+
+def optimum_job(arm_name, k, f0, obstacle_budget):
+    """One point: the verified optimum (and, with a budget, the planned path around the
+    obstacle) of the arm with spring (k, f0)."""
+    import time
+
+    import tempfile
+
+    from resarm_drake.arms import load_arm
+    from resarm_drake.steering import make_steering
+    from resarm_drake.steering.verify import verify
+    arm = load_arm(spring_arm_file(arm_name, k, f0, tempfile.mkdtemp(prefix="spring_")))
+    t0 = time.perf_counter()
+    res = make_steering(arm, "bang-bang", **({"all_optima": True, "multistart": 16}
+                                              if arm.ndof == 2 else {}))(
+        arm.default_start, arm.default_goal)
+    check = verify(arm, res)
+    row = {"arm": arm_name, "spring": "none" if k is None else "appendix A",
+           "k_N_per_m": k, "f0_N": f0, "status": res.status.value,
+           "optimum_s": res.duration if res.success and check.verified else None,
+           "verified": bool(check.verified), "wall_s": time.perf_counter() - t0}
+    if obstacle_budget and arm.ndof == 2:
+        import resarm_drake as rd
+        plan = rd.plan(arm, obstacles=[(0.8, 0.0, 0.2)], seed=0, time_budget=obstacle_budget)
+        row["obstacle_s"] = plan.duration if plan.success else None
+    return row
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a 3 x 3 grid, no obstacle")
+    ap.add_argument("--obstacle", type=float, default=0.0, metavar="S",
+                    help="also plan around (0.8, 0, 0.2) for S seconds per point (ra2)")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--out", default="results/spring_design")
+    args = ap.parse_args(argv)
+    from resarm_drake.sweep import run_sweep
+
+    shares = QUICK_SHARES if args.quick else SHARES
+    jobs = []
+    for arm_name in ("ra1", "ra2"):
+        jobs.append((arm_name, None, None, 0.0))
+        for sk in shares:
+            for sf in shares:
+                if sk == 0.0:
+                    continue  # a spring of no stiffness: the pre-stress alone (f0 > 0 only)
+                jobs.append((arm_name, THESIS_K * sk, THESIS_F0 * sf,
+                             args.obstacle if (sk in (0.5, 1.0, 2.0) and
+                                               sf in (0.5, 1.0, 2.0)) else 0.0))
+    rows = [r for r in run_sweep(optimum_job, jobs, workers=args.workers)
+            if isinstance(r, dict)]
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "spring_design.csv"), "w", newline="") as f:
+        keys = sorted({k for r in rows for k in r})
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    for arm_name in ("ra1", "ra2"):
+        mine = [r for r in rows if r["arm"] == arm_name and r["optimum_s"] is not None]
+        best = min(mine, key=lambda r: r["optimum_s"])
+        thesis = [r for r in mine if r["k_N_per_m"] == THESIS_K and r["f0_N"] == THESIS_F0]
+        none = [r for r in mine if r["spring"] == "none"]
+        print(f"{arm_name}: fastest spring k {best['k_N_per_m']} N/m, f0 {best['f0_N']} N: "
+              f"{best['optimum_s']:.6f} s (verified)")
+        if thesis:
+            t = thesis[0]["optimum_s"]
+            print(f"  the thesis's spring (150 N/m, 6 N): {t:.6f} s, "
+                  f"{100 * (t / best['optimum_s'] - 1):+.2f} % of the fastest")
+        if none:
+            print(f"  without a spring: {none[0]['optimum_s']:.6f} s")
+    _figure(rows, os.path.join(args.out, "spring_design.png"))
+    print(os.path.join(args.out, "spring_design.csv"))
+    return 0
+
+
+def _figure(rows, path):
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(10, 4.2))
+    axes = fig.subplots(1, 2)
+    for ax, arm_name in zip(axes, ("ra1", "ra2")):
+        pts = [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"
+               and r["optimum_s"] is not None]
+        if len(pts) >= 3:
+            k = np.array([r["k_N_per_m"] for r in pts])
+            f0 = np.array([r["f0_N"] for r in pts])
+            t = np.array([r["optimum_s"] for r in pts])
+            cs = ax.tricontourf(k, f0, t, levels=12, cmap="viridis")
+            fig.colorbar(cs, ax=ax, label="optimal time [s]")
+            ax.plot(k, f0, "k.", ms=3)
+            b = int(np.argmin(t))
+            ax.plot(k[b], f0[b], "w*", ms=12, label=f"fastest {t[b]:.4f} s")
+        ax.plot(THESIS_K, THESIS_F0, "r+", ms=14, mew=2, label="thesis's spring")
+        none = [r for r in rows if r["arm"] == arm_name and r["spring"] == "none"]
+        if none and none[0]["optimum_s"]:
+            ax.set_title(f"{arm_name} (no spring: {none[0]['optimum_s']:.4f} s)", fontsize=9)
+        ax.set_xlabel("stiffness k [N/m]")
+        ax.set_ylabel("pre-stress f0 [N]")
+        ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
