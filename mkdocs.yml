@@ -9,6 +9,7 @@ nav:
   - Benchmarks: benchmarks.md
   - The thesis: thesis.md
   - The model: model.md
+  - Your own arm: arms.md
 plugins:
   - search
   - mkdocstrings:
