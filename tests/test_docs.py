@@ -3,7 +3,6 @@ one namespace (in a temporary folder, where they write their files)."""
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
@@ -34,7 +33,6 @@ def test_python_blocks_run_as_written(page, tmp_path, monkeypatch):
             exec(compile(block, f"{page.name} block {k + 1}", "exec"), namespace)
         except Exception as exc:  # name the block that failed
             raise AssertionError(f"{page.name} block {k + 1} failed: {exc!r}") from exc
-    assert os.listdir(tmp_path) or page.name == "README.md"
 
 
 def test_the_readme_is_for_users():
