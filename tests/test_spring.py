@@ -5,11 +5,11 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from scipy.optimize import brentq
 
-from resarm_drake.arms.params import SpringParams
+from resarm_drake.arms.params import ARMS
 from resarm_drake.arms.spring import SpringForce, spring_energy, spring_torque
 from reference import spring_torque as thesis_a11
 
-SP = SpringParams()
+SP = ARMS["ra1"].spring  # the thesis's spring, from the shipped arm file
 
 
 def ts(th):

@@ -1,10 +1,10 @@
-"""Physical parameters of the three arms, from the thesis's tables.
+"""The parameter records of an arm; the values live in arm files.
 
-Sources (Plooij 2012 MSc thesis, see ``shared/seed/thesis.txt``):
-Table 4.1 / 6.2 (motors), Fig. 4.1 / 5.1 / 6.1 (links), Table 5.1 / 6.1
-(friction), Fig. A.1 (spring mechanism).  Where the extracted text is
-ambiguous the readings of ``docs/model.md`` are used; in particular the
-link inertias are 0.03 kg m^2 (the tables print 0.3).
+The three built-in arms are the shipped files ``resarm_drake/arms/files/*.yaml``
+(:mod:`resarm_drake.arms.armfile`), from the thesis's tables: Table 4.1 / 6.2 (motors),
+Fig. 4.1 / 5.1 / 6.1 (links), Table 5.1 / 6.1 (friction), Fig. A.1 (spring mechanism),
+with the readings of ``docs/model.md`` where the extracted text is ambiguous (the link
+inertias are 0.03 kg m^2; the tables print 0.3).
 
 Every field carries its unit.  All values are immutable; build variants with
 :func:`dataclasses.replace`.
@@ -12,7 +12,6 @@ Every field carries its unit.  All values are immutable; build variants with
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 from ..errors import ParameterError
@@ -22,10 +21,10 @@ from ..errors import ParameterError
 class LinkParams:
     """A uniform planar link rotating about z at its proximal end."""
 
-    mass: float = 0.6  # kg
-    inertia_com: float = 0.03  # kg m^2 about the centre of mass, z axis (docs/model.md)
-    length: float = 0.4  # m, joint to distal end
-    com_ratio: float = 0.5  # -, centre of mass at com_ratio * length from the joint
+    mass: float  # kg
+    inertia_com: float  # kg m^2 about the centre of mass, z axis (docs/model.md)
+    length: float  # m, joint to distal end
+    com_ratio: float  # -, centre of mass at com_ratio * length from the joint
 
     def __post_init__(self):
         if self.mass <= 0 or self.inertia_com < 0 or self.length <= 0:
@@ -43,10 +42,10 @@ class LinkParams:
 class MotorParams:
     """A Maxon RE30 with gearbox (Table 4.1 / 6.2)."""
 
-    gear_ratio: float = 54.0  # -, includes the 3:1 belt stage of joint 1
-    efficiency: float = 0.87  # -, gearbox efficiency
-    rotor_inertia: float = 33.5e-7  # kg m^2, at the motor shaft
-    max_motor_torque: float = 0.085  # Nm, at the motor shaft
+    gear_ratio: float  # -, includes the 3:1 belt stage of joint 1
+    efficiency: float  # -, gearbox efficiency
+    rotor_inertia: float  # kg m^2, at the motor shaft
+    max_motor_torque: float  # Nm, at the motor shaft
 
     def __post_init__(self):
         if self.gear_ratio <= 0 or not 0 < self.efficiency <= 1:
@@ -69,8 +68,8 @@ class MotorParams:
 class FrictionParams:
     """Coulomb + viscous friction on one motor axis (eq. 5.1-5.3)."""
 
-    coulomb: float = 0.0  # Nm, fc
-    viscous: float = 0.0  # Nm s/rad, fv
+    coulomb: float  # Nm, fc
+    viscous: float  # Nm s/rad, fv
 
     def __post_init__(self):
         if self.coulomb < 0 or self.viscous < 0:
@@ -81,14 +80,14 @@ class FrictionParams:
 class SpringParams:
     """Parallel spring mechanism of Appendix A (Fig. A.1)."""
 
-    r1: float = 0.105  # m, radius of the large pulley
-    r2: float = 0.02  # m, radius of the small pulley
-    ratio: float = 5.4  # -, transfer ratio R between the pulleys
-    dl: float = 0.1  # m, distance between the pulleys
-    d: float = 0.005  # m, diameter of the axis
-    k: float = 150.0  # N/m, spring stiffness
-    l0: float = 0.1  # m, initial spring length
-    f0: float = 6.0  # N, pre-stress in the spring
+    r1: float  # m, radius of the large pulley
+    r2: float  # m, radius of the small pulley
+    ratio: float  # -, transfer ratio R between the pulleys
+    dl: float  # m, distance between the pulleys
+    d: float  # m, diameter of the axis
+    k: float  # N/m, spring stiffness
+    l0: float  # m, initial spring length
+    f0: float  # N, pre-stress in the spring
 
     def __post_init__(self):
         if min(self.r1, self.r2, self.ratio, self.k) <= 0:
@@ -109,16 +108,16 @@ class ArmParams:
 
     name: str  # "linear1", "ra1" or "ra2"
     urdf: str  # file name inside the package's urdf folder
-    links: tuple[LinkParams, ...] = (LinkParams(),)  # proximal to distal
-    motors: tuple[MotorParams, ...] = (MotorParams(),)  # one per motor axis
-    friction: tuple[FrictionParams, ...] = (FrictionParams(),)  # one per motor axis
-    spring: SpringParams | None = None  # parallel spring on motor axis 0
-    joint_limits: tuple[tuple[float, float], ...] = ((-math.pi / 3, math.pi / 3),)  # rad
-    velocity_limits: tuple[tuple[float, float], ...] = ((-12.5, 12.5),)  # rad/s, state bounds
-    motor_jacobian: tuple[tuple[float, ...], ...] = ((1.0,),)  # axis velocities = J v
+    links: tuple[LinkParams, ...]  # proximal to distal
+    motors: tuple[MotorParams, ...]  # one per motor axis
+    friction: tuple[FrictionParams, ...]  # one per motor axis
+    spring: SpringParams | None  # parallel spring on motor axis 0
+    joint_limits: tuple[tuple[float, float], ...]  # rad
+    velocity_limits: tuple[tuple[float, float], ...]  # rad/s, state bounds
+    motor_jacobian: tuple[tuple[float, ...], ...]  # axis velocities = J v
     description: str = ""  # one line for help texts
-    default_start: tuple[float, ...] = (-0.88, 0.0)  # the pick location
-    default_goal: tuple[float, ...] = (0.88, 0.0)  # the place location
+    default_start: tuple[float, ...] = ()  # the pick location: angles [rad], speeds [rad/s]
+    default_goal: tuple[float, ...] = ()  # the place location
     extra: dict = field(default_factory=dict, compare=False, hash=False)  # free notes
 
     def __post_init__(self):
