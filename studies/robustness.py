@@ -14,7 +14,15 @@ one strict JSON object (no NaN / Infinity).  Groups:
   verified result.json), SIGKILL then ``--resume`` (exit 0);
 * ``output``: ``--json`` of every command is strict JSON although SNOPT
   writes to file descriptor 1; unwritable ``--plot`` / ``--out`` (exit 2 before
-  any work).
+  any work);
+* ``contract``: start == goal on every command, arm files with a bad field, a folder of
+  foreign files, a separated scene (``infeasible``, exit 1), ``collocate`` verified
+  (exit 0 only then);
+* ``commands``: SIGINT / SIGTERM / SIGHUP at random moments of ``optimal`` and
+  ``collocate`` (exit 130 with strict JSON, or 0 with the answer), a second signal 10 ms
+  after the first;
+* ``budgets``: ``--time-budget`` 2, 5 and 20 s with 1, 5 and 100 obstacles, each ending
+  within the budget plus 3 s.
 
 ``tests/test_bad_input.py`` and ``tests/test_interrupts.py`` hold the same
 checks as tests (in-process where they can be); this script is the record.
@@ -155,6 +163,81 @@ def output_cases(tmp):
             ("output", ["plan", "--out", "/proc/version"], 2)]
 
 
+def contract_cases(tmp):
+    same = ["--start", "0.3", "0.1", "0", "0", "--goal", "0.3", "0.1", "0", "0"]
+    bad_arm = tmp / "bad_arm.yaml"
+    bad_arm.write_text("name: x\nlinks: [{mass: -1, inertia_com: 0.03, length: 0.4, "
+                       "com_ratio: 0.5}]\n")
+    unknown = tmp / "unknown_arm.yaml"
+    unknown.write_text("name: x\ncolour: red\n")
+    foreign = tmp / "foreign"
+    foreign.mkdir(exist_ok=True)
+    (foreign / "notes.txt").write_text("mine")
+    wall = ["--obstacle", "0.3", "0.1", "0.1", "--obstacle", "0.3", "-0.1", "0.1"]
+    return [("contract", ["optimal", "--arm", "ra2", *same], 2),
+            ("contract", ["collocate", "--arm", "ra2", *same], 2),
+            ("contract", ["plan", "--arm", "ra2", *same], 2),
+            ("contract", ["optimal", "--arm", str(bad_arm)], 2),
+            ("contract", ["optimal", "--arm", str(unknown)], 2),
+            ("contract", ["optimal", "--arm", str(tmp / "missing.yaml")], 2),
+            ("contract", ["plan", "--arm", "ra1", "--iterations", "5", "--out", str(foreign)], 2),
+            ("contract", ["plan", "--arm", "ra2", *wall, "--json"], 1),
+            ("contract", ["collocate", "--arm", "ra2", "--json"], 0)]
+
+
+def command_signal_cases(seed, n):
+    """SIGINT / SIGTERM / SIGHUP at random moments of optimal and collocate."""
+    rng = np.random.default_rng(seed + 1)
+    rows = []
+    for argv, spread in ((["optimal", "--arm", "ra2", "--all", "--json"], 5.0),
+                         (["optimal", "--arm", "ra1", "--json"], 3.0),
+                         (["collocate", "--arm", "ra2", "--json"], 8.0)):
+        for sig in ("SIGINT", "SIGTERM", "SIGHUP"):
+            for delay in rng.uniform(0.05, spread, n):
+                p = subprocess.Popen(CLI + argv, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+                time.sleep(float(delay))
+                if p.poll() is None:
+                    p.send_signal(getattr(signal, sig))
+                    time.sleep(0.01)
+                    if p.poll() is None:
+                        p.send_signal(getattr(signal, sig))  # a second one 10 ms later
+                out, err = p.communicate(timeout=300)
+                problems = _judge(p.returncode if p.returncode != 0 else 130, out, err, 130,
+                                  True)
+                if p.returncode not in (0, 130):
+                    problems.append(f"exit {p.returncode}")
+                rows.append({"group": "commands",
+                             "case": f"{' '.join(argv)}: {sig} x2 at {delay:.2f} s",
+                             "expected": "130 or 0", "got": p.returncode, "ok": not problems,
+                             "problems": "; ".join(problems), "message": "", "wall_s": ""})
+    return rows
+
+
+def budget_cases():
+    """--time-budget 2 / 5 / 20 s with 1 / 5 / 100 obstacles: each within the budget + 3 s."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    from test_budgets import SLACK_S, _obstacles
+    rows = []
+    for count in (1, 5, 100):
+        for budget in (2, 5, 20):
+            argv = ["plan", "--arm", "ra2", "--json", "--time-budget", str(budget)]
+            for o in _obstacles(count):
+                argv += ["--obstacle", *map(str, o)]
+            t0 = time.monotonic()
+            p = subprocess.run(CLI + argv, capture_output=True, text=True, timeout=budget + 300)
+            wall = time.monotonic() - t0
+            problems = _judge(p.returncode if p.returncode == 1 else p.returncode, p.stdout,
+                              p.stderr, p.returncode if p.returncode in (0, 1) else 0, True)
+            if wall > budget + SLACK_S:
+                problems.append(f"{wall:.1f} s")
+            rows.append({"group": "budgets", "case": f"plan, {count} obstacles, budget {budget} s",
+                         "expected": f"<= {budget + SLACK_S:g} s", "got": f"{wall:.1f} s",
+                         "ok": not problems, "problems": "; ".join(problems), "message": "",
+                         "wall_s": round(wall, 1)})
+    return rows
+
+
 def run_case(group, argv, expect):
     t0 = time.perf_counter()
     p = subprocess.run(CLI + argv, capture_output=True, text=True, timeout=600)
@@ -220,7 +303,7 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix="resarm-robustness-"))
     try:
-        cases = flag_cases(tmp) + file_cases(tmp) + output_cases(tmp)
+        cases = flag_cases(tmp) + file_cases(tmp) + output_cases(tmp) + contract_cases(tmp)
         if args.quick:
             cases = cases[::12]
         rows = []
@@ -230,9 +313,11 @@ def main(argv=None):
             print(f"{'ok ' if r['ok'] else 'BAD'} [{r['group']}] {r['case']} -> {r['got']} "
                   f"{r['problems']}", flush=True)
         if not args.quick:
-            for r in signal_cases(tmp, args.seed, args.signals):
+            for r in (signal_cases(tmp, args.seed, args.signals)
+                      + command_signal_cases(args.seed, max(1, args.signals // 2))
+                      + budget_cases()):
                 rows.append(r)
-                print(f"{'ok ' if r['ok'] else 'BAD'} [signals] {r['case']} -> {r['got']} "
+                print(f"{'ok ' if r['ok'] else 'BAD'} [{r['group']}] {r['case']} -> {r['got']} "
                       f"{r['problems']}", flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
