@@ -302,7 +302,7 @@ LINEAR_GUESS_S = 0.6
 
 def route_guess(start, goal, route, knots: int):
     """Knot times and states along ``route`` (configurations), rest-to-rest in arc length
-    (3 tau^2 - 2 tau^3), with the start's and goal's own speeds at the ends."""
+    (3 tau^2 - 2 tau^3), with the start's and goal's own speeds at the two end knots."""
     n = route.shape[1]
     seg = np.linalg.norm(np.diff(route, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(seg)]
@@ -312,6 +312,7 @@ def route_guess(start, goal, route, knots: int):
     tau = ts / T
     arc = s[-1] * (3 * tau ** 2 - 2 * tau ** 3)
     q = np.column_stack([np.interp(arc, s, route[:, i]) for i in range(n)])
+    # (bending the ends towards a moving start's speeds made SNOPT's start worse, not better)
     v = np.gradient(q, ts, axis=0)
     v[0], v[-1] = start[n:], goal[n:]
     return ts, np.hstack([q, v])

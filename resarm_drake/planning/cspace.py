@@ -236,7 +236,28 @@ class CSpaceMap:
                 if len(cells) > 2 else math.inf
             sides = tuple({1: "below+", -1: "below-", 0: "above"}[v] for v in h)
             routes.append(Route(q, length, cost, sides, clear))
-        return sorted(routes, key=lambda r: r.cost)[:max_routes]
+        return _distinct(sorted(routes, key=lambda r: r.cost))[:max_routes]
+
+
+#: Two routes closer than this everywhere [rad] (resampled by arc length) are one: a route
+#: that touches a ray's tip can come out with two signatures.
+SAME_ROUTE = 0.05
+
+
+def _resampled(q, m: int = 64) -> np.ndarray:
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))]
+    t = np.linspace(0.0, s[-1], m)
+    return np.column_stack([np.interp(t, s, q[:, i]) for i in range(q.shape[1])])
+
+
+def _distinct(routes) -> list:
+    """The routes with each geometric duplicate of a shorter one dropped."""
+    kept = []
+    for r in routes:
+        rs = _resampled(r.q)
+        if all(np.max(np.linalg.norm(rs - _resampled(k.q), axis=1)) > SAME_ROUTE for k in kept):
+            kept.append(r)
+    return kept
 
 
 def _ray_column(cells, a, b):

@@ -222,6 +222,9 @@ class Polisher:
 #: Major iterations of each collocation stage of a route seed (a route that leads nowhere
 #: good costs SNOPT about 0.3 s an iteration; the good ones converge in far fewer).
 ROUTE_ITERATIONS = 150
+#: Knots of a route seed's collocation: 41 converged in 3-19 s where 61 took 30-70 s on
+#: three scenes (moving start, clutter, two obstacles), to the same polished paths.
+ROUTE_KNOTS = 41
 
 
 def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
@@ -238,7 +241,8 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
         col = collocate(arm, start, goal, init="linear", obstacles=obstacles)
     else:
         col = collocate(arm, start, goal, init="route", route=np.asarray(route, dtype=float),
-                        obstacles=obstacles, max_iterations=ROUTE_ITERATIONS, check=False)
+                        obstacles=obstacles, max_iterations=ROUTE_ITERATIONS, check=False,
+                        knots=ROUTE_KNOTS)
     entry = {"init": "linear" if route is None else "route", "duration": col.duration,
              "success": col.success, "status": col.solver_status,
              "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
