@@ -223,7 +223,8 @@ class Polisher:
 #: good costs SNOPT about 0.3 s an iteration; the good ones converge in far fewer).
 ROUTE_ITERATIONS = 150
 #: Knots of a route seed's collocation: 41 converged in 3-19 s where 61 took 30-70 s on
-#: three scenes (moving start, clutter, two obstacles), to the same polished paths.
+#: three scenes (moving start, clutter, two obstacles); polished, the same paths on two and a
+#: faster one on the third.
 ROUTE_KNOTS = 41
 
 
