@@ -222,10 +222,9 @@ class Polisher:
 #: Major iterations of each collocation stage of a route seed (a route that leads nowhere
 #: good costs SNOPT about 0.3 s an iteration; the good ones converge in far fewer).
 ROUTE_ITERATIONS = 150
-#: Knots of a route seed's collocation: 41 converged in 3-19 s where 61 took 30-70 s on
-#: three scenes (moving start, clutter, two obstacles); polished, the same paths on two and a
-#: faster one on the third.
-ROUTE_KNOTS = 41
+#: Knots of a route seed's collocation (41 converged faster on a moving start, clutter and
+#: two obstacles, slower on the thesis's (0.8, 0): not adopted).
+ROUTE_KNOTS = 61
 
 
 def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
