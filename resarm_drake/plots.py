@@ -347,7 +347,7 @@ def plot_cspace(arm, cspace, start, goal, routes=(), certificate=None, path=None
     ax.set_ylabel(r"$\theta_2$ [rad]")
     ax.legend(fontsize=7, loc="lower right")
     if certificate is None:
-        ax.set_title(f"{arm.name}: configuration-space map, {len(routes)} routes", fontsize=9)
+        ax.set_title(f"{arm.name}: configuration-space map, {len(routes)} route(s)", fontsize=9)
     fig.tight_layout()
     _save(fig, path, 110)
     return fig
