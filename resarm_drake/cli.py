@@ -230,7 +230,7 @@ def _add_animation_args(p, what=""):
 
 def _require_one_dof(name, command):
     """Known arms that a command does not cover yet are a usage error (unknown ones fail later)."""
-    from .arms.params import ARMS
+    from .arms.armfile import ARMS
     if name in ARMS and name not in ONE_DOF_ARMS:
         raise UsageError(f"arm {name!r} is not supported by '{command}' yet; "
                          f"choose one of {', '.join(ONE_DOF_ARMS)}")

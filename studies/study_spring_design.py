@@ -34,7 +34,7 @@ def spring_arm_file(arm_name: str, k: float | None, f0: float | None, folder: st
     """An arm file of the built-in arm with another spring (None: without one); a file, so
     that the planner's second process can load the same arm."""
     from resarm_drake.arms.armfile import dump_arm
-    from resarm_drake.arms.params import ARMS
+    from resarm_drake.arms.armfile import ARMS
     base = ARMS[arm_name]
     if k is None:
         p = dataclasses.replace(base, spring=None, name=f"{arm_name}-nospring")

@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from resarm_drake.arms.params import ARMS
+from resarm_drake.arms.armfile import ARMS
 from resarm_drake.resources import find_resource, urdf_dir
 
 

@@ -5,7 +5,7 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from scipy.optimize import brentq
 
-from resarm_drake.arms.params import ARMS
+from resarm_drake.arms.armfile import ARMS
 from resarm_drake.arms.spring import SpringForce, spring_energy, spring_torque
 from reference import spring_torque as thesis_a11
 

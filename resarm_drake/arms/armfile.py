@@ -305,5 +305,9 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
     return worst
 
 
-__all__ = ["arm_dict", "builtin", "check_fast_path", "dump_arm", "load_arm_file", "parse_arm",
+#: The built-in arms by name, read from their shipped files (an arm file loaded later joins
+#: under its own name).
+ARMS: dict[str, ArmParams] = {name: builtin(name) for name in ("linear1", "ra1", "ra2")}
+
+__all__ = ["ARMS", "arm_dict", "builtin", "check_fast_path", "dump_arm", "load_arm_file", "parse_arm",
            "urdf_text", "write_urdf"]

@@ -27,7 +27,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ..errors import InvalidStateError, ParameterError, UnknownArmError
 from ..resources import find_resource
-from .params import ARMS, ArmParams
+from .armfile import ARMS
+from .params import ArmParams
 from .spring import SpringForce, spring_torque
 
 

@@ -138,14 +138,3 @@ class ArmParams:
     @property
     def torque_limits(self) -> tuple[float, ...]:
         return tuple(m.max_torque for m in self.motors)
-
-
-def _builtin_arms() -> dict:
-    """The built-in arms, read from their shipped arm files (``resarm_drake/arms/files``)."""
-    from .armfile import builtin
-    return {name: builtin(name) for name in ("linear1", "ra1", "ra2")}
-
-
-#: The built-in arms by name (an arm file loaded later joins under its own name).
-ARMS: dict[str, ArmParams] = _builtin_arms()
-LINEAR1, RA1, RA2 = ARMS["linear1"], ARMS["ra1"], ARMS["ra2"]

@@ -177,7 +177,7 @@ def default_config(arm_name: str) -> PlannerConfig:
         return PlannerConfig(time_budget=30.0 if arm_name == "ra1" else 5.0, neighbors=50,
                              cutoff=None, metric="euclidean", variant="greedy", path_bias=0.5,
                              region=REGION_1DOF, preset="default")
-    from ..arms.params import ARMS
+    from ..arms.armfile import ARMS
     if arm_name in ARMS:  # an arm file's: the defaults of the built-in arm of its size,
         # sampling its own joint limits x speed bounds
         like = default_config("ra2" if ARMS[arm_name].ndof == 2 else "ra1")
