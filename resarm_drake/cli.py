@@ -718,6 +718,7 @@ def _plan(args, stop) -> int:
         raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
 
+    io["budget_from"] = _process_start()  # the budget counts from the command's start
     if args.resume:
         out = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
                    **{k: getattr(config, k) for k in ("iterations", "time_budget")})
@@ -746,6 +747,18 @@ def _plan(args, stop) -> int:
     if out["interrupted"]:
         return EXIT_INTERRUPTED
     return EXIT_OK if ok else EXIT_FAILED
+
+
+def _process_start() -> float:
+    """The ``time.perf_counter()`` time this process started (Linux: from /proc; elsewhere
+    now), so that a time budget includes the interpreter's start and Drake's import."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        started = float(fields[19]) / os.sysconf("SC_CLK_TCK")  # since boot [s]
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return time.perf_counter() - max(0.0, uptime - started)
+    except (OSError, ValueError, IndexError):
+        return time.perf_counter()
 
 
 def _signed_pct(pct, decimals=2):

@@ -96,7 +96,8 @@ def resumed_config(config: PlannerConfig, iterations=None, time_budget=None,
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
          preset: str | None = None, out_dir=None, resume=None, overwrite: bool = False,
          checkpoint_every: float = CHECKPOINT_EVERY, progress: bool = False,
-         all_classes: bool = True, should_stop=None, **settings) -> PlanResult:
+         all_classes: bool = True, should_stop=None, budget_from: float | None = None,
+         **settings) -> PlanResult:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
     ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``), an ArmModel, or a
@@ -111,6 +112,8 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     unless ``overwrite``.  ``resume``: a folder of an earlier run whose tree
     grows on (its scenario is used; a run killed before its first checkpoint
     starts its tree afresh).
+    ``budget_from``: the ``time.perf_counter()`` time the time budget counts from (default:
+    the call; the command line passes its process's start).
     ``should_stop``: a callable asked between iterations and polish steps (True
     ends the run, which then verifies and reports as usual); by default Ctrl-C
     and SIGTERM set such a flag for the run's duration (:class:`InterruptFlag`).
@@ -173,7 +176,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
 
     owner = saved.config.to_json() if resumed else None  # what the run's checkpoints belong to
     args = (model, steer, scenario, owner, checkpoint, resume if resumed else None, out_dir,
-            progress, all_classes, checkpoint_every)
+            progress, all_classes, checkpoint_every, budget_from)
     try:
         if should_stop is not None:
             return PlanResult(_run(*args, should_stop))
@@ -215,7 +218,7 @@ from ..interrupts import InterruptFlag  # noqa: E402  (re-exported: one mechanis
 
 
 def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all_classes,
-         checkpoint_every, stop):
+         checkpoint_every, budget_from, stop):
     """The body of :func:`plan` on a resolved scenario (see the module docstring).
 
     ``owner``: a resumed run's saved configuration (JSON), which its checkpoints keep
@@ -245,7 +248,11 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
             sys.stderr.write(f"{chr(13) if sys.stderr.isatty() else ''}[resarm plan] {msg}\n")
             sys.stderr.flush()
 
-    deadline = Deadline(t_run, config.time_budget if config.iterations is None else None)
+    # the last verification and the answer's writing come after the deadline: they get
+    # END_RESERVE_S of it
+    deadline = Deadline(t_run if budget_from is None else min(budget_from, t_run),
+                        None if config.iterations is not None or config.time_budget is None
+                        else max(0.5 * config.time_budget, config.time_budget - END_RESERVE_S))
     cspace, certificate, routes = None, None, []
     if arm.ndof == 2 and obstacles:
         from .cspace import map_and_certificate
@@ -306,9 +313,10 @@ def _run(arm, steer, scenario, owner, checkpoint, resume, out_dir, progress, all
         if background is not None:
             say(f"collocation along {len(routes)} route(s) and from a straight line around the "
                 "obstacles (second process) ...")
-            say("polishing the unobstructed local optima around the obstacles ...")
-            polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw),
-                                      between=poll_seeds)
+            if deadline.left() >= FREE_OPTIMA_MIN_S:
+                say("polishing the unobstructed local optima around the obstacles ...")
+                polisher.seed_free_optima(lambda **kw: make_steering(arm, config.steering, **kw),
+                                          between=poll_seeds)
             poll_seeds()
         b = polisher.best()
         if b is not None:
@@ -503,6 +511,12 @@ def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best, cspa
 
 #: Share of a time budget kept for the final polish of the classes.
 FINAL_POLISH_SHARE = 0.1
+#: Seconds of a time budget kept for what follows the deadline: the independent
+#: re-simulation of the answer, and writing it.
+END_RESERVE_S = 1.0
+#: Seconds of budget the seeds from the unobstructed local optima need to start: their
+#: multistart steering alone takes about a second, each polish of them one or more.
+FREE_OPTIMA_MIN_S = 5.0
 
 
 class Deadline:
