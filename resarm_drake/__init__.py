@@ -15,6 +15,7 @@ Reference: M. Plooij-style Resonating Arm, MSc thesis (TU Delft, 2012),
 "time-optimal trajectories with RRT*" (``shared/seed/thesis.txt``).
 """
 
+from . import _early_signals  # noqa: F401  (first: a signal during the import is recorded)
 from .arms import ArmModel, load_arm
 from .errors import (
                      InvalidStateError,

@@ -882,11 +882,18 @@ def main(argv=None) -> int:
     stderr), 130 interrupted (``plan`` prints and saves its best path first)."""
     parser = _build_parser()
     args = parser.parse_args(argv)
+    from . import _early_signals
     from .interrupts import InterruptFlag
     flag = InterruptFlag()
     args.stop = flag
     try:
         with flag, _solver_output_to_stderr():
+            if _early_signals.seen:  # a signal while the command was importing
+                if getattr(args, "json", False):
+                    print(strict_json({"status": "interrupted", "interrupted": True,
+                                       "verified": False, "duration": None}))
+                print("resarm: interrupted", file=sys.stderr)
+                return EXIT_INTERRUPTED
             return args.func(args)
     except ResarmError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the message holds

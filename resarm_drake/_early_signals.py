@@ -1,0 +1,41 @@
+"""Signals that arrive while the ``resarm`` command is still importing (Drake's import takes
+a second or two): recorded here instead of killing the interpreter or raising inside an
+import, so that the command exits 130 with its one line.  Only for the command: imported as
+a library, the package leaves the handlers as they were and hands on what it recorded.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+
+NAMES = ("SIGINT", "SIGTERM", "SIGHUP")
+#: the signals recorded while importing
+seen: list = []
+_old: dict = {}
+
+
+def _is_command() -> bool:
+    arg0 = sys.argv[0] if sys.argv else ""
+    return (os.path.basename(arg0) == "resarm" or arg0 == "-m"
+            or arg0.replace("\\", "/").endswith(("resarm_drake/cli.py",
+                                                 "resarm_drake/__main__.py")))
+
+
+def _record(signum, frame):
+    seen.append(signum)
+
+
+def install():
+    if threading.current_thread() is not threading.main_thread() or not _is_command():
+        return
+    for name in NAMES:
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            _old[sig] = signal.signal(sig, _record)
+
+
+
+install()
