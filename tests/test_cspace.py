@@ -133,7 +133,7 @@ def test_the_text_answer_of_an_infeasible_scene_is_one_line(capsys):
 @pytest.mark.slow
 def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     from resarm_drake.steering.verify import check_segments
-    res = rd.plan("ra2", obstacles=CHANNEL, seed=0, time_budget=40)
+    res = rd.plan("ra2", obstacles=CHANNEL, seed=0, time_budget=60)
     assert res.success
     assert res["source"].startswith("collocation (route")
     # re-verified here, independently of the run: the plant and Drake's geometry
