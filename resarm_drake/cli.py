@@ -751,7 +751,11 @@ def _plan(args, stop) -> int:
 
 def _process_start() -> float:
     """The ``time.perf_counter()`` time this process started (Linux: from /proc; elsewhere
-    now), so that a time budget includes the interpreter's start and Drake's import."""
+    now), so that a time budget includes the interpreter's start and Drake's import.  Called
+    in-process (``main(argv)`` from Python), the budget counts from now."""
+    from ._early_signals import _is_command
+    if not _is_command():
+        return time.perf_counter()
     try:
         fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
         started = float(fields[19]) / os.sysconf("SC_CLK_TCK")  # since boot [s]
