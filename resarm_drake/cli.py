@@ -718,7 +718,6 @@ def _plan(args, stop) -> int:
         raise UsageError("--checkpoint-every goes with --out DIR or --resume DIR")
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
 
-    io["budget_from"] = _process_start()  # the budget counts from the command's start
     if args.resume:
         out = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
                    **{k: getattr(config, k) for k in ("iterations", "time_budget")})

@@ -512,8 +512,8 @@ def _figures(arm, steer, planner, optimum, check, out_dir, obstacles, best, cspa
 #: Share of a time budget kept for the final polish of the classes.
 FINAL_POLISH_SHARE = 0.1
 #: Seconds of a time budget kept for what follows the deadline: the independent
-#: re-simulation of the answer, and writing it and its figures.
-END_RESERVE_S = 2.0
+#: re-simulation of the answer, and writing it.
+END_RESERVE_S = 1.0
 #: Seconds of budget the seeds from the unobstructed local optima need to start: their
 #: multistart steering alone takes about a second, each polish of them one or more.
 FREE_OPTIMA_MIN_S = 5.0
