@@ -19,7 +19,9 @@ SETTINGS_COLUMNS = {"study_ch4_linear.py": PLANNER_COLUMNS,
                     "study_5_5_ra1.py": PLANNER_COLUMNS,
                     "study_6_8_metrics.py": PLANNER_COLUMNS,
                     "study_6_9_planner.py": PLANNER_COLUMNS,
-                    "study_6_7_steering.py": ("seed", "budget")}
+                    "study_6_7_steering.py": ("seed", "budget"),
+                    # one row per arm and spring (its k and f0 beside them; none: no spring)
+                    "study_spring_design.py": ("arm", "spring")}
 
 pytestmark = pytest.mark.slow  # every study script runs in a fresh interpreter
 
