@@ -177,6 +177,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     owner = saved.config.to_json() if resumed else None  # what the run's checkpoints belong to
     args = (model, steer, scenario, owner, checkpoint, resume if resumed else None, out_dir,
             progress, all_classes, checkpoint_every, budget_from)
+    _warm_up(model, steer)  # outside the budget: a fresh install compiles its kernels here
     try:
         if should_stop is not None:
             return PlanResult(_run(*args, should_stop))
@@ -185,6 +186,20 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     finally:
         if lock is not None:
             lock.release()
+
+
+def _warm_up(arm, steer):
+    """Load (on a fresh install: compile, about a minute) the compiled kernels a run uses,
+    so that a time budget is spent on planning: the steering, and on the two-dof arm the
+    polish's sensitivities and clearance envelopes."""
+    res = steer(arm.default_start, arm.default_goal)
+    if arm.ndof == 2 and res.success:
+        from ..collision import FastCollisionChecker
+        from ..polish import polish
+        far = [(50.0, 50.0, 0.1)]  # no obstacle near the arm: only the kernels run
+        FastCollisionChecker(arm, far).clearance(arm.default_start[None, :2])
+        polish(arm, arm.default_start, arm.default_goal, res.segments, far, rounds=1,
+               max_iterations=1, fast=steer.fast)
 
 
 #: The files of a run folder (the figures' names come from the plots).
