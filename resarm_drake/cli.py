@@ -748,22 +748,6 @@ def _plan(args, stop) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
-def _process_start() -> float:
-    """The ``time.perf_counter()`` time this process started (Linux: from /proc; elsewhere
-    now), so that a time budget includes the interpreter's start and Drake's import.  Called
-    in-process (``main(argv)`` from Python), the budget counts from now."""
-    from ._early_signals import _is_command
-    if not _is_command():
-        return time.perf_counter()
-    try:
-        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
-        started = float(fields[19]) / os.sysconf("SC_CLK_TCK")  # since boot [s]
-        uptime = float(Path("/proc/uptime").read_text().split()[0])
-        return time.perf_counter() - max(0.0, uptime - started)
-    except (OSError, ValueError, IndexError):
-        return time.perf_counter()
-
-
 def _signed_pct(pct, decimals=2):
     """A signed percentage as printed: ``decimals`` decimals, or two more where those would
     round it to zero, so that a small gap never prints as "-0.00 %"."""
