@@ -235,8 +235,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
         us = np.zeros((knots, n))
     else:
-        ts = np.linspace(0.0, 0.6, knots)
-        xs = np.array([start + (goal - start) * t / 0.6 for t in ts])
+        ts, xs = linear_guess(start, goal, knots)
         us = np.zeros((knots, n))
     dircol.SetInitialTrajectory(PiecewisePolynomial.FirstOrderHold(ts, us.T),
                                 PiecewisePolynomial.FirstOrderHold(ts, xs.T))
@@ -298,6 +297,12 @@ def collocate_named(arm_name: str, *args, **kwargs) -> CollocationResult:
 #: Duration [s] of the straight-line guess; a route's guess scales it by the square root
 #: of its length over the straight line's (time ~ sqrt(distance) at full acceleration).
 LINEAR_GUESS_S = 0.6
+
+
+def linear_guess(start, goal, knots: int):
+    """Knot times and states of the straight line in state space over LINEAR_GUESS_S."""
+    ts = np.linspace(0.0, LINEAR_GUESS_S, knots)
+    return ts, np.array([start + (goal - start) * t / LINEAR_GUESS_S for t in ts])
 
 
 def route_guess(start, goal, route, knots: int):

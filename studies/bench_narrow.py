@@ -91,6 +91,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="two scenes, one seed, 30 s")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--budget", type=float, default=120.0)
+    ap.add_argument("--scenes", nargs="+", default=None, help="only these scenes (names)")
     ap.add_argument("--out", default="bench_narrow_out")
     ap.add_argument("--from-log", default=None, help="print the table of a saved JSONL")
     args = ap.parse_args(argv)
@@ -100,7 +101,8 @@ def main(argv=None):
     import numpy as np
 
     import resarm_drake as rd
-    scenes = [s for s in SCENES if not args.quick or s[0] in QUICK]
+    scenes = [s for s in SCENES if (not args.quick or s[0] in QUICK)
+              and (args.scenes is None or s[0] in args.scenes)]
     seeds = [0] if args.quick else args.seeds
     budget = 30.0 if args.quick else args.budget
     os.makedirs(args.out, exist_ok=True)

@@ -191,7 +191,10 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
 def _warm_up(arm, steer):
     """Load (on a fresh install: compile, about a minute) the compiled kernels a run uses,
     so that a time budget is spent on planning: the steering, and on the two-dof arm the
-    polish's sensitivities and clearance envelopes."""
+    polish's sensitivities and clearance envelopes, and the compiled collocation of the
+    seeds (whose process loads it from the cache written here)."""
+    from ..fast_collocation import warm_up as warm_up_collocation
+    warm_up_collocation(arm)
     res = steer(arm.default_start, arm.default_goal)
     if arm.ndof == 2 and res.success:
         from ..collision import FastCollisionChecker

@@ -219,11 +219,10 @@ class Polisher:
         return entry
 
 
-#: Major iterations of each collocation stage of a route seed (a route that leads nowhere
-#: good costs SNOPT about 0.3 s an iteration; the good ones converge in far fewer).
-ROUTE_ITERATIONS = 150
-#: Knots of a route seed's collocation (41 converged faster on a moving start, clutter and
-#: two obstacles, slower on the thesis's (0.8, 0): not adopted).
+#: Major iterations of each collocation stage of a seed (an iteration of the compiled
+#: collocation costs a few hundredths of a second; good routes converge in far fewer).
+ROUTE_ITERATIONS = 500
+#: Knots of a seed's collocation.
 ROUTE_KNOTS = 61
 
 
@@ -231,18 +230,21 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
     """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
     configuration-space map), around the obstacles, snapped to bang-bang.
 
-    Returns a JSON-ready dict: the collocation's duration, status, wall time, and
-    ``segments`` of its bang-bang snap in the one JSON form of controls
-    (:meth:`resarm_drake.controls.Controls.to_json`).
+    The collocation is the compiled one (:func:`resarm_drake.fast_collocation.fast_collocate`):
+    the seed is polished and verified on the true model afterwards.  Returns a JSON-ready
+    dict: the collocation's duration, status, wall time, and ``segments`` of its bang-bang
+    snap in the one JSON form of controls (:meth:`resarm_drake.controls.Controls.to_json`).
     """
-    from ..collocation import collocate
+    from ..collocation import linear_guess, route_guess
+    from ..fast_collocation import fast_collocate
     t0 = time.perf_counter()
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if route is None:
-        col = collocate(arm, start, goal, init="linear", obstacles=obstacles)
+        ts, xs = linear_guess(start, goal, ROUTE_KNOTS)
     else:
-        col = collocate(arm, start, goal, init="route", route=np.asarray(route, dtype=float),
-                        obstacles=obstacles, max_iterations=ROUTE_ITERATIONS, check=False,
-                        knots=ROUTE_KNOTS)
+        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), ROUTE_KNOTS)
+    col = fast_collocate(arm, start, goal, ts, xs, obstacles=obstacles,
+                         max_iterations=ROUTE_ITERATIONS)
     entry = {"init": "linear" if route is None else "route", "duration": col.duration,
              "success": col.success, "status": col.solver_status,
              "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}

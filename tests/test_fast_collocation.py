@@ -1,0 +1,77 @@
+"""The compiled collocation of the seeds against the Drake diagram and DirectCollocation."""
+
+import numpy as np
+import pytest
+
+from resarm_drake.arms import load_arm
+from resarm_drake.arms.fast.layout import pack_params
+from resarm_drake.collocation import collocate, linear_guess, smooth_diagram
+from resarm_drake.errors import ParameterError
+from resarm_drake.fast_collocation import _defect, defect_and_jacobian, fast_collocate, smooth_field
+
+
+@pytest.mark.parametrize("name", ["linear1", "ra1", "ra2"])
+@pytest.mark.parametrize("width", [0.05, 1.0])
+def test_the_compiled_field_is_the_diagrams(name, width):
+    arm = load_arm(name)
+    n = arm.ndof
+    diagram, _ = smooth_diagram(arm, width)
+    context = diagram.CreateDefaultContext()
+    P = pack_params(arm.params)
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        x = rng.uniform(-2.0, 2.0, 2 * n)
+        u = rng.uniform(-1.0, 1.0, n) * arm.torque_limits
+        context.SetContinuousState(x)
+        diagram.get_input_port(0).FixValue(context, u)
+        ref = diagram.EvalTimeDerivatives(context).CopyToVector()
+        # both are closed forms of the same model: equal up to rounding (1e-9 relative,
+        # the fast path's check at load)
+        np.testing.assert_allclose(smooth_field(x, u, P, width), ref, rtol=1e-9,
+                                   atol=1e-9 * max(1.0, np.abs(ref).max()))
+
+
+def test_the_defect_vanishes_on_an_accurate_integration_and_its_jacobian_is_the_slope():
+    arm = load_arm("ra2")
+    P = pack_params(arm.params)
+    x0 = np.array([-0.5, 0.3, 2.0, -1.0])
+    u = np.array([0.7, -0.4]) * arm.torque_limits
+    T, intervals = 0.05, 10
+    h = T / intervals
+    x = x0.copy()
+    steps = 2000
+    for _ in range(steps):  # RK4 at h / 2000: its error is far below the scheme's own
+        dt = h / steps
+        k1 = smooth_field(x, u, P, 1.0)
+        k2 = smooth_field(x + dt / 2 * k1, u, P, 1.0)
+        k3 = smooth_field(x + dt / 2 * k2, u, P, 1.0)
+        k4 = smooth_field(x + dt * k3, u, P, 1.0)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    z = np.concatenate([[T], x0, u, x, u])
+    d, jac = defect_and_jacobian(z, 2, intervals, P, 1.0)
+    # Hermite-Simpson's local error is O(h^5): at h = 5 ms and accelerations of ~1e2 rad/s^2
+    # it is far below 1e-6
+    assert np.abs(d).max() < 1e-6
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        dz = rng.normal(size=z.size) * 1e-5
+        lin = _defect(z + dz, 2, intervals, P, 1.0) - _defect(z - dz, 2, intervals, P, 1.0)
+        np.testing.assert_allclose(jac @ (2 * dz), lin, rtol=1e-5, atol=1e-12)
+
+
+def test_it_finds_directcollocations_optimum_on_the_one_dof_arm():
+    arm = load_arm("ra1")
+    start, goal = arm.default_start, arm.default_goal
+    ref = collocate(arm, start, goal, init="linear", knots=31, check=False)
+    ts, xs = linear_guess(start, goal, 31)
+    got = fast_collocate(arm, start, goal, ts, xs)
+    assert ref.success and got.success
+    # the same transcription of the same model: the same optimum up to SNOPT's tolerances
+    assert got.duration == pytest.approx(ref.duration, rel=1e-6)
+
+
+def test_a_bad_guess_is_a_parameter_error():
+    arm = load_arm("ra2")
+    with pytest.raises(ParameterError):
+        fast_collocate(arm, arm.default_start, arm.default_goal, np.linspace(0, 1, 3),
+                       np.zeros((3, 4)))
