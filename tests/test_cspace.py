@@ -135,7 +135,8 @@ def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     from resarm_drake.steering.verify import check_segments
     res = rd.plan("ra2", obstacles=CHANNEL, seed=0, time_budget=60)
     assert res.success
-    assert res["source"].startswith("collocation (route")
+    # a route seed was polished and verified on the way (the tree may improve on it later)
+    assert any(src.startswith("collocation (route") for _t, _d, src in res["timeline"])
     # re-verified here, independently of the run: the plant and Drake's geometry
     v = check_segments(arm, res.start, res.goal, res.segments,
                        obstacles=[Obstacle(*o) for o in CHANNEL])

@@ -16,6 +16,7 @@ to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -255,56 +256,53 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
     return entry
 
 
-def _collocation_process(arm_name, start, goal, obstacles, jobs, queue):
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends this process
-    from ..interrupts import end_with_parent
-    end_with_parent()
-    from ..arms import load_arm
-    from ..collision import Obstacle
-    arm = load_arm(arm_name)
-    obstacles = [Obstacle(*o) for o in obstacles]
-    for job in jobs:
-        try:
-            entry = collocation_seed(arm, np.asarray(start), np.asarray(goal), obstacles,
-                                     job.get("route"))
-        except Exception as exc:  # reported to the parent, which carries on without the seed
-            entry = {"success": False, "status": f"failed: {exc}", "segments": []}
-        entry["label"] = job.get("label", "linear start")
-        queue.put(entry)
-
-
 class BackgroundCollocation:
     """:func:`collocation_seed` for each job in a second process, while the planner uses this one.
 
     ``jobs``: dicts with an optional ``route`` (configurations) and a ``label``; the
     default is the one collocation from a straight line.  Its time is bounded by the
-    run: :meth:`close` ends it when the run is over.  Where no child process can be
-    started (a daemonic worker), the jobs run at once, inline.
+    run: :meth:`close` ends it when the run is over.  The process is
+    :mod:`resarm_drake.planning.seed_worker`; where none can be started, the jobs run at
+    once, inline.
     """
 
     def __init__(self, arm, start, goal, obstacles, jobs=None):
-        import multiprocessing
+        import queue
+        import subprocess
+        import sys
+        import threading
         self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
         self.results = []
         self.received = 0
         self.t0 = time.perf_counter()
-        ctx = multiprocessing.get_context("spawn")
-        self._queue = ctx.Queue()
-        self._proc = ctx.Process(
-            target=_collocation_process, daemon=True,
-            args=(arm.source, list(map(float, start)), list(map(float, goal)),
-                  [[o.x, o.y, o.r] for o in obstacles],
-                  [{k: (np.asarray(v).tolist() if k == "route" else v) for k, v in j.items()}
-                   for j in self.jobs], self._queue))
+        self._queue = queue.Queue()
+        spec = {"arm": arm.source, "start": list(map(float, start)),
+                "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
+                "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
+                          for k, v in j.items()} for j in self.jobs]}
         try:
-            self._proc.start()
-        except AssertionError:  # "daemonic processes are not allowed to have children"
+            # a session of its own: the terminal's Ctrl-C is the parent's to act on
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "resarm_drake.planning.seed_worker"],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                text=True, start_new_session=True)
+            self._proc.stdin.write(json.dumps(spec) + "\n")
+            self._proc.stdin.close()
+        except OSError:
             self._proc = None
             for job in self.jobs:
                 entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
                 entry["label"] = job.get("label", "linear start")
                 self.results.append(entry)
+            return
+        threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True).start()
+
+    def _read(self, stream):
+        for line in stream:
+            try:
+                self._queue.put(json.loads(line))
+            except ValueError:  # not a seed's line
+                continue
 
     @property
     def done(self) -> bool:
@@ -325,8 +323,7 @@ class BackgroundCollocation:
                 break
         self.received += len(out)
         if self.done:
-            self._proc.join(timeout=5)
-            self._proc = None
+            self.close()
         return out
 
     def close(self) -> list:
@@ -335,9 +332,12 @@ class BackgroundCollocation:
                  "status": "not finished when the run ended",
                  "wall_s": time.perf_counter() - self.t0, "segments": []}
                 for j in self.jobs[self.received:]]
-        if self._proc is not None and self._proc.is_alive():
+        if self._proc is not None and self._proc.poll() is None:
             self._proc.terminate()
-            self._proc.join(timeout=5)
+            try:
+                self._proc.wait(timeout=5)
+            except Exception:  # noqa: BLE001 - it did not end on SIGTERM
+                self._proc.kill()
         self._proc = None
         self.received = len(self.jobs)
         return left

@@ -1,0 +1,45 @@
+"""The seeds' second process: ``python -m resarm_drake.planning.seed_worker``.
+
+It reads one JSON job description on stdin (the arm's source, start, goal, obstacles
+and the jobs of :class:`~resarm_drake.planning.polishing.BackgroundCollocation`) and
+writes one JSON line per finished job on stdout.  A process of its own, not
+multiprocessing's spawn: spawn imports the caller's main module again, which a
+script without an ``if __name__ == "__main__":`` guard (or a notebook) does not allow.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+
+
+def main() -> int:
+    # the parent ends this process (and its end ends this one); the terminal's Ctrl-C is
+    # the parent's to act on
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from ..interrupts import end_with_parent
+    end_with_parent()
+    import numpy as np
+
+    from ..arms import load_arm
+    from ..collision import Obstacle
+    from .polishing import collocation_seed
+
+    spec = json.loads(sys.stdin.readline())
+    arm = load_arm(spec["arm"])
+    obstacles = [Obstacle(*o) for o in spec["obstacles"]]
+    start, goal = np.asarray(spec["start"], dtype=float), np.asarray(spec["goal"], dtype=float)
+    for job in spec["jobs"]:
+        try:
+            entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
+        except Exception as exc:  # reported to the parent, which carries on without the seed
+            entry = {"success": False, "status": f"failed: {exc}", "segments": []}
+        entry["label"] = job.get("label", "linear start")
+        sys.stdout.write(json.dumps(entry) + "\n")
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
