@@ -27,7 +27,8 @@ from .errors import (
 )
 from .animation import animate
 from .collocation import CollocationResult, CollocationStatus, collocate
-from .planning import PlannerConfig, PlanResult, PlanStatus, Scenario, plan
+from .api import plan
+from .planning import PlannerConfig, PlanResult, PlanStatus, Scenario
 from .polish import polish
 from .steering import SteerResult, SteerStatus, make_steering
 

@@ -473,7 +473,7 @@ def _verify_collocation(arm, start, goal, res, obstacles, stop) -> dict:
     pol = polish(arm, start, goal, segs, obstacles, feasible_input=False, should_stop=stop)
     if not pol.improved:
         return {"verified": False, "verification": f"its bang-bang snap ({len(segs)} segments) "
-                f"did not polish to a verified path ({pol.status})"}
+                f"did not polish to a verified path ({pol.status.value})"}
     return {"verified": True, "verification": "snapped to bang-bang, polished, re-simulated",
             "verified_duration": pol.duration, "verified_segments": Controls.json_of(pol.segments),
             **{f"verified_{k}": v for k, v in pol.check.to_json().items() if k != "verified"}}
@@ -659,7 +659,7 @@ def plan_request(args) -> PlanRequest:
 
 
 def cmd_plan(args) -> int:
-    from .planning.api import InterruptFlag
+    from .interrupts import InterruptFlag
 
     # Ctrl-C and SIGTERM from here on only set a flag: the run stops at its next iteration
     # boundary, verifies, saves and prints its answer (exit 130); further interrupts while it
@@ -670,7 +670,8 @@ def cmd_plan(args) -> int:
 
 def _plan(args, stop) -> int:
     from .arms import load_arm
-    from .planning.api import plan, resolve_config, resumed_config
+    from .api import plan
+    from .planning.presets import resolve_config, resumed_config
     from .planning.scenario import Scenario
 
     req = plan_request(args)
@@ -719,11 +720,12 @@ def _plan(args, stop) -> int:
     io = {} if args.checkpoint_every is None else {"checkpoint_every": args.checkpoint_every}
 
     if args.resume:
-        out = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
-                   **{k: getattr(config, k) for k in ("iterations", "time_budget")})
+        result = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
+                      **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
-        out = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
-                   should_stop=stop, **io)
+        result = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
+                      should_stop=stop, **io)
+    out = result.to_json()
     ok = out.pop("ok")
     if args.csv and out.get("segments") and out.get("verified"):
         _write_csv(out, args.csv, arm, out["start"], out["segments"])

@@ -62,7 +62,7 @@ class Obstacle:
                                  "less than 1 m)")
 
 
-def _capsules(params):
+def capsules(params):
     """Per link: (capsule radius, start and end of its axis along the link's x) [m]."""
     out = []
     for link in params.links:
@@ -173,7 +173,7 @@ class FastCollisionChecker:
         self.arm = arm
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
         self.margin = float(margin)
-        caps = _capsules(arm.params)
+        caps = capsules(arm.params)
         self._len = np.array([link.length for link in arm.params.links])
         self._cap = np.array([c[0] for c in caps])
         self._obs = np.array([[o.x, o.y, o.r + self.margin] for o in self.obstacles]).reshape(-1, 3)

@@ -206,9 +206,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])
     if obstacles:
-        geometry = _obstacle_geometry(arm, obstacles)
+        geometry = obstacle_geometry(arm, obstacles)
         for k in range(knots):
-            _add_obstacle_constraints(prog, geometry, dircol.state(k)[:n])
+            add_obstacle_constraints(prog, geometry, dircol.state(k)[:n])
 
     if init == "bang-bang":
         res = initial
@@ -349,17 +349,17 @@ def obstacle_clearance(arm, q, obstacles, points: int = OBSTACLE_POINTS):
     (the geometry of :class:`~resarm_drake.collision.FastCollisionChecker`).
     Returns (g (P,), dg/dq (P, ndof)).
     """
-    return _clearance(_obstacle_geometry(arm, obstacles, points), q)
+    return _clearance(obstacle_geometry(arm, obstacles, points), q)
 
 
-def _obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
+def obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
     """Per link: (length, points along the capsule axis, grown radii rho (obs,), centres (obs, 2))."""
-    from .collision import SAFETY_MARGIN, Obstacle, _capsules
+    from .collision import SAFETY_MARGIN, Obstacle, capsules
 
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
     centres = np.array([[o.x, o.y] for o in obstacles]).reshape(-1, 2)
     out = []
-    for link, (rc, a, b) in zip(arm.params.links, _capsules(arm.params)):
+    for link, (rc, a, b) in zip(arm.params.links, capsules(arm.params)):
         spacing = (b - a) / (points - 1)
         rho0 = np.array([o.r for o in obstacles]) + SAFETY_MARGIN + rc
         out.append((link.length, np.linspace(a, b, points), rho0 + spacing ** 2 / (8.0 * rho0),
@@ -368,7 +368,7 @@ def _obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
 
 
 def _clearance(geometry, q):
-    """(g, dg/dq) of :func:`obstacle_clearance` for precomputed :func:`_obstacle_geometry`."""
+    """(g, dg/dq) of :func:`obstacle_clearance` for precomputed :func:`obstacle_geometry`."""
     q = np.asarray(q, dtype=float)
     g, J = [], []
     base = np.zeros(2)
@@ -388,10 +388,10 @@ def _clearance(geometry, q):
     return np.concatenate(g), np.vstack(J)
 
 
-def _add_obstacle_constraints(prog, geometry, q_vars):
+def add_obstacle_constraints(prog, geometry, q_vars):
     """g(q) >= 0 of :func:`obstacle_clearance` on the knot's angles, with its exact gradient.
 
-    ``geometry``: :func:`_obstacle_geometry`, built once rather than in every evaluation.
+    ``geometry``: :func:`obstacle_geometry`, built once rather than in every evaluation.
     """
     def clearance(q):  # AutoDiffXd: chain rule through the closed-form Jacobian
         return autodiff_constraint(q, lambda qv: _clearance(geometry, qv))

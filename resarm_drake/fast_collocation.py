@@ -22,7 +22,7 @@ from numba import njit
 from .arms.fast.kernels import bias_term, mass_matrix, motor_jacobian, spring_torque_and_slope
 from .arms.fast.layout import FC0, FC1, FV0, FV1, NDOF, pack_params
 from .collocation import (FRICTION_WIDTH, KNOTS, LINEAR_STAGE_WIDTH, CollocationResult,
-                          _add_obstacle_constraints, _obstacle_geometry)
+                          add_obstacle_constraints, obstacle_geometry)
 from .errors import ParameterError
 from .steering.solvers import snopt_options
 
@@ -148,9 +148,9 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
     for k in range(knots - 1):
         prog.AddConstraint(defect, zero, zero, np.concatenate([T, X[k], U[k], X[k + 1], U[k + 1]]))
     if obstacles:
-        geometry = _obstacle_geometry(arm, obstacles)
+        geometry = obstacle_geometry(arm, obstacles)
         for k in range(knots):
-            _add_obstacle_constraints(prog, geometry, X[k, :n])
+            add_obstacle_constraints(prog, geometry, X[k, :n])
     duration = float(np.clip(ts[-1] - ts[0], T_MIN, T_MAX))
     prog.SetInitialGuess(T, [duration])
     grid = np.linspace(ts[0], ts[-1], knots)

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from enum import Enum
 
 import numpy as np
 from numba import njit
@@ -60,11 +61,19 @@ POLISH_TOLERANCE = 1e-5
 ACTIVE_TOL = 1e-5
 
 
+class PolishStatus(str, Enum):
+    """Outcome of :func:`polish` (compares equal to its value)."""
+
+    IMPROVED = "improved"  # a shorter verified path
+    NOT_IMPROVED = "not_improved"  # the input is returned
+    FAILED = "failed"  # no verified path (an infeasible input that did not come clear)
+
+
 @dataclass
 class PolishResult:
     """Outcome of :func:`polish`: the best verified segments and how they were obtained."""
 
-    status: str  # "improved", "not_improved" (the input is returned) or "failed"
+    status: PolishStatus
     duration: float | None  # the returned path's duration [s]
     segments: list  # [(torque array, duration), ...]
     initial_duration: float | None
@@ -75,7 +84,7 @@ class PolishResult:
 
     @property
     def improved(self) -> bool:
-        return self.status == "improved"
+        return self.status is PolishStatus.IMPROVED
 
 
 # ------------------------------------------------------------------ clearance
@@ -275,7 +284,7 @@ class _Program:
                  deadline=None):
         from pydrake.solvers import MathematicalProgram
 
-        from .collision import SAFETY_MARGIN, _capsules
+        from .collision import SAFETY_MARGIN, capsules
         from .steering.common import state_scale
 
         self.arm, self.fast = arm, fast
@@ -286,7 +295,7 @@ class _Program:
         self.h_max = h_max
         self.W = state_scale(arm.ndof)
         self.to_rest = bool(np.all(self.goal[arm.ndof:] == 0.0))
-        caps = _capsules(arm.params)
+        caps = capsules(arm.params)
         self.link_len = np.array([lk.length for lk in arm.params.links])
         self.cap_r = np.array([c[0] for c in caps])
         self.obs = np.array([[o.x, o.y, o.r + SAFETY_MARGIN] for o in obstacles]).reshape(-1, 3)
@@ -504,9 +513,11 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     wall = time.perf_counter() - t_wall
     if best is None:
         if not feasible_input:
-            return PolishResult("failed", None, [], initial, False, None, log, wall)
-        return PolishResult("not_improved", initial, segments, initial, False, None, log, wall)
-    return PolishResult("improved", best[0], best[1], initial, True, best[2], log, wall)
+            return PolishResult(PolishStatus.FAILED, None, [], initial, False, None, log, wall)
+        return PolishResult(PolishStatus.NOT_IMPROVED, initial, segments, initial, False, None,
+                            log, wall)
+    return PolishResult(PolishStatus.IMPROVED, best[0], best[1], initial, True, best[2], log,
+                        wall)
 
 
 __all__ = ["PolishResult", "clearance_and_gradient", "polish", "simplify_segments",

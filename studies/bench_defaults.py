@@ -57,7 +57,7 @@ MARKS = (0.01, 0.005, 0.002, 0.001)
 
 def scenario(arm, start, goal, obstacles, budget, seed):
     """A case's Scenario: the arm's default settings with the case's budget and the seed."""
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
     from resarm_drake.planning.scenario import Scenario
     return Scenario(arm, start, goal, obstacles,
                     resolve_config(arm, seed=seed, time_budget=budget))

@@ -28,7 +28,7 @@ ARMS = {"linear1": "analytic", "ra1": "bang-bang"}
 
 def run_one(arm_name, steering, seed, budget, neighbors, cutoff, informed, margin):
     import resarm_drake as rd
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
 
     arm = rd.load_arm(arm_name)
     steer = rd.make_steering(arm, steering)

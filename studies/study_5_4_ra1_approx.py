@@ -53,7 +53,7 @@ def main(argv=None):
     iters, cutoff = (3000, 0.5) if args.quick else (args.iterations, 0.1)
 
     import resarm_drake as rd
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
     from resarm_drake.steering.common import goal_distance
     from resarm_drake.steering.tracker import track_path
 

@@ -33,7 +33,7 @@ def main(argv=None):
     iters = 300 if args.quick else args.iterations
 
     import resarm_drake as rd
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
 
     arm = rd.load_arm("ra1")
     steer = rd.make_steering(arm, "bang-bang")

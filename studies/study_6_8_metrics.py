@@ -63,7 +63,7 @@ def rrt_star_states(budget_s, seed):
     ``budget_s`` seconds (thesis 6.9 run c's settings: greedy, simple penalty, region
     +-9 / +-11 rad/s, cutoff 1.0, k 50; polish off): the states a planner's neighbour
     queries actually see."""
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
     from resarm_drake.planning.scenario import Scenario
     config = resolve_config("ra2", "thesis-6.9c", time_budget=budget_s, seed=seed)
     p = Scenario("ra2", config=config).planner()

@@ -69,7 +69,7 @@ def runs(budget, iterations=None, seeds=(0,), full_steering=False):
                     dict(preset="thesis-6.9d", region=REGION_6_9_OBSTACLES, obstacles=(obs,))))
     # the presets' iteration counts are the thesis's; here every row gets the same wall budget
     # (or, with ``iterations``, the same iteration count: e.g. 6.5's 5000-iteration run)
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
     from resarm_drake.planning.scenario import Scenario
     rows = []
     for label, note, kw in out:

@@ -30,7 +30,7 @@ OPTIMUM_THESIS = 0.3353
 def config_of(seed, iterations, neighbors, cutoff):
     """Thesis 4.4.3's table (k 200, cutoff 0.5, goal bias 10 %, the +-12.5 rad/s region) with
     a run's iterations, k, cutoff and seed."""
-    from resarm_drake.planning.api import resolve_config
+    from resarm_drake.planning.presets import resolve_config
     return resolve_config("linear1", "thesis-4.4", iterations=iterations, neighbors=neighbors,
                           cutoff=cutoff, seed=seed)
 

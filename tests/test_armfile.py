@@ -127,3 +127,23 @@ def test_a_file_that_is_not_yaml_or_missing_is_one_line(tmp_path, capsys):
     for path in (tmp_path / "x.yaml", tmp_path / "missing.yaml"):
         assert main(["optimal", "--arm", str(path)]) == EXIT_USAGE
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_the_commands_take_an_arm_file_and_verify_on_it(proto_file, capsys):
+    """``resarm optimal`` and ``resarm plan`` with ``--arm FILE.yaml``, end to end: exit 0
+    only with an answer verified on that arm's plant."""
+    assert main(["optimal", "--arm", str(proto_file), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["arm"] == "proto2" and out["verified"] is True
+    assert main(["plan", "--arm", str(proto_file), "--json", "--iterations", "30",
+                 "--seed", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["arm"] == "proto2" and out["status"] == "success" and out["verified"] is True
+
+
+@pytest.mark.slow
+def test_collocate_takes_an_arm_file(proto_file, capsys):
+    code = main(["collocate", "--arm", str(proto_file), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["arm"] == "proto2"
+    assert code == (0 if out["verified"] else 1)

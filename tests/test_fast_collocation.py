@@ -62,8 +62,8 @@ def test_the_defect_vanishes_on_an_accurate_integration_and_its_jacobian_is_the_
 def test_it_finds_directcollocations_optimum_on_the_one_dof_arm():
     arm = load_arm("ra1")
     start, goal = arm.default_start, arm.default_goal
-    ref = collocate(arm, start, goal, init="linear", knots=31, check=False)
-    ts, xs = linear_guess(start, goal, 31)
+    ref = collocate(arm, start, goal, init="linear", knots=21, check=False)
+    ts, xs = linear_guess(start, goal, 21)
     got = fast_collocate(arm, start, goal, ts, xs)
     assert ref.success and got.success
     # the same transcription of the same model: the same optimum up to SNOPT's tolerances

@@ -7,7 +7,7 @@ import pytest
 
 import resarm_drake as rd
 from resarm_drake.errors import InvalidStateError, ParameterError
-from resarm_drake.planning.api import resolve_config
+from resarm_drake.planning.presets import resolve_config
 from resarm_drake.planning.jobs import ra2_scenario, tree_job
 from resarm_drake.planning.scenario import SETTINGS_FILE, Scenario
 

@@ -1,8 +1,7 @@
 """Sampling-based planning: RRT* over interfaces (sampler, metric, steering, validity)."""
 
-from .api import plan, resolve_config
 from .metrics import ScaledEuclidean
-from .presets import PRESETS, PlannerConfig, default_config
+from .presets import PRESETS, PlannerConfig, default_config, resolve_config
 from .result import PlanResult, PlanStatus
 from .rrt_star import RRTStar, RRTStarSettings, TreeResult
 from .runner import build_planner, default_region
@@ -11,6 +10,6 @@ from .scenario import Scenario
 from .validity import JointLimitValidity
 
 __all__ = ["PRESETS", "BoxSampler", "InformedSampler", "JointLimitValidity", "PathBiasedSampler",
-           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings", "ScaledEuclidean", "Scenario",
-           "TreeResult",
-           "build_planner", "default_config", "default_region", "plan", "resolve_config"]
+           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings",
+           "ScaledEuclidean", "Scenario", "TreeResult", "build_planner", "default_config",
+           "default_region", "resolve_config"]

@@ -143,15 +143,15 @@ class Polisher:
                      **(QUICK if quick else {}))
         planned = segments_duration(segments)
         label = None
-        if res.status == "improved":
+        if res.improved:
             label = self.classify(res.segments)
             self._offer(label, res.duration, res.segments, source, planned if feasible_input
                         else None, res.check, quick)
         wall = time.perf_counter() - t0
         self.wall_s += wall
         self.log.append({"source": source, "class": label, "input_s": planned,
-                         "polished_s": res.duration if res.status == "improved" else None,
-                         "status": res.status, "quick": quick, "wall_s": wall})
+                         "polished_s": res.duration if res.improved else None,
+                         "status": res.status.value, "quick": quick, "wall_s": wall})
         return res
 
     def refine(self, limit: int = 6):
@@ -199,7 +199,7 @@ class Polisher:
                 r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
                            fast=self.fast, feasible_input=False, should_stop=self.should_stop,
                            deadline=self.deadline, **QUICK)
-                if r.status != "improved":
+                if not r.improved:
                     break
                 segs = r.segments
             else:
@@ -259,37 +259,50 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
 class BackgroundCollocation:
     """:func:`collocation_seed` for each job in a second process, while the planner uses this one.
 
-    ``jobs``: dicts with an optional ``route`` (configurations) and a ``label``; the
-    default is the one collocation from a straight line.  Its time is bounded by the
-    run: :meth:`close` ends it when the run is over.  The process is
-    :mod:`resarm_drake.planning.seed_worker`; where none can be started, the jobs run at
-    once, inline.
+    The process (:mod:`resarm_drake.planning.seed_worker`) starts at once (its imports
+    take seconds) and waits for its jobs (:meth:`submit`); given the problem here, the
+    jobs are submitted at once.  ``jobs``: dicts with an optional ``route``
+    (configurations) and a ``label``; the default is the one collocation from a straight
+    line.  Its time is bounded by the run: :meth:`close` ends it when the run is over.
+    Where no process can be started, the jobs run at once, inline.
     """
 
-    def __init__(self, arm, start, goal, obstacles, jobs=None):
+    def __init__(self, arm=None, start=None, goal=None, obstacles=(), jobs=None):
         import queue
         import subprocess
         import sys
-        import threading
-        self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
+        self.jobs = []
         self.results = []
         self.received = 0
         self.t0 = time.perf_counter()
         self._queue = queue.Queue()
-        spec = {"arm": arm.source, "start": list(map(float, start)),
-                "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
-                "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
-                          for k, v in j.items()} for j in self.jobs]}
         try:
             # a session of its own: the terminal's Ctrl-C is the parent's to act on
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "resarm_drake.planning.seed_worker"],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                 text=True, start_new_session=True)
-            self._proc.stdin.write(json.dumps(spec) + "\n")
-            self._proc.stdin.close()
         except OSError:
             self._proc = None
+        if arm is not None:
+            self.submit(arm, start, goal, obstacles, jobs)
+
+    def submit(self, arm, start, goal, obstacles, jobs=None):
+        """The problem and the jobs (once)."""
+        import threading
+        self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
+        self.t0 = time.perf_counter()
+        spec = {"arm": arm.source, "start": list(map(float, start)),
+                "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
+                "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
+                          for k, v in j.items()} for j in self.jobs]}
+        if self._proc is not None:
+            try:
+                self._proc.stdin.write(json.dumps(spec) + "\n")
+                self._proc.stdin.close()
+            except OSError:  # it ended already
+                self._proc = None
+        if self._proc is None:
             for job in self.jobs:
                 entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
                 entry["label"] = job.get("label", "linear start")
@@ -298,11 +311,14 @@ class BackgroundCollocation:
         threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True).start()
 
     def _read(self, stream):
-        for line in stream:
-            try:
-                self._queue.put(json.loads(line))
-            except ValueError:  # not a seed's line
-                continue
+        try:
+            for line in stream:
+                try:
+                    self._queue.put(json.loads(line))
+                except ValueError:  # not a seed's line
+                    continue
+        except (OSError, ValueError):  # closed by close()
+            pass
 
     @property
     def done(self) -> bool:
@@ -322,7 +338,7 @@ class BackgroundCollocation:
             except queue.Empty:
                 break
         self.received += len(out)
-        if self.done:
+        if self.jobs and self.done:
             self.close()
         return out
 
@@ -332,12 +348,19 @@ class BackgroundCollocation:
                  "status": "not finished when the run ended",
                  "wall_s": time.perf_counter() - self.t0, "segments": []}
                 for j in self.jobs[self.received:]]
-        if self._proc is not None and self._proc.poll() is None:
-            self._proc.terminate()
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.terminate()
             try:
                 self._proc.wait(timeout=5)
             except Exception:  # noqa: BLE001 - it did not end on SIGTERM
                 self._proc.kill()
+                self._proc.wait()
+            for stream in (self._proc.stdin, self._proc.stdout):
+                try:
+                    stream.close()
+                except (OSError, ValueError):
+                    pass
         self._proc = None
         self.received = len(self.jobs)
         return left

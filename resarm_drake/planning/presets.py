@@ -230,5 +230,51 @@ def preset_config(name: str) -> tuple[str, PlannerConfig]:
     return PRESETS[name]
 
 
+def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig | None = None,
+                   **changes) -> PlannerConfig:
+    """The configuration of a run: ``base`` or the preset or the arm's defaults, with changes."""
+    if base is None:
+        if preset is not None:
+            preset_arm, base = preset_config(preset)
+            if preset_arm != arm_name:
+                raise ParameterError(f"preset {preset!r} is for arm {preset_arm}, not {arm_name}")
+        else:
+            base = default_config(arm_name)
+    known = {f.name for f in dataclasses.fields(PlannerConfig)}
+    unknown = sorted(set(changes) - known)
+    if unknown:
+        raise ParameterError(f"unknown planner settings: {', '.join(unknown)}")
+    changes = {k: v for k, v in changes.items() if v is not None}  # None: not given
+    if changes.get("cutoff") == math.inf:
+        changes["cutoff"] = None  # an infinite cutoff is none
+    # one budget given: it replaces the other
+    if "iterations" in changes:
+        changes.setdefault("time_budget", None)
+    if "time_budget" in changes:
+        changes.setdefault("iterations", None)
+    if not changes:
+        return base
+    custom = base.replace(**changes)
+    changed = sorted(k for k in changes if getattr(custom, k) != getattr(base, k))
+    if not changed:
+        return base
+    return custom.replace(preset=f"{base.preset} (changed: {', '.join(changed)})")
+
+
+def resumed_config(config: PlannerConfig, iterations=None, time_budget=None,
+                   **others) -> PlannerConfig:
+    """The configuration of a resumed run (its saved one), with a new budget if given.
+
+    A resumed run keeps its problem and settings; only the budget may change.
+    """
+    if others:
+        raise ParameterError("a resumed run takes its own settings; only iterations / "
+                             f"time_budget may be given, not {', '.join(sorted(others))}")
+    if iterations is None and time_budget is None:
+        return config
+    return config.replace(iterations=iterations, time_budget=time_budget)
+
+
 __all__ = ["PRESETS", "REGION_6_5", "REGION_6_9_FREE", "REGION_6_9_OBSTACLES", "REGION_RA2",
-           "PlannerConfig", "default_config", "preset_config", "region_label"]
+           "PlannerConfig", "default_config", "preset_config", "region_label", "resolve_config",
+           "resumed_config"]

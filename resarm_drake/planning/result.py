@@ -1,15 +1,19 @@
-"""What :func:`resarm_drake.plan` returns: the JSON answer with typed access.
+"""What :func:`resarm_drake.plan` returns: a :class:`PlanResult`.
 
-A :class:`PlanResult` *is* the JSON object that ``resarm plan --json`` prints
-(a ``dict``: every key, strings and lists, so it dumps and compares as it
-always did), with typed properties on top: the status as a
-:class:`PlanStatus`, the controls as ``(torque array, duration)`` pairs, the
-states as arrays, the obstacles as :class:`~resarm_drake.collision.Obstacle`,
-and the trajectory as Drake ``PiecewisePolynomial`` s from the re-simulation.
+A dataclass: the answer's main parts as typed fields (the status as a
+:class:`PlanStatus`, the controls as :class:`~resarm_drake.controls.Controls`, the
+states as arrays, the obstacles as :class:`~resarm_drake.collision.Obstacle`) and
+everything else of the answer in ``details``.  :meth:`PlanResult.to_json` gives the
+JSON object that ``resarm plan --json`` prints; the result also reads as that
+object (``result["duration"]``, ``result.get("classes")``), and
+:meth:`PlanResult.trajectories` gives Drake ``PiecewisePolynomial`` s from the
+re-simulation.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -23,54 +27,71 @@ class PlanStatus(str, Enum):
     INFEASIBLE = "infeasible"  # no motion exists (the ``certificate`` key holds the proof)
 
 
-class PlanResult(dict):
+#: The JSON keys that are typed fields of :class:`PlanResult` (the rest is ``details``).
+_FIELDS = ("arm", "start", "goal", "obstacles", "status", "duration", "verified",
+           "interrupted", "segments")
+
+
+@dataclass(eq=False)
+class PlanResult(Mapping):
     """The answer of :func:`resarm_drake.plan` (see the module docstring)."""
 
-    @property
-    def status(self) -> PlanStatus:
-        return PlanStatus(self["status"])
+    arm: str
+    start: np.ndarray
+    goal: np.ndarray
+    obstacles: list
+    status: PlanStatus
+    duration: float | None
+    verified: bool
+    interrupted: bool
+    segments: object  # Controls of the reported path (empty without a path)
+    details: dict = field(default_factory=dict)  # the rest of the JSON answer
+
+    @classmethod
+    def from_json(cls, data: dict) -> "PlanResult":
+        """From the JSON object of ``resarm plan --json`` (or a ``result.json``)."""
+        from ..collision import Obstacle
+        from ..controls import Controls
+        raw = data.get("segments") or []
+        segments = (Controls.from_json(raw, len(raw[0]["torque"])) if raw
+                    else Controls.from_segments([]))
+        return cls(arm=data["arm"], start=np.asarray(data["start"], dtype=float),
+                   goal=np.asarray(data["goal"], dtype=float),
+                   obstacles=[Obstacle(*o) for o in data.get("obstacles") or []],
+                   status=PlanStatus(data["status"]), duration=data.get("duration"),
+                   verified=bool(data.get("verified")),
+                   interrupted=bool(data.get("interrupted")), segments=segments,
+                   details={k: v for k, v in data.items() if k not in _FIELDS})
+
+    def to_json(self) -> dict:
+        """The JSON object of ``resarm plan --json``, key for key (a new dict)."""
+        head = {"arm": self.arm, "start": self.start.tolist(), "goal": self.goal.tolist(),
+                "obstacles": [[o.x, o.y, o.r] for o in self.obstacles]}
+        out = dict(head)
+        out.update(self.details)
+        out.update(status=self.status.value, duration=self.duration, verified=self.verified,
+                   interrupted=self.interrupted, segments=self.segments.to_json())
+        return out
+
+    def dumps(self, indent=None) -> str:
+        """Strict JSON (a non-finite number becomes null), as ``resarm plan --json``."""
+        from ..files import strict_json
+        return strict_json(self.to_json(), indent=indent)
+
+    # the JSON object's keys, read-only
+    def __getitem__(self, key):
+        return self.to_json()[key]
+
+    def __iter__(self):
+        return iter(self.to_json())
+
+    def __len__(self):
+        return len(self.to_json())
 
     @property
     def success(self) -> bool:
         """A path exists and survived the independent re-simulation (and Drake's geometry)."""
-        return self.status is PlanStatus.SUCCESS and bool(self.get("verified"))
-
-    @property
-    def duration(self) -> float | None:
-        return self.get("duration")
-
-    @property
-    def verified(self) -> bool:
-        return bool(self.get("verified"))
-
-    @property
-    def interrupted(self) -> bool:
-        return bool(self.get("interrupted"))
-
-    @property
-    def arm(self) -> str:
-        return self["arm"]
-
-    @property
-    def start(self) -> np.ndarray:
-        return np.asarray(self["start"], dtype=float)
-
-    @property
-    def goal(self) -> np.ndarray:
-        return np.asarray(self["goal"], dtype=float)
-
-    @property
-    def obstacles(self) -> list:
-        from ..collision import Obstacle
-        return [Obstacle(*o) for o in self.get("obstacles") or []]
-
-    @property
-    def segments(self):
-        """The reported path's controls (a :class:`~resarm_drake.controls.Controls`; empty
-        without a path)."""
-        from ..controls import Controls
-        raw = self.get("segments") or []
-        return Controls.from_json(raw, len(raw[0]["torque"])) if raw else Controls.from_segments([])
+        return self.status is PlanStatus.SUCCESS and self.verified
 
     def trajectories(self, arm=None):
         """(states, torques) as Drake ``PiecewisePolynomial`` s, from the re-simulation."""
@@ -78,16 +99,6 @@ class PlanResult(dict):
         from ..export import trajectories
         return trajectories(arm if arm is not None else load_arm(self.arm), self.start,
                             self.segments)
-
-    def animate(self, **kw):
-        """The reported path in Meshcat (:func:`resarm_drake.animation.animate`)."""
-        from ..animation import animate
-        return animate(self, **kw)
-
-    def to_json(self, indent=None) -> str:
-        """Strict JSON (a non-finite number becomes null), as ``resarm plan --json``."""
-        from ..files import strict_json
-        return strict_json(dict(self), indent=indent)
 
 
 __all__ = ["PlanResult", "PlanStatus"]

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ParameterError, require_int, require_number
 from .interfaces import check_parts
+from .result import PlanStatus
 from .sampling import InformedSampler, PathBiasedSampler
 
 
@@ -110,7 +111,7 @@ class TreeResult:
     :meth:`RRTStar.run` returns; :class:`resarm_drake.planning.result.PlanResult` is what
     :func:`resarm_drake.plan` returns)."""
 
-    status: str  # "success" when a goal vertex exists, else "no_solution"
+    status: PlanStatus  # SUCCESS when a goal vertex exists, else NO_SOLUTION
     duration: float | None  # best cost [s]
     segments: list  # [(torque vector, duration), ...] from the start
     path: np.ndarray  # vertex states along the best path, (m, 2n)
@@ -547,6 +548,6 @@ class RRTStar:
         chain = self._chain(v)
         segs = self._chain_segments(chain)
         path = [self._X[0].copy()] + [self._X[u].copy() for u in chain]
-        return TreeResult("success" if c is not None else "no_solution", c, segs, np.array(path),
-                          [list(h) for h in self.history], self.iteration, self.n,
-                          dict(self.counters), self.wall_offset)
+        status = PlanStatus.SUCCESS if c is not None else PlanStatus.NO_SOLUTION
+        return TreeResult(status, c, segs, np.array(path), [list(h) for h in self.history],
+                          self.iteration, self.n, dict(self.counters), self.wall_offset)

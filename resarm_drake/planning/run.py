@@ -1,0 +1,476 @@
+"""One planning run on a resolved scenario, step by step (:class:`PlanRun`).
+
+The steps, each a method:
+
+1. :meth:`PlanRun.map_scene`: on the two-dof arm with obstacles, the configuration-space
+   map; a certificate that no motion joins start and goal ends the run at once;
+   otherwise the routes around the obstacles.
+2. :meth:`PlanRun.seed`: with polish on, the steering's direct answer (verified: the
+   optimum when nothing is in the way, and then also with the obstacles); otherwise,
+   around the obstacles, every unobstructed local optimum (push and pull) and the
+   collocations along every route and from a straight line (computed in a second
+   process while this one works), each snapped to bang-bang and polished around the
+   obstacles (:mod:`resarm_drake.polish`).
+3. :meth:`PlanRun.grow_tree`: RRT* for the budget left, its path-biased samples drawn
+   near the routes and then near the best polished path; whenever the tree's best path
+   improves it is polished (anytime, at most a quarter of the wall time).
+4. :meth:`PlanRun.polish_classes`: the best tree path of each homotopy class (push /
+   pull, side of each obstacle) is polished, then the best of the classes in full.
+5. :meth:`PlanRun.report`: the reported path is the best *verified* one: re-simulated
+   on the plant (DOP853, 1 ms steps with obstacles) and checked with Drake's geometry.
+
+Files other than the tree's checkpoints (``result.json``, the figures) are the run
+folder layer's (:mod:`resarm_drake.api`); this module writes none.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import numpy as np
+
+from ..controls import Controls
+from ..files import SCHEMA_VERSION, versions
+from .result import PlanResult, PlanStatus
+
+#: Share of a time budget kept for the final polish of the classes.
+FINAL_POLISH_SHARE = 0.1
+#: Seconds of a time budget kept for what follows the deadline: the independent
+#: re-simulation of the answer, and writing it.
+END_RESERVE_S = 1.0
+#: Seconds of budget the seeds from the unobstructed local optima need to start: their
+#: multistart steering alone takes about a second, each polish of them one or more.
+FREE_OPTIMA_MIN_S = 5.0
+#: Seconds between progress lines when stderr is not a terminal (a log file).
+LOG_PROGRESS_EVERY = 10.0
+
+
+class Deadline:
+    """The end of a run's time budget (none: no deadline), and what it cut short."""
+
+    def __init__(self, t0: float, budget: float | None):
+        self.end = None if budget is None else t0 + float(budget)
+        self.cut = False
+
+    def left(self) -> float:
+        return math.inf if self.end is None else self.end - time.perf_counter()
+
+    def passed(self) -> bool:
+        if self.end is not None and time.perf_counter() >= self.end:
+            self.cut = True
+        return self.cut
+
+
+def seeds_wanted(arm, scenario) -> bool:
+    """Whether a run of ``scenario`` collocates seeds in a second process (so that the
+    caller may start that process early)."""
+    return arm.ndof == 2 and bool(scenario.obstacles) and bool(scenario.config.polish)
+
+
+class PlanRun:
+    """A run of :func:`resarm_drake.plan` on a resolved scenario (see the module docstring).
+
+    ``owner``: a resumed run's saved configuration (JSON), which its checkpoints keep
+    belonging to; ``checkpoint``: its checked checkpoint (None: the tree starts afresh);
+    ``out_dir``: where the tree's checkpoints go (None: nowhere); ``stop()``: True ends
+    the run (it then verifies and reports as usual); ``background``: a started
+    :class:`~resarm_drake.planning.polishing.BackgroundCollocation` (the seeds' process,
+    given its jobs once the routes are known), or None.
+    """
+
+    def __init__(self, arm, steer, scenario, stop, *, owner=None, checkpoint=None, resume=None,
+                 out_dir=None, progress=False, all_classes=True, checkpoint_every=30.0,
+                 background=None):
+        from .runner import region_of
+        self.t_run = time.perf_counter()
+        self.arm, self.steer = arm, steer
+        self.approximate = steer.name == "approx-analytic"  # its edges: the approximate model
+        if self.approximate and scenario.config.polish:
+            scenario = scenario.with_settings(polish=False)
+        self.scenario, self.config = scenario, scenario.config
+        self.start, self.goal = scenario.start_array, scenario.goal_array
+        self.obstacles = list(scenario.obstacles)
+        self.region = region_of(arm, self.config)
+        self.problem = scenario.problem_json()
+        self.stop = stop
+        self.owner = owner if owner is not None else self.config.to_json()
+        self.checkpoint, self.resume, self.out_dir = checkpoint, resume, out_dir
+        self.progress, self.all_classes = progress, all_classes
+        self.checkpoint_every = checkpoint_every
+        self.background = background
+        budget = self.config.time_budget
+        # the last verification and the answer's writing come after the deadline: they get
+        # END_RESERVE_S of it
+        self.deadline = Deadline(self.t_run, None if self.config.iterations is not None
+                                 or budget is None else max(0.5 * budget, budget - END_RESERVE_S))
+        self.cspace, self.certificate, self.routes = None, None, []
+        self.optimum = self.polisher = self.planner = self.check = self.tree = None
+        self.seeds = []  # the collocation seeds' entries, in the order they came
+        self.seed_wall = 0.0
+        self.write_errors = []
+        self._state = {"polished_cost": None}
+
+    # ------------------------------------------------------------------ helpers
+    def say(self, msg):
+        if self.progress:
+            sys.stderr.write(f"{chr(13) if sys.stderr.isatty() else ''}[resarm plan] {msg}\n")
+            sys.stderr.flush()
+
+    def stopped(self) -> bool:
+        return self.stop() or self.deadline.passed()
+
+    def take_seeds(self, entries):
+        for entry in entries:
+            self.seeds.append(entry)
+            if not self.stop() and not self.deadline.passed():
+                self.polisher.seed_snapped(entry)
+        if entries and self.planner is not None:
+            self.guide()
+
+    def poll_seeds(self):
+        if self.background is not None and not self.background.done and not self.stop():
+            self.take_seeds(self.background.poll())
+
+    def guide(self):
+        """Point the tree's path-biased samples at the best polished path, or, until there
+        is one, at the routes."""
+        b = self.polisher.best() if self.polisher else None
+        if b is not None:
+            self.planner.guides = np.asarray(self.polisher.trajectory(b["segments"])[1])
+        elif self.route_states is not None:
+            self.planner.guides = self.route_states
+
+    def close_background(self):
+        if self.background is not None:
+            self.background.close()
+            self.background = None
+
+    # ------------------------------------------------------------------ steps
+    def execute(self) -> PlanResult:
+        """Every step; the answer."""
+        try:
+            if self.map_scene():
+                return self.infeasible()
+            self.seed()
+            self.grow_tree()
+            self.polish_classes()
+            return self.report()
+        finally:
+            self.close_background()
+
+    def map_scene(self) -> bool:
+        """The configuration-space map and its routes; True when it proves that no motion
+        joins start and goal."""
+        if not (self.arm.ndof == 2 and self.obstacles):
+            return False
+        from .cspace import map_and_certificate
+        self.cspace, self.certificate = map_and_certificate(
+            self.arm, self.obstacles, self.start, self.goal, deadline=self.deadline.end)
+        if self.certificate is not None:
+            self.say(f"no motion exists: {self.certificate['reason']} ({self.cspace.shape[0]} x "
+                     f"{self.cspace.shape[1]} cells, bound {1e3 * self.cspace.bound:.2f} mm)")
+            return True
+        if self.config.polish:
+            self.routes = self.cspace.routes(self.start, self.goal)
+            self.say(f"configuration-space map: {self.cspace.shape[0]} x {self.cspace.shape[1]} "
+                     f"cells, {len(self.routes)} route(s) around the obstacles")
+        return False
+
+    def start_background(self):
+        """Hand the seeds' process its jobs (one per route, and the straight line): started
+        before the direct answer is known, ended at once when that answer clears the
+        obstacles."""
+        if not (self.config.polish and self.cspace is not None) or self.stop():
+            self.close_background()
+            return
+        from .polishing import BackgroundCollocation
+        jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
+                for k, r in enumerate(self.routes)] + [{"label": "linear start"}]
+        if self.background is None:
+            self.background = BackgroundCollocation(self.arm, self.start, self.goal,
+                                                    self.obstacles)
+        self.background.submit(self.arm, self.start, self.goal, self.obstacles, jobs)
+
+    def seed(self):
+        """The direct answer, and around the obstacles the seeds (see the module docstring)."""
+        from ..steering import make_steering
+        self.start_background()
+        self.optimum = self.steer(self.start, self.goal)
+        if self.config.polish:
+            from .polishing import Polisher
+            self.polisher = Polisher(self.arm, self.start, self.goal, self.obstacles,
+                                     fast=self.steer.fast, h_max=self.steer.h_max,
+                                     t0=self.t_run, should_stop=self.stopped,
+                                     time_left=self.deadline.left, deadline=self.deadline.end)
+            direct_ok = False
+            if self.optimum.success:
+                from ..steering.verify import check_segments
+                chk = check_segments(self.arm, self.start, self.goal, self.optimum.segments,
+                                     self.steer.goal_tolerance + 1e-6,
+                                     obstacles=self.obstacles).without_simulation()
+                direct_ok = chk.verified
+                if direct_ok:
+                    self.polisher.add_verified(self.optimum.segments, "direct steering", chk)
+            # when the unobstructed optimum clears the obstacles, no path around them is
+            # faster: the obstacle seeds are skipped
+            if self.background is not None and (direct_ok or self.stop()):
+                self.close_background()
+            if self.background is not None:
+                self.say(f"collocation along {len(self.routes)} route(s) and from a straight "
+                         "line around the obstacles (second process) ...")
+                if self.deadline.left() >= FREE_OPTIMA_MIN_S:
+                    self.say("polishing the unobstructed local optima around the obstacles ...")
+                    self.polisher.seed_free_optima(
+                        lambda **kw: make_steering(self.arm, self.config.steering, **kw),
+                        between=self.poll_seeds)
+                self.poll_seeds()
+            b = self.polisher.best()
+            if b is not None:
+                self.say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
+        self.seed_wall = time.perf_counter() - self.t_run
+
+    def build_tree(self):
+        """The RRT* for the budget left (restored from a resumed run's checkpoint)."""
+        from .checkpoint import restore_tree
+        from .runner import build_planner
+        rrt = self.config.rrt_settings()
+        if rrt.time_budget is not None:
+            # the seeds' time counts against the run's budget, and the final polish of the
+            # classes keeps its share of it (the planner gets at least a second)
+            reserve = FINAL_POLISH_SHARE * rrt.time_budget if self.polisher is not None else 0.0
+            rrt = dataclasses.replace(rrt, time_budget=max(
+                min(1.0, rrt.time_budget), self.deadline.left() - reserve))
+        self.planner = build_planner(self.arm, self.steer, self.start, self.goal, rrt,
+                                     self.region, self.config.velocity_weight,
+                                     self.config.metric, self.obstacles, cspace=self.cspace)
+        if self.resume is not None:
+            if self.checkpoint is not None:
+                restore_tree(self.planner, self.checkpoint)
+            else:
+                self.say(f"{self.resume} has no checkpoint yet (the run ended before its first "
+                         "one): the tree starts afresh")
+        self.route_states = _route_states(self.routes, self.start, self.goal)
+        self.guide()
+
+    def on_progress(self, p):
+        """Between iterations: take the seeds that came, polish an improved tree path
+        (within a quarter of the wall time), show progress."""
+        self.poll_seeds()
+        _, c = p.best_goal()
+        polisher = self.polisher
+        if polisher is not None and c is not None and c != self._state["polished_cost"] \
+                and not self.stop():
+            elapsed = time.perf_counter() - self.t_run
+            if polisher.wall_s <= 0.25 * elapsed:
+                self._state["polished_cost"] = c
+                polisher.polish_path(p.result().segments, "tree (anytime)")
+                self.guide()
+        if self.progress:
+            best = "-" if c is None else f"{c:.5f} s"
+            b = polisher.best() if polisher else None
+            pol = "" if b is None else f"  polished {b['duration']:.5f} s"
+            msg = (f"iteration {p.iteration}  vertices {p.n}  tree {best}{pol}  steer "
+                   f"{p.counters['steer_successes']}/{p.counters['steer_calls']}")
+            _progress_line(p, msg, self._state)
+
+    def save_checkpoint(self, p):
+        if self.out_dir is not None and not self.write_errors:
+            from .checkpoint import save_tree
+            try:
+                save_tree(p, self.out_dir, self.problem, self.owner)
+            except OSError as exc:  # the run goes on; the answer is still printed and returned
+                self.write_errors.append(f"checkpoint: {exc}")
+                self.say(f"warning: cannot write the checkpoint ({exc}); the run goes on")
+
+    def grow_tree(self):
+        """RRT* until the budget, the iterations or a stop; then its best path verified."""
+        from .runner import verify_plan
+        self.build_tree()
+        try:
+            self.planner.run(progress=self.on_progress, checkpoint=self.save_checkpoint,
+                             should_stop=self.stopped, checkpoint_every=self.checkpoint_every)
+        finally:
+            if self.background is not None:
+                self.take_seeds(self.background.poll())
+                self.seeds.extend(self.background.close())
+                self.background = None
+        self.interrupted = self.stop()
+        if self.interrupted:
+            self.say("interrupted: verifying and saving the best path so far")
+        if self.progress:
+            sys.stderr.write("\n")
+        # the tree's own best, verified independently
+        self.check = verify_plan(self.arm, self.planner, self.obstacles)
+        self.tree = self.planner.result()
+
+    def polish_classes(self):
+        """The best tree path of each class polished (the budget allowing), the best of the
+        classes in full; the tree's verified path is offered too."""
+        polisher, check, tree = self.polisher, self.check, self.tree
+        if polisher is not None and not self.interrupted:
+            from .polishing import MAX_CLASSES
+            seen = {}
+            for cost, segs in self.planner.goal_paths():
+                label = polisher.classify(segs)
+                if label not in seen:
+                    seen[label] = (cost, segs)
+            for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:MAX_CLASSES]:
+                if self.deadline.passed():
+                    break
+                polisher.polish_path(segs, f"tree, best of class {label}")
+            polisher.refine(MAX_CLASSES)
+        if polisher is not None and tree.segments and check is not None and check.verified:
+            polisher.add_verified(tree.segments, "tree", check.without_simulation())
+
+    def report(self) -> PlanResult:
+        """The answer: the best verified path, the tree's own, the classes, the seeds."""
+        out = dict(self.problem)
+        out.update(self._run_json())
+        out["planned"] = self._planned_json()
+        best = self.polisher.best() if self.polisher else None
+        if best is not None:
+            out.update(self._polished_json(best))
+        linear = [e for e in self.seeds if e.get("label") == "linear start"]
+        if linear:
+            out["collocation"] = {k: v for k, v in linear[0].items() if k != "segments"}
+        if self.routes:
+            out["route_seeds"] = [{k: v for k, v in e.items() if k != "segments"}
+                                  for e in self.seeds if e.get("label") != "linear start"]
+        if self.cspace is not None:
+            out["cspace"] = _map_json(self.cspace, self.routes)
+        out["budget_cut"] = self.deadline.cut
+        out.update(self._answer_json(best, out["planned"]))
+        out["approximate"] = self.approximate
+        out["schema_version"] = SCHEMA_VERSION
+        out["versions"] = versions()
+        self.best = best
+        return PlanResult.from_json(out)
+
+    def _run_json(self) -> dict:
+        tree = self.tree
+        out = {
+            "steering": self.steer.name, "settings": self.config.to_json(),
+            "iterations": tree.iterations, "vertices": tree.vertices,
+            "history": tree.history, "wall_s": time.perf_counter() - self.t_run,
+            "planner_wall_s": tree.wall_s, "seed_wall_s": self.seed_wall,
+            "goal_tolerance": self.planner.settings.goal_tolerance,
+            "optimum": self.optimum.duration if self.optimum.success else None,
+            "interrupted": self.interrupted,
+        }
+        for k in ("steer_calls", "steer_successes", "rewire_attempts", "rewire_successes",
+                  "goal_attempts", "goal_successes"):
+            out[k] = tree.counters.get(k, 0)
+        return out
+
+    def _planned_json(self) -> dict:
+        tree, check = self.tree, self.check
+        planned = {"status": tree.status.value, "duration": tree.duration,
+                   "segments": Controls.json_of(tree.segments),
+                   "final_state": tree.path[-1].tolist() if tree.segments else None}
+        if check is not None:
+            planned.update(check.to_json())
+        if check is not None and check.simulation is not None:
+            planned["resim_final_state"] = check.final_state.tolist()
+            if self.arm.ndof == 2:
+                from .polishing import path_class
+                sim = check.simulation
+                planned["class"] = path_class(self.arm, sim.times, sim.states, self.obstacles)
+        return planned
+
+    def _polished_json(self, best) -> dict:
+        polisher = self.polisher
+        out = {"polished": {"duration": best["duration"], "class": best["class"],
+                            "source": best["source"],
+                            "segments": Controls.json_of(best["segments"]),
+                            **best["check"].to_json()}}
+        if self.all_classes:
+            out["classes"] = [{"class": e["class"], "duration": e["duration"],
+                               "source": e["source"], "segments": Controls.json_of(e["segments"]),
+                               **e["check"].to_json()} for e in polisher.ranked()]
+        out["polish_log"] = polisher.log
+        out["timeline"] = polisher.timeline
+        out["polish_wall_s"] = polisher.wall_s
+        return out
+
+    def _answer_json(self, best, planned) -> dict:
+        """The reported path: the best verified one (else the tree's, as it is)."""
+        if best is not None:
+            out = dict(status=PlanStatus.SUCCESS.value, duration=best["duration"],
+                       segments=Controls.json_of(best["segments"]), verified=True,
+                       source=best["source"], **{k: v for k, v in best["check"].to_json().items()
+                                                 if k != "verified"})
+            if self.arm.ndof == 2:
+                out["motion"] = best["class"].split()[0]
+                out["class"] = best["class"]
+            return out
+        check = self.check
+        out = dict(status=self.tree.status.value, duration=self.tree.duration,
+                   segments=planned["segments"],
+                   verified=bool(check is not None and check.verified), source="tree")
+        if check is not None:
+            out.update({k: v for k, v in check.to_json().items() if k != "verified"})
+            if self.arm.ndof == 2:
+                out["motion"] = planned["class"].split()[0]
+        return out
+
+    def infeasible(self) -> PlanResult:
+        """The answer of a run whose map proves that no motion joins start and goal."""
+        self.interrupted = False
+        out = dict(self.problem)
+        out.update({
+            "steering": self.steer.name, "settings": self.config.to_json(),
+            "status": PlanStatus.INFEASIBLE.value, "duration": None, "segments": [],
+            "verified": False, "reason": "no motion exists: " + self.certificate["reason"],
+            "certificate": self.certificate, "cspace": _map_json(self.cspace, []),
+            "iterations": 0, "vertices": 0, "planner_wall_s": 0.0, "seed_wall_s": 0.0,
+            "planned": {"status": PlanStatus.INFEASIBLE.value, "duration": None,
+                        "segments": []},
+            "interrupted": False, "approximate": False, "budget_cut": False,
+            "wall_s": time.perf_counter() - self.t_run,
+            "schema_version": SCHEMA_VERSION, "versions": versions(),
+        })
+        self.best = None
+        return PlanResult.from_json(out)
+
+
+def _route_states(routes, start, goal, per_route: int = 200):
+    """States along the routes (rest-to-rest speeds, :func:`~resarm_drake.collocation.
+    route_guess`) for the path-biased samples, or None without routes."""
+    if not routes:
+        return None
+    from ..collocation import route_guess
+    return np.vstack([route_guess(start, goal, r.q, per_route)[1] for r in routes])
+
+
+def _map_json(cspace, routes) -> dict:
+    return {"grid": list(cspace.shape), "bound_m": cspace.bound,
+            "free_share": float(np.mean(cspace.classes == 1)),
+            "blocked_share": float(np.mean(cspace.classes == -1)),
+            "routes": [r.to_json() for r in routes]}
+
+
+def _progress_line(p, msg, state):
+    """Progress of a run: on a terminal one live line with a bar of the budget spent; in a
+    log (stderr not a terminal) a plain line every :data:`LOG_PROGRESS_EVERY` seconds."""
+    s = p.settings
+    elapsed = p.run_elapsed
+    if s.time_budget is not None:
+        frac = min(1.0, elapsed / s.time_budget)
+    else:
+        frac = min(1.0, (p.iteration - p.run_start_iteration) / max(1, s.iterations))
+    if sys.stderr.isatty():
+        width = 20
+        bar = "#" * int(round(frac * width))
+        sys.stderr.write(f"\r[resarm plan] [{bar:<{width}s}] {100 * frac:3.0f} %  {msg}   ")
+        sys.stderr.flush()
+    elif elapsed - state.get("last_log", -np.inf) >= LOG_PROGRESS_EVERY:
+        state["last_log"] = elapsed
+        sys.stderr.write(f"[resarm plan] {elapsed:.0f} s ({100 * frac:.0f} % of the budget)  "
+                         f"{msg}\n")
+        sys.stderr.flush()
+
+
+__all__ = ["Deadline", "PlanRun", "seeds_wanted"]
