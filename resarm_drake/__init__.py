@@ -29,13 +29,13 @@ from .animation import animate
 from .collocation import CollocationResult, CollocationStatus, collocate
 from .api import plan
 from .planning import PlannerConfig, PlanResult, PlanStatus, Scenario
-from .polish import polish
+from .polish import PolishStatus, polish
 from .steering import SteerResult, SteerStatus, make_steering
 
 __version__ = "0.1.0"
 
 __all__ = ["ArmModel", "CollocationResult", "CollocationStatus", "InvalidStateError",
-           "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "ResarmError",
-           "Scenario", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
+           "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "PolishStatus",
+           "ResarmError", "Scenario", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
            "UnknownSteeringError", "animate", "collocate", "load_arm", "make_steering", "plan",
            "polish"]

@@ -113,7 +113,7 @@ def animate(result=None, *, arm=None, start=None, segments=None, obstacles=(),
     from .arms.model import add_arm_to_plant
     from .export import sample
     from .files import atomic_write_text
-    from .planning.polishing import end_effector
+    from .planning.classes import end_effector
 
     arm, start, segs = _result_parts(result, arm, start, segments)
     if not obstacles and isinstance(result, dict) and result.get("obstacles"):

@@ -126,7 +126,7 @@ def _run(arm, steer, scenario, stop, saved, checkpoint, resume, out_dir, progres
     """The run (its seeds' process started first: its imports overlap the warm-up), and its
     answer written to the run folder."""
     from .files import versions
-    from .planning.polishing import BackgroundCollocation
+    from .planning.seeds import BackgroundCollocation
     from .planning.run import PlanRun, seeds_wanted
     background = BackgroundCollocation() if seeds_wanted(arm, scenario) else None
     try:

@@ -520,7 +520,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                         wall)
 
 
-__all__ = ["PolishResult", "clearance_and_gradient", "polish", "simplify_segments",
+__all__ = ["PolishResult", "PolishStatus", "clearance_and_gradient", "polish", "simplify_segments",
            "snap_to_bang_bang"]
 
 

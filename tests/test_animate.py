@@ -22,7 +22,7 @@ import pytest
 import resarm_drake as rd
 from resarm_drake import animation as anim
 from resarm_drake.export import sample
-from resarm_drake.planning.polishing import end_effector
+from resarm_drake.planning.classes import end_effector
 
 #: Screenshot size [px]; the view (animation.view_box) spans it.
 SIZE = 600

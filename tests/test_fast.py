@@ -165,7 +165,7 @@ def test_screen_spring_table_is_the_closed_form_within_its_stated_error(arms, rn
     from resarm_drake.arms.fast.kernels import spring_torque_and_slope
     from resarm_drake.arms.fast.kernels import with_spring_table
     from resarm_drake.arms.fast.layout import SP_TN
-    from resarm_drake.steering.bangbang2 import SCREEN_SPRING_TABLE
+    from resarm_drake.steering.bang_bang_two_dof import SCREEN_SPRING_TABLE
     arm = arms["ra2"]
     P = FastArm(arm.params).P
     pad, spacing = SCREEN_SPRING_TABLE

@@ -12,7 +12,7 @@ from resarm_drake.arms.fast import simulate_2dof, simulate_2dof_sensitivity
 from resarm_drake.arms.simulate import resimulate
 from resarm_drake.collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
 from resarm_drake.planning import PRESETS, PlannerConfig, RRTStarSettings, build_planner
-from resarm_drake.planning.polishing import path_class, winding_sign
+from resarm_drake.planning.classes import path_class, winding_sign
 from resarm_drake.polish import (clearance_and_gradient, polish, segments_duration,
                                  simplify_segments, snap_to_bang_bang)
 from resarm_drake.steering.common import goal_distance

@@ -9,7 +9,7 @@ from resarm_drake.arms.fast import FastArm
 from resarm_drake.arms.simulate import resimulate
 from resarm_drake.motion import classify_motion
 from resarm_drake.steering import make_steering
-from resarm_drake.steering.bangbang2 import candidate_sequences
+from resarm_drake.steering.bang_bang_two_dof import candidate_sequences
 from resarm_drake.steering.pairs import reachable_pairs
 from resarm_drake.steering.verify import verify
 
@@ -230,7 +230,7 @@ def test_screen_survives_a_simulation_that_blows_up():
     NaN.  The screen gives that candidate up (infinite residual) instead of raising from
     ``np.linalg.solve``, and a steering call whose guesses lead there still answers."""
     from resarm_drake.arms.fast import simulate_2dof
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     arm = rd.load_arm("ra2")
     st = make_steering(arm, "bang-bang", enforce_limits=False)
     x0 = np.array([0.4098969, -1.38185652, 11.324098, 5.13452341])
@@ -256,7 +256,7 @@ def test_coarse_event_location_errs_less_than_the_screen_step(arms, rng):
     screen's 20 ms RK4 steps differ from the integrator's 1 ms ones (the screened point
     is refined at 1 ms anyway); the default stays exact."""
     from resarm_drake.arms.fast import simulate_2dof
-    from resarm_drake.steering.bangbang2 import SCREEN_H
+    from resarm_drake.steering.bang_bang_two_dof import SCREEN_H
     arm = arms["ra2"]
     P = FastArm(arm.params).P
     cands = np.array([c[2] for c in candidate_sequences(np.asarray(arm.torque_limits))])
@@ -283,7 +283,7 @@ def test_coarse_event_location_errs_less_than_the_screen_step(arms, rng):
 def test_coarse_screen_iterations_keep_the_answers(monkeypatch):
     """The screen's coarse first iterations (the default) give the same answers as an
     exact screen on reachable pairs of the 6.7 protocol, each re-simulated."""
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     from resarm_drake.steering.verify import check_segments
     arm = rd.load_arm("ra2")
     st = make_steering(arm, "bang-bang", enforce_limits=False)
@@ -305,7 +305,7 @@ def test_coarse_screen_steps_hand_over_to_the_screen_step():
     SCREEN_H simulation at its durations, and a start that already meets the tolerance on
     the coarse model is simulated again on the fine one before it counts (the hand-over)."""
     from resarm_drake.arms.fast import simulate_2dof
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     arm = rd.load_arm("ra2")
     st = make_steering(arm, "bang-bang", enforce_limits=False)
     assert bb.SCREEN_H_COARSE > bb.SCREEN_H and bb.SCREEN_COARSE_ITERATIONS > 0
@@ -378,7 +378,7 @@ def test_long_guess_answers_a_pair_that_no_primary_guess_answers():
     to the goal, and the call ends there; without the long guess the fallback guesses run
     (the premise) and answer it with the same root."""
     from resarm_drake.planning.presets import REGION_RA2
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     from resarm_drake.steering.verify import check_segments
     arm = rd.load_arm("ra2")
     on = make_steering(arm, "bang-bang", enforce_limits=False, fallback_snopt=False)
@@ -407,7 +407,7 @@ def test_long_guess_only_where_the_primary_guesses_find_nothing():
     for bit, as without it.  Within a caller's budget the long guess is scaled to fit it and
     dropped where it then coincides with a primary guess; a planner has none."""
     from resarm_drake.errors import ParameterError
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     from resarm_drake.steering import planner_steering
     arm = rd.load_arm("ra2")
     on = make_steering(arm, "bang-bang", enforce_limits=False)
@@ -465,7 +465,7 @@ def test_no_snopt_program_from_a_screened_point_on_a_zero_bound():
     to SNOPT (the default); with SNOPT from such points (as before) the programs run and
     are infeasible, and every call gives the same answer either way."""
     from resarm_drake.steering import planner_steering
-    from resarm_drake.steering import bangbang2 as bb
+    from resarm_drake.steering import bang_bang_two_dof as bb
     from resarm_drake.steering.verify import check_segments
     arm = rd.load_arm("ra2")
     st = planner_steering(arm, "bang-bang")

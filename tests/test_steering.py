@@ -301,7 +301,7 @@ def test_compiled_curve_crossings_give_the_bits_of_the_numpy_version(arms):
     before) equal the numpy reference bit for bit on the traced curves of 150 pairs of each
     of three kinds, both sequences, and on hand-made curves that touch, cross at a sample,
     run apart or turn back."""
-    from resarm_drake.steering import bangbang as bb
+    from resarm_drake.steering import bang_bang_one_dof as bb
     from resarm_drake.steering.pairs import reachable_pairs
     arm = arms["ra1"]
     steer = rd.make_steering(arm, "bang-bang")

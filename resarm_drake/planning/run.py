@@ -77,7 +77,7 @@ class PlanRun:
     belonging to; ``checkpoint``: its checked checkpoint (None: the tree starts afresh);
     ``out_dir``: where the tree's checkpoints go (None: nowhere); ``stop()``: True ends
     the run (it then verifies and reports as usual); ``background``: a started
-    :class:`~resarm_drake.planning.polishing.BackgroundCollocation` (the seeds' process,
+    :class:`~resarm_drake.planning.seeds.BackgroundCollocation` (the seeds' process,
     given its jobs once the routes are known), or None.
     """
 
@@ -186,7 +186,7 @@ class PlanRun:
         if not (self.config.polish and self.cspace is not None) or self.stop():
             self.close_background()
             return
-        from .polishing import BackgroundCollocation
+        from .seeds import BackgroundCollocation
         jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
                 for k, r in enumerate(self.routes)] + [{"label": "linear start"}]
         if self.background is None:
@@ -200,7 +200,7 @@ class PlanRun:
         self.start_background()
         self.optimum = self.steer(self.start, self.goal)
         if self.config.polish:
-            from .polishing import Polisher
+            from .classes import Polisher
             self.polisher = Polisher(self.arm, self.start, self.goal, self.obstacles,
                                      fast=self.steer.fast, h_max=self.steer.h_max,
                                      t0=self.t_run, should_stop=self.stopped,
@@ -311,7 +311,7 @@ class PlanRun:
         classes in full; the tree's verified path is offered too."""
         polisher, check, tree = self.polisher, self.check, self.tree
         if polisher is not None and not self.interrupted:
-            from .polishing import MAX_CLASSES
+            from .classes import MAX_CLASSES
             seen = {}
             for cost, segs in self.planner.goal_paths():
                 label = polisher.classify(segs)
@@ -375,7 +375,7 @@ class PlanRun:
         if check is not None and check.simulation is not None:
             planned["resim_final_state"] = check.final_state.tolist()
             if self.arm.ndof == 2:
-                from .polishing import path_class
+                from .classes import path_class
                 sim = check.simulation
                 planned["class"] = path_class(self.arm, sim.times, sim.states, self.obstacles)
         return planned

@@ -1,7 +1,7 @@
 """The seeds' second process: ``python -m resarm_drake.planning.seed_worker``.
 
 It reads one JSON job description on stdin (the arm's source, start, goal, obstacles
-and the jobs of :class:`~resarm_drake.planning.polishing.BackgroundCollocation`) and
+and the jobs of :class:`~resarm_drake.planning.seeds.BackgroundCollocation`) and
 writes one JSON line per finished job on stdout.  A process of its own, not
 multiprocessing's spawn: spawn imports the caller's main module again, which a
 script without an ``if __name__ == "__main__":`` guard (or a notebook) does not allow.
@@ -24,7 +24,7 @@ def main() -> int:
 
     from ..arms import load_arm
     from ..collision import Obstacle
-    from .polishing import collocation_seed
+    from .seeds import collocation_seed
 
     spec = json.loads(sys.stdin.readline())
     arm = load_arm(spec["arm"])

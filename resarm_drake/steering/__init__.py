@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from ..errors import ParameterError, UnknownSteeringError
 from .analytic import AnalyticSteering, ApproxAnalyticSteering
-from .bangbang import BangBangSteering
-from .bangbang2 import BangBang2Steering
+from .bang_bang_one_dof import BangBangSteering
+from .bang_bang_two_dof import BangBang2Steering
 from .common import GOAL_TOLERANCE, goal_distance
 from .result import SteerResult, SteerStatus
 

@@ -16,14 +16,12 @@ to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
 
 from __future__ import annotations
 
-import json
-import math
 import time
 
 import numpy as np
 
 from ..controls import Controls
-from ..polish import polish, segments_duration, snap_to_bang_bang
+from ..polish import polish, segments_duration
 
 #: Classes whose best tree path is polished at the end of a run (best first).
 MAX_CLASSES = 6
@@ -220,151 +218,4 @@ class Polisher:
         return entry
 
 
-#: Major iterations of each collocation stage of a seed (an iteration of the compiled
-#: collocation costs a few hundredths of a second; good routes converge in far fewer).
-ROUTE_ITERATIONS = 500
-#: Knots of a seed's collocation.
-ROUTE_KNOTS = 61
-
-
-def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
-    """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
-    configuration-space map), around the obstacles, snapped to bang-bang.
-
-    The collocation is the compiled one (:func:`resarm_drake.fast_collocation.fast_collocate`):
-    the seed is polished and verified on the true model afterwards.  Returns a JSON-ready
-    dict: the collocation's duration, status, wall time, and ``segments`` of its bang-bang
-    snap in the one JSON form of controls (:meth:`resarm_drake.controls.Controls.to_json`).
-    """
-    from ..collocation import linear_guess, route_guess
-    from ..fast_collocation import fast_collocate
-    t0 = time.perf_counter()
-    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    if route is None:
-        ts, xs = linear_guess(start, goal, ROUTE_KNOTS)
-    else:
-        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), ROUTE_KNOTS)
-    col = fast_collocate(arm, start, goal, ts, xs, obstacles=obstacles,
-                         max_iterations=ROUTE_ITERATIONS)
-    entry = {"init": "linear" if route is None else "route", "duration": col.duration,
-             "success": col.success, "status": col.solver_status,
-             "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
-    segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
-            if col.success and math.isfinite(col.duration) else [])
-    entry["snapped_segments"] = len(segs)
-    entry["segments"] = Controls.json_of(segs)
-    return entry
-
-
-class BackgroundCollocation:
-    """:func:`collocation_seed` for each job in a second process, while the planner uses this one.
-
-    The process (:mod:`resarm_drake.planning.seed_worker`) starts at once (its imports
-    take seconds) and waits for its jobs (:meth:`submit`); given the problem here, the
-    jobs are submitted at once.  ``jobs``: dicts with an optional ``route``
-    (configurations) and a ``label``; the default is the one collocation from a straight
-    line.  Its time is bounded by the run: :meth:`close` ends it when the run is over.
-    Where no process can be started, the jobs run at once, inline.
-    """
-
-    def __init__(self, arm=None, start=None, goal=None, obstacles=(), jobs=None):
-        import queue
-        import subprocess
-        import sys
-        self.jobs = []
-        self.results = []
-        self.received = 0
-        self.t0 = time.perf_counter()
-        self._queue = queue.Queue()
-        try:
-            # a session of its own: the terminal's Ctrl-C is the parent's to act on
-            self._proc = subprocess.Popen(
-                [sys.executable, "-m", "resarm_drake.planning.seed_worker"],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                text=True, start_new_session=True)
-        except OSError:
-            self._proc = None
-        if arm is not None:
-            self.submit(arm, start, goal, obstacles, jobs)
-
-    def submit(self, arm, start, goal, obstacles, jobs=None):
-        """The problem and the jobs (once)."""
-        import threading
-        self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
-        self.t0 = time.perf_counter()
-        spec = {"arm": arm.source, "start": list(map(float, start)),
-                "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
-                "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
-                          for k, v in j.items()} for j in self.jobs]}
-        if self._proc is not None:
-            try:
-                self._proc.stdin.write(json.dumps(spec) + "\n")
-                self._proc.stdin.close()
-            except OSError:  # it ended already
-                self._proc = None
-        if self._proc is None:
-            for job in self.jobs:
-                entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
-                entry["label"] = job.get("label", "linear start")
-                self.results.append(entry)
-            return
-        threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True).start()
-
-    def _read(self, stream):
-        try:
-            for line in stream:
-                try:
-                    self._queue.put(json.loads(line))
-                except ValueError:  # not a seed's line
-                    continue
-        except (OSError, ValueError):  # closed by close()
-            pass
-
-    @property
-    def done(self) -> bool:
-        return self.received >= len(self.jobs)
-
-    def poll(self) -> list:
-        """The seeds' dicts that became ready since the last call (each once)."""
-        if self._proc is None:
-            r, self.results = self.results, []
-            self.received += len(r)
-            return r
-        import queue
-        out = []
-        while True:
-            try:
-                out.append(self._queue.get_nowait())
-            except queue.Empty:
-                break
-        self.received += len(out)
-        if self.jobs and self.done:
-            self.close()
-        return out
-
-    def close(self) -> list:
-        """End the process if it still runs; one dict per job left unfinished."""
-        left = [{"label": j.get("label", "linear start"), "success": False,
-                 "status": "not finished when the run ended",
-                 "wall_s": time.perf_counter() - self.t0, "segments": []}
-                for j in self.jobs[self.received:]]
-        if self._proc is not None:
-            if self._proc.poll() is None:
-                self._proc.terminate()
-            try:
-                self._proc.wait(timeout=5)
-            except Exception:  # noqa: BLE001 - it did not end on SIGTERM
-                self._proc.kill()
-                self._proc.wait()
-            for stream in (self._proc.stdin, self._proc.stdout):
-                try:
-                    stream.close()
-                except (OSError, ValueError):
-                    pass
-        self._proc = None
-        self.received = len(self.jobs)
-        return left
-
-
-__all__ = ["MAX_CLASSES", "BackgroundCollocation", "Polisher", "collocation_seed",
-           "end_effector", "path_class", "winding_sign"]
+__all__ = ["MAX_CLASSES", "Polisher", "end_effector", "path_class", "winding_sign"]
