@@ -17,6 +17,7 @@ resolved configuration) and the run's counters.
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 from .errors import ParameterError, require_number
@@ -28,6 +29,10 @@ RESULT_FILE = "result.json"
 #: Seconds between tree checkpoints (the first comes with the first solution).
 CHECKPOINT_EVERY = 30.0
 MAX_CHECKPOINT_EVERY = 24 * 3600.0
+#: Seconds of warm-up from which it was a compile of the kernels (a fresh install's first
+#: run, about a minute), whose time a budget does not count; loading them from numba's
+#: cache takes well under this.
+COMPILE_S = 5.0
 #: The files of a run folder (the figures' names come from the plots).
 RUN_FILES = ("settings.json", "result.json", "checkpoint.npz", "tree.png", "cspace.png",
              "motion.png", "workspace.png", "cost_history.png")
@@ -36,7 +41,8 @@ RUN_FILES = ("settings.json", "result.json", "checkpoint.npz", "tree.png", "cspa
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
          preset: str | None = None, out_dir=None, resume=None, overwrite: bool = False,
          checkpoint_every: float = CHECKPOINT_EVERY, progress: bool = False,
-         all_classes: bool = True, should_stop=None, **settings) -> PlanResult:
+         all_classes: bool = True, should_stop=None, budget_start: float | None = None,
+         **settings) -> PlanResult:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
     ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``), an ArmModel, or a
@@ -51,6 +57,9 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     unless ``overwrite``.  ``resume``: a folder of an earlier run whose tree
     grows on (its scenario is used; a run killed before its first checkpoint
     starts its tree afresh).
+    ``budget_start``: the ``time.perf_counter()`` time the time budget counts from (default:
+    this call, so that loading the compiled kernels counts; a fresh install's one-time
+    compile of them, :data:`COMPILE_S` or more, never does).
     ``should_stop``: a callable asked between iterations and polish steps (True
     ends the run, which then verifies and reports as usual); by default Ctrl-C
     and SIGTERM set such a flag for the run's duration (:class:`InterruptFlag`).
@@ -61,6 +70,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     from .planning.scenario import Scenario
     from .steering import planner_steering
 
+    t_call = time.perf_counter()
     require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
                    lo_open=True)
     model = arm if isinstance(arm, ArmModel) else None
@@ -112,32 +122,35 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     try:
         if should_stop is not None:
             return _run(model, steer, scenario, should_stop, saved, checkpoint, resume, out_dir,
-                        progress, all_classes, checkpoint_every)
+                        progress, all_classes, checkpoint_every, t_call if budget_start is None else budget_start)
         with InterruptFlag() as stop:
             return _run(model, steer, scenario, stop, saved, checkpoint, resume, out_dir,
-                        progress, all_classes, checkpoint_every)
+                        progress, all_classes, checkpoint_every, t_call if budget_start is None else budget_start)
     finally:
         if lock is not None:
             lock.release()
 
 
 def _run(arm, steer, scenario, stop, saved, checkpoint, resume, out_dir, progress, all_classes,
-         checkpoint_every) -> PlanResult:
+         checkpoint_every, budget_start) -> PlanResult:
     """The run (its seeds' process started first: its imports overlap the warm-up), and its
     answer written to the run folder."""
     from .files import versions
-    from .planning.seeds import BackgroundCollocation
     from .planning.run import PlanRun, seeds_wanted
+    from .planning.seeds import BackgroundCollocation
     background = BackgroundCollocation() if seeds_wanted(arm, scenario) else None
     try:
-        _warm_up(arm, steer)  # outside the budget: a fresh install compiles its kernels here
+        t0 = time.perf_counter()
+        _warm_up(arm, steer)
+        if time.perf_counter() - t0 >= COMPILE_S:
+            budget_start = time.perf_counter()  # a fresh install compiled: not the run's time
         if out_dir is not None and resume is None:
             scenario.save(out_dir, {"versions": versions()})
         run = PlanRun(arm, steer, scenario, stop, checkpoint=checkpoint,
                       owner=saved.config.to_json() if saved is not None else None,
                       resume=resume, out_dir=out_dir, progress=progress,
                       all_classes=all_classes, checkpoint_every=checkpoint_every,
-                      background=background)
+                      background=background, budget_start=budget_start)
         background = None  # the run's now
         result = run.execute()
     finally:

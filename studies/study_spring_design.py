@@ -25,8 +25,11 @@ import numpy as np
 
 #: The thesis's spring (Appendix A): stiffness [N/m] and pre-stress [N].
 THESIS_K, THESIS_F0 = 150.0, 6.0
-#: The grid: shares of the thesis's values.
-SHARES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
+#: The grid: shares of the thesis's values (to 8: the two-dof arm's fastest springs lie
+#: beyond 4).
+SHARES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
+#: The coarser grid of the obstacle case.
+OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0)
 QUICK_SHARES = (0.5, 1.0, 1.5)
 
 
@@ -90,8 +93,8 @@ def main(argv=None):
                 if sk == 0.0:
                     continue  # a spring of no stiffness: the pre-stress alone (f0 > 0 only)
                 jobs.append((arm_name, THESIS_K * sk, THESIS_F0 * sf,
-                             args.obstacle if (sk in (0.5, 1.0, 2.0) and
-                                               sf in (0.5, 1.0, 2.0)) else 0.0))
+                             args.obstacle if (sk in OBSTACLE_SHARES and
+                                               sf in OBSTACLE_SHARES) else 0.0))
     rows = [r for r in run_sweep(optimum_job, jobs, workers=args.workers)
             if isinstance(r, dict)]
     os.makedirs(args.out, exist_ok=True)
@@ -113,6 +116,15 @@ def main(argv=None):
                   f"{100 * (t / best['optimum_s'] - 1):+.2f} % of the fastest")
         if none:
             print(f"  without a spring: {none[0]['optimum_s']:.6f} s")
+        around = [r for r in rows if r["arm"] == arm_name and r.get("obstacle_s") is not None]
+        if around:
+            b = min(around, key=lambda r: r["obstacle_s"])
+            t = [r["obstacle_s"] for r in around
+                 if r["k_N_per_m"] == THESIS_K and r["f0_N"] == THESIS_F0]
+            print(f"  around the (0.8, 0, 0.2) obstacle: fastest k {b['k_N_per_m']} N/m, f0 "
+                  f"{b['f0_N']} N: {b['obstacle_s']:.6f} s (verified)"
+                  + (f"; the thesis's spring {t[0]:.6f} s, {100 * (t[0] / b['obstacle_s'] - 1):+.2f} %"
+                     if t else ""))
     _figure(rows, os.path.join(args.out, "spring_design.png"))
     print(os.path.join(args.out, "spring_design.csv"))
     return 0

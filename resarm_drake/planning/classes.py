@@ -92,9 +92,12 @@ class Polisher:
         self.time_left = time_left or (lambda: math.inf)
         #: perf_counter time after which a running polish stops simulating (None: none)
         self.deadline = deadline
+        self._walls = []  # wall time of each polish so far [s]
 
     def _fits(self) -> bool:
-        return self.time_left() >= MIN_POLISH_S
+        """Whether a polish fits the time left: at least MIN_POLISH_S, and as long as the
+        longest of the last three took (many obstacles make every polish slower)."""
+        return self.time_left() >= max([MIN_POLISH_S] + self._walls[-3:])
 
     def trajectory(self, segments):
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
@@ -147,6 +150,7 @@ class Polisher:
                         else None, res.check, quick)
         wall = time.perf_counter() - t0
         self.wall_s += wall
+        self._walls.append(wall)
         self.log.append({"source": source, "class": label, "input_s": planned,
                          "polished_s": res.duration if res.improved else None,
                          "status": res.status.value, "quick": quick, "wall_s": wall})
@@ -194,9 +198,11 @@ class Polisher:
                 if self.should_stop() or not self._fits():
                     return n
                 grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
+                t0 = time.perf_counter()
                 r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
                            fast=self.fast, feasible_input=False, should_stop=self.should_stop,
                            deadline=self.deadline, **QUICK)
+                self._walls.append(time.perf_counter() - t0)
                 if not r.improved:
                     break
                 segs = r.segments

@@ -41,9 +41,19 @@ FINAL_POLISH_SHARE = 0.1
 #: Seconds of a time budget kept for what follows the deadline: the independent
 #: re-simulation of the answer, and writing it.
 END_RESERVE_S = 1.0
+#: Seconds of a time budget kept, beside END_RESERVE_S, for the figures of a run folder.
+FIGURES_RESERVE_S = 1.0
 #: Seconds of budget the seeds from the unobstructed local optima need to start: their
 #: multistart steering alone takes about a second, each polish of them one or more.
 FREE_OPTIMA_MIN_S = 5.0
+#: Up to this many obstacles the unobstructed optima are polished as seeds; among more,
+#: each of their grown-obstacle polishes costs seconds and the routes' seeds (one per
+#: homotopy class) take their place.
+FREE_OPTIMA_MAX_OBSTACLES = 8
+#: The compiled screen of the direct answer: a path this far inside the grown obstacles
+#: [m] is not re-simulated to be refused (the compiled and the reference trajectories
+#: agree to far better than this).
+SCREEN_CLEARANCE_M = 1e-3
 #: Seconds between progress lines when stderr is not a terminal (a log file).
 LOG_PROGRESS_EVERY = 10.0
 
@@ -78,12 +88,13 @@ class PlanRun:
     ``out_dir``: where the tree's checkpoints go (None: nowhere); ``stop()``: True ends
     the run (it then verifies and reports as usual); ``background``: a started
     :class:`~resarm_drake.planning.seeds.BackgroundCollocation` (the seeds' process,
-    given its jobs once the routes are known), or None.
+    given its jobs once the routes are known), or None; ``budget_start``: the
+    ``time.perf_counter()`` time the time budget counts from (None: now).
     """
 
     def __init__(self, arm, steer, scenario, stop, *, owner=None, checkpoint=None, resume=None,
                  out_dir=None, progress=False, all_classes=True, checkpoint_every=30.0,
-                 background=None):
+                 background=None, budget_start=None):
         from .runner import region_of
         self.t_run = time.perf_counter()
         self.arm, self.steer = arm, steer
@@ -102,10 +113,12 @@ class PlanRun:
         self.checkpoint_every = checkpoint_every
         self.background = background
         budget = self.config.time_budget
-        # the last verification and the answer's writing come after the deadline: they get
-        # END_RESERVE_S of it
-        self.deadline = Deadline(self.t_run, None if self.config.iterations is not None
-                                 or budget is None else max(0.5 * budget, budget - END_RESERVE_S))
+        # the last verification, the answer's writing and a run folder's figures come after
+        # the deadline: they get END_RESERVE_S (and FIGURES_RESERVE_S) of it
+        t0 = self.t_run if budget_start is None else min(budget_start, self.t_run)
+        reserve = END_RESERVE_S + (FIGURES_RESERVE_S if out_dir is not None else 0.0)
+        self.deadline = Deadline(t0, None if self.config.iterations is not None
+                                 or budget is None else max(0.5 * budget, budget - reserve))
         self.cspace, self.certificate, self.routes = None, None, []
         self.optimum = self.polisher = self.planner = self.check = self.tree = None
         self.seeds = []  # the collocation seeds' entries, in the order they came
@@ -150,16 +163,29 @@ class PlanRun:
 
     # ------------------------------------------------------------------ steps
     def execute(self) -> PlanResult:
-        """Every step; the answer."""
+        """Every step; the answer (with each step's wall time in ``step_wall_s``)."""
+        steps = {}
+
+        def timed(name, step):
+            t0 = time.perf_counter()
+            out = step()
+            steps[name] = time.perf_counter() - t0
+            return out
+
         try:
-            if self.map_scene():
-                return self.infeasible()
-            self.seed()
-            self.grow_tree()
-            self.polish_classes()
-            return self.report()
+            if timed("map", self.map_scene):
+                result = self.infeasible()
+            else:
+                timed("seeds", self.seed)
+                timed("tree", self.grow_tree)
+                timed("polish_classes", self.polish_classes)
+                result = timed("report", self.report)
         finally:
+            t0 = time.perf_counter()
             self.close_background()
+            steps["close"] = time.perf_counter() - t0
+        result.details["step_wall_s"] = steps
+        return result
 
     def map_scene(self) -> bool:
         """The configuration-space map and its routes; True when it proves that no motion
@@ -194,6 +220,17 @@ class PlanRun:
                                                     self.obstacles)
         self.background.submit(self.arm, self.start, self.goal, self.obstacles, jobs)
 
+    def _may_clear(self, segments) -> bool:
+        """Whether the compiled trajectory of ``segments`` may clear the obstacles (a screen
+        before the independent verification, which alone says verified: a path the compiled
+        model sees 1 mm inside an obstacle is not worth its re-simulation)."""
+        if not self.obstacles:
+            return True
+        from ..collision import FastCollisionChecker
+        _times, states = self.polisher.trajectory(segments)
+        return bool(FastCollisionChecker(self.arm, self.obstacles).clearance(states).min()
+                    > -SCREEN_CLEARANCE_M)
+
     def seed(self):
         """The direct answer, and around the obstacles the seeds (see the module docstring)."""
         from ..steering import make_steering
@@ -206,7 +243,7 @@ class PlanRun:
                                      t0=self.t_run, should_stop=self.stopped,
                                      time_left=self.deadline.left, deadline=self.deadline.end)
             direct_ok = False
-            if self.optimum.success:
+            if self.optimum.success and self._may_clear(self.optimum.segments):
                 from ..steering.verify import check_segments
                 chk = check_segments(self.arm, self.start, self.goal, self.optimum.segments,
                                      self.steer.goal_tolerance + 1e-6,
@@ -221,7 +258,8 @@ class PlanRun:
             if self.background is not None:
                 self.say(f"collocation along {len(self.routes)} route(s) and from a straight "
                          "line around the obstacles (second process) ...")
-                if self.deadline.left() >= FREE_OPTIMA_MIN_S:
+                if (self.deadline.left() >= FREE_OPTIMA_MIN_S
+                        and len(self.obstacles) <= FREE_OPTIMA_MAX_OBSTACLES):
                     self.say("polishing the unobstructed local optima around the obstacles ...")
                     self.polisher.seed_free_optima(
                         lambda **kw: make_steering(self.arm, self.config.steering, **kw),

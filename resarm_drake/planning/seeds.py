@@ -19,6 +19,24 @@ from ..polish import snap_to_bang_bang
 ROUTE_ITERATIONS = 500
 #: Knots of a seed's collocation.
 ROUTE_KNOTS = 61
+#: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
+MAX_SEED_OBSTACLES = 8
+#: An obstacle is near a seed's guess when its clearance along it is below this [m].
+NEAR_M = 0.15
+
+
+def near_obstacles(arm, obstacles, states) -> list:
+    """The obstacles a seed's collocation keeps clear: all of a few, and of many those within
+    :data:`NEAR_M` of the arm along its guess ``states`` (each knot carries one constraint
+    per point and obstacle; a far one cannot bind, and the polish and the verification
+    that follow see every obstacle)."""
+    obstacles = list(obstacles)
+    if len(obstacles) <= MAX_SEED_OBSTACLES:
+        return obstacles
+    from ..collision import FastCollisionChecker
+    q = np.asarray(states)[:, :arm.ndof]
+    return [o for o in obstacles
+            if FastCollisionChecker(arm, [o]).clearance(q).min() < NEAR_M]
 
 
 def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
@@ -38,7 +56,7 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
         ts, xs = linear_guess(start, goal, ROUTE_KNOTS)
     else:
         ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), ROUTE_KNOTS)
-    col = fast_collocate(arm, start, goal, ts, xs, obstacles=obstacles,
+    col = fast_collocate(arm, start, goal, ts, xs, obstacles=near_obstacles(arm, obstacles, xs),
                          max_iterations=ROUTE_ITERATIONS)
     entry = {"init": "linear" if route is None else "route", "duration": col.duration,
              "success": col.success, "status": col.solver_status,
@@ -90,21 +108,27 @@ class BackgroundCollocation:
                 "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
                 "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
                           for k, v in j.items()} for j in self.jobs]}
-        if self._proc is not None:
-            try:
-                self._proc.stdin.write(json.dumps(spec) + "\n")
-                self._proc.stdin.close()
-            except OSError:  # it ended already
-                self._proc = None
+        if self._proc is not None and self._proc.poll() is not None:
+            self._proc = None  # it ended already
         if self._proc is None:
             for job in self.jobs:
                 entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
                 entry["label"] = job.get("label", "linear start")
                 self.results.append(entry)
             return
-        threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True).start()
+        # written from a thread: the spec (the routes) outgrows a pipe's buffer, and the
+        # process reads it only once its imports are done
+        threading.Thread(target=self._exchange, args=(self._proc, json.dumps(spec) + "\n"),
+                         daemon=True).start()
 
-    def _read(self, stream):
+    def _exchange(self, proc, spec):
+        """Hand the process its spec, then queue each line it answers."""
+        try:
+            proc.stdin.write(spec)
+            proc.stdin.close()
+        except (OSError, ValueError):  # it ended, or close() came first
+            return
+        stream = proc.stdout
         try:
             for line in stream:
                 try:
@@ -160,4 +184,4 @@ class BackgroundCollocation:
         return left
 
 
-__all__ = ["BackgroundCollocation", "collocation_seed"]
+__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles"]
