@@ -115,6 +115,34 @@ def best_by(timeline, t_max):
     return min(vals) if vals else None
 
 
+def load_runs(path) -> list:
+    """The runs of a saved ``bench_defaults.jsonl``."""
+    import json
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def markdown_table(runs) -> str:
+    """The published table of a set of runs (docs/benchmarks.md is written from it): per
+    case and seed the budget, when the best verified path first came within 0.1 % of the
+    case's reference (the best over its seeds), the answer, its gap and its source."""
+    lines = ["| case | budget [s] | seed | within 0.1 % at [s] | answer [s] | vs best of the "
+             "seeds | class / source |", "|---|---|---|---|---|---|---|"]
+    for name in dict.fromkeys(r["name"] for r in runs):
+        rows = [r for r in runs if r["name"] == name]
+        ds = [r["duration"] for r in rows if r["verified"] and r["duration"] is not None]
+        ref = min(ds) if ds else None
+        for r in sorted(rows, key=lambda r: r["seed"]):
+            end = r["duration"] if r["verified"] else None
+            t = first_within(r.get("timeline"), ref, 0.001) if ref else None
+            gap = "-" if end is None or ref is None else f"{100 * (end / ref - 1):+.3f} %"
+            lines.append(f"| {name} | {r['budget']:g} | {r['seed']} | "
+                         f"{'-' if t is None else f'{t:.1f}'} | "
+                         f"{'-' if end is None else f'{end:.6f}'} | {gap} | "
+                         f"{r.get('class') or '-'} / {r.get('source') or '-'} |")
+    return "\n".join(lines)
+
+
 def write_ompl_logs(folder, results):
     """One OMPL benchmark log per case: each seed's run, the best verified cost over time."""
     from resarm_drake.ompl_log import write_benchmark_log

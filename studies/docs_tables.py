@@ -16,7 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "studies" / "results"
 #: table name -> (page, module with markdown_table and load_runs)
-TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow")}
+TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow"),
+          "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults")}
 
 
 def rendered(page_text: str) -> str:

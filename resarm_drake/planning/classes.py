@@ -96,8 +96,8 @@ class Polisher:
 
     def _fits(self) -> bool:
         """Whether a polish fits the time left: at least MIN_POLISH_S, and as long as the
-        longest of the last three took (many obstacles make every polish slower)."""
-        return self.time_left() >= max([MIN_POLISH_S] + self._walls[-3:])
+        shortest of the last three took (many obstacles make every polish slower)."""
+        return self.time_left() >= max(MIN_POLISH_S, min(self._walls[-3:], default=0.0))
 
     def trajectory(self, segments):
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
