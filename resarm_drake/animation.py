@@ -19,6 +19,8 @@ scene is drawn mirrored (x and y swapped) under ``/drake/scene``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from .collision import SAFETY_MARGIN, Obstacle
@@ -45,7 +47,7 @@ def _result_parts(result, arm, start, segments):
     from .controls import Controls
 
     if result is not None:
-        if isinstance(result, dict):
+        if isinstance(result, Mapping):
             arm = arm if arm is not None else result.get("arm")
             if start is None:
                 start = result.get("start")
@@ -116,7 +118,7 @@ def animate(result=None, *, arm=None, start=None, segments=None, obstacles=(),
     from .planning.classes import end_effector
 
     arm, start, segs = _result_parts(result, arm, start, segments)
-    if not obstacles and isinstance(result, dict) and result.get("obstacles"):
+    if not obstacles and isinstance(result, Mapping) and result.get("obstacles"):
         obstacles = result["obstacles"]
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
     if not (isinstance(fps, int) and 1 <= fps <= 1000):

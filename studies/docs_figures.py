@@ -98,7 +98,7 @@ def main(argv=None):
                                                    duration=best.duration),
                        [Obstacle(*OBSTACLE)], out("ra2_plan_workspace.png"))
         html = os.path.abspath(out("ra2_plan.html"))
-        best.animate(html=html)
+        rd.animate(best, html=html)
         png = out("meshcat_ra2_obstacle.png")
         if anim.chromium_executable():
             anim.screenshot(html, png, 640)  # guarded tries; ScreenshotError if none worked

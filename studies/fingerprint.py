@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 
 #: (name, arm, obstacles, settings)
 CASES = [
@@ -57,14 +58,20 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two cases")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default=None, help="also write the lines to OUT/fingerprints.txt")
     args = ap.parse_args(argv)
     import resarm_drake as rd
+    lines = []
     for name, arm, obstacles, settings in CASES:
         if args.quick and name not in QUICK:
             continue
         res = rd.plan(arm, None, None, obstacles, seed=args.seed, **settings)
-        print(f"{name:28s} {fingerprint(res)}  {res['status']} {res.get('duration')}",
-              flush=True)
+        lines.append(f"{name:28s} {fingerprint(res)}  {res['status']} {res.get('duration')}")
+        print(lines[-1], flush=True)
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "fingerprints.txt"), "w") as f:
+            f.write("\n".join(lines) + "\n")
     return 0
 
 

@@ -16,6 +16,7 @@ to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np

@@ -212,9 +212,8 @@ class PlanRun:
         if not (self.config.polish and self.cspace is not None) or self.stop():
             self.close_background()
             return
-        from .seeds import BackgroundCollocation
-        jobs = [{"route": r.q, "label": f"route {k + 1}: {', '.join(r.sides) or 'direct'}"}
-                for k, r in enumerate(self.routes)] + [{"label": "linear start"}]
+        from .seeds import BackgroundCollocation, seed_jobs
+        jobs = seed_jobs(self.routes)
         if self.background is None:
             self.background = BackgroundCollocation(self.arm, self.start, self.goal,
                                                     self.obstacles)

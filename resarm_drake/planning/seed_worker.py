@@ -32,7 +32,8 @@ def main() -> int:
     start, goal = np.asarray(spec["start"], dtype=float), np.asarray(spec["goal"], dtype=float)
     for job in spec["jobs"]:
         try:
-            entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
+            entry = collocation_seed(arm, start, goal, obstacles, job.get("route"),
+                                     job.get("knots", 61))
         except Exception as exc:  # reported to the parent, which carries on without the seed
             entry = {"success": False, "status": f"failed: {exc}", "segments": []}
         entry["label"] = job.get("label", "linear start")

@@ -17,8 +17,11 @@ from ..polish import snap_to_bang_bang
 #: Major iterations of each collocation stage of a seed (an iteration of the compiled
 #: collocation costs a few hundredths of a second; good routes converge in far fewer).
 ROUTE_ITERATIONS = 500
-#: Knots of a seed's collocation.
-ROUTE_KNOTS = 61
+#: Knots of a seed's collocation: every route is collocated at each, coarsest first (41
+#: knots take about a third of 61's time; which of them snaps to a bang-bang path that the
+#: polish brings clear differs from scene to scene: on the gap scene 41 does and 61 does
+#: not, so each gives a seed).
+ROUTE_KNOTS = (41, 61)
 #: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
 MAX_SEED_OBSTACLES = 8
 #: An obstacle is near a seed's guess when its clearance along it is below this [m].
@@ -39,7 +42,8 @@ def near_obstacles(arm, obstacles, states) -> list:
             if FastCollisionChecker(arm, [o]).clearance(q).min() < NEAR_M]
 
 
-def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
+def collocation_seed(arm, start, goal, obstacles, route=None,
+                     knots: int = ROUTE_KNOTS[-1]) -> dict:
     """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
     configuration-space map), around the obstacles, snapped to bang-bang.
 
@@ -53,12 +57,13 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
     t0 = time.perf_counter()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if route is None:
-        ts, xs = linear_guess(start, goal, ROUTE_KNOTS)
+        ts, xs = linear_guess(start, goal, knots)
     else:
-        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), ROUTE_KNOTS)
+        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
     col = fast_collocate(arm, start, goal, ts, xs, obstacles=near_obstacles(arm, obstacles, xs),
                          max_iterations=ROUTE_ITERATIONS)
-    entry = {"init": "linear" if route is None else "route", "duration": col.duration,
+    entry = {"init": "linear" if route is None else "route", "knots": knots,
+             "duration": col.duration,
              "success": col.success, "status": col.solver_status,
              "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
     segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
@@ -66,6 +71,18 @@ def collocation_seed(arm, start, goal, obstacles, route=None) -> dict:
     entry["snapped_segments"] = len(segs)
     entry["segments"] = Controls.json_of(segs)
     return entry
+
+
+def seed_jobs(routes) -> list:
+    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` (coarsest
+    first, so that the first seeds come soonest), then the straight line."""
+    jobs = []
+    for n, knots in enumerate(ROUTE_KNOTS):
+        for k, r in enumerate(routes):
+            label = f"route {k + 1}: {', '.join(r.sides) or 'direct'}"
+            jobs.append({"route": r.q, "knots": knots,
+                         "label": label if n == 0 else f"{label}, {knots} knots"})
+    return jobs + [{"label": "linear start"}]
 
 
 class BackgroundCollocation:
@@ -112,7 +129,8 @@ class BackgroundCollocation:
             self._proc = None  # it ended already
         if self._proc is None:
             for job in self.jobs:
-                entry = collocation_seed(arm, start, goal, obstacles, job.get("route"))
+                entry = collocation_seed(arm, start, goal, obstacles, job.get("route"),
+                                         job.get("knots", ROUTE_KNOTS[-1]))
                 entry["label"] = job.get("label", "linear start")
                 self.results.append(entry)
             return
@@ -184,4 +202,4 @@ class BackgroundCollocation:
         return left
 
 
-__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles"]
+__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles", "seed_jobs"]
