@@ -17,11 +17,11 @@ from ..polish import snap_to_bang_bang
 #: Major iterations of each collocation stage of a seed (an iteration of the compiled
 #: collocation costs a few hundredths of a second; good routes converge in far fewer).
 ROUTE_ITERATIONS = 500
-#: Knots of a seed's collocation: every route is collocated at each, coarsest first (41
-#: knots take about a third of 61's time; which of them snaps to a bang-bang path that the
-#: polish brings clear differs from scene to scene: on the gap scene 41 does and 61 does
-#: not, so each gives a seed).
-ROUTE_KNOTS = (41, 61)
+#: Knots of a seed's collocation: every route is collocated at each in turn.  Which one
+#: snaps to a bang-bang path that the polish brings clear differs from scene to scene (on
+#: the gap scene of bench_narrow only 41's does; with a 10 s budget on bench_defaults'
+#: cases, 61's first gave every seed its best, 41's first cost one seed 12 %).
+ROUTE_KNOTS = (61, 41)
 #: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
 MAX_SEED_OBSTACLES = 8
 #: An obstacle is near a seed's guess when its clearance along it is below this [m].
@@ -43,7 +43,7 @@ def near_obstacles(arm, obstacles, states) -> list:
 
 
 def collocation_seed(arm, start, goal, obstacles, route=None,
-                     knots: int = ROUTE_KNOTS[-1]) -> dict:
+                     knots: int = ROUTE_KNOTS[0]) -> dict:
     """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
     configuration-space map), around the obstacles, snapped to bang-bang.
 
@@ -74,8 +74,8 @@ def collocation_seed(arm, start, goal, obstacles, route=None,
 
 
 def seed_jobs(routes) -> list:
-    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` (coarsest
-    first, so that the first seeds come soonest), then the straight line."""
+    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn,
+    then the straight line."""
     jobs = []
     for n, knots in enumerate(ROUTE_KNOTS):
         for k, r in enumerate(routes):
@@ -130,7 +130,7 @@ class BackgroundCollocation:
         if self._proc is None:
             for job in self.jobs:
                 entry = collocation_seed(arm, start, goal, obstacles, job.get("route"),
-                                         job.get("knots", ROUTE_KNOTS[-1]))
+                                         job.get("knots", ROUTE_KNOTS[0]))
                 entry["label"] = job.get("label", "linear start")
                 self.results.append(entry)
             return
