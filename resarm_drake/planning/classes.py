@@ -8,9 +8,9 @@ class can be deformed into each other without crossing an obstacle (for the
 end effector) and with the same leading link.
 
 :class:`Polisher` keeps the best verified path of every class, from the
-planner's tree and from seeds (the unobstructed local optima of the
-32-candidate steering, and a collocation snapped to bang-bang, computed in a
-second process while the planner runs), each polished
+planner's tree and from seeds (collocations along the configuration-space map's
+routes snapped to bang-bang, computed in a second process while the planner
+runs), each polished
 to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
 """
 
@@ -26,8 +26,6 @@ from ..polish import polish, segments_duration
 
 #: Classes whose best tree path is polished at the end of a run (best first).
 MAX_CLASSES = 6
-#: Obstacle radii, as shares of their own, at which the unobstructed optima are polished in turn.
-GROWTH = (0.25, 0.5, 0.75, 1.0)
 #: A snapped collocation with more segments than this is not polished.
 MAX_SNAPPED_SEGMENTS = 16
 #: Share of the wall time the anytime polish may use while the planner runs.
@@ -174,45 +172,6 @@ class Polisher:
         return label
 
     # ------------------------------------------------------------------ seeds
-    def seed_free_optima(self, steer_factory, between=None):
-        """Polish every unobstructed local optimum of the steering (push and pull) as a seed.
-
-        By continuation in the obstacles' size (:data:`GROWTH`): each optimum is
-        polished around the obstacles at a quarter of their radius, the result
-        around them at half, and so on up to their full size.  Polished at full size
-        at once, an optimum that runs through a small obstacle does not come clear
-        (measured on (0.6, 0.1, 0.1): SNOPT fails from all three optima); grown, the
-        push optimum does (0.5571 s).  ``between()`` is called before each polish (the run
-        takes the seeds that came from its second process there).
-        """
-        from ..collision import Obstacle
-        steer = steer_factory(all_optima=True, multistart=16)
-        res = steer(self.start, self.goal)
-        if not res.success:
-            return 0
-        n = 0
-        for cand in res.info.get("local_optima", []):
-            segs = steer.candidate_result(self.start, self.goal, cand).segments
-            for f in GROWTH[:-1]:
-                if between is not None:
-                    between()
-                if self.should_stop() or not self._fits():
-                    return n
-                grown = [Obstacle(o.x, o.y, o.r * f) for o in self.obstacles]
-                t0 = time.perf_counter()
-                r = polish(self.arm, self.start, self.goal, segs, grown, h_max=self.h_max,
-                           fast=self.fast, feasible_input=False, should_stop=self.should_stop,
-                           deadline=self.deadline, **QUICK)
-                self._walls.append(time.perf_counter() - t0)
-                if not r.improved:
-                    break
-                segs = r.segments
-            else:
-                self.polish_path(segs, f"unobstructed optimum {cand['signs']} "
-                                       f"{cand['switches']}, obstacles grown", feasible_input=False)
-            n += 1
-        return n
-
     def seed_snapped(self, entry: dict):
         """Polish the snapped collocation of :func:`collocation_seed` (if it is usable)."""
         segs = Controls.of(entry.get("segments", []), self.arm.ndof)

@@ -7,10 +7,10 @@ The steps, each a method:
    otherwise the routes around the obstacles.
 2. :meth:`PlanRun.seed`: with polish on, the steering's direct answer (verified: the
    optimum when nothing is in the way, and then also with the obstacles); otherwise,
-   around the obstacles, every unobstructed local optimum (push and pull) and the
-   collocations along every route and from a straight line (computed in a second
-   process while this one works), each snapped to bang-bang and polished around the
-   obstacles (:mod:`resarm_drake.polish`).
+   around the obstacles, the collocations along every route and from a straight line
+   (computed in a second process while this one works), each snapped to bang-bang and
+   polished around the obstacles (:mod:`resarm_drake.polish`) as it comes, the
+   shortest of those waiting first.
 3. :meth:`PlanRun.grow_tree`: RRT* for the budget left, its path-biased samples drawn
    near the routes and then near the best polished path; whenever the tree's best path
    improves it is polished (anytime, at most a quarter of the wall time).
@@ -43,13 +43,6 @@ FINAL_POLISH_SHARE = 0.1
 END_RESERVE_S = 1.0
 #: Seconds of a time budget kept, beside END_RESERVE_S, for the figures of a run folder.
 FIGURES_RESERVE_S = 1.0
-#: Seconds of budget the seeds from the unobstructed local optima need to start: their
-#: multistart steering alone takes about a second, each polish of them one or more.
-FREE_OPTIMA_MIN_S = 5.0
-#: Up to this many obstacles the unobstructed optima are polished as seeds; among more,
-#: each of their grown-obstacle polishes costs seconds and the routes' seeds (one per
-#: homotopy class) take their place.
-FREE_OPTIMA_MAX_OBSTACLES = 8
 #: The compiled screen of the direct answer: a path this far inside the grown obstacles
 #: [m] is not re-simulated to be refused (the compiled and the reference trajectories
 #: agree to far better than this).
@@ -136,7 +129,9 @@ class PlanRun:
         return self.stop() or self.deadline.passed()
 
     def take_seeds(self, entries):
-        for entry in entries:
+        """Polish the seeds that came, the shortest collocation first (those that came
+        while the last polish ran wait together: the likeliest best goes first)."""
+        for entry in sorted(entries, key=_seed_order):
             self.seeds.append(entry)
             if not self.stop() and not self.deadline.passed():
                 self.polisher.seed_snapped(entry)
@@ -232,7 +227,6 @@ class PlanRun:
 
     def seed(self):
         """The direct answer, and around the obstacles the seeds (see the module docstring)."""
-        from ..steering import make_steering
         self.start_background()
         self.optimum = self.steer(self.start, self.goal)
         if self.config.polish:
@@ -257,12 +251,6 @@ class PlanRun:
             if self.background is not None:
                 self.say(f"collocation along {len(self.routes)} route(s) and from a straight "
                          "line around the obstacles (second process) ...")
-                if (self.deadline.left() >= FREE_OPTIMA_MIN_S
-                        and len(self.obstacles) <= FREE_OPTIMA_MAX_OBSTACLES):
-                    self.say("polishing the unobstructed local optima around the obstacles ...")
-                    self.polisher.seed_free_optima(
-                        lambda **kw: make_steering(self.arm, self.config.steering, **kw),
-                        between=self.poll_seeds)
                 self.poll_seeds()
             b = self.polisher.best()
             if b is not None:
@@ -471,6 +459,13 @@ class PlanRun:
         })
         self.best = None
         return PlanResult.from_json(out)
+
+
+def _seed_order(entry) -> float:
+    """A seed's place in the polish order: its collocation's duration (failed ones last)."""
+    d = entry.get("duration")
+    usable = entry.get("success") and entry.get("segments") and d is not None and math.isfinite(d)
+    return float(d) if usable else math.inf
 
 
 def _route_states(routes, start, goal, per_route: int = 200):
