@@ -71,6 +71,55 @@ def test_an_arm_of_our_own_checks_its_fast_path_and_steers(proto):
     assert "0.45" in urdf_text(proto.params) and "0.4 " not in urdf_text(proto.params)
 
 
+def _table(fn, lo=-1.2, hi=1.2, step=0.01):
+    angles = np.arange(round((hi - lo) / step) + 1) * step + lo
+    return {"torque_table": {"angle_start": lo, "angle_step": step,
+                             "torque": [float(fn(a)) for a in angles]}}
+
+
+def test_a_torsion_spring_given_as_a_table_is_that_spring_on_the_plant_and_compiled(tmp_path):
+    """A linear torsion spring (-4 Nm/rad) as a torque table: central differences and cubic
+    Hermite interpolation reproduce a linear torque exactly, so the plant's spring and the
+    compiled one equal -4 theta between the knots too (to rounding); the two paths agree."""
+    data = json.loads(json.dumps(PROTO))
+    data.update(name="torsion", spring=_table(lambda a: -4.0 * a))
+    path = tmp_path / "torsion.yaml"
+    path.write_text(yaml.safe_dump(data))
+    arm = rd.load_arm(str(path))
+    from resarm_drake.arms.fast import FastArm
+    fast = FastArm(arm.params)
+    for theta in np.random.default_rng(0).uniform(-1.0, 1.0, 20):
+        assert arm.spring_torque(theta) == pytest.approx(-4.0 * theta, abs=1e-12)
+        assert fast.spring_torque(theta) == pytest.approx(-4.0 * theta, abs=1e-12)
+    assert check_fast_path(arm, states=10, seed=1) <= 1e-9
+    res = rd.make_steering(arm)(arm.default_start, arm.default_goal)
+    from resarm_drake.steering.verify import verify
+    assert res.success and verify(arm, res).verified
+    # the file round-trips
+    from resarm_drake.arms.armfile import arm_dict, parse_arm
+    assert parse_arm(arm_dict(arm.params)).spring == arm.params.spring
+
+
+def test_the_thesis_spring_as_a_table_gives_its_optimum(tmp_path):
+    """ra2 with its Appendix A spring sampled every 10 mrad: the optimum within 0.01 % of
+    the closed form's 0.521375 s (the table's interpolation error, O(h^3) ~ 1e-4 Nm of a
+    spring torque of several Nm, moves the optimum by far less)."""
+    from resarm_drake.arms.armfile import arm_dict
+    from resarm_drake.arms.spring import spring_torque
+    ra2 = rd.load_arm("ra2")
+    data = arm_dict(ra2.params)
+    data.update(name="ra2_table", spring=_table(lambda a: spring_torque(a, ra2.params.spring)))
+    data.pop("urdf")
+    path = tmp_path / "ra2_table.yaml"
+    path.write_text(yaml.safe_dump(data))
+    arm = rd.load_arm(str(path))
+    for theta in np.linspace(-1.0, 1.0, 41):
+        assert arm.spring_torque(theta) == pytest.approx(ra2.spring_torque(theta), abs=1e-3)
+    res = rd.make_steering(arm)(arm.default_start, arm.default_goal)
+    assert res.success
+    assert abs(res.duration / 0.521375 - 1) < 1e-4
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("obstacles", [[], [(0.75, 0.0, 0.15)]])
 def test_an_arm_of_our_own_plans_and_verifies(proto, obstacles):
@@ -107,6 +156,18 @@ BAD = {
                               "links[0].length [m] must be a number"),
     "motor at the elbow": (lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.0, 1.0]]),
                            "motor_jacobian[1] must be"),
+    "a torque table short of the joint limits": (
+        lambda d: d.update(spring=_table(lambda a: -a, lo=-0.5, hi=0.5)),
+        "must cover joint_limits[0]"),
+    "a torque table with a NaN": (
+        lambda d: d.update(spring={"torque_table": {"angle_start": -1.0, "angle_step": 1.0,
+                                                    "torque": [1.0, float("nan"), 0.0]}}),
+        "spring.torque_table.torque[1] [Nm] must be finite"),
+    "a torque table beside other spring fields": (
+        lambda d: d["spring"].update(torque_table={}), "a torque_table stands alone"),
+    "a torque table without a step": (
+        lambda d: d.update(spring={"torque_table": {"angle_start": -1.0, "torque": [0, 0, 0]}}),
+        "spring.torque_table: missing field 'angle_step'"),
 }
 
 

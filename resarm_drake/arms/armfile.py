@@ -15,6 +15,9 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
       - {coulomb: 0.4793, viscous: 0.0003}
     spring: {r1: 0.105, r2: 0.02, ratio: 5.4, dl: 0.1, d: 0.005, k: 150.0, l0: 0.1, f0: 6.0}
                                       # thesis Appendix A (m, m, -, m, m, N/m, m, N); null: none
+    # or a measured spring, its torque on motor axis 0 at evenly spaced angles (rad, rad,
+    # Nm; cubic Hermite between them, covering joint 1's limits):
+    # spring: {torque_table: {angle_start: -1.1, angle_step: 0.1, torque: [...]}}
     joint_limits: [[-1.0472, 1.0472]]            # rad, per joint
     velocity_limits: [[-12.5, 12.5]]             # rad/s, per joint (the state bounds)
     motor_jacobian: [[1.0]]                      # motor axis speeds = J v
@@ -38,7 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from .params import ArmParams, FrictionParams, LinkParams, MotorParams, SpringParams
+from .params import (ArmParams, FrictionParams, LinkParams, MotorParams, SpringParams,
+                     SpringTable)
 
 FILES = Path(__file__).resolve().parent / "files"
 
@@ -57,6 +61,9 @@ FRICTION_FIELDS = {"coulomb": ("Nm", _NONNEGATIVE), "viscous": ("Nm s/rad", _NON
 SPRING_FIELDS = {"r1": ("m", _POSITIVE), "r2": ("m", _POSITIVE), "ratio": ("-", _POSITIVE),
                  "dl": ("m", _NONNEGATIVE), "d": ("m", _NONNEGATIVE), "k": ("N/m", _POSITIVE),
                  "l0": ("m", _NONNEGATIVE), "f0": ("N", _ANY)}
+TABLE_FIELDS = {"angle_start": ("rad", _ANY), "angle_step": ("rad", _POSITIVE)}
+#: Most entries of a spring torque table.
+MAX_TABLE = 100_000
 TOP_FIELDS = ("name", "description", "links", "motors", "friction", "spring", "joint_limits",
               "velocity_limits", "motor_jacobian", "default_start", "default_goal", "urdf")
 #: Largest |value| of any number of a file (the arm is a table-top robot, not a crane).
@@ -106,6 +113,32 @@ def _pairs(where: str, raw, n: int, unit: str) -> tuple:
     return tuple(out)
 
 
+def _spring(raw, joint1) -> SpringParams | SpringTable | None:
+    """The spring of an arm file: Appendix A's mechanism, a torque table, or none."""
+    if raw is None:
+        return None
+    if not (isinstance(raw, dict) and "torque_table" in raw):
+        return SpringParams(**_record("spring", raw, SPRING_FIELDS))
+    if set(raw) != {"torque_table"}:
+        raise ParameterError("spring: a torque_table stands alone (no other spring field)")
+    raw = raw["torque_table"]
+    if not isinstance(raw, dict):
+        raise ParameterError(f"spring.torque_table must be a mapping of angle_start, angle_step "
+                             f"and torque, got {raw!r}")
+    where = "spring.torque_table"
+    torque = _list(f"{where}.torque", raw.get("torque"))
+    if not 3 <= len(torque) <= MAX_TABLE:
+        raise ParameterError(f"{where}.torque must list 3 to {MAX_TABLE} torques, "
+                             f"got {len(torque)}")
+    torque = tuple(_number(f"{where}.torque[{k}]", v, "Nm") for k, v in enumerate(torque))
+    fields = _record(where, {k: v for k, v in raw.items() if k != "torque"}, TABLE_FIELDS)
+    table = SpringTable(fields["angle_start"], fields["angle_step"], torque)
+    if table.angle_start > joint1[0] or table.angle_end < joint1[1]:
+        raise ParameterError(f"{where}: its angles [{table.angle_start:g}, {table.angle_end:g}] "
+                             f"rad must cover joint_limits[0] [{joint1[0]:g}, {joint1[1]:g}]")
+    return table
+
+
 def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     """An :class:`ArmParams` from the mapping of an arm file (see the module docstring)."""
     if not isinstance(data, dict):
@@ -131,11 +164,10 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
                    for k, r in enumerate(_list("motors", data["motors"], n)))
     friction = tuple(FrictionParams(**_record(f"friction[{k}]", r, FRICTION_FIELDS))
                      for k, r in enumerate(_list("friction", data["friction"], n)))
-    spring = data.get("spring")
-    spring = None if spring is None else SpringParams(**_record("spring", spring, SPRING_FIELDS))
     joints = _pairs("joint_limits", data["joint_limits"], n, "rad")
     if any(lo < -math.pi or hi > math.pi for lo, hi in joints):
         raise ParameterError("joint_limits [rad] must lie within [-pi, pi]")
+    spring = _spring(data.get("spring"), joints[0])
     speeds = _pairs("velocity_limits", data["velocity_limits"], n, "rad/s")
     J = tuple(tuple(_number(f"motor_jacobian[{i}][{j}]", v, "-")
                     for j, v in enumerate(_list(f"motor_jacobian[{i}]", row, n)))
@@ -196,6 +228,16 @@ def load_arm_file(path) -> ArmParams:
         raise ParameterError(f"arm file {path}: {exc}") from None
 
 
+def _spring_dict(spring, rec):
+    if spring is None:
+        return None
+    if isinstance(spring, SpringTable):
+        return {"torque_table": {"angle_start": spring.angle_start,
+                                 "angle_step": spring.angle_step,
+                                 "torque": list(spring.torque)}}
+    return rec(spring, SPRING_FIELDS)
+
+
 def arm_dict(p: ArmParams) -> dict:
     """The mapping of an arm file that gives ``p`` back (:func:`parse_arm`)."""
     def rec(obj, fields):
@@ -204,7 +246,7 @@ def arm_dict(p: ArmParams) -> dict:
             "links": [rec(link, LINK_FIELDS) for link in p.links],
             "motors": [rec(m, MOTOR_FIELDS) for m in p.motors],
             "friction": [rec(f, FRICTION_FIELDS) for f in p.friction],
-            "spring": None if p.spring is None else rec(p.spring, SPRING_FIELDS),
+            "spring": _spring_dict(p.spring, rec),
             "joint_limits": [[float(a), float(b)] for a, b in p.joint_limits],
             "velocity_limits": [[float(a), float(b)] for a, b in p.velocity_limits],
             "motor_jacobian": [[float(v) for v in row] for row in p.motor_jacobian],

@@ -12,7 +12,10 @@ Every field carries its unit.  All values are immutable; build variants with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..errors import ParameterError
 
@@ -95,6 +98,40 @@ class SpringParams:
 
 
 @dataclass(frozen=True)
+class SpringTable:
+    """A parallel spring given by its torque on motor axis 0 at evenly spaced angles (a
+    measured spring, or one of another mechanism than Appendix A's).
+
+    Between the angles the torque is the cubic Hermite interpolant whose slopes are the
+    table's central differences (second order, one-sided at the ends); outside the table
+    the end torques hold.  The arm's first joint limits must lie within the table.
+    """
+
+    angle_start: float  # rad, the first angle
+    angle_step: float  # rad, the spacing of the angles
+    torque: tuple  # Nm, the torque at each angle (at least 3)
+
+    def __post_init__(self):
+        t = tuple(float(v) for v in self.torque)
+        object.__setattr__(self, "torque", t)
+        if len(t) < 3 or not all(math.isfinite(v) for v in t):
+            raise ParameterError("a spring torque table needs at least 3 finite torques")
+        if not (math.isfinite(self.angle_step) and self.angle_step > 0
+                and math.isfinite(self.angle_start)):
+            raise ParameterError("a spring torque table needs a finite first angle and a "
+                                 "spacing > 0")
+
+    @property
+    def angle_end(self) -> float:
+        """The last angle [rad]."""
+        return self.angle_start + self.angle_step * (len(self.torque) - 1)
+
+    def slopes(self):
+        """dTs/dtheta [Nm/rad] at the angles: the table's central differences."""
+        return np.gradient(np.asarray(self.torque), self.angle_step, edge_order=2)
+
+
+@dataclass(frozen=True)
 class ArmParams:
     """Everything that defines one arm model.
 
@@ -111,7 +148,7 @@ class ArmParams:
     links: tuple[LinkParams, ...]  # proximal to distal
     motors: tuple[MotorParams, ...]  # one per motor axis
     friction: tuple[FrictionParams, ...]  # one per motor axis
-    spring: SpringParams | None  # parallel spring on motor axis 0
+    spring: SpringParams | SpringTable | None  # parallel spring on motor axis 0
     joint_limits: tuple[tuple[float, float], ...]  # rad
     velocity_limits: tuple[tuple[float, float], ...]  # rad/s, state bounds
     motor_jacobian: tuple[tuple[float, ...], ...]  # axis velocities = J v

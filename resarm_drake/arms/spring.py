@@ -13,7 +13,9 @@ R*theta).  With
 the torque has stable zeros at 0 and +-0.878 rad and unstable zeros at
 +-0.704 rad (docs/model.md).  :func:`spring_torque` is written once for any Drake
 scalar (float, AutoDiffXd, symbolic Expression) and :class:`SpringForce` is a
-Drake system that applies it to joint 1 of a MultibodyPlant.
+Drake system that applies it to joint 1 of a MultibodyPlant.  A spring given as a
+torque table (:class:`~resarm_drake.arms.params.SpringTable`) is its cubic Hermite
+interpolant, the same function the compiled kernels evaluate.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from pydrake.math import cos, sin, sqrt
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from .params import SpringParams
+from .params import SpringParams, SpringTable
 
 
 def spring_elongation(theta, sp: SpringParams):
@@ -39,8 +41,42 @@ def spring_energy(theta, sp: SpringParams):
     return 0.5 * sp.k * dl * dl + sp.f0 * dl
 
 
-def spring_torque(theta, sp: SpringParams):
+def _value(theta) -> float | None:
+    """The float value of a Drake scalar (None for a symbolic Expression)."""
+    if isinstance(theta, (float, int, np.floating)):
+        return float(theta)
+    value = getattr(theta, "value", None)
+    if callable(value):
+        return float(value())
+    return None
+
+
+def table_torque(theta, table: SpringTable):
+    """The torque of a :class:`SpringTable` at ``theta``: the cubic Hermite interpolant of
+    its torques and central-difference slopes; the end torques outside it.  For float and
+    AutoDiffXd (the interval from the value); a symbolic Expression gets the first
+    interval's cubic (Drake probes the system's sparsity with it)."""
+    y = table.torque
+    d = table.slopes()
+    n, h = len(y), table.angle_step
+    v = _value(theta)
+    u = 0.0 if v is None else (v - table.angle_start) / h
+    if v is not None and u < 0.0:
+        return theta * 0.0 + y[0]
+    if v is not None and u >= n - 1:
+        return theta * 0.0 + y[-1]
+    k = min(int(u), n - 2)
+    s = (theta - (table.angle_start + k * h)) / h
+    s2 = s * s
+    s3 = s2 * s
+    return ((2.0 * s3 - 3.0 * s2 + 1.0) * y[k] + (s3 - 2.0 * s2 + s) * (h * d[k])
+            + (3.0 * s2 - 2.0 * s3) * y[k + 1] + (s3 - s2) * (h * d[k + 1]))
+
+
+def spring_torque(theta, sp: SpringParams | SpringTable):
     """Spring torque Ts(theta) = -dEp/dtheta [Nm] on the link, for any Drake scalar."""
+    if isinstance(sp, SpringTable):
+        return table_torque(theta, sp)
     r = sp.ratio
     a = sp.dl + sp.r1 + sp.r2 - sp.r2 * cos(r * theta) - sp.r1 * cos(theta)
     b = sp.r2 * sin(r * theta) + sp.r1 * sin(theta)

@@ -53,6 +53,9 @@ def spring_torque_and_slope(theta, P):
             dts = ((6.0 * s2 - 6.0 * s) * (y0 - y1) * P[SP_TINV]
                    + (3.0 * s2 - 4.0 * s + 1.0) * d0 + (3.0 * s2 - 2.0 * s) * d1)
             return ts, dts
+        if P[SP_R1] == 0.0:  # a table without a closed form: its end torques hold outside
+            b = NPARAMS if u < 0.0 else NPARAMS + 2 * (int(P[SP_TN]) - 1)
+            return P[b], 0.0
     r1, r2, R = P[SP_R1], P[SP_R2], P[SP_RATIO]
     sR, cR = math.sin(R * theta), math.cos(R * theta)
     s1, c1 = math.sin(theta), math.cos(theta)
@@ -81,9 +84,9 @@ def with_spring_table(P: np.ndarray, lo: float, hi: float, spacing: float) -> np
     are far coarser than that; its points are refined on the closed form.  (sin and cos of
     q2 tabulated alike were measured no faster than the library's sincos.)
     """
+    if P[HAS_SPRING] == 0.0 or (P[SP_TABLE] != 0.0 and P[SP_R1] == 0.0):
+        return np.array(P, dtype=float)  # no spring, or one that is a table already
     P = np.asarray(P[:NPARAMS], dtype=float)
-    if P[HAS_SPRING] == 0.0:
-        return P.copy()
     n = int(np.ceil((hi - lo) / spacing)) + 1
     table = np.empty(2 * n)
     for k in range(n):

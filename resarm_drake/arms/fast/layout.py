@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import ParameterError
-from ..params import ArmParams
+from ..params import ArmParams, SpringTable
 
 # layout of the packed parameter vector
 NDOF, HAS_SPRING = 0, 1
@@ -22,7 +22,8 @@ J00, J01, J10, J11 = range(21, 25)
 #: Tabulated spring (:func:`resarm_drake.arms.fast.kernels.with_spring_table`): 1 when the
 #: table is present, the angle of its first knot [rad], 1 / knot spacing [1/rad], the number
 #: of knots; the knots' torque and slope follow the NPARAMS fixed entries, interleaved
-#: (torque, slope, torque, ...).
+#: (torque, slope, torque, ...).  A spring given as a table (:class:`SpringTable`) is one
+#: with SP_R1 = 0 (no closed form): outside its knots its end torques hold.
 SP_TABLE, SP_T0, SP_TINV, SP_TN = range(25, 29)
 NPARAMS = 29
 
@@ -31,7 +32,13 @@ def pack_params(p: ArmParams) -> np.ndarray:
     """Pack an :class:`ArmParams` into the float vector the compiled code reads."""
     v = np.zeros(NPARAMS)
     v[NDOF] = p.ndof
-    if p.spring is not None:
+    table = None
+    if isinstance(p.spring, SpringTable):
+        s = p.spring
+        v[HAS_SPRING] = v[SP_TABLE] = 1.0
+        v[SP_T0], v[SP_TINV], v[SP_TN] = s.angle_start, 1.0 / s.angle_step, len(s.torque)
+        table = np.column_stack([s.torque, s.slopes()]).ravel()
+    elif p.spring is not None:
         s = p.spring
         v[HAS_SPRING] = 1.0
         v[SP_R1:SP_F0 + 1] = [s.r1, s.r2, s.ratio, s.dl, s.d, s.k, s.l0, s.f0]
@@ -49,5 +56,5 @@ def pack_params(p: ArmParams) -> np.ndarray:
         v[J01], v[J10], v[J11] = p.motor_jacobian[0][1], p.motor_jacobian[1][0], p.motor_jacobian[1][1]
     elif p.ndof != 1:
         raise ParameterError("the compiled path supports one- and two-dof arms")
-    return v
+    return v if table is None else np.concatenate([v, table])
 
