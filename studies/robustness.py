@@ -186,21 +186,28 @@ def contract_cases(tmp):
 
 
 def command_signal_cases(seed, n):
-    """SIGINT / SIGTERM / SIGHUP at random moments of optimal and collocate."""
+    """SIGINT / SIGTERM / SIGHUP at random moments of optimal and collocate on every arm: the
+    first moment of each within the first second, every other one a single signal or two
+    10 ms apart in turn."""
     rng = np.random.default_rng(seed + 1)
     rows = []
     for argv, spread in ((["optimal", "--arm", "ra2", "--all", "--json"], 5.0),
                          (["optimal", "--arm", "ra1", "--json"], 3.0),
-                         (["collocate", "--arm", "ra2", "--json"], 8.0)):
+                         (["optimal", "--arm", "linear1", "--json"], 3.0),
+                         (["collocate", "--arm", "ra2", "--json"], 8.0),
+                         (["collocate", "--arm", "ra1", "--json"], 6.0),
+                         (["collocate", "--arm", "linear1", "--json"], 6.0)):
         for sig in ("SIGINT", "SIGTERM", "SIGHUP"):
-            for delay in rng.uniform(0.05, spread, n):
+            delays = np.r_[rng.uniform(0.05, 1.0), rng.uniform(0.05, spread, max(0, n - 1))]
+            for i, delay in enumerate(delays):
+                double = i % 2 == 0
                 p = subprocess.Popen(CLI + argv, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True)
                 time.sleep(float(delay))
                 if p.poll() is None:
                     p.send_signal(getattr(signal, sig))
                     time.sleep(0.01)
-                    if p.poll() is None:
+                    if double and p.poll() is None:
                         p.send_signal(getattr(signal, sig))  # a second one 10 ms later
                 out, err = p.communicate(timeout=300)
                 problems = _judge(p.returncode if p.returncode != 0 else 130, out, err, 130,
@@ -208,7 +215,8 @@ def command_signal_cases(seed, n):
                 if p.returncode not in (0, 130):
                     problems.append(f"exit {p.returncode}")
                 rows.append({"group": "commands",
-                             "case": f"{' '.join(argv)}: {sig} x2 at {delay:.2f} s",
+                             "case": f"{' '.join(argv)}: {sig} {'x2 ' if double else ''}at "
+                                     f"{delay:.2f} s",
                              "expected": "130 or 0", "got": p.returncode, "ok": not problems,
                              "problems": "; ".join(problems), "message": "", "wall_s": ""})
     return rows
@@ -253,7 +261,8 @@ def signal_cases(tmp, seed, n):
     """SIGINT / SIGTERM at random moments (exit 130 + verified result) and SIGKILL + resume."""
     rng = np.random.default_rng(seed)
     rows = []
-    cases = [(arm, sig, float(d)) for arm, spread in (("ra1", 4.0), ("ra2", 8.0))
+    cases = [(arm, sig, float(d))
+             for arm, spread in (("linear1", 3.0), ("ra1", 4.0), ("ra2", 8.0))
              for sig in ("SIGINT", "SIGTERM", "SIGKILL") for d in rng.uniform(0, spread, n)]
     for arm, sig, delay in cases:
         folder = tmp / f"sig-{arm}-{sig}-{delay:.2f}"

@@ -47,11 +47,15 @@ def _judge(code, out, err):
     return answer
 
 
-# moments spread over the start-up (imports, kernels), the solves and the last writes
+# moments spread over the start-up (imports, kernels), the solves and the last writes: on
+# every arm one within the first second, and one signal (single) or two 10 ms apart
+# (double) of each kind
 OPTIMAL_CASES = [(arm, sig, round(float(d), 2), second)
-                 for arm in ("ra1", "ra2")
+                 for arm in ("linear1", "ra1", "ra2")
                  for sig, second in (("SIGINT", None), ("SIGTERM", 0.01), ("SIGHUP", None))
                  for d in RNG.uniform(0.05, 5.0, size=1)]
+OPTIMAL_CASES += [(arm, "SIGINT", round(float(RNG.uniform(0.05, 1.0)), 2), 0.01)
+                  for arm in ("linear1", "ra1", "ra2")]
 
 
 @pytest.mark.slow
@@ -62,15 +66,17 @@ def test_a_signal_during_optimal_is_exit_130_or_the_whole_answer(arm, sig, delay
     _judge(code, out, err)
 
 
-COLLOCATE_CASES = [(sig, round(float(d), 2)) for sig in ("SIGINT", "SIGTERM")
-                   for d in RNG.uniform(0.05, 8.0, size=2)]
+COLLOCATE_CASES = [(arm, sig, round(float(d), 2), second)
+                   for arm in ("linear1", "ra1", "ra2")
+                   for sig, second in (("SIGINT", None), ("SIGTERM", 0.01))
+                   for d in (RNG.uniform(0.05, 1.0), RNG.uniform(0.05, 8.0))]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig,delay", COLLOCATE_CASES)
-def test_a_signal_during_collocate_ends_it_within_a_second(sig, delay):
-    code, out, err, after = _run_and_signal(["collocate", "--arm", "ra2", "--json"], delay,
-                                            getattr(signal, sig))
+@pytest.mark.parametrize("arm,sig,delay,second", COLLOCATE_CASES)
+def test_a_signal_during_collocate_ends_it_within_a_second(arm, sig, delay, second):
+    code, out, err, after = _run_and_signal(["collocate", "--arm", arm, "--json"], delay,
+                                            getattr(signal, sig), second)
     answer = _judge(code, out, err)
     if code == EXIT_INTERRUPTED:
         # the SNOPT program runs in a child process, ended at once; the parent's own

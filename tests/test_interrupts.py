@@ -55,9 +55,10 @@ def _finish(run, timeout=240):
 
 def _signal_cases():
     cases = []
-    for arm, spread in (("ra1", 4.0), ("ra2", 6.0)):
+    for arm, spread in (("linear1", 3.0), ("ra1", 4.0), ("ra2", 6.0)):
         for sig in ("SIGINT", "SIGTERM"):
-            for delay in RNG.uniform(0.0, spread, size=2):
+            # one moment within the first second of the run, one anywhere in its spread
+            for delay in (RNG.uniform(0.0, 1.0), RNG.uniform(0.0, spread)):
                 cases.append((arm, sig, round(float(delay), 2)))
     return cases
 
