@@ -108,6 +108,9 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     log = os.path.join(args.out, "bench_narrow.jsonl")
     arm = rd.load_arm("ra2")
+    # a fresh clone compiles its kernels in its first plan (about a minute), which is not
+    # the planner's time: a short unobstructed plan loads them before the timed runs
+    rd.plan("ra2", seed=0, time_budget=1.0)
     runs = []
     for name, kind, start, goal, obstacles in scenes:
         s = np.array(start if start is not None else arm.default_start, float)

@@ -51,3 +51,41 @@ def test_the_published_tables_are_written_from_the_result_files():
     p = subprocess.run([sys.executable, str(ROOT / "studies" / "docs_tables.py"), "--check"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
+
+
+def _our_numbers(page: Path) -> list:
+    """The numbers (three or more decimals) in the "ours" column of the page's tables."""
+    numbers, column = [], None
+    for line in page.read_text().splitlines():
+        if not line.startswith("|"):
+            column = None
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if column is None:
+            column = next((i for i, c in enumerate(cells)
+                           if c == "ours" or c.startswith("resarm_drake")), -1)
+        elif column >= 0 and len(cells) > column and not set(cells[column]) <= set("-: "):
+            numbers += re.findall(r"(?<![\d.])\d+\.\d{3,}", cells[column])
+    return numbers
+
+
+def test_every_number_of_ours_in_the_pages_tables_is_in_a_committed_log():
+    """The tables beside the thesis and OMPL (docs/thesis.md, the README, docs/benchmarks.md)
+    are written by hand from the studies' logs: each of our numbers there must stand in one
+    of them, to its printed decimals (a number from memory fails)."""
+    logs = "\n".join(p.read_text(errors="replace") for p in
+                     sorted((ROOT / "studies" / "results_logs").iterdir()) +
+                     sorted((ROOT / "studies" / "results").iterdir()))
+    logged = re.findall(r"\d+\.\d{3,}", logs)
+    rounded = {f"{float(x):.{d}f}" for x in logged for d in range(3, len(x.split(".")[1]) + 1)}
+    import resarm_drake as rd
+    for name in ("linear1", "ra1"):  # the one-dof optima (and ra1's switch) come from here
+        arm = rd.load_arm(name)
+        res = rd.make_steering(arm)(arm.default_start, arm.default_goal)
+        rounded |= {f"{res.duration:.6f}", f"{float(res.segments[0][1]):.6f}"}
+    for page in (ROOT / "README.md", ROOT / "docs" / "thesis.md",
+                 ROOT / "docs" / "benchmarks.md"):
+        numbers = _our_numbers(page)
+        missing = sorted({n for n in numbers if n not in rounded})
+        assert not missing, f"numbers of {page.name} in no committed log: {missing}"
+    assert len(_our_numbers(ROOT / "docs" / "thesis.md")) > 30
