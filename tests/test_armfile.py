@@ -71,6 +71,29 @@ def test_an_arm_of_our_own_checks_its_fast_path_and_steers(proto):
     assert "0.45" in urdf_text(proto.params) and "0.4 " not in urdf_text(proto.params)
 
 
+def test_a_urdf_of_ones_own_gives_the_links_inertias(proto, tmp_path):
+    """A file whose links give their length alone takes mass, centre of mass and inertia from
+    its URDF (here the prototype's, written out): the same arm as the file that gives them,
+    and the fast path checked against the plant at load."""
+    (tmp_path / "proto_urdf.urdf").write_text(urdf_text(proto.params))
+    data = json.loads(json.dumps(PROTO))
+    data.update(name="proto_urdf", urdf="proto_urdf.urdf",
+                links=[{"length": link["length"]} for link in PROTO["links"]])
+    path = tmp_path / "proto_urdf.yaml"
+    path.write_text(yaml.safe_dump(data))
+    arm = rd.load_arm(str(path))
+    for mine, given in zip(arm.params.links, proto.params.links):
+        assert mine.mass == pytest.approx(given.mass, rel=1e-12)
+        assert mine.com_ratio == pytest.approx(given.com_ratio, rel=1e-12)
+        assert mine.inertia_com == pytest.approx(given.inertia_com, rel=1e-9)
+    assert check_fast_path(arm, states=5, seed=1) <= 1e-9
+    # a URDF link lighter in inertia than its motor's reflected rotor inertia: one line
+    data["motors"][1]["rotor_inertia"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParameterError, match="link2: its inertia .* below motor 1's"):
+        rd.load_arm(str(path))
+
+
 def _table(fn, lo=-1.2, hi=1.2, step=0.01):
     angles = np.arange(round((hi - lo) / step) + 1) * step + lo
     return {"torque_table": {"angle_start": lo, "angle_step": step,

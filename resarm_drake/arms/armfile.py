@@ -25,6 +25,11 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
     default_goal: [0.88, 0.0]
     urdf: my_arm.urdf                 # optional; without it the URDF is generated
 
+With a URDF of one's own (bodies ``base``, ``link1``, ``link2``; revolute joints about z),
+a link may give its ``length`` alone: its mass, centre of mass and inertia are then taken
+from the URDF, whose inertia holds the motor's reflected rotor inertia as the generated
+URDF writes it.
+
 The generated URDF puts each motor's reflected rotor inertia (rotor inertia times the
 gear ratio squared) on the link whose absolute angle it drives, the model of the compiled
 fast path; :func:`check_fast_path` compares the two at random states when a file is
@@ -158,10 +163,10 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     n = len(links)
     if n not in (1, 2):
         raise ParameterError(f"links: one or two links (the compiled path's arms), got {n}")
-    links = tuple(LinkParams(**_record(f"links[{k}]", r, LINK_FIELDS))
-                  for k, r in enumerate(links))
     motors = tuple(MotorParams(**_record(f"motors[{k}]", r, MOTOR_FIELDS))
                    for k, r in enumerate(_list("motors", data["motors"], n)))
+    urdf = _urdf_path(data.get("urdf"), folder)
+    links = tuple(_link(k, r, urdf, motors[k]) for k, r in enumerate(links))
     friction = tuple(FrictionParams(**_record(f"friction[{k}]", r, FRICTION_FIELDS))
                      for k, r in enumerate(_list("friction", data["friction"], n)))
     joints = _pairs("joint_limits", data["joint_limits"], n, "rad")
@@ -193,20 +198,74 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     params = ArmParams(name=name, urdf="", links=links, motors=motors, friction=friction,
                        spring=spring, joint_limits=joints, velocity_limits=speeds,
                        motor_jacobian=J, description=description, **states)
-    urdf = data.get("urdf")
-    if urdf is None:
-        urdf = str(write_urdf(params))
-    elif not isinstance(urdf, str):
-        raise ParameterError(f"urdf must be a file name, got {urdf!r}")
-    else:
-        from ..resources import urdf_dir
-        given = Path(urdf) if folder is None or Path(urdf).is_absolute() else folder / urdf
-        if given.is_file():
-            urdf = str(given.resolve())
-        elif not (urdf_dir() / urdf).is_file():  # a URDF shipped with the package
-            raise ParameterError(f"urdf {urdf!r}: no such file")
     import dataclasses
-    return dataclasses.replace(params, urdf=urdf)
+    return dataclasses.replace(params, urdf=urdf or str(write_urdf(params)))
+
+
+def _urdf_path(urdf, folder) -> str | None:
+    """The file of an arm file's ``urdf`` field (beside the arm file, or shipped with the
+    package); None without one."""
+    if urdf is None:
+        return None
+    if not isinstance(urdf, str):
+        raise ParameterError(f"urdf must be a file name, got {urdf!r}")
+    from ..resources import urdf_dir
+    given = Path(urdf) if folder is None or Path(urdf).is_absolute() else folder / urdf
+    if given.is_file():
+        return str(given.resolve())
+    if not (urdf_dir() / urdf).is_file():
+        raise ParameterError(f"urdf {urdf!r}: no such file")
+    return urdf
+
+
+#: The link fields that a URDF of one's own may give instead of the file.
+URDF_LINK_FIELDS = ("mass", "inertia_com", "com_ratio")
+
+
+def _link(k: int, raw, urdf: str | None, motor: MotorParams) -> LinkParams:
+    """Link k from its record; with a URDF of one's own, a record of its ``length`` alone
+    takes the mass, centre of mass and inertia from the URDF's ``link{k+1}``."""
+    where = f"links[{k}]"
+    if urdf is not None and isinstance(raw, dict) and not set(URDF_LINK_FIELDS) & set(raw):
+        length = _record(where, raw, {"length": LINK_FIELDS["length"]})["length"]
+        return LinkParams(length=length, **urdf_link_inertia(urdf, k, length, motor))
+    return LinkParams(**_record(where, raw, LINK_FIELDS))
+
+
+def urdf_link_inertia(urdf: str, k: int, length: float, motor: MotorParams) -> dict:
+    """Mass [kg], centre of mass (as a share of ``length``) and inertia about it [kg m^2]
+    of link k as the URDF's body ``link{k+1}`` has them.  The URDF's inertia holds the
+    motor's reflected rotor inertia, as the generated URDF writes it (motor k drives link
+    k's absolute angle, which Drake's joint rotor inertia would not model), so that is
+    taken off."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from ..resources import find_resource
+    where = f"urdf: link{k + 1}"
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(str(find_resource("package.xml")))
+    try:
+        parser.AddModels(str(find_resource(urdf)))
+        body = plant.GetBodyByName(f"link{k + 1}")
+    except RuntimeError as exc:
+        raise ParameterError(f"{where}: {' '.join(str(exc).split())[:200]}") from None
+    M = body.default_spatial_inertia()
+    com = np.asarray(M.get_com())
+    if abs(com[1]) > 1e-9 * length:
+        raise ParameterError(f"{where}: the centre of mass must lie on the link's x axis "
+                             f"(y = {com[1]:g} m)")
+    izz = float(M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()[2, 2])
+    inertia = izz - motor.reflected_inertia
+    if inertia < 0:
+        raise ParameterError(f"{where}: its inertia {izz:g} kg m^2 is below motor {k}'s "
+                             f"reflected rotor inertia {motor.reflected_inertia:g}")
+    ratio = float(com[0]) / length
+    if not 0.0 <= ratio <= 1.0:
+        raise ParameterError(f"{where}: the centre of mass (x = {com[0]:g} m) must lie "
+                             f"between the joint and the link's end ({length:g} m)")
+    return {"mass": float(M.get_mass()), "inertia_com": inertia, "com_ratio": ratio}
 
 
 def load_arm_file(path) -> ArmParams:
