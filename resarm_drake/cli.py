@@ -85,14 +85,17 @@ KNOTS_RANGE = (5, 2000)
 
 def _add_problem_args(parser, default_arm):
     """--arm, --start and --goal, the same for every command."""
-    parser.add_argument("--arm", default=default_arm, metavar="{" + ",".join(ALL_ARMS) + "}",
-                        action=_ArmAction, help=f"arm model (default {default_arm})")
+    parser.add_argument("--arm", default=default_arm,
+                        metavar="{" + ",".join(ALL_ARMS) + ",FILE.yaml}", action=_ArmAction,
+                        help=f"a built-in arm or an arm file (docs/arms.md; default "
+                             f"{default_arm})")
     parser.set_defaults(arm_given=False)
     parser.add_argument("--start", nargs="+", type=_finite_float, metavar="X",
-                        help="start state: angles [rad] then speeds [rad/s] (default -0.88 0, "
-                             "ra2: -0.88 0 0 0)")
+                        help="start state: angles [rad] then speeds [rad/s] (default: the "
+                             "arm file's default_start; the built-in arms: -0.88 0 ...)")
     parser.add_argument("--goal", nargs="+", type=_finite_float, metavar="X",
-                        help="goal state (default 0.88 0, ra2: 0.88 0 0 0)")
+                        help="goal state (default: the arm file's default_goal; the built-in "
+                             "arms: 0.88 0 ...)")
 
 
 def _build_parser():
@@ -105,7 +108,7 @@ def _build_parser():
         "optimal", help="time-optimal trajectory between two states (standalone steering)",
         description="Compute the time-optimal trajectory from --start to --goal with one "
                     "steering function, re-simulate it with an accurate independent integrator "
-                    "and report it.  Default problem: [-0.88, 0] -> [0.88, 0].")
+                    "and report it.  Default problem: the arm's default start and goal.")
     _add_problem_args(opt, "ra1")
     opt.add_argument("--all", action="store_true",
                      help="ra2: report every feasible local optimum found (push and pull)")

@@ -1,7 +1,7 @@
 """Write the published tables of docs/ from the committed result files in studies/results/.
 
 Each table sits in its page between ``<!-- table: NAME -->`` and ``<!-- end table -->``;
-this script replaces what lies between from ``studies/results/NAME.jsonl`` with the
+this script replaces what lies between from its result file in ``studies/results/`` with the
 benchmark's own ``markdown_table``.  ``--check`` only says whether the pages are up to date
 (a test runs it).
 """
@@ -15,16 +15,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "studies" / "results"
-#: table name -> (page, module with markdown_table and load_runs)
-TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow"),
-          "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults")}
+#: table name -> (page, module with markdown_table and load_runs, result file)
+TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.jsonl"),
+          "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
+          "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv")}
 
 
 def rendered(page_text: str) -> str:
     sys.path.insert(0, str(ROOT / "studies"))
-    for name, (_page, module) in TABLES.items():
+    for name, (_page, module, result) in TABLES.items():
         mod = __import__(module)
-        table = mod.markdown_table(mod.load_runs(RESULTS / f"{name}.jsonl"))
+        table = mod.markdown_table(mod.load_runs(RESULTS / result))
         page_text = re.sub(rf"(<!-- table: {name} -->\n).*?(<!-- end table -->)",
                            lambda m: m.group(1) + table + "\n" + m.group(2), page_text,
                            flags=re.S)
@@ -38,7 +39,7 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="also write the verdict to OUT/docs_tables.txt")
     args = ap.parse_args(argv)
     stale = []
-    for page in sorted({p for p, _m in TABLES.values()}):
+    for page in sorted({p for p, _m, _r in TABLES.values()}):
         path = ROOT / page
         text = path.read_text()
         new = rendered(text)

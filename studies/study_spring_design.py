@@ -130,6 +130,60 @@ def main(argv=None):
     return 0
 
 
+def load_runs(path) -> list:
+    """The rows of a saved ``spring_design.csv``, numbers as numbers (empty: None)."""
+    def value(v):
+        if v in ("", "None"):
+            return None
+        if v in ("True", "False"):
+            return v == "True"
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def markdown_table(rows) -> str:
+    """The published table (docs/arms.md is written from it): per arm (and around the
+    obstacle) the verified optimal time [s] of every spring of the grid, stiffness across
+    and pre-stress down; the thesis's spring in bold, the fastest marked *; "-" where no
+    optimum was verified."""
+    out = []
+    cases = [("ra1", "optimum_s", "one dof (ra1)"), ("ra2", "optimum_s", "two dof (ra2)"),
+             ("ra2", "obstacle_s", "two dof around the (0.8, 0, 0.2) obstacle")]
+    for arm_name, key, title in cases:
+        pts = [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"
+               and key in r and (r.get(key) is not None or key == "optimum_s")]
+        if key == "obstacle_s":
+            pts = [r for r in pts if r.get("obstacle_s") is not None]
+        if not pts:
+            continue
+        ks = sorted({r["k_N_per_m"] for r in pts})
+        fs = sorted({r["f0_N"] for r in pts})
+        at = {(r["k_N_per_m"], r["f0_N"]): r.get(key) for r in pts}
+        best = min(v for v in at.values() if v is not None)
+        none = [r.get(key) for r in rows if r["arm"] == arm_name and r["spring"] == "none"]
+        extra = f"; without a spring {none[0]:.6f} s" if none and none[0] is not None else ""
+        out += [f"**{title}**{extra}", "",
+                "| f0 [N] \\ k [N/m] | " + " | ".join(f"{k:g}" for k in ks) + " |",
+                "|---" * (len(ks) + 1) + "|"]
+        for f0 in fs:
+            cells = []
+            for k in ks:
+                v = at.get((k, f0))
+                c = "" if (k, f0) not in at else ("-" if v is None else f"{v:.6f}")
+                if v is not None and v == best:
+                    c += " *"
+                if k == THESIS_K and f0 == THESIS_F0 and c:
+                    c = f"**{c}**"
+                cells.append(c)
+            out.append(f"| {f0:g} | " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out).rstrip("\n")
+
+
 def _figure(rows, path):
     from matplotlib.figure import Figure
     fig = Figure(figsize=(10, 4.2))
