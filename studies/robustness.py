@@ -302,17 +302,24 @@ def signal_cases(tmp, seed, n):
     return rows
 
 
+GROUPS = ("flags", "files", "output", "contract", "signals", "commands", "budgets")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/robustness")
     ap.add_argument("--seed", type=int, default=0, help="seed of the signal moments")
     ap.add_argument("--signals", type=int, default=3, help="moments per arm and signal")
     ap.add_argument("--quick", action="store_true", help="a few cases of each group")
+    ap.add_argument("--groups", nargs="+", default=None, choices=GROUPS,
+                    help="only these groups (default: all)")
     args = ap.parse_args(argv)
+    wanted = set(args.groups or GROUPS)
     os.makedirs(args.out, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix="resarm-robustness-"))
     try:
-        cases = flag_cases(tmp) + file_cases(tmp) + output_cases(tmp) + contract_cases(tmp)
+        cases = [c for c in flag_cases(tmp) + file_cases(tmp) + output_cases(tmp)
+                 + contract_cases(tmp) if c[0] in wanted]
         if args.quick:
             cases = cases[::12]
         rows = []
@@ -322,9 +329,11 @@ def main(argv=None):
             print(f"{'ok ' if r['ok'] else 'BAD'} [{r['group']}] {r['case']} -> {r['got']} "
                   f"{r['problems']}", flush=True)
         if not args.quick:
-            for r in (signal_cases(tmp, args.seed, args.signals)
-                      + command_signal_cases(args.seed, max(1, args.signals // 2))
-                      + budget_cases()):
+            later = ((signal_cases, (tmp, args.seed, args.signals), "signals"),
+                     (command_signal_cases, (args.seed, args.signals), "commands"),
+                     (budget_cases, (), "budgets"))
+            for r in (r for fn, fn_args, group in later if group in wanted
+                      for r in fn(*fn_args)):
                 rows.append(r)
                 print(f"{'ok ' if r['ok'] else 'BAD'} [{r['group']}] {r['case']} -> {r['got']} "
                       f"{r['problems']}", flush=True)
