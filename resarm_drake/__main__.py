@@ -1,7 +1,5 @@
 """``python -m resarm_drake``: the ``resarm`` command."""
 
-import sys
+from .cli import command
 
-from .cli import main
-
-sys.exit(main())
+command()

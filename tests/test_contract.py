@@ -86,6 +86,21 @@ def test_a_signal_during_collocate_ends_it_within_a_second(arm, sig, delay, seco
         assert answer["success"] is True
 
 
+@pytest.mark.parametrize("sig,delay", [("SIGINT", 0.003), ("SIGTERM", 0.01), ("SIGHUP", 0.03)])
+def test_a_signal_once_the_answer_is_out_leaves_exit_0(sig, delay):
+    """The signal comes just after the answer's line, while the interpreter shuts down (which
+    puts Python's handlers back to the killing default): the exit code stays 0."""
+    p = subprocess.Popen([sys.executable, "-m", "resarm_drake.cli", "optimal", "--arm",
+                          "linear1", "--json"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    time.sleep(delay)
+    p.send_signal(getattr(signal, sig))
+    rest, err = p.communicate(timeout=120)
+    assert p.returncode == EXIT_OK, (p.returncode, err[-2000:])
+    assert json.loads(line + rest)["verified"] is True
+
+
 def test_collocate_exits_0_only_with_a_verified_answer(capsys):
     assert main(["collocate", "--arm", "ra2", "--json"]) == EXIT_OK
     out = json.loads(capsys.readouterr().out)
