@@ -75,7 +75,7 @@ def markdown_table(runs) -> str:
             gap = "-" if end is None or best is None else f"{100 * (end / best - 1):+.3f} %"
             pc = "-" if r["passage_cm"] is None else f"{r['passage_cm']:.2f}"
             lines.append(f"| {name} | {r['kind']} | {pc} | {r['seed']} | {r['status']} | "
-                         f"{r['wall_s']:.1f} | {first} | "
+                         f"{r['wall_s']:.{1 if r['wall_s'] >= 1 else 2}f} | {first} | "
                          f"{'-' if b30 is None else f'{b30:.6f}'} | "
                          f"{'-' if end is None else f'{end:.6f}'} | {gap} |")
     return "\n".join(lines)
