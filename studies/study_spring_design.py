@@ -25,11 +25,11 @@ import numpy as np
 
 #: The thesis's spring (Appendix A): stiffness [N/m] and pre-stress [N].
 THESIS_K, THESIS_F0 = 150.0, 6.0
-#: The grid: shares of the thesis's values (to 8: the two-dof arm's fastest springs lie
-#: beyond 4).
-SHARES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
+#: The grid: shares of the thesis's values (from a quarter, to 8: the one-dof arm's fastest
+#: springs lie at the soft end, the two-dof arm's beyond 4).
+SHARES = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
 #: The coarser grid of the obstacle case.
-OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0)
+OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0, 8.0)
 QUICK_SHARES = (0.5, 1.0, 1.5)
 
 

@@ -67,7 +67,9 @@ class PlannerConfig:
     #: success counts compare with the thesis's (the same tree, about a third slower)
     steer_budget: bool = True
     #: share of the samples that no steering connects which are answered by a random
-    #: bang-bang extension of their nearest vertex (forward propagation, as SST does)
+    #: bang-bang extension of their nearest vertex (forward propagation, as SST does); off,
+    #: because in narrow passages it adds vertices that do not get through and takes
+    #: iterations from the steering that does connect
     propagate: float = 0.0
     seed: int = 0
     preset: str | None = None  # the preset (or "default") this configuration came from
