@@ -51,9 +51,9 @@ def proto(proto_file):
 @pytest.mark.parametrize("name,optimum", [("linear1", 0.335292), ("ra1", 0.329009),
                                           ("ra2", 0.521375)])
 def test_the_built_in_files_give_todays_models_and_optima(name, optimum):
-    from resarm_drake.arms.armfile import ARMS
+    from resarm_drake.arms.armfile import arm_dict, parse_arm
     params = load_arm_file(FILES / f"{name}.yaml")
-    assert params == ARMS[name]  # every number the same double
+    assert parse_arm(arm_dict(params)) == params  # written and read back: every double
     model = rd.load_arm(str(FILES / f"{name}.yaml"))
     res = rd.make_steering(model)(model.default_start, model.default_goal)
     assert round(res.duration, 6) == optimum
