@@ -143,6 +143,7 @@ def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     assert v.verified and v.min_clearance_m >= 0.0
 
 
+@pytest.mark.slow  # 10-18 s: the default suite stays within minutes
 def test_the_certified_clearance_bounds_the_clearance_between_samples(arm):
     # a path that grazes the grown obstacle between its 1 ms samples: the certified bound
     # lies below every clearance found on a 32x finer re-simulation of the same controls

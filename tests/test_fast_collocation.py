@@ -59,6 +59,7 @@ def test_the_defect_vanishes_on_an_accurate_integration_and_its_jacobian_is_the_
         np.testing.assert_allclose(jac @ (2 * dz), lin, rtol=1e-5, atol=1e-12)
 
 
+@pytest.mark.slow  # 10-18 s: the default suite stays within minutes
 def test_it_finds_directcollocations_optimum_on_the_one_dof_arm():
     arm = load_arm("ra1")
     start, goal = arm.default_start, arm.default_goal

@@ -16,7 +16,8 @@ import resarm_drake as rd
 from resarm_drake.steering.pairs import reachable_pairs
 
 
-@pytest.mark.parametrize("name", ["ra1", "ra2", "linear1"])
+@pytest.mark.parametrize("name", ["ra1", pytest.param("ra2", marks=pytest.mark.slow),
+                                  "linear1"])  # ra2: 10 s, with the long runs
 def test_bound_never_exceeds_a_generating_trajectory(name):
     arm = rd.load_arm(name)
     steer = rd.make_steering(arm)

@@ -30,6 +30,7 @@ def _two_edge_path(arm, steer, via):
     return a.segments + b.segments
 
 
+@pytest.mark.slow  # 10-18 s: the default suite stays within minutes
 def test_sample_sensitivities_equal_finite_differences(arms, ra2_steer):
     """d(sample)/d(duration) of the integrator against central differences (h 1e-6 s)."""
     arm = arms["ra2"]

@@ -64,6 +64,7 @@ def test_linear1_bang_bang_equals_analytic(arms, rng):
     assert n_success > 100
 
 
+@pytest.mark.slow  # 10-18 s: the default suite stays within minutes
 def test_ra1_bang_bang_agrees_with_independent_shooting(arms, rng):
     """Independent thesis-equation model, DOP853 and Brent shooting: within 1e-4 s (issue)."""
     arm = arms["ra1"]
