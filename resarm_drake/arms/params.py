@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -126,8 +127,10 @@ class SpringTable:
         """The last angle [rad]."""
         return self.angle_start + self.angle_step * (len(self.torque) - 1)
 
+    @cached_property
     def slopes(self):
-        """dTs/dtheta [Nm/rad] at the angles: the table's central differences."""
+        """dTs/dtheta [Nm/rad] at the angles: the table's central differences (computed once:
+        the plant's spring evaluates the table at every step)."""
         return np.gradient(np.asarray(self.torque), self.angle_step, edge_order=2)
 
 

@@ -57,7 +57,7 @@ def table_torque(theta, table: SpringTable):
     AutoDiffXd (the interval from the value); a symbolic Expression gets the first
     interval's cubic (Drake probes the system's sparsity with it)."""
     y = table.torque
-    d = table.slopes()
+    d = table.slopes
     n, h = len(y), table.angle_step
     v = _value(theta)
     u = 0.0 if v is None else (v - table.angle_start) / h

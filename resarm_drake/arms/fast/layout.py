@@ -37,7 +37,7 @@ def pack_params(p: ArmParams) -> np.ndarray:
         s = p.spring
         v[HAS_SPRING] = v[SP_TABLE] = 1.0
         v[SP_T0], v[SP_TINV], v[SP_TN] = s.angle_start, 1.0 / s.angle_step, len(s.torque)
-        table = np.column_stack([s.torque, s.slopes()]).ravel()
+        table = np.column_stack([s.torque, s.slopes]).ravel()
     elif p.spring is not None:
         s = p.spring
         v[HAS_SPRING] = 1.0
