@@ -7,11 +7,10 @@ a library, the package leaves the handlers as they were and hands on what it rec
 from __future__ import annotations
 
 import os
-import signal
 import sys
-import threading
 
-NAMES = ("SIGINT", "SIGTERM", "SIGHUP")
+from .interrupts import install_handlers
+
 #: the signals recorded while importing
 seen: list = []
 _old: dict = {}
@@ -34,13 +33,8 @@ def _record(signum, frame):
 
 
 def install():
-    if threading.current_thread() is not threading.main_thread() or not _is_command():
-        return
-    for name in NAMES:
-        sig = getattr(signal, name, None)
-        if sig is not None:
-            _old[sig] = signal.signal(sig, _record)
-
+    if _is_command():
+        _old.update(install_handlers(_record))
 
 
 install()

@@ -906,26 +906,10 @@ def main(argv=None) -> int:
 def command() -> None:
     """The ``resarm`` command: :func:`main`, then its exit code, whatever signal comes once
     the answer is out."""
+    from .interrupts import ignore_signals_from_now
     code = main()
     ignore_signals_from_now()
     sys.exit(code)
-
-
-def ignore_signals_from_now() -> None:
-    """Ignore SIGINT, SIGTERM and SIGHUP for the rest of the process: the answer is out, and
-    the interpreter's shutdown (which puts Python's handlers back to the default, one that
-    kills, but leaves ignored signals ignored) must not turn its exit code into a death by
-    a signal."""
-    import signal
-    import threading
-
-    from .interrupts import SIGNALS
-    if threading.current_thread() is not threading.main_thread():
-        return
-    for name in SIGNALS:
-        sig = getattr(signal, name, None)
-        if sig is not None:
-            signal.signal(sig, signal.SIG_IGN)
 
 
 if __name__ == "__main__":  # pragma: no cover

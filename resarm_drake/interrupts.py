@@ -20,6 +20,27 @@ SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 POLL_S = 0.05
 
 
+def install_handlers(handler) -> dict:
+    """Set ``handler`` (a function, ``signal.SIG_IGN`` ...) for each of :data:`SIGNALS` this
+    platform has, from the main thread only (elsewhere nothing changes); the handlers it
+    replaced, by signal."""
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        for name in SIGNALS:
+            sig = getattr(signal, name, None)
+            if sig is not None:
+                old[sig] = signal.signal(sig, handler)
+    return old
+
+
+def ignore_signals_from_now() -> None:
+    """Ignore the interrupting signals for the rest of the process: a command's answer is
+    out, and the interpreter's shutdown (which puts Python's handlers back to the default,
+    one that kills, but leaves ignored signals ignored) must not turn its exit code into a
+    death by a signal."""
+    install_handlers(signal.SIG_IGN)
+
+
 class InterruptFlag:
     """Ctrl-C (SIGINT), SIGTERM and SIGHUP set a flag for the block's duration instead of
     raising.  Outside the main thread (e.g. a Dask worker) signals stay as they are."""
@@ -39,11 +60,7 @@ class InterruptFlag:
         self.set = False
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            for name in SIGNALS:
-                sig = getattr(signal, name, None)
-                if sig is not None:
-                    self._old[sig] = signal.signal(sig, self._handler)
+        self._old = install_handlers(self._handler)
         return self
 
     def __exit__(self, *exc):
