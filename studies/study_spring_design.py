@@ -154,10 +154,9 @@ def markdown_table(rows) -> str:
     cases = [("ra1", "optimum_s", "one dof (ra1)"), ("ra2", "optimum_s", "two dof (ra2)"),
              ("ra2", "obstacle_s", "two dof around the (0.8, 0, 0.2) obstacle")]
     for arm_name, key, title in cases:
+        # every spring's optimum ("-" where none), but only the planned obstacle points
         pts = [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"
-               and key in r and (r.get(key) is not None or key == "optimum_s")]
-        if key == "obstacle_s":
-            pts = [r for r in pts if r.get("obstacle_s") is not None]
+               and (key == "optimum_s" or r.get(key) is not None)]
         if not pts:
             continue
         ks = sorted({r["k_N_per_m"] for r in pts})
