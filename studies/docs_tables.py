@@ -15,17 +15,33 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "studies" / "results"
-#: table name -> (page, module with markdown_table and load_runs, result file)
+#: table name -> (page, module with markdown_table and load_runs, result file); the tables
+#: of docs/thesis.md come from thesis_results.TABLES
 TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.jsonl"),
           "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv")}
 
 
-def rendered(page_text: str) -> str:
+def _renderers() -> dict:
+    """table name -> (page, function of no argument giving the table's markdown)"""
     sys.path.insert(0, str(ROOT / "studies"))
-    for name, (_page, module, result) in TABLES.items():
+    out = {}
+    for name, (page, module, result) in TABLES.items():
         mod = __import__(module)
-        table = mod.markdown_table(mod.load_runs(RESULTS / result))
+        out[name] = (page, lambda mod=mod, result=result:
+                     mod.markdown_table(mod.load_runs(RESULTS / result)))
+    import thesis_results
+    for name, (page, render, result) in thesis_results.TABLES.items():
+        out[name] = (page, lambda render=render, result=result:
+                     render(thesis_results.load_rows(result)))
+    return out
+
+
+def rendered(page_text: str, renderers: dict) -> str:
+    for name, (_page, render) in renderers.items():
+        if f"<!-- table: {name} -->" not in page_text:
+            continue
+        table = render()
         page_text = re.sub(rf"(<!-- table: {name} -->\n).*?(<!-- end table -->)",
                            lambda m: m.group(1) + table + "\n" + m.group(2), page_text,
                            flags=re.S)
@@ -39,10 +55,15 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="also write the verdict to OUT/docs_tables.txt")
     args = ap.parse_args(argv)
     stale = []
-    for page in sorted({p for p, _m, _r in TABLES.values()}):
+    renderers = _renderers()
+    for page in sorted({p for p, _r in renderers.values()}):
         path = ROOT / page
         text = path.read_text()
-        new = rendered(text)
+        missing = [n for n, (p, _r) in renderers.items()
+                   if p == page and f"<!-- table: {n} -->" not in text]
+        if missing:
+            raise SystemExit(f"{page} has no place for the tables {', '.join(missing)}")
+        new = rendered(text, renderers)
         if new != text:
             stale.append(page)
             if not (args.check or args.quick):

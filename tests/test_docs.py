@@ -53,6 +53,14 @@ def test_the_published_tables_are_written_from_the_result_files():
     assert p.returncode == 0, p.stdout + p.stderr
 
 
+def test_the_thesis_tables_result_files_are_read_from_the_studies_logs():
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, str(ROOT / "studies" / "thesis_results.py"), "--check"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
 def _our_numbers(page: Path) -> list:
     """The numbers (three or more decimals) in the "ours" column of the page's tables."""
     numbers, column = [], None
@@ -70,9 +78,10 @@ def _our_numbers(page: Path) -> list:
 
 
 def test_every_number_of_ours_in_the_pages_tables_is_in_a_committed_log():
-    """The tables beside the thesis and OMPL (docs/thesis.md, the README, docs/benchmarks.md)
-    are written by hand from the studies' logs: each of our numbers there must stand in one
-    of them, to its printed decimals (a number from memory fails)."""
+    """The README's table beside the thesis is written by hand from the studies' logs and
+    result files: each of our numbers there must stand in one of them, to its printed
+    decimals (a number from memory fails).  The tables of docs/thesis.md and
+    docs/benchmarks.md are written from the result files (the tests above)."""
     logs = "\n".join(p.read_text(errors="replace") for p in
                      sorted((ROOT / "studies" / "results_logs").iterdir()) +
                      sorted((ROOT / "studies" / "results").iterdir()))
@@ -83,9 +92,7 @@ def test_every_number_of_ours_in_the_pages_tables_is_in_a_committed_log():
         arm = rd.load_arm(name)
         res = rd.make_steering(arm)(arm.default_start, arm.default_goal)
         rounded |= {f"{res.duration:.6f}", f"{float(res.segments[0][1]):.6f}"}
-    for page in (ROOT / "README.md", ROOT / "docs" / "thesis.md",
-                 ROOT / "docs" / "benchmarks.md"):
-        numbers = _our_numbers(page)
-        missing = sorted({n for n in numbers if n not in rounded})
-        assert not missing, f"numbers of {page.name} in no committed log: {missing}"
-    assert len(_our_numbers(ROOT / "docs" / "thesis.md")) > 30
+    numbers = _our_numbers(ROOT / "README.md")
+    missing = sorted({n for n in numbers if n not in rounded})
+    assert not missing, f"numbers of README.md in no committed log: {missing}"
+    assert len(numbers) >= 5
