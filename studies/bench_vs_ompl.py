@@ -29,9 +29,7 @@ the obstacle), the re-simulated goal error and the ratio of the gaps (SST's
 over ours).  ra1 has no obstacle case: obstacles apply to the two-dof arm.
 
 The SST side calls Python callbacks for every propagation and validity check,
-so it runs slower per iteration than C++ SST would; the reference figures
-from C++ SST with default settings on these models are +3 to +5 % above the
-ra1 optimum after 60 s and +12 to +21 % above the ra2 optimum after 600 s.
+so it runs slower per iteration than C++ SST would.
 
 ``--log DIR`` also writes the runs in OMPL's benchmark log format, one file
 per case (:mod:`resarm_drake.ompl_log`; ``ompl_benchmark_statistics.py`` and
@@ -204,6 +202,9 @@ def main(argv=None):
     ap.add_argument("--thresholds", nargs="+", default=["tolerance", str(LOOSE_THRESHOLD)],
                     help="SST goal thresholds: 'tolerance' (the planner's) and / or numbers")
     ap.add_argument("--quick", action="store_true", help="ra1 only, 5 s, seed 0")
+    ap.add_argument("--results", default=None, metavar="FILE",
+                    help="also append the rows to FILE (CSV), e.g. "
+                         "studies/results/bench_vs_ompl.csv, the published table's file")
     args = ap.parse_args(argv)
     import importlib.util
     if importlib.util.find_spec("ompl") is None:
@@ -263,6 +264,8 @@ def main(argv=None):
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
+    if args.results:
+        append_rows(args.results, rows)
     if args.log:
         from resarm_drake.ompl_log import write_benchmark_log
         os.makedirs(args.log, exist_ok=True)
@@ -273,9 +276,69 @@ def main(argv=None):
                                 setup=f"case {name}; seeds {args.seeds}; budgets: ours "
                                       f"{args.budget_ra1:g} s (ra1) / {args.budget_ra2:g} s (ra2)")
             print(f"OMPL benchmark log: {path}")
-    print("C++ SST, default settings (reference): +3 to +5 % above the ra1 optimum after 60 s, "
-          "+12 to +21 % above the ra2 optimum after 600 s")
     return 0
+
+
+#: the columns of the result file
+FIELDS = ("case", "seed", "planner", "goal_threshold", "wall_s", "duration", "gap_pct",
+          "resim_goal_error", "verified", "vertices", "closest_goal_distance")
+
+
+def append_rows(path, rows):
+    """Append the rows to the CSV at ``path`` (with the header when the file is new)."""
+    new = not os.path.exists(path) or os.path.getsize(path) == 0
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS, restval="", extrasaction="ignore",
+                           lineterminator="\n")
+        if new:
+            w.writeheader()
+        w.writerows(rows)
+
+
+def load_runs(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def markdown_table(rows):
+    """One line per case and budget: our answer, then SST's at each goal threshold."""
+    def number(x):
+        return None if x in ("", None) else float(x)
+
+    def pct(x):
+        return f"{round(float(x), 2) + 0.0:+.2f} %"  # + 0.0: no "-0.00"
+
+    runs = {}
+    for r in rows:
+        if r["planner"] == "resarm_drake":
+            runs[(r["case"], r["seed"], r["wall_s"])] = {"ours": r, "sst": {}}
+            key = (r["case"], r["seed"], r["wall_s"])
+        else:
+            runs[key]["sst"][float(r["goal_threshold"])] = r
+    thresholds = sorted({t for run in runs.values() for t in run["sst"]})
+    head = ["case", "wall time each [s]", "resarm_drake, default settings"] + \
+        [f"OMPL SST, goal within {t:g}" for t in thresholds]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for (case, seed, wall), run in runs.items():
+        o = run["ours"]
+        cells = [f"{case} (seed {seed})", f"{float(wall):.1f}",
+                 f"{float(o['duration']):.6f} s, {pct(o['gap_pct'])}, "
+                 f"{'verified' if o['verified'] == 'True' else 'not verified'}, "
+                 f"{o['vertices']} vertices"
+                 if number(o["duration"]) else "no path"]
+        for t in thresholds:
+            r = run["sst"].get(t)
+            if r is None:
+                cells.append("-")
+            elif number(r["duration"]):
+                cells.append(f"{float(r['duration']):.6f} s, {pct(r['gap_pct'])} (ends "
+                             f"{float(r['resim_goal_error']):.2g} from the goal), "
+                             f"{r['vertices']} states")
+            else:
+                cells.append(f"no path (closest {float(r['closest_goal_distance']):.2g}), "
+                             f"{r['vertices']} states")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _fmt(r, opt, our_gap):

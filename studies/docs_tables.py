@@ -19,6 +19,7 @@ RESULTS = ROOT / "studies" / "results"
 #: of docs/thesis.md come from thesis_results.TABLES
 TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.jsonl"),
           "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
+          "bench_vs_ompl": ("docs/benchmarks.md", "bench_vs_ompl", "bench_vs_ompl.csv"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv")}
 
 
@@ -30,7 +31,17 @@ def _renderers() -> dict:
         mod = __import__(module)
         out[name] = (page, lambda mod=mod, result=result:
                      mod.markdown_table(mod.load_runs(RESULTS / result)))
+    import bench_defaults
+    import study_optima
     import thesis_results
+
+    def optima():
+        return study_optima.load_runs(RESULTS / "optima.csv")
+    for name in ("one_dof", "ra2", "collocation"):
+        out[f"optima_{name}"] = ("docs/cli.md", lambda name=name:
+                                 getattr(study_optima, f"markdown_{name}")(optima()))
+    out["headline"] = ("README.md", lambda: study_optima.markdown_headline(
+        optima(), bench_defaults.load_runs(RESULTS / "bench_defaults_10s.jsonl")))
     for name, (page, render, result) in thesis_results.TABLES.items():
         out[name] = (page, lambda render=render, result=result:
                      render(thesis_results.load_rows(result)))

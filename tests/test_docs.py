@@ -45,20 +45,35 @@ def test_the_readme_is_for_users():
         assert "steal" not in body, page.name
 
 
-def test_the_published_tables_are_written_from_the_result_files():
-    import subprocess
+def _study(name):
+    import importlib
     import sys
-    p = subprocess.run([sys.executable, str(ROOT / "studies" / "docs_tables.py"), "--check"],
-                       capture_output=True, text=True, timeout=120)
-    assert p.returncode == 0, p.stdout + p.stderr
+    sys.path.insert(0, str(ROOT / "studies"))
+    return importlib.import_module(name)
 
 
-def test_the_thesis_tables_result_files_are_read_from_the_studies_logs():
-    import subprocess
-    import sys
-    p = subprocess.run([sys.executable, str(ROOT / "studies" / "thesis_results.py"), "--check"],
-                       capture_output=True, text=True, timeout=120)
-    assert p.returncode == 0, p.stdout + p.stderr
+def test_the_published_tables_are_written_from_the_result_files(capsys):
+    assert _study("docs_tables").main(["--check"]) == 0, capsys.readouterr().out
+
+
+def test_the_thesis_tables_result_files_are_read_from_the_studies_logs(capsys):
+    assert _study("thesis_results").main(["--check"]) == 0, capsys.readouterr().out
+
+
+def test_a_changed_log_makes_the_thesis_results_stale(tmp_path, monkeypatch, capsys):
+    """The check above can fail: a log whose number changed no longer matches its CSV."""
+    thesis_results = _study("thesis_results")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    for log in {x for files in thesis_results.LOGS.values() for x in files}:
+        (logs / log).write_text((thesis_results.LOGS_DIR / log).read_text())
+    log = thesis_results.LOGS["thesis_ch5.csv"][0]
+    text = (logs / log).read_text()
+    assert "best 0.33202 s" in text
+    (logs / log).write_text(text.replace("best 0.33202 s", "best 0.33203 s"))
+    monkeypatch.setattr(thesis_results, "LOGS_DIR", logs)
+    assert thesis_results.main(["--check"]) == 1
+    assert "thesis_ch5.csv" in capsys.readouterr().out
 
 
 def _our_numbers(page: Path) -> list:

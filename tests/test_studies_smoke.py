@@ -21,7 +21,9 @@ SETTINGS_COLUMNS = {"study_ch4_linear.py": PLANNER_COLUMNS,
                     "study_6_9_planner.py": PLANNER_COLUMNS,
                     "study_6_7_steering.py": ("seed", "budget"),
                     # one row per arm and spring (its k and f0 beside them; none: no spring)
-                    "study_spring_design.py": ("arm", "spring")}
+                    "study_spring_design.py": ("arm", "spring"),
+                    # one row per optimum or collocation, each naming its arm and kind
+                    "study_optima.py": ("arm", "kind")}
 
 pytestmark = pytest.mark.slow  # every study script runs in a fresh interpreter
 
