@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from .kernels import (HOLD_TOLERANCE, acceleration, motor_jacobian, record_capacity,
                       spring_torque_and_slope)
@@ -523,9 +523,17 @@ def _matmul4(A, B, out):
             out[r, c] = acc
 
 
-@njit(cache=True)
+#: the one signature :func:`_simulate_2dof_impl` is compiled for: its callers pass flags
+#: that are constants in some places and variables in others, and every such mix would
+#: otherwise compile its own copy of the integrator (seconds each on a fresh install)
+_VEC = types.Array(types.float64, 1, "C")
+_IMPL_SIGNATURE = (_VEC, types.Array(types.float64, 2, "C"), _VEC, _VEC, types.float64,
+                   types.boolean, types.boolean, types.boolean, types.boolean, types.boolean)
+
+
+@njit(_IMPL_SIGNATURE, cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi,
-                        coarse_events=False):
+                        coarse_events):
     """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
     and the forced steps last); with ``rec_phi``
     (and ``record``) also each recorded sample's segment and partial transition matrix
@@ -738,7 +746,7 @@ def simulate_2dof_sensitivity(x0, torques, durations, P, h_max, smooth_end=False
     segment's own duration too (d x / d t_i = f there).  Samples are at most
     ``h_max`` apart, plus every friction event.
     """
-    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, True, smooth_end, True, True)
+    r = _simulate_2dof_impl(x0, torques, durations, P, h_max, True, smooth_end, True, True, False)
     xf, grad, times, states = r[0], r[1], r[5], r[6]
     seg, Phis, seg_phi, seg_f = r[8], r[9], r[10], r[11]
     k = states.shape[0]
