@@ -60,11 +60,7 @@ def rendered(page_text: str, renderers: dict) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="fail when a page is out of date")
-    ap.add_argument("--quick", action="store_true", help="the same as --check")
-    ap.add_argument("--out", default=None, help="also write the verdict to OUT/docs_tables.txt")
-    args = ap.parse_args(argv)
+    args = check_arguments(__doc__, "docs_tables", "a page", argv)
     stale = []
     renderers = _renderers()
     for page in sorted({p for p, _r in renderers.values()}):
@@ -77,16 +73,33 @@ def main(argv=None):
         new = rendered(text, renderers)
         if new != text:
             stale.append(page)
-            if not (args.check or args.quick):
+            if not args.check:
                 path.write_text(new)
-    if (args.check or args.quick) and stale:
-        verdict, code = f"out of date: {', '.join(stale)} (run python studies/docs_tables.py)", 1
+    return report(stale, args.check, "tables", "docs_tables", args.out)
+
+
+def check_arguments(doc: str, script: str, what: str, argv=None):
+    """The options of a writer of generated files: --check (--quick) and --out."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help=f"fail when {what} is out of date")
+    ap.add_argument("--quick", action="store_true", help="the same as --check")
+    ap.add_argument("--out", default=None, help=f"also write the verdict to OUT/{script}.txt")
+    args = ap.parse_args(argv)
+    args.check = args.check or args.quick
+    return args
+
+
+def report(stale: list, check: bool, what: str, script: str, out=None) -> int:
+    """Print (and with ``out`` write to OUT/SCRIPT.txt) what a writer of generated files
+    found; the exit code: 1 when ``check`` found files out of date."""
+    if check and stale:
+        verdict, code = f"out of date: {', '.join(stale)} (run python studies/{script}.py)", 1
     else:
-        verdict, code = ("tables up to date" if not stale else f"written: {', '.join(stale)}"), 0
+        verdict, code = (f"{what} up to date" if not stale else f"written: {', '.join(stale)}"), 0
     print(verdict)
-    if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "docs_tables.txt").write_text(verdict + "\n")
+    if out:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        (Path(out) / f"{script}.txt").write_text(verdict + "\n")
     return code
 
 

@@ -13,7 +13,6 @@ the thesis's own figures.  After a study is rerun, put its printed output in
 
 from __future__ import annotations
 
-import argparse
 import csv
 import re
 import sys
@@ -398,12 +397,8 @@ TABLES = {name[:-4]: ("docs/thesis.md", globals()["markdown_" + name[len("thesis
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help="fail when a CSV differs from its logs")
-    ap.add_argument("--quick", action="store_true", help="the same as --check")
-    ap.add_argument("--out", default=None, help="also write the verdict to OUT/thesis_results.txt")
-    args = ap.parse_args(argv)
-    args.check = args.check or args.quick
+    from docs_tables import check_arguments, report
+    args = check_arguments(__doc__, "thesis_results", "a CSV (against its logs)", argv)
     stale = []
     for name in LOGS:
         text = csv_text(rows_of(name))
@@ -412,16 +407,7 @@ def main(argv=None):
             stale.append(name)
             if not args.check:
                 path.write_text(text)
-    if args.check and stale:
-        verdict, code = f"out of date: {', '.join(stale)} (run python studies/thesis_results.py)", 1
-    else:
-        verdict, code = ("result files up to date" if not stale else
-                         f"written: {', '.join(stale)}"), 0
-    print(verdict)
-    if args.out:
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        (Path(args.out) / "thesis_results.txt").write_text(verdict + "\n")
-    return code
+    return report(stale, args.check, "result files", "thesis_results", args.out)
 
 
 if __name__ == "__main__":
