@@ -13,6 +13,18 @@ sys.path.insert(0, os.path.dirname(__file__))  # for tests/reference.py
 import resarm_drake as rd  # noqa: E402
 
 
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto`` (the default options): a worker per core, at most four; none when the
+    slow tests are selected.  Those time their own budgets, signal at chosen moments and
+    start Dask clusters of their own: beside another worker the Dask ones ran past their
+    limits."""
+    from _pytest.mark.expression import Expression
+    expr = config.option.markexpr
+    if expr and Expression.compile(expr).evaluate(lambda name: name == "slow"):
+        return 0
+    return min(4, os.cpu_count() or 1)
+
+
 @pytest.fixture(scope="session")
 def arms():
     return {name: rd.load_arm(name) for name in ("linear1", "ra1", "ra2")}
