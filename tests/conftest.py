@@ -15,9 +15,9 @@ import resarm_drake as rd  # noqa: E402
 
 def pytest_xdist_auto_num_workers(config):
     """``-n auto`` (the default options): a worker per core, at most four; none when the
-    slow tests are selected.  Those time their own budgets, signal at chosen moments and
-    start Dask clusters of their own: beside another worker the Dask ones ran past their
-    limits."""
+    slow tests are selected.  Those time their own budgets, signal subprocesses at chosen
+    moments and start Dask clusters of their own, so they keep the machine to themselves
+    (and most of their time is a few long fixtures that a second worker would not share)."""
     from _pytest.mark.expression import Expression
     expr = config.option.markexpr
     if expr and Expression.compile(expr).evaluate(lambda name: name == "slow"):
