@@ -296,8 +296,8 @@ def append_rows(path, rows):
 
 
 def load_runs(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+    from docs_tables import read_csv
+    return read_csv(path)
 
 
 def markdown_table(rows):
@@ -318,7 +318,7 @@ def markdown_table(rows):
     thresholds = sorted({t for run in runs.values() for t in run["sst"]})
     head = ["case", "wall time each [s]", "resarm_drake, default settings"] + \
         [f"OMPL SST, goal within {t:g}" for t in thresholds]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    body = []
     for (case, seed, wall), run in runs.items():
         o = run["ours"]
         cells = [f"{case} (seed {seed})", f"{float(wall):.1f}",
@@ -337,8 +337,9 @@ def markdown_table(rows):
             else:
                 cells.append(f"no path (closest {float(r['closest_goal_distance']):.2g}), "
                              f"{r['vertices']} states")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        body.append(cells)
+    from docs_tables import markdown
+    return markdown(head, body)
 
 
 def _fmt(r, opt, our_gap):

@@ -16,11 +16,28 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "studies" / "results"
 #: table name -> (page, module with markdown_table and load_runs, result file); the tables
-#: of docs/thesis.md come from thesis_results.TABLES
+#: of docs/thesis.md, docs/cli.md and the README come from the TABLES of the modules in
+#: MODULE_TABLES
 TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.jsonl"),
           "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
           "bench_vs_ompl": ("docs/benchmarks.md", "bench_vs_ompl", "bench_vs_ompl.csv"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv")}
+#: modules whose ``TABLES`` maps table name -> (page, function of no argument giving it)
+MODULE_TABLES = ("study_optima", "thesis_results")
+
+
+def markdown(header: list, rows: list) -> str:
+    """A markdown table: the header, then one line per row of cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def read_csv(path) -> list:
+    """The rows of a CSV result file, as dicts of strings."""
+    import csv
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def _renderers() -> dict:
@@ -31,27 +48,14 @@ def _renderers() -> dict:
         mod = __import__(module)
         out[name] = (page, lambda mod=mod, result=result:
                      mod.markdown_table(mod.load_runs(RESULTS / result)))
-    import bench_defaults
-    import study_optima
-    import thesis_results
-
-    def optima():
-        return study_optima.load_runs(RESULTS / "optima.csv")
-    for name in ("one_dof", "ra2", "collocation"):
-        out[f"optima_{name}"] = ("docs/cli.md", lambda name=name:
-                                 getattr(study_optima, f"markdown_{name}")(optima()))
-    out["headline"] = ("README.md", lambda: study_optima.markdown_headline(
-        optima(), bench_defaults.load_runs(RESULTS / "bench_defaults_10s.jsonl")))
-    for name, (page, render, result) in thesis_results.TABLES.items():
-        out[name] = (page, lambda render=render, result=result:
-                     render(thesis_results.load_rows(result)))
+    for module in MODULE_TABLES:
+        out.update(__import__(module).TABLES)
     return out
 
 
 def rendered(page_text: str, renderers: dict) -> str:
+    """The page with each of ``renderers``' tables written between its markers."""
     for name, (_page, render) in renderers.items():
-        if f"<!-- table: {name} -->" not in page_text:
-            continue
         table = render()
         page_text = re.sub(rf"(<!-- table: {name} -->\n).*?(<!-- end table -->)",
                            lambda m: m.group(1) + table + "\n" + m.group(2), page_text,
@@ -66,11 +70,11 @@ def main(argv=None):
     for page in sorted({p for p, _r in renderers.values()}):
         path = ROOT / page
         text = path.read_text()
-        missing = [n for n, (p, _r) in renderers.items()
-                   if p == page and f"<!-- table: {n} -->" not in text]
+        mine = {n: r for n, r in renderers.items() if r[0] == page}
+        missing = [n for n in mine if f"<!-- table: {n} -->" not in text]
         if missing:
             raise SystemExit(f"{page} has no place for the tables {', '.join(missing)}")
-        new = rendered(text, renderers)
+        new = rendered(text, mine)
         if new != text:
             stale.append(page)
             if not args.check:

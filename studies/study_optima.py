@@ -17,6 +17,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from docs_tables import RESULTS, markdown, read_csv
+
 ROOT = Path(__file__).resolve().parent.parent
 #: (knots, friction width [rad/s]) of the collocation sweep: the default first
 COLLOCATIONS = ((61, 0.05), (61, 0.2), (81, 0.05), (81, 0.01), (81, 0.002))
@@ -73,16 +75,6 @@ def collocation_row(knots: int, width: float) -> dict:
             "wall_s": d["wall_s"]}
 
 
-def load_runs(path) -> list:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _table(header: list, rows: list) -> str:
-    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] +
-                     ["| " + " | ".join(r) + " |" for r in rows])
-
-
 THESIS_ONE_DOF = {"linear1": "0.3353 s, switch at 0 rad",
                   "ra1": "0.3290 s, switch after 0.1832 s near 0.1 rad"}
 
@@ -96,7 +88,7 @@ def markdown_one_dof(rows: list) -> str:
         out.append([f"`{r['arm']}` [-0.88,0] -> [0.88,0]", THESIS_ONE_DOF[r["arm"]],
                     f"{float(r['duration_s']):.6f} s, switch after {first} s at "
                     f"{round(float(r['switch_angle_rad']), 4) + 0.0:.4f} rad"])
-    return _table(["problem", "thesis", "resarm_drake"], out)
+    return markdown(["problem", "thesis", "resarm_drake"], out)
 
 
 def markdown_ra2(rows: list) -> str:
@@ -120,7 +112,7 @@ def markdown_ra2(rows: list) -> str:
         out.append(["collocation reference", "0.5729 s (GPOPS, not converged, 19 min)",
                     f"{float(c['duration_s']):.6f} s ({c['knots']} knots, W {c['friction_width']}, "
                     f"{float(c['wall_s']):.1f} s)"])
-    return _table(["", "thesis", "resarm_drake"], out)
+    return markdown(["", "thesis", "resarm_drake"], out)
 
 
 def markdown_collocation(rows: list) -> str:
@@ -128,7 +120,7 @@ def markdown_collocation(rows: list) -> str:
             f"{float(r['vs_bang_bang_pct']):+.2f} %", f"{float(r['off_limit_share_pct']):.1f} %",
             "yes" if r["verified"] == "True" else "no", f"{float(r['wall_s']):.1f}"]
            for r in rows if r["kind"] == "collocation"]
-    return _table(["knots", "friction width W [rad/s]", "collocation", "vs the bang-bang optimum",
+    return markdown(["knots", "friction width W [rad/s]", "collocation", "vs the bang-bang optimum",
                    "torque off its limits", "verified (snapped, polished)", "wall [s]"], out)
 
 
@@ -161,7 +153,23 @@ def markdown_headline(rows: list, defaults: list) -> str:
                     f"{spread}, each of {len(runs)} seeds in a {budget:g} s budget" +
                     (" (the free optimum clears it)"
                      if abs(ds[0] - float(opt["ra2"]["duration_s"])) < 1e-6 else "")])
-    return _table(["problem", "thesis", "resarm_drake"], out)
+    return markdown(["problem", "thesis", "resarm_drake"], out)
+
+
+def _optima() -> list:
+    return read_csv(RESULTS / "optima.csv")
+
+
+def _headline() -> str:
+    from bench_defaults import load_runs
+    return markdown_headline(_optima(), load_runs(RESULTS / "bench_defaults_10s.jsonl"))
+
+
+#: docs_tables' entries: table name -> (page, function of no argument giving the table)
+TABLES = {"optima_one_dof": ("docs/cli.md", lambda: markdown_one_dof(_optima())),
+          "optima_ra2": ("docs/cli.md", lambda: markdown_ra2(_optima())),
+          "optima_collocation": ("docs/cli.md", lambda: markdown_collocation(_optima())),
+          "headline": ("README.md", _headline)}
 
 
 def main(argv=None):

@@ -18,14 +18,15 @@ import re
 import sys
 from pathlib import Path
 
+from docs_tables import check_arguments, markdown, read_csv, report
+
 ROOT = Path(__file__).resolve().parent.parent
 LOGS_DIR = ROOT / "studies" / "results_logs"
 RESULTS = ROOT / "studies" / "results"
 
-#: the optima the gaps are taken to (thesis: its chapters 4-6; ours: the steering's answer,
-#: which tests/test_docs.py recomputes)
+#: the thesis's optima (its chapters 4-6), the thesis's gaps are taken to; ours are in
+#: studies/results/optima.csv (study_optima.py)
 THESIS_OPTIMUM = {"linear1": 0.3353, "ra1": 0.3290, "ra2": 0.5553}
-OUR_OPTIMUM = {"linear1": 0.335292, "ra1": 0.329009, "ra2": 0.521375}
 
 #: result file -> the logs it is read from
 LOGS = {
@@ -101,8 +102,7 @@ def parse_ch5(log: str) -> list:
     if not m:
         raise LogFormatError(f"{log}: neither a 5.5 nor a 5.4 run")
     row = {"study": "5.4", "iterations": m[1], "cutoff": m[2], "k": m[3], "best_s": m[4],
-           "gap_pct": f"{100 * (float(m[4]) / OUR_OPTIMUM['ra1'] - 1):.2f}", "wall_s": m[5],
-           "vertices": m[6], "log": log}
+           "wall_s": m[5], "vertices": m[6], "log": log}
     angle = re.search(rf"within ({NUM}) rad of the goal angle after ({NUM}) s", text)
     rest = re.search(rf"at rest at the goal \(.*?\) ({NUM}) s", text)
     short = re.search(rf"never came within .*?; ends at \[({NUM}), ({NUM})\]", text)
@@ -228,20 +228,16 @@ def csv_text(rows: list) -> str:
     return buf.getvalue()
 
 
-def load_rows(name: str) -> list:
-    with open(RESULTS / name, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 # --- the tables of docs/thesis.md ---------------------------------------------------------
 
-def _table(header: list, rows: list) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
+def our_optima() -> dict:
+    """arm -> our optimum [s], from studies/results/optima.csv."""
+    return {r["arm"]: float(r["duration_s"]) for r in read_csv(RESULTS / "optima.csv")
+            if r["kind"] == "optimum"}
 
 
-def _gap(value: float, arm: str, optimum: dict = OUR_OPTIMUM) -> str:
+def _gap(value: float, arm: str, optimum: dict = None) -> str:
+    optimum = optimum or our_optima()
     return f"{100 * (value / optimum[arm] - 1):+.2f} %"
 
 
@@ -263,7 +259,7 @@ def markdown_ch4(rows: list) -> str:
             status = ("reproduced" if at_equal == sorted(at_equal, reverse=True) else
                       "differs: a larger cutoff is not better at equal wall time")
         elif r["study"] == "4.5.4 neighbors":
-            spread = 100 * (max(at_equal) - min(at_equal)) / OUR_OPTIMUM["linear1"]
+            spread = 100 * (max(at_equal) - min(at_equal)) / our_optima()["linear1"]
             best = same[at_equal.index(min(at_equal))]["setting"].split(",")[0]
             status = ("reproduced" if spread <= 0.5 else
                       f"differs: here k matters ({spread:.1f} points between the settings at "
@@ -272,7 +268,7 @@ def markdown_ch4(rows: list) -> str:
                     f"{float(r['mean_best_s']):.5f} s ({r['min_s']}-{r['max_s']})",
                     f"{float(r['gap_pct']):+.2f} %", r["wall_s"],
                     f"{r['equal_wall_mean_best_s']} s at {r['equal_wall_s']} s", status])
-    return _table(["thesis", "setting", "thesis result", "ours: mean best (min-max) [s]",
+    return markdown(["thesis", "setting", "thesis result", "ours: mean best (min-max) [s]",
                    "our gap", "wall per run [s]", "ours at equal wall time", "status"], out)
 
 
@@ -280,7 +276,7 @@ def markdown_ch4_spread(rows: list) -> str:
     out = [[f"{r['fraction']} of the run ({r['at_s']} s)", f"{r['runs_with_path']} of {r['runs']}",
             f"{r['mean_s']} s", f"{float(r['gap_pct']):+.2f} %",
             f"{r['largest_deviation_pct']} %"] for r in rows]
-    return _table(["when", "runs with a path", "ours: mean best", "our gap",
+    return markdown(["when", "runs with a path", "ours: mean best", "our gap",
                    "ours: largest deviation from the mean"], out)
 
 
@@ -316,7 +312,7 @@ def markdown_ch5(rows: list) -> str:
                     f"{r['wall_s']} s; tracked: {tracked}",
                     "reproduced in kind (tracking costs a few %)" if r["tracked_goal_angle_s"]
                     else "the tracked arm does not arrive"])
-    return _table(["thesis", "run", "thesis result", "ours", "status"], out)
+    return markdown(["thesis", "run", "thesis result", "ours", "status"], out)
 
 
 #: run label -> (thesis result, thesis best [s] or None, thesis budget)
@@ -349,7 +345,7 @@ def markdown_6_9(rows: list) -> str:
             out.append([label, thesis, tgap, tbudget, f"{run}, seed {r['seed']}", best, gap,
                         f"{r['vertices']} ({r['vertices_per_hour']}/h), {r['wall_s']} s",
                         f"{r['steer_success_pct']} %", f"{r['motion']}, {r['switches']}", arc])
-    return _table(["run", "thesis", "thesis gap", "thesis budget", "ours: budget", "ours",
+    return markdown(["run", "thesis", "thesis gap", "thesis budget", "ours: budget", "ours",
                    "our gap", "vertices (per hour), wall", "steering success",
                    "motion, switches per motor", "collocation from it, singular-arc check"],
                   out)
@@ -359,7 +355,7 @@ def markdown_6_7_methods(rows: list) -> str:
     out = [[r["method"], r["pairs"], r["starts"] or "-", f"{r['success_pct']} %",
             f"{r['thesis_success_pct']} %", f"{r['mean_T_s']} s", f"{r['s_per_pair']} s",
             f"{r['thesis_s_per_pair']} s"] for r in rows]
-    return _table(["method", "pairs", "starts per pair", "success", "thesis success",
+    return markdown(["method", "pairs", "starts per pair", "success", "thesis success",
                    "ours: mean duration", "ours per pair", "thesis per pair"], out)
 
 
@@ -370,7 +366,7 @@ def markdown_6_7_multistart(rows: list) -> str:
         out.append([r["pair"], r["starts"], f"{r['bb_s']} s ({r['bb_ms']} ms)",
                     f"{r['pwc_ms_s']} s ({r['pwc_ms_wall_s']} s)",
                     f"BB {'better' if bb < pwc else 'worse'} by {100 * abs(pwc / bb - 1):.1f} %"])
-    return _table(["pair", "PWC starts (h = 0.001)", "BB (time)", "PWC-MS (time)",
+    return markdown(["pair", "PWC starts (h = 0.001)", "BB (time)", "PWC-MS (time)",
                    "BB against PWC-MS"], out)
 
 
@@ -378,7 +374,7 @@ def markdown_6_7_limits(rows: list) -> str:
     out = [[f"<= {r['pairs_up_to_s']} s", f"{r['thesis_pct']} %", f"{r['limits_checked_pct']} %",
             f"{r['in_program_pct']} %", f"{r['fastest_only_pct']} %",
             f"{r['without_limits_pct']} %"] for r in rows]
-    return _table(["pairs", "thesis success", "ours: every candidate checked",
+    return markdown(["pairs", "thesis success", "ours: every candidate checked",
                    "ours: limits in the program", "ours: only the fastest candidate checked",
                    "ours: without limits"], out)
 
@@ -387,17 +383,18 @@ def markdown_6_8(rows: list) -> str:
     out = [[("RRT* tree" if r["tree"] == "rrtstar" else "random-extension tree") +
             f", {r['vertices']} vertices", r["metric"], r["attempts"], f"{r['success_pct']} %",
             f"{r['mean_cost_s']} s", f"{r['thesis_pct']} %"] for r in rows]
-    return _table(["tree", "metric", "attempts", "ours: success", "ours: mean connection",
+    return markdown(["tree", "metric", "attempts", "ours: success", "ours: mean connection",
                    "thesis: best setting of the kind"], out)
 
 
-#: docs_tables' entries: table name -> (page, render function, result file)
-TABLES = {name[:-4]: ("docs/thesis.md", globals()["markdown_" + name[len("thesis_"):-4]], name)
+#: docs_tables' entries: table name -> (page, function of no argument giving the table)
+TABLES = {name[:-4]: ("docs/thesis.md",
+                      lambda name=name: globals()["markdown_" + name[len("thesis_"):-4]](
+                          read_csv(RESULTS / name)))
           for name in LOGS}
 
 
 def main(argv=None):
-    from docs_tables import check_arguments, report
     args = check_arguments(__doc__, "thesis_results", "a CSV (against its logs)", argv)
     stale = []
     for name in LOGS:
