@@ -5,7 +5,9 @@ ra2 --all``, and ``resarm collocate --arm ra2`` over knots and friction widths) 
 default problem, prints one line per result and writes them to ``OUT/optima.csv`` (``--out``,
 default ``studies/results``, the published file); ``studies/docs_tables.py`` writes
 docs/cli.md's tables and the README's from that file.  ``--quick`` runs only the one-dof
-optima and one collocation (into ``results/optima_quick`` unless ``--out`` says).
+optima and one collocation (into ``results/optima_quick`` unless ``--out`` says).  Ctrl-C
+(or SIGTERM) stops it after the command that is running: the results finished by then go
+to ``OUT/optima_interrupted.csv`` (``optima.csv`` stays as it was) and it exits 130.
 """
 
 from __future__ import annotations
@@ -172,6 +174,13 @@ TABLES = {"optima_one_dof": ("docs/cli.md", lambda: markdown_one_dof(_optima()))
           "headline": ("README.md", _headline)}
 
 
+def write_rows(path, rows) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS, restval="", lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, metavar="DIR",
@@ -180,18 +189,35 @@ def main(argv=None):
     args = ap.parse_args(argv)
     out = Path(args.out or ("results/optima_quick" if args.quick else ROOT / "studies" / "results"))
     results = out / "optima.csv"
-    rows = [one_dof_row("linear1"), one_dof_row("ra1")]
+    jobs = [lambda: [one_dof_row("linear1")], lambda: [one_dof_row("ra1")]]
     if not args.quick:
-        rows += ra2_rows() + [plan_row("ra2")]
-    for knots, width in COLLOCATIONS[:1] if args.quick else COLLOCATIONS:
-        rows.append(collocation_row(knots, width))
-    for r in rows:
-        print(", ".join(f"{k} {r[k]}" for k in FIELDS if r.get(k) not in (None, "")), flush=True)
+        jobs += [ra2_rows, lambda: [plan_row("ra2")]]
+    jobs += [lambda k=k, w=w: [collocation_row(k, w)]
+             for k, w in (COLLOCATIONS[:1] if args.quick else COLLOCATIONS)]
+    from resarm_drake.interrupts import InterruptFlag
+    rows = []
+    with InterruptFlag() as interrupted:
+        for job in jobs:
+            try:
+                new = job()
+            except RuntimeError:  # the command itself was interrupted (exit 130)
+                if not interrupted():
+                    raise
+                new = []
+            for r in new:
+                print(", ".join(f"{k} {r[k]}" for k in FIELDS if r.get(k) not in (None, "")),
+                      flush=True)
+            rows += new
+            if interrupted():
+                break
     out.mkdir(parents=True, exist_ok=True)
-    with open(results, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS, restval="", lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
+    if interrupted():
+        partial = out / "optima_interrupted.csv"
+        write_rows(partial, rows)
+        print(f"interrupted: {len(rows)} results finished, saved in {partial} ({results} is "
+              "unchanged)", file=sys.stderr)
+        return 130
+    write_rows(results, rows)
     print(f"wrote {results}")
     return 0
 
