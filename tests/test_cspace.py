@@ -2,6 +2,7 @@
 motion exists (never on a connected scene, always behind a wall), the routes, and the
 planner's use of them."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -141,6 +142,35 @@ def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     v = check_segments(arm, res.start, res.goal, res.segments,
                        obstacles=[Obstacle(*o) for o in CHANNEL])
     assert v.verified and v.min_clearance_m >= 0.0
+
+
+def _channel_route(arm):
+    obstacles = [Obstacle(*o) for o in CHANNEL]
+    m = build_map(arm, obstacles)
+    routes = m.routes(arm.default_start, arm.default_goal)
+    assert routes
+    return obstacles, routes[0].q
+
+
+def test_a_route_seed_is_collocated_again_at_more_knots_before_its_snap(arm):
+    from resarm_drake.planning.classes import MAX_SNAPPED_SEGMENTS
+    from resarm_drake.planning.seeds import REFINE_KNOTS, collocation_seed
+    obstacles, route = _channel_route(arm)
+    entry = collocation_seed(arm, arm.default_start, arm.default_goal, obstacles, route, 41)
+    assert entry["success"] and entry["knots"] == 41 and entry["refined_knots"] == REFINE_KNOTS
+    assert 0 < entry["snapped_segments"] <= MAX_SNAPPED_SEGMENTS
+
+
+def test_a_failed_second_stage_leaves_the_first_collocation_standing(arm, monkeypatch):
+    from resarm_drake.planning import seeds
+    obstacles, route = _channel_route(arm)
+
+    def failed(arm, start, goal, col, obstacles):
+        return dataclasses.replace(col, success=False)
+
+    monkeypatch.setattr(seeds, "refined_collocation", failed)
+    entry = seeds.collocation_seed(arm, arm.default_start, arm.default_goal, obstacles, route, 41)
+    assert entry["success"] and entry["refined_knots"] is None and entry["snapped_segments"] > 0
 
 
 @pytest.mark.slow  # 10-18 s: the default suite stays within minutes

@@ -33,6 +33,8 @@ def test_python_blocks_run_as_written(page, tmp_path, monkeypatch):
             exec(compile(block, f"{page.name} block {k + 1}", "exec"), namespace)
         except Exception as exc:  # name the block that failed
             raise AssertionError(f"{page.name} block {k + 1} failed: {exc!r}") from exc
+    if page.name == "README.md":  # its example shows a verified path, and must find one
+        assert namespace["best"].verified, namespace["best"].status
 
 
 def test_the_readme_is_for_users():

@@ -22,6 +22,10 @@ ROUTE_ITERATIONS = 500
 #: the gap scene of bench_narrow only 41's does; with a 10 s budget on bench_defaults'
 #: cases, 61's first gave every seed its best, 41's first cost one seed 12 %).
 ROUTE_KNOTS = (61, 41)
+#: Knots of the second stage of a seed's collocation, warm-started from the first: obstacle
+#: constraints at twice as many knots leave its snapped path less deep in the obstacles, so
+#: that the polish brings it clear more often.
+REFINE_KNOTS = 121
 #: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
 MAX_SEED_OBSTACLES = 8
 #: An obstacle is near a seed's guess when its clearance along it is below this [m].
@@ -45,7 +49,9 @@ def near_obstacles(arm, obstacles, states) -> list:
 def collocation_seed(arm, start, goal, obstacles, route=None,
                      knots: int = ROUTE_KNOTS[0]) -> dict:
     """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
-    configuration-space map), around the obstacles, snapped to bang-bang.
+    configuration-space map), around the obstacles, at ``knots`` and then at
+    :data:`REFINE_KNOTS` from the first (where the second fails, the first stands), snapped
+    to bang-bang.
 
     The collocation is the compiled one (:func:`resarm_drake.fast_collocation.fast_collocate`):
     the seed is polished and verified on the true model afterwards.  Returns a JSON-ready
@@ -60,9 +66,15 @@ def collocation_seed(arm, start, goal, obstacles, route=None,
         ts, xs = linear_guess(start, goal, knots)
     else:
         ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
-    col = fast_collocate(arm, start, goal, ts, xs, obstacles=near_obstacles(arm, obstacles, xs),
-                         max_iterations=ROUTE_ITERATIONS)
+    near = near_obstacles(arm, obstacles, xs)
+    col = fast_collocate(arm, start, goal, ts, xs, obstacles=near, max_iterations=ROUTE_ITERATIONS)
+    refined = False
+    if col.success and math.isfinite(col.duration) and knots < REFINE_KNOTS:
+        fine = refined_collocation(arm, start, goal, col, near)
+        if fine.success and math.isfinite(fine.duration):
+            col, refined = fine, True
     entry = {"init": "linear" if route is None else "route", "knots": knots,
+             "refined_knots": REFINE_KNOTS if refined else None,
              "duration": col.duration,
              "success": col.success, "status": col.solver_status,
              "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
@@ -71,6 +83,17 @@ def collocation_seed(arm, start, goal, obstacles, route=None,
     entry["snapped_segments"] = len(segs)
     entry["segments"] = Controls.json_of(segs)
     return entry
+
+
+def refined_collocation(arm, start, goal, col, obstacles):
+    """The collocation ``col`` again at :data:`REFINE_KNOTS` knots, from its own trajectory
+    (times, states and inputs resampled)."""
+    from ..fast_collocation import fast_collocate
+    ts = np.linspace(0.0, col.duration, REFINE_KNOTS)
+    xs = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.states).T])
+    us = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.inputs).T])
+    return fast_collocate(arm, start, goal, ts, xs, us, obstacles=obstacles,
+                          max_iterations=ROUTE_ITERATIONS)
 
 
 def seed_jobs(routes) -> list:
@@ -202,4 +225,5 @@ class BackgroundCollocation:
         return left
 
 
-__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles", "seed_jobs"]
+__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles", "refined_collocation",
+           "seed_jobs"]
