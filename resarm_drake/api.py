@@ -10,8 +10,8 @@ there).  This module is the run folder's layer: the folder's lock, ``settings.js
 The answer is a :class:`~resarm_drake.planning.result.PlanResult`: ``duration`` /
 ``segments`` of the best verified path, ``planned`` (the tree's own best), ``polished``
 (the best polished path, with its class and source), ``classes`` (best per class,
-fastest first), ``collocation`` and ``route_seeds`` (the seeds), ``settings`` (the
-resolved configuration) and the run's counters.
+fastest first), ``collocation``, ``collocation_refined`` and ``route_seeds`` (the seeds),
+``settings`` (the resolved configuration) and the run's counters.
 """
 
 from __future__ import annotations

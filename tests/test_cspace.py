@@ -152,25 +152,46 @@ def _channel_route(arm):
     return obstacles, routes[0].q
 
 
-def test_a_route_seed_is_collocated_again_at_more_knots_before_its_snap(arm):
+def test_a_route_seed_is_collocated_again_at_more_knots(arm):
     from resarm_drake.planning.classes import MAX_SNAPPED_SEGMENTS
-    from resarm_drake.planning.seeds import REFINE_KNOTS, collocation_seed
+    from resarm_drake.planning.seeds import REFINE_KNOTS, SeedJobs
     obstacles, route = _channel_route(arm)
-    entry = collocation_seed(arm, arm.default_start, arm.default_goal, obstacles, route, 41)
-    assert entry["success"] and entry["knots"] == 41 and entry["refined_knots"] == REFINE_KNOTS
-    assert 0 < entry["snapped_segments"] <= MAX_SNAPPED_SEGMENTS
+    runner = SeedJobs(arm, arm.default_start, arm.default_goal, obstacles)
+    fine = runner.run({"route": route, "knots": 41, "refine": True, "label": "refined"})
+    first = runner.run({"route": route, "knots": 41, "label": "first"})
+    assert fine["success"] and fine["knots"] == REFINE_KNOTS and fine["init"] == "refined route"
+    assert 0 < fine["snapped_segments"] <= MAX_SNAPPED_SEGMENTS and fine["label"] == "refined"
+    assert first["success"] and first["knots"] == 41 and first["init"] == "route"
+    # the first collocation was computed once, for both
+    assert first["wall_s"] < fine["wall_s"]
 
 
-def test_a_failed_second_stage_leaves_the_first_collocation_standing(arm, monkeypatch):
+def test_each_pass_of_the_seed_jobs_comes_refined_first():
+    from resarm_drake.planning.seeds import LINEAR_LABEL, ROUTE_KNOTS, seed_jobs
+
+    class Route:
+        q, sides = np.zeros((2, 2)), ("above",)
+
+    jobs = seed_jobs([Route(), Route()])
+    assert [(j.get("knots"), bool(j.get("refine"))) for j in jobs[:4]] == [
+        (ROUTE_KNOTS[0], True), (ROUTE_KNOTS[0], True), (ROUTE_KNOTS[0], False),
+        (ROUTE_KNOTS[0], False)]
+    assert len(jobs) == 4 * len(ROUTE_KNOTS) + 2 and jobs[-1] == {"label": LINEAR_LABEL}
+
+
+def test_a_refine_job_without_a_usable_first_collocation_gives_the_first(arm, monkeypatch):
     from resarm_drake.planning import seeds
     obstacles, route = _channel_route(arm)
+    real = seeds.first_collocation
 
-    def failed(arm, start, goal, col, obstacles):
-        return dataclasses.replace(col, success=False)
+    def failed(*args, **kw):
+        col, near = real(*args, **kw)
+        return dataclasses.replace(col, success=False), near
 
-    monkeypatch.setattr(seeds, "refined_collocation", failed)
-    entry = seeds.collocation_seed(arm, arm.default_start, arm.default_goal, obstacles, route, 41)
-    assert entry["success"] and entry["refined_knots"] is None and entry["snapped_segments"] > 0
+    monkeypatch.setattr(seeds, "first_collocation", failed)
+    fine = seeds.SeedJobs(arm, arm.default_start, arm.default_goal, obstacles).run(
+        {"route": route, "knots": 41, "refine": True, "label": "refined"})
+    assert not fine["success"] and fine["init"] == "route" and fine["segments"] == []
 
 
 @pytest.mark.slow  # 10-18 s: the default suite stays within minutes

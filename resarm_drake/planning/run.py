@@ -129,8 +129,8 @@ class PlanRun:
         return self.stop() or self.deadline.passed()
 
     def take_seeds(self, entries):
-        """Polish the seeds that came, the shortest collocation first (those that came
-        while the last polish ran wait together: the likeliest best goes first)."""
+        """Polish the seeds that came in the order of :func:`_seed_order` (those that came
+        while the last polish ran wait together: the likeliest to come clear goes first)."""
         for entry in sorted(entries, key=_seed_order):
             self.seeds.append(entry)
             if not self.stop() and not self.deadline.passed():
@@ -358,12 +358,15 @@ class PlanRun:
         best = self.polisher.best() if self.polisher else None
         if best is not None:
             out.update(self._polished_json(best))
-        linear = [e for e in self.seeds if e.get("label") == "linear start"]
-        if linear:
-            out["collocation"] = {k: v for k, v in linear[0].items() if k != "segments"}
+        from .seeds import LINEAR_LABEL
+        for key, label in (("collocation", LINEAR_LABEL),
+                           ("collocation_refined", f"{LINEAR_LABEL}, refined")):
+            for entry in (e for e in self.seeds if e.get("label") == label):
+                out[key] = {k: v for k, v in entry.items() if k != "segments"}
         if self.routes:
             out["route_seeds"] = [{k: v for k, v in e.items() if k != "segments"}
-                                  for e in self.seeds if e.get("label") != "linear start"]
+                                  for e in self.seeds
+                                  if not e.get("label", "").startswith(LINEAR_LABEL)]
         if self.cspace is not None:
             out["cspace"] = _map_json(self.cspace, self.routes)
         out["budget_cut"] = self.deadline.cut
@@ -461,11 +464,13 @@ class PlanRun:
         return PlanResult.from_json(out)
 
 
-def _seed_order(entry) -> float:
-    """A seed's place in the polish order: its collocation's duration (failed ones last)."""
+def _seed_order(entry) -> tuple:
+    """A seed's place in the polish order: refined collocations first (their polish comes
+    clear more often), then by the collocation's duration (failed ones last)."""
     d = entry.get("duration")
     usable = entry.get("success") and entry.get("segments") and d is not None and math.isfinite(d)
-    return float(d) if usable else math.inf
+    return (not str(entry.get("init", "")).startswith("refined"),
+            float(d) if usable else math.inf)
 
 
 def _route_states(routes, start, goal, per_route: int = 200):

@@ -24,19 +24,19 @@ def main() -> int:
 
     from ..arms import load_arm
     from ..collision import Obstacle
-    from .seeds import collocation_seed
+    from .seeds import LINEAR_LABEL, SeedJobs
 
     spec = json.loads(sys.stdin.readline())
     arm = load_arm(spec["arm"])
     obstacles = [Obstacle(*o) for o in spec["obstacles"]]
     start, goal = np.asarray(spec["start"], dtype=float), np.asarray(spec["goal"], dtype=float)
+    runner = SeedJobs(arm, start, goal, obstacles)
     for job in spec["jobs"]:
         try:
-            entry = collocation_seed(arm, start, goal, obstacles, job.get("route"),
-                                     job.get("knots", 61))
+            entry = runner.run(job)
         except Exception as exc:  # reported to the parent, which carries on without the seed
-            entry = {"success": False, "status": f"failed: {exc}", "segments": []}
-        entry["label"] = job.get("label", "linear start")
+            entry = {"success": False, "status": f"failed: {exc}", "segments": [],
+                     "label": job.get("label", LINEAR_LABEL)}
         sys.stdout.write(json.dumps(entry) + "\n")
         sys.stdout.flush()
     return 0

@@ -26,6 +26,8 @@ ROUTE_KNOTS = (61, 41)
 #: constraints at twice as many knots leave its snapped path less deep in the obstacles, so
 #: that the polish brings it clear more often.
 REFINE_KNOTS = 121
+#: The label of the seed from a straight line.
+LINEAR_LABEL = "linear start"
 #: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
 MAX_SEED_OBSTACLES = 8
 #: An obstacle is near a seed's guess when its clearance along it is below this [m].
@@ -46,21 +48,12 @@ def near_obstacles(arm, obstacles, states) -> list:
             if FastCollisionChecker(arm, [o]).clearance(q).min() < NEAR_M]
 
 
-def collocation_seed(arm, start, goal, obstacles, route=None,
-                     knots: int = ROUTE_KNOTS[0]) -> dict:
-    """A collocation from a straight line, or along ``route`` (configurations (m, 2) of the
-    configuration-space map), around the obstacles, at ``knots`` and then at
-    :data:`REFINE_KNOTS` from the first (where the second fails, the first stands), snapped
-    to bang-bang.
-
-    The collocation is the compiled one (:func:`resarm_drake.fast_collocation.fast_collocate`):
-    the seed is polished and verified on the true model afterwards.  Returns a JSON-ready
-    dict: the collocation's duration, status, wall time, and ``segments`` of its bang-bang
-    snap in the one JSON form of controls (:meth:`resarm_drake.controls.Controls.to_json`).
-    """
+def first_collocation(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0]):
+    """The collocation from a straight line, or along ``route`` (configurations (m, 2) of the
+    configuration-space map), around the obstacles (the compiled one,
+    :func:`resarm_drake.fast_collocation.fast_collocate`), and the obstacles it kept clear."""
     from ..collocation import linear_guess, route_guess
     from ..fast_collocation import fast_collocate
-    t0 = time.perf_counter()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if route is None:
         ts, xs = linear_guess(start, goal, knots)
@@ -68,21 +61,7 @@ def collocation_seed(arm, start, goal, obstacles, route=None,
         ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
     near = near_obstacles(arm, obstacles, xs)
     col = fast_collocate(arm, start, goal, ts, xs, obstacles=near, max_iterations=ROUTE_ITERATIONS)
-    refined = False
-    if col.success and math.isfinite(col.duration) and knots < REFINE_KNOTS:
-        fine = refined_collocation(arm, start, goal, col, near)
-        if fine.success and math.isfinite(fine.duration):
-            col, refined = fine, True
-    entry = {"init": "linear" if route is None else "route", "knots": knots,
-             "refined_knots": REFINE_KNOTS if refined else None,
-             "duration": col.duration,
-             "success": col.success, "status": col.solver_status,
-             "wall_s": time.perf_counter() - t0, "min_clearance_m": col.min_clearance_m}
-    segs = (snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
-            if col.success and math.isfinite(col.duration) else [])
-    entry["snapped_segments"] = len(segs)
-    entry["segments"] = Controls.json_of(segs)
-    return entry
+    return col, near
 
 
 def refined_collocation(arm, start, goal, col, obstacles):
@@ -92,20 +71,85 @@ def refined_collocation(arm, start, goal, col, obstacles):
     ts = np.linspace(0.0, col.duration, REFINE_KNOTS)
     xs = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.states).T])
     us = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.inputs).T])
-    return fast_collocate(arm, start, goal, ts, xs, us, obstacles=obstacles,
-                          max_iterations=ROUTE_ITERATIONS)
+    return fast_collocate(arm, np.asarray(start, dtype=float), np.asarray(goal, dtype=float),
+                          ts, xs, us, obstacles=obstacles, max_iterations=ROUTE_ITERATIONS)
+
+
+def usable(col) -> bool:
+    return col is not None and bool(col.success) and math.isfinite(col.duration)
+
+
+def seed_entry(arm, col, init: str, knots: int, wall_s: float) -> dict:
+    """A seed's JSON-ready dict: how it began (``init``: ``route``, ``linear``, ``refined
+    route``, ``refined linear``), the collocation's knots, duration, status and wall time, and
+    ``segments`` of its bang-bang snap in the one JSON form of controls
+    (:meth:`resarm_drake.controls.Controls.to_json`)."""
+    entry = {"init": init, "knots": knots, "duration": col.duration,
+             "success": col.success, "status": col.solver_status,
+             "wall_s": wall_s, "min_clearance_m": col.min_clearance_m}
+    segs = snap_to_bang_bang(col.times, col.inputs, arm.torque_limits) if usable(col) else []
+    entry["snapped_segments"] = len(segs)
+    entry["segments"] = Controls.json_of(segs)
+    return entry
+
+
+class SeedJobs:
+    """Runs the jobs of :func:`seed_jobs` in order (in the seeds' process, or inline), keeping
+    each first collocation for the other job of its route and knots.  The seed is polished
+    and verified on the true model afterwards."""
+
+    def __init__(self, arm, start, goal, obstacles):
+        self.arm, self.obstacles = arm, list(obstacles)
+        self.start, self.goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        self._first = {}  # (knots, route bytes) -> (collocation, obstacles kept clear, wall)
+
+    def _first_of(self, route, knots: int):
+        key = (knots, None if route is None else np.asarray(route, dtype=float).tobytes())
+        if key not in self._first:
+            t0 = time.perf_counter()
+            col, near = first_collocation(self.arm, self.start, self.goal, self.obstacles,
+                                          route, knots)
+            self._first[key] = (col, near, time.perf_counter() - t0)
+        return self._first[key]
+
+    def run(self, job: dict) -> dict:
+        """The labelled entry of one job: the first collocation of its route (none: the
+        straight line) at its knots, or with ``refine`` that collocation again at
+        :data:`REFINE_KNOTS` (where the first failed, its entry)."""
+        t0 = time.perf_counter()
+        route, knots = job.get("route"), job.get("knots", ROUTE_KNOTS[0])
+        col, near, first_wall = self._first_of(route, knots)
+        init = "linear" if route is None else "route"
+        if job.get("refine") and usable(col):
+            col, init, knots = (refined_collocation(self.arm, self.start, self.goal, col, near),
+                                "refined " + init, REFINE_KNOTS)
+        entry = seed_entry(self.arm, col, init, knots, first_wall + time.perf_counter() - t0)
+        entry["label"] = job.get("label", LINEAR_LABEL)
+        return entry
+
+
+def collocation_seed(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0],
+                     refine: bool = False) -> dict:
+    """One seed: the collocation of :func:`first_collocation` snapped to bang-bang, or with
+    ``refine`` that collocation again at :data:`REFINE_KNOTS` (:func:`refined_collocation`)."""
+    return SeedJobs(arm, start, goal, obstacles).run(
+        {"route": route, "knots": knots, "refine": refine, "label": "seed"})
 
 
 def seed_jobs(routes) -> list:
-    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn,
-    then the straight line."""
+    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn
+    (each pass first refined, whose polish comes clear more often, then as it is: its
+    snap may lie in another class), then the straight line (refined, then as it is)."""
     jobs = []
     for n, knots in enumerate(ROUTE_KNOTS):
-        for k, r in enumerate(routes):
-            label = f"route {k + 1}: {', '.join(r.sides) or 'direct'}"
-            jobs.append({"route": r.q, "knots": knots,
-                         "label": label if n == 0 else f"{label}, {knots} knots"})
-    return jobs + [{"label": "linear start"}]
+        labels = [f"route {k + 1}: {', '.join(r.sides) or 'direct'}" for k, r in enumerate(routes)]
+        labels = labels if n == 0 else [f"{label}, {knots} knots" for label in labels]
+        for refine in (True, False):
+            jobs += [{"route": r.q, "knots": knots, "refine": refine,
+                      "label": f"{label}, refined" if refine else label}
+                     for r, label in zip(routes, labels)]
+    return jobs + [{"refine": True, "label": f"{LINEAR_LABEL}, refined"},
+                   {"label": LINEAR_LABEL}]
 
 
 class BackgroundCollocation:
@@ -142,7 +186,7 @@ class BackgroundCollocation:
     def submit(self, arm, start, goal, obstacles, jobs=None):
         """The problem and the jobs (once)."""
         import threading
-        self.jobs = list(jobs) if jobs is not None else [{"label": "linear start"}]
+        self.jobs = list(jobs) if jobs is not None else [{"label": LINEAR_LABEL}]
         self.t0 = time.perf_counter()
         spec = {"arm": arm.source, "start": list(map(float, start)),
                 "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
@@ -151,11 +195,8 @@ class BackgroundCollocation:
         if self._proc is not None and self._proc.poll() is not None:
             self._proc = None  # it ended already
         if self._proc is None:
-            for job in self.jobs:
-                entry = collocation_seed(arm, start, goal, obstacles, job.get("route"),
-                                         job.get("knots", ROUTE_KNOTS[0]))
-                entry["label"] = job.get("label", "linear start")
-                self.results.append(entry)
+            runner = SeedJobs(arm, start, goal, obstacles)
+            self.results.extend(runner.run(job) for job in self.jobs)
             return
         # written from a thread: the spec (the routes) outgrows a pipe's buffer, and the
         # process reads it only once its imports are done
@@ -203,7 +244,7 @@ class BackgroundCollocation:
 
     def close(self) -> list:
         """End the process if it still runs; one dict per job left unfinished."""
-        left = [{"label": j.get("label", "linear start"), "success": False,
+        left = [{"label": j.get("label", LINEAR_LABEL), "success": False,
                  "status": "not finished when the run ended",
                  "wall_s": time.perf_counter() - self.t0, "segments": []}
                 for j in self.jobs[self.received:]]
@@ -225,5 +266,5 @@ class BackgroundCollocation:
         return left
 
 
-__all__ = ["BackgroundCollocation", "collocation_seed", "near_obstacles", "refined_collocation",
-           "seed_jobs"]
+__all__ = ["LINEAR_LABEL", "BackgroundCollocation", "SeedJobs", "collocation_seed",
+           "first_collocation", "near_obstacles", "refined_collocation", "seed_entry", "seed_jobs"]
