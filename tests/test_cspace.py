@@ -166,7 +166,7 @@ def test_a_route_seed_is_collocated_again_at_more_knots(arm):
     assert first["wall_s"] < fine["wall_s"]
 
 
-def test_each_pass_of_the_seed_jobs_comes_refined_first():
+def test_each_pass_of_the_seed_jobs_comes_as_it_is_then_refined():
     from resarm_drake.planning.seeds import LINEAR_LABEL, ROUTE_KNOTS, seed_jobs
 
     class Route:
@@ -174,9 +174,10 @@ def test_each_pass_of_the_seed_jobs_comes_refined_first():
 
     jobs = seed_jobs([Route(), Route()])
     assert [(j.get("knots"), bool(j.get("refine"))) for j in jobs[:4]] == [
-        (ROUTE_KNOTS[0], True), (ROUTE_KNOTS[0], True), (ROUTE_KNOTS[0], False),
-        (ROUTE_KNOTS[0], False)]
-    assert len(jobs) == 4 * len(ROUTE_KNOTS) + 2 and jobs[-1] == {"label": LINEAR_LABEL}
+        (ROUTE_KNOTS[0], False), (ROUTE_KNOTS[0], False), (ROUTE_KNOTS[0], True),
+        (ROUTE_KNOTS[0], True)]
+    assert len(jobs) == 4 * len(ROUTE_KNOTS) + 2 and jobs[-2] == {"label": LINEAR_LABEL}
+    assert jobs[-1]["refine"]
 
 
 def test_a_refine_job_without_a_usable_first_collocation_gives_the_first(arm, monkeypatch):

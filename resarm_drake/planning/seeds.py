@@ -138,18 +138,17 @@ def collocation_seed(arm, start, goal, obstacles, route=None, knots: int = ROUTE
 
 def seed_jobs(routes) -> list:
     """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn
-    (each pass first refined, whose polish comes clear more often, then as it is: its
-    snap may lie in another class), then the straight line (refined, then as it is)."""
+    (each pass first as it is, which comes soonest, then refined, whose polish comes clear
+    more often), then the straight line (as it is, then refined)."""
     jobs = []
     for n, knots in enumerate(ROUTE_KNOTS):
         labels = [f"route {k + 1}: {', '.join(r.sides) or 'direct'}" for k, r in enumerate(routes)]
         labels = labels if n == 0 else [f"{label}, {knots} knots" for label in labels]
-        for refine in (True, False):
+        for refine in (False, True):
             jobs += [{"route": r.q, "knots": knots, "refine": refine,
                       "label": f"{label}, refined" if refine else label}
                      for r, label in zip(routes, labels)]
-    return jobs + [{"refine": True, "label": f"{LINEAR_LABEL}, refined"},
-                   {"label": LINEAR_LABEL}]
+    return jobs + [{"label": LINEAR_LABEL}, {"refine": True, "label": f"{LINEAR_LABEL}, refined"}]
 
 
 class BackgroundCollocation:
