@@ -150,7 +150,8 @@ def test_an_arm_of_our_own_plans_and_verifies(proto, obstacles):
     from resarm_drake.steering.verify import check_segments
     res = rd.plan(proto, obstacles=obstacles, seed=0, time_budget=30)
     assert res.success, res["status"]
-    v = check_segments(proto, res.start, res.goal, res.segments,
+    # at the goal tolerance the run states for its answer (a polished one: the polish's)
+    v = check_segments(proto, res.start, res.goal, res.segments, res["tolerance"],
                        obstacles=[Obstacle(*o) for o in obstacles] or None)
     assert v.verified
 

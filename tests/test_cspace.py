@@ -138,8 +138,9 @@ def test_a_channel_scene_plans_through_a_route_seed_and_verifies(arm):
     assert res.success
     # a route seed was polished and verified on the way (the tree may improve on it later)
     assert any(src.startswith("collocation (route") for _t, _d, src in res["timeline"])
-    # re-verified here, independently of the run: the plant and Drake's geometry
-    v = check_segments(arm, res.start, res.goal, res.segments,
+    # re-verified here, independently of the run: the plant and Drake's geometry, at the
+    # goal tolerance the run states for its answer (the polish's)
+    v = check_segments(arm, res.start, res.goal, res.segments, res["tolerance"],
                        obstacles=[Obstacle(*o) for o in CHANNEL])
     assert v.verified and v.min_clearance_m >= 0.0
 
