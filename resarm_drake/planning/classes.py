@@ -173,7 +173,7 @@ class Polisher:
 
     # ------------------------------------------------------------------ seeds
     def seed_snapped(self, entry: dict):
-        """Polish the snapped collocation of :func:`collocation_seed` (if it is usable)."""
+        """Polish the snapped collocation of :meth:`~resarm_drake.planning.seeds.SeedJobs.run` (if it is usable)."""
         segs = Controls.of(entry.get("segments", []), self.arm.ndof)
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing

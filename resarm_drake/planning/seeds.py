@@ -128,14 +128,6 @@ class SeedJobs:
         return entry
 
 
-def collocation_seed(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0],
-                     refine: bool = False) -> dict:
-    """One seed: the collocation of :func:`first_collocation` snapped to bang-bang, or with
-    ``refine`` that collocation again at :data:`REFINE_KNOTS` (:func:`refined_collocation`)."""
-    return SeedJobs(arm, start, goal, obstacles).run(
-        {"route": route, "knots": knots, "refine": refine, "label": "seed"})
-
-
 def seed_jobs(routes) -> list:
     """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn
     (each pass first as it is, which comes soonest, then refined, whose polish comes clear
@@ -152,7 +144,7 @@ def seed_jobs(routes) -> list:
 
 
 class BackgroundCollocation:
-    """:func:`collocation_seed` for each job in a second process, while the planner uses this one.
+    """:meth:`SeedJobs.run` for each job in a second process, while the planner uses this one.
 
     The process (:mod:`resarm_drake.planning.seed_worker`) starts at once (its imports
     take seconds) and waits for its jobs (:meth:`submit`); given the problem here, the
@@ -265,5 +257,5 @@ class BackgroundCollocation:
         return left
 
 
-__all__ = ["LINEAR_LABEL", "BackgroundCollocation", "SeedJobs", "collocation_seed",
+__all__ = ["LINEAR_LABEL", "BackgroundCollocation", "SeedJobs",
            "first_collocation", "near_obstacles", "refined_collocation", "seed_entry", "seed_jobs"]
