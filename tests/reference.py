@@ -23,23 +23,23 @@ LIMIT = math.pi / 3
 RTOL, ATOL, MAX_STEP = 1e-11, 1e-13, 2e-3
 
 
-def spring_torque(th):
-    """Eq. A.11."""
+def spring_torque(th, k=K, f0=F0):
+    """Eq. A.11 (stiffness ``k`` [N/m] and pre-stress ``f0`` [N], the thesis's by default)."""
     root = math.sqrt((DL + R1 + R2 - R2 * math.cos(RR * th) - R1 * math.cos(th)) ** 2
                      + (R2 * math.sin(RR * th) + R1 * math.sin(th)) ** 2)
     num = ((R1 + DL + R2) * (R1 * math.sin(th) + RR * R2 * math.sin(RR * th))
            + (1 - RR) * R1 * R2 * math.sin(th * (RR - 1)))
-    return -(F0 + K * (D + root - L0)) * num / root
+    return -(f0 + k * (D + root - L0)) * num / root
 
 
 class OneDof:
     """Thesis model of a one-dof arm; ``spring``/``friction`` off gives the linear arm."""
 
-    def __init__(self, spring: bool, fc: float, fv: float):
-        self.spring, self.fc, self.fv = spring, fc, fv
+    def __init__(self, spring: bool, fc: float, fv: float, k: float = K, f0: float = F0):
+        self.spring, self.fc, self.fv, self.k, self.f0 = spring, fc, fv, k, f0
 
     def external(self, th):
-        return spring_torque(th) if self.spring else 0.0
+        return spring_torque(th, self.k, self.f0) if self.spring else 0.0
 
     def accel(self, th, om, u, direction):
         """Eq. 5.5 with eq. 5.1: ``direction`` is the sign of motion (used when om == 0)."""

@@ -170,5 +170,14 @@ def _pick_feasible(steer, x_from, x_to, cands, t0, approximate):
                                goal_distance(xs[-1], x_to), x_from, x_to, info)
         info["wall_s"] = time.perf_counter() - t0
         return steer.make_result(x_from, x_to, torques, durs, info)
+    # no one-switch motion: "infeasible" only with a proof that no motion at all exists
+    from .phase_plane import braking_certificate
+    cert = braking_certificate(steer.fast, x_from, x_to, float(np.ravel(steer.tmax)[0]),
+                               float(steer.arm.joint_lower[0]), float(steer.arm.joint_upper[0]),
+                               h=steer.h_max)
+    if cert is None:
+        return SteerResult.failure(SteerStatus.NO_SOLUTION, x_from, x_to, steering=steer.name,
+                                   candidates=tried, wall_s=time.perf_counter() - t0)
     return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to, steering=steer.name,
-                               candidates=tried, wall_s=time.perf_counter() - t0)
+                               candidates=tried, certificate=cert,
+                               wall_s=time.perf_counter() - t0)

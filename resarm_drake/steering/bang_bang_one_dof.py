@@ -21,6 +21,13 @@ structure Pontryagin's principle gives (thesis 5.3).  Initial guesses come
 from the approximate analytic steering (constant spring and friction
 torque), so that SNOPT starts near the root.  Every candidate's trajectory is
 checked against the joint limits and the fastest feasible one wins.
+
+Where neither one-switch sequence reaches the goal within the limits (a spring so stiff
+that one push cannot carry the arm over its barrier), the steering first looks for a
+proof that nothing can (:func:`~resarm_drake.steering.phase_plane.braking_certificate`:
+status INFEASIBLE with ``info["certificate"]``), then solves multi-switch structures from
+the crossings of pumping chains (``info["multi_switch"]``), and otherwise answers
+NO_SOLUTION with what it tried.
 """
 
 from __future__ import annotations
@@ -37,11 +44,11 @@ from ..errors import ParameterError
 from ..arms.fast import simulate_1dof
 from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
+from .phase_plane import (braking_certificate, chain_guesses, polyline_crossings,
+                          merged_arcs, pumping_chain)
 from .result import SteerResult, SteerStatus
 from .solvers import autodiff_constraint, snopt_options
 
-#: SNOPT exit codes meaning "the constraints look infeasible" (SNOPT manual 8.6).
-_SNOPT_INFEASIBLE = {11, 12, 13, 14, 15, 16}
 #: Longest segment a program may choose [s]; the one-dof arm crosses its whole
 #: range in about 0.4 s.
 T_SEGMENT_MAX = 2.0
@@ -52,6 +59,15 @@ GUESS_MARGIN = 0.05
 SKIP_MARGIN = 1e-3
 #: Compiled Newton refinement of a guess before (instead of) SNOPT: iterations.
 NEWTON_ITERATIONS = 10
+#: Where no one-switch motion exists: arcs per pumping chain (from the start and back from
+#: the goal), the multi-switch guesses solved, and SNOPT's major iterations on each.
+PUMP_ARCS = 12
+PUMP_GUESSES = 6
+PUMP_ITERATIONS = 200
+#: The projected descent of a multi-switch structure: steps, and the first step's length
+#: along the projected gradient (whose entries are of order one) [s].
+DESCENT_ITERATIONS = 100
+DESCENT_STEP = 0.01
 
 
 @njit(cache=True)
@@ -240,6 +256,9 @@ class BangBangSteering(SteeringBase):
         self.sequences = [np.array([[s1], [s2]]) * self.tmax for s1, s2 in SEQUENCES_1DOF]
         self._problem = {}  # x_from, x_to, torques of the program being solved
         self._programs = [self._build_program(i, seq) for i, seq in enumerate(self.sequences)]
+        self._multi_programs = {}  # signs -> (program, durations, torques), built when needed
+        self._multi_options = snopt_options(feasibility_tolerance, 1e-8, PUMP_ITERATIONS) \
+            if solver == "snopt" else self.options
 
     # ---------------------------------------------------------------- programs
     def _build_program(self, index, torques):
@@ -266,11 +285,13 @@ class BangBangSteering(SteeringBase):
     def initial_guess(self, x_from, x_to, index):
         """Switch points where the two maximum-effort curves cross (one dof).
 
-        Under a bang-bang torque the one-dof arms' speed is monotone (the
-        motor beats spring plus friction, |Tmax| > max|Ts| + fc), so the
-        forward curve from ``x_from`` under the first torque and the backward
-        curve from ``x_to`` under the second are graphs theta(omega); where
-        they cross is the switch state (thesis Fig. 4.3).  The curves are
+        Where the motor beats spring plus friction (|Tmax| > max|Ts| + fc) the
+        speed is monotone under a bang-bang torque, so the forward curve from
+        ``x_from`` under the first torque and the backward curve from ``x_to``
+        under the second are graphs theta(omega); where they cross is the
+        switch state (thesis Fig. 4.3).  A stiffer spring bends them back; their
+        crossings are then found as polylines in the phase plane
+        (:func:`~resarm_drake.steering.phase_plane.polyline_crossings`).  The curves are
         traced with the compiled integrator within the joint limits plus
         :data:`GUESS_MARGIN`, so a sequence whose switch lies outside them
         gets no guess: its trajectory would leave the joint limits.
@@ -284,7 +305,12 @@ class BangBangSteering(SteeringBase):
                                    theta_bounds=(lo, hi), omega_bound=wb)
         t2s, x2s = self.fast.trace(x_to, u2, h=self.h_max, backward=True, t_max=T_SEGMENT_MAX,
                                    theta_bounds=(lo, hi), omega_bound=wb)
-        return [np.array([a, b]) for a, b in curve_crossings(t1s, x1s, t2s, x2s, np.sign(u1))]
+        found = curve_crossings(t1s, x1s, t2s, x2s, np.sign(u1))
+        if not found:
+            # a spring stronger than the motor bends the curves back in omega (they are then
+            # no graphs theta(omega)): their crossings in the phase plane, whatever the shape
+            found = polyline_crossings(t1s, x1s, t2s, x2s)[:3]
+        return [np.array([a, b]) for a, b in found]
 
     def estimate(self, x_from, x_to) -> float:
         """Duration of the best switch-point guess [s] (inf if none), without solving.
@@ -308,7 +334,6 @@ class BangBangSteering(SteeringBase):
         self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
         best = None
         tried = []
-        n_infeasible = 0
         all_guesses = [self.initial_guess(x_from, x_to, i) for i in range(len(self._programs))]
         # the sequence with the fastest guess first; the other only if it may win
         order = sorted(range(len(self._programs)),
@@ -322,7 +347,6 @@ class BangBangSteering(SteeringBase):
                 cand.update(reached=False, within_limits=False, goal_error=float("inf"),
                             solver_status="not solved: no switch point within the joint limits")
                 tried.append(cand)
-                n_infeasible += 1
                 continue
             if best is not None and min(float(np.sum(g)) for g in guesses) > best[0] + SKIP_MARGIN:
                 cand.update(reached=False, within_limits=False, goal_error=float("inf"),
@@ -354,26 +378,171 @@ class BangBangSteering(SteeringBase):
             cand["reached"] = reached
             cand["within_limits"] = bool(reached and self.limits_ok(lo, hi))
             tried.append(cand)
-            if not reached:
-                if info_code in _SNOPT_INFEASIBLE or status == "SolutionResult.kInfeasibleConstraints":
-                    n_infeasible += 1
-                continue
-            if not cand["within_limits"]:
-                n_infeasible += 1
+            if not reached or not cand["within_limits"]:
                 continue
             if best is None or cand["duration"] < best[0]:
                 best = (cand["duration"], index, tv)
-        wall = time.perf_counter() - t0
         if best is None:
-            status = (SteerStatus.INFEASIBLE if n_infeasible == len(self._programs)
-                      else SteerStatus.SOLVER_FAILURE)
-            return SteerResult.failure(status, x_from, x_to, steering=self.name,
-                                       candidates=tried, wall_s=wall)
+            return self._beyond_one_switch(x_from, x_to, to_rest, tried, t0)
+        wall = time.perf_counter() - t0
         _, index, tv = best
         info = {"steering": self.name, "solver": self.solver_name,
                 "sequence": np.sign(self.sequences[index][:, 0]).tolist(),
                 "candidates": tried, "wall_s": wall}
         return self.make_result(x_from, x_to, self.sequences[index], tv, info)
+
+    # ------------------------------------------------------- beyond one switch
+    def _beyond_one_switch(self, x_from, x_to, to_rest, tried, t0):
+        """Where no one-switch motion reaches the goal within the limits: a proof that none
+        exists (INFEASIBLE with its certificate), else the fastest multi-switch motion from
+        the pumping chains' crossings, else NO_SOLUTION with what was tried."""
+        lower, upper = float(self.arm.joint_lower[0]), float(self.arm.joint_upper[0])
+        cert = braking_certificate(self.fast, x_from, x_to, float(self.tmax[0]), lower, upper,
+                                   h=self.h_max)
+        if cert is not None:
+            return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to, steering=self.name,
+                                       candidates=tried, certificate=cert,
+                                       wall_s=time.perf_counter() - t0)
+        best = None
+        for signs, guess in self.multi_switch_guesses(x_from, x_to):
+            cand = self._solve_sequence(signs, guess, x_from, x_to)
+            tried.append(cand)
+            if cand["within_limits"] and (best is None or cand["duration"] < best["duration"]):
+                best = cand
+        wall = time.perf_counter() - t0
+        if best is None:
+            return SteerResult.failure(SteerStatus.NO_SOLUTION, x_from, x_to, steering=self.name,
+                                       candidates=tried, wall_s=wall)
+        signs, durations = merged_arcs(best["sequence"], best["durations"])  # zero arcs dropped
+        torques = np.array(signs, dtype=float)[:, None] * self.tmax
+        info = {"steering": self.name, "solver": self.solver_name,
+                "sequence": list(signs), "candidates": tried, "wall_s": wall,
+                "multi_switch": True}
+        return self.make_result(x_from, x_to, torques, durations, info)
+
+    def multi_switch_guesses(self, x_from, x_to):
+        """(signs, durations) guesses with any number of switches: where a pumping chain
+        from the start (bang arcs of alternating sign, each until the arm stops) crosses one
+        traced back from the goal (:func:`~resarm_drake.steering.phase_plane.chain_guesses`),
+        both first signs each way; the fastest :data:`PUMP_GUESSES`."""
+        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
+        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
+        torque = float(self.tmax[0])
+        chains = {}
+        for backward, x in ((False, x_from), (True, x_to)):
+            for sign in (1.0, -1.0):
+                chains[backward, sign] = pumping_chain(
+                    self.fast, x, sign, torque, PUMP_ARCS, backward, self.h_max, (lo, hi), wb,
+                    T_SEGMENT_MAX)
+        guesses = []
+        for sf in (1.0, -1.0):
+            for sb in (1.0, -1.0):
+                guesses += chain_guesses(chains[False, sf], chains[True, sb], PUMP_GUESSES)
+        guesses.sort(key=lambda g: float(np.sum(g[1])))
+        return guesses[:PUMP_GUESSES]
+
+    def _descend(self, torques, t, x_from, x_to, iterations: int = DESCENT_ITERATIONS):
+        """Minimum time over the durations ``t`` of one structure, from a motion ``t`` that
+        reaches the goal: steps along the cost's gradient projected on the tangent of the
+        goal's constraint (durations at zero held there), each pulled back onto the goal by
+        Gauss-Newton and kept only where it reaches the goal sooner."""
+        t = np.asarray(t, dtype=float).copy()
+        step = DESCENT_STEP
+        tol = self.feasibility_tolerance
+        for _ in range(iterations):
+            grad = self.simulate(x_from, torques[:, None], t).grad * self.scale[:, None]
+            free = t > 0.0
+            J = grad[:, free]
+            g = np.ones(int(free.sum()))
+            try:
+                d_free = -(g - J.T @ np.linalg.solve(J @ J.T, J @ g))
+            except np.linalg.LinAlgError:
+                break
+            if np.linalg.norm(d_free) < 1e-9:
+                break  # stationary on the constraint surface
+            d = np.zeros_like(t)
+            d[free] = d_free
+            accepted = False
+            while step > 1e-9:
+                trial = np.clip(t + step * d, 0.0, T_SEGMENT_MAX)
+                tn, rn = newton_1dof(x_from, x_to, torques, trial, self.fast.P, self.h_max,
+                                     self.scale, T_SEGMENT_MAX, NEWTON_ITERATIONS, tol, False)
+                if rn <= tol and tn.sum() < t.sum() - 1e-12:
+                    t, accepted = tn, True
+                    step *= 2.0
+                    break
+                step *= 0.5
+            if not accepted:
+                break
+        return t
+
+    def _sequence_program(self, signs):
+        """The minimum-time program over the durations of one switching structure (cached)."""
+        key = tuple(signs)
+        if key not in self._multi_programs:
+            torques = np.array(signs, dtype=float)[:, None] * self.tmax
+            prog = MathematicalProgram()
+            t = prog.NewContinuousVariables(len(signs), "t")
+            prog.AddBoundingBoxConstraint(0.0, T_SEGMENT_MAX, t)
+            prog.AddLinearCost(np.ones(len(signs)), 0.0, t)
+
+            def residual(tt):
+                p = self._problem
+
+                def evaluate(tv):
+                    xf, grad, *_ = self.simulate(p["x_from"], torques, tv,
+                                                 smooth_end=p["to_rest"])
+                    return self.scale * (xf - p["x_to"]), self.scale[:, None] * grad
+                return autodiff_constraint(tt, evaluate, 0.0, np.inf)
+            prog.AddConstraint(residual, np.zeros(2), np.zeros(2), t, description="reach goal")
+            self._multi_programs[key] = (prog, t, torques)
+        return self._multi_programs[key]
+
+    def _solve_sequence(self, signs, guess, x_from, x_to):
+        """One multi-switch structure solved for minimum time from ``guess``: its candidate
+        record (durations, duration, goal error, whether it reached the goal within the
+        joint limits)."""
+        prog, t, torques = self._sequence_program(signs)
+        # no smooth end: it keeps the last arc's friction mode through every zero crossing
+        # of the arc, and a pumping arc that starts from a turning point has one at its start
+        to_rest = False
+        self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
+        # the chains' crossing is interpolated between samples, and a stiff spring makes the
+        # end state sensitive to the early arcs: Gauss-Newton onto the goal first, so that
+        # SNOPT starts from a motion that reaches it (and that motion stands if SNOPT fails)
+        start, rn = newton_1dof(x_from, x_to, np.ascontiguousarray(torques[:, 0]),
+                                np.asarray(guess, dtype=float), self.fast.P, self.h_max,
+                                self.scale, T_SEGMENT_MAX, 4 * NEWTON_ITERATIONS,
+                                self.feasibility_tolerance, to_rest)
+        if rn > self.feasibility_tolerance:
+            start = np.asarray(guess, dtype=float)
+        options = []
+        if rn <= self.feasibility_tolerance:
+            # the switches of a pumping chain sit where the arm stops, where the end state
+            # has kinks in the durations that stall SNOPT's quasi-Newton steps: descend along
+            # the goal's constraint surface instead
+            options.append(("projected descent", 0, self._descend(torques[:, 0], start,
+                                                                 x_from, x_to)))
+        else:  # Gauss-Newton did not reach the goal from the guess: SNOPT from it
+            res = self.solver.Solve(prog, start, self._multi_options)
+            options.append(("SNOPT " + str(res.get_solution_result()), _solver_code(res),
+                            np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)))
+        cand = None
+        for status, code, tv in options:
+            sim = self.simulate(x_from, torques, tv)
+            err = goal_distance(sim.xf, x_to)
+            reached = err <= self.goal_tolerance
+            c = {"sequence": [float(s) for s in signs], "durations": tv.tolist(),
+                 "duration": float(tv.sum()), "goal_error": err,
+                 "guess_duration": float(np.sum(guess)), "solver_status": status,
+                 "solver_code": code, "reached": bool(reached),
+                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax))}
+            if cand is None or (c["within_limits"] and not cand["within_limits"]):
+                cand = c
+            if cand["within_limits"]:
+                break
+        return cand
 
 
 def _solver_code(res) -> int:

@@ -651,7 +651,7 @@ class BangBang2Steering(SteeringBase):
             self._solve(starts, x_from, x_to, tried, found)
         if not found and beyond and max_duration is not None:
             wall = time.perf_counter() - t0
-            return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to,
+            return SteerResult.failure(SteerStatus.NO_SOLUTION, x_from, x_to,
                                        steering=self.name, beyond_budget=True,
                                        wall_s=wall, screen_s=t_screen, stages=stages)
         wall = time.perf_counter() - t0
@@ -660,7 +660,7 @@ class BangBang2Steering(SteeringBase):
                 "stages": stages}
         if not found:
             n_reached = sum(1 for c in tried if c["reached"])
-            status = SteerStatus.INFEASIBLE if (n_reached or self.screen) \
+            status = SteerStatus.NO_SOLUTION if (n_reached or self.screen) \
                 else SteerStatus.SOLVER_FAILURE
             return SteerResult.failure(status, x_from, x_to, **info)
         _, index, tv, cand, sim = found[0]

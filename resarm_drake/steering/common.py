@@ -22,6 +22,27 @@ GOAL_TOLERANCE = 1e-6
 #: a 0.6 s, three-switch ra1 trajectory differs from DOP853 at rtol 1e-13 by
 #: 3e-8 rad/s (5e-7 at 2 ms); on the default problem by < 1e-9.
 H_MAX = 1e-3
+#: A stiffer spring needs a shorter step: at most this phase [rad] of the arm's fastest
+#: small oscillation about the spring (sqrt(max |dTs/dq| / smallest inertia)) per step.
+#: The thesis's arms (14.2 and 9.4 rad/s) keep H_MAX; ra1 with a 6000 N/m spring (79 rad/s)
+#: gets 0.19 ms, where 1 ms left its end 2.7e-6 from the goal on the plant (tolerance 1e-6).
+STEP_PHASE = 0.015
+
+
+def stiffness_step(arm, fast, grid: int = 2001) -> float:
+    """The largest RK4 step [s] for the arm's spring: :data:`STEP_PHASE` over its fastest
+    small-oscillation frequency (inf without a spring)."""
+    from ..arms.fast import mass_matrix, spring_torque_and_slope
+    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], grid)
+    slope = max(abs(spring_torque_and_slope(float(t), fast.P)[1]) for t in q1)
+    if slope == 0.0:
+        return float("inf")
+    if arm.ndof == 1:
+        inv = 1.0 / float(mass_matrix(np.zeros(1), fast.P)[0, 0])
+    else:
+        inv = max(float(np.linalg.inv(mass_matrix(np.array([0.0, q2]), fast.P))[0, 0])
+                  for q2 in np.linspace(arm.joint_lower[1], arm.joint_upper[1], 201))
+    return STEP_PHASE / math.sqrt(slope * inv)
 
 
 def state_scale(ndof: int, velocity_weight: float = VELOCITY_WEIGHT) -> np.ndarray:
@@ -182,7 +203,7 @@ class SteeringBase:
         self.arm = arm
         self.fast = FastArm(arm.params)
         self.goal_tolerance = float(goal_tolerance)
-        self.h_max = float(h_max)
+        self.h_max = min(float(h_max), stiffness_step(arm, self.fast))
         self.check_bounds = check_bounds
         self.max_acceleration = self._max_acceleration()
 

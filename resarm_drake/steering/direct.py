@@ -118,7 +118,7 @@ class PiecewiseControlSteering(SteeringBase):
                 best = (float(du.sum()), tq, du)
         wall = time.perf_counter() - t0
         if best is None:
-            return SteerResult.failure(SteerStatus.INFEASIBLE, x_from, x_to, steering=self.name,
+            return SteerResult.failure(SteerStatus.NO_SOLUTION, x_from, x_to, steering=self.name,
                                        wall_s=wall)
         _, tq, du = best
         return self.make_result(x_from, x_to, tq, du, {"steering": self.name, "wall_s": wall})

@@ -14,7 +14,12 @@ class SteerStatus(str, enum.Enum):
     """Outcome of one steering call."""
 
     SUCCESS = "success"  # the goal is reached within tolerance, limits respected
-    INFEASIBLE = "infeasible"  # no candidate reaches the goal within the limits
+    #: no motion exists: a proof comes with it (``info["certificate"]``), or the steering
+    #: is exact (the analytic steering of the linear arm enumerates every optimal structure)
+    INFEASIBLE = "infeasible"
+    #: nothing reached the goal within the limits, and nothing proved that nothing can
+    #: (``info["candidates"]`` says what was tried)
+    NO_SOLUTION = "no_solution"
     SOLVER_FAILURE = "solver_failure"  # the optimizer failed on every candidate
 
 

@@ -220,8 +220,9 @@ def trace_1dof(x0, u, P, h, backward, t_max, th_lo, th_hi, om_bound):
     under torque ``u`` until ``t_max`` or until the state leaves
     [th_lo, th_hi] x [-om_bound, om_bound].  A zero crossing of the speed is
     located and the friction direction flipped there (backward in time the
-    arm came from the other direction; under a bang-bang torque the one-dof
-    arms never stick).  Returns (elapsed times, states), both including x0.
+    arm came from the other direction; forward, the curve ends where the arm
+    sticks, which a spring stronger than the motor can make it do).  Returns
+    (elapsed times, states), both including x0.
     """
     n_max = int(math.ceil(t_max / h)) + 4
     ts = np.zeros(n_max + 64)
@@ -247,7 +248,16 @@ def trace_1dof(x0, u, P, h, backward, t_max, th_lo, th_hi, om_bound):
             thn, omn, _a, _b, _c, _d = _rk4_1(th, om, u, mode, P, tau, 1.0, 0.0, 0.0, 1.0)
             th, om = thn, 0.0
             t += abs(tau)
-            mode = -mode
+            if backward:
+                mode = -mode  # backward in time the arm came from the other direction
+            else:
+                # forward, a spring stronger than the motor can hold the arm (eq. 5.1):
+                # the curve ends where it sticks
+                mode = _mode_at_rest1(th, u, P)
+                if mode == 0:
+                    ts[k], xs[k, 0], xs[k, 1] = t, th, om
+                    k += 1
+                    break
         else:
             th, om = thn, omn
             t += h

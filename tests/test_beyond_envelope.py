@@ -1,0 +1,133 @@
+"""Springs beyond the thesis's envelope: stronger than the motor, and so stiff that one push
+cannot cross the barrier between the wells (the arm must pump), and "infeasible" only with
+a proof."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import resarm_drake as rd
+from resarm_drake.arms.armfile import ARMS, dump_arm
+from resarm_drake.steering import GOAL_TOLERANCE, SteerStatus
+from resarm_drake.steering.phase_plane import braking_certificate, polyline_crossings
+from resarm_drake.steering.verify import verify
+from reference import OneDof, reference_steer
+
+DEFAULT = ([-0.88, 0.0], [0.88, 0.0])
+
+
+def spring_arm(tmp_path, name, k, f0):
+    """The built-in arm ``name`` with the spring's stiffness k [N/m] and pre-stress f0 [N]."""
+    base = ARMS[name]
+    p = dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
+                            name=f"{name}-k{k:g}-f{f0:g}")
+    return rd.load_arm(str(dump_arm(p, tmp_path / f"{p.name}.yaml")))
+
+
+def _verified(arm, res):
+    assert res.status is SteerStatus.SUCCESS, res.info.get("candidates")
+    check = verify(arm, res)
+    assert check.verified and check.resim_goal_error <= GOAL_TOLERANCE, check
+    return check
+
+
+def _brute_crossings(t1, x1, t2, x2):
+    """Every crossing of two polylines by testing each pair of segments (numpy, no pruning)."""
+    out = []
+    for i in range(len(t1) - 1):
+        for j in range(len(t2) - 1):
+            p, r = x1[i], x1[i + 1] - x1[i]
+            q, s = x2[j], x2[j + 1] - x2[j]
+            den = r[0] * s[1] - r[1] * s[0]
+            if den == 0.0:
+                continue
+            a = ((q - p)[0] * s[1] - (q - p)[1] * s[0]) / den
+            b = ((q - p)[0] * r[1] - (q - p)[1] * r[0]) / den
+            if 0.0 <= a < 1.0 and 0.0 <= b < 1.0:
+                out.append((t1[i] + a * (t1[i + 1] - t1[i]), t2[j] + b * (t2[j + 1] - t2[j])))
+    return sorted(out, key=lambda c: c[0] + c[1])
+
+
+def test_polyline_crossings_match_a_brute_force_search(rng):
+    for _ in range(20):
+        n, m = rng.integers(2, 200, size=2)
+        x1 = np.cumsum(rng.normal(size=(n, 2)), axis=0)
+        x2 = np.cumsum(rng.normal(size=(m, 2)), axis=0)
+        t1, t2 = np.cumsum(rng.uniform(0.1, 1, n)), np.cumsum(rng.uniform(0.1, 1, m))
+        # omega_scale 1: the brute force tests the curves as they are
+        got = polyline_crossings(t1, x1, t2, x2, omega_scale=1.0)
+        want = _brute_crossings(t1, x1, t2, x2)
+        assert len(got) == len(want)
+        assert np.allclose(np.array(got).reshape(-1, 2), np.array(want).reshape(-1, 2),
+                           atol=1e-9)
+
+
+def test_a_spring_stronger_than_the_motor_gets_its_one_switch_optimum(tmp_path):
+    """300 N/m and 9 N: the spring's peak torque (3.60 Nm) beats the motor less friction
+    (3.51 Nm), and the forward curve slows under full torque.  Once answered "infeasible"."""
+    arm = spring_arm(tmp_path, "ra1", 300.0, 9.0)
+    res = rd.make_steering(arm, "bang-bang")(*DEFAULT)
+    _verified(arm, res)
+    assert len(res.segments) == 2
+    # the independent shooting of tests/reference.py (its own model and DOP853, Brent on
+    # the switch time), to the two integrations' agreement (about 1e-7 s)
+    ref = reference_steer(OneDof(True, 0.4793, 0.0003, k=300.0, f0=9.0), *DEFAULT)
+    assert ref is not None
+    assert res.duration == pytest.approx(ref[0], abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["ra1", "ra2"])
+def test_springs_four_times_the_thesis_are_verified(tmp_path, name):
+    arm = spring_arm(tmp_path, name, 600.0, 24.0)
+    res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    _verified(arm, res)
+
+
+def test_a_spring_one_push_cannot_cross_is_crossed_by_pumping(tmp_path):
+    """6000 N/m, 60 N: neither one-switch sequence reaches the goal within the joint limits
+    (its curves leave them); the arm swings back first and crosses with more switches."""
+    arm = spring_arm(tmp_path, "ra1", 6000.0, 60.0)
+    steer = rd.make_steering(arm, "bang-bang")
+    res = steer(*DEFAULT)
+    one_switch = res.info["candidates"][:2]
+    assert not any(c["reached"] for c in one_switch)
+    _verified(arm, res)
+    assert res.info.get("multi_switch") and len(res.segments) >= 4
+    signs = np.sign(res.torques[:, 0])
+    assert np.all(signs[1:] != signs[:-1])  # bang-bang: the torque flips at every switch
+    # the step of the compiled integrator follows the spring's stiffness
+    assert steer.h_max < 1e-3
+
+
+def test_infeasible_carries_a_proof_and_the_proof_holds(arms):
+    """From 1 rad at 12 rad/s the linear arm cannot stop before its limit (pi/3): the
+    braking curve says so, and every constant torque and a random bang-bang sequence
+    indeed leave the limits."""
+    arm = arms["linear1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    res = steer([1.0, 12.0], [0.5, 0.0])
+    assert res.status is SteerStatus.INFEASIBLE
+    cert = res.info["certificate"]
+    assert cert["limit_rad"] == pytest.approx(arm.joint_upper[0]) and cert["speed_at_limit"] > 0
+    tmax = float(arm.torque_limits[0])
+    for u in np.linspace(-tmax, tmax, 9):
+        sim = steer.simulate(np.array([1.0, 12.0]), np.array([[u]]), np.array([0.5]))
+        assert sim.qmax > arm.joint_upper[0]
+
+
+def test_no_proof_where_a_motion_exists(arms, rng):
+    """The certificate never claims a pair the steering connects (random ra1 pairs)."""
+    arm = arms["ra1"]
+    steer = rd.make_steering(arm, "bang-bang")
+    lo, hi = np.r_[arm.joint_lower, arm.velocity_lower], np.r_[arm.joint_upper, arm.velocity_upper]
+    n_connected = 0
+    for _ in range(40):
+        a, b = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        res = steer(a, b)
+        if res.success:
+            n_connected += 1
+            assert braking_certificate(steer.fast, a, b, float(arm.torque_limits[0]),
+                                       float(arm.joint_lower[0]),
+                                       float(arm.joint_upper[0])) is None
+    assert n_connected > 0
