@@ -304,6 +304,10 @@ def cmd_optimal(args) -> int:
     }
     if "model_error" in result.info:
         out["model_error"] = result.info["model_error"]
+    if "certificate" in result.info:  # "infeasible" carries its proof
+        out["certificate"] = result.info["certificate"]
+    if result.info.get("multi_switch"):
+        out["multi_switch"] = True
     if arm.ndof == 2 and result.segments:
         out.update(_two_dof_summary(result))
         if args.all:
@@ -807,6 +811,10 @@ def _print_summary(out, result):
     print(f"arm {out['arm']}, steering {out['steering']}: {out['start']} -> {out['goal']}")
     print(f"status: {out['status']}")
     if out["duration"] is None:
+        if "certificate" in out:
+            print(f"  proof: {out['certificate']['reason']}")
+        elif out["status"] == "no_solution":
+            print("  no motion found, and none proved impossible; what was tried:")
         for c in result.info.get("candidates", []):
             print(f"  candidate {c.get('sequence')}: {c.get('solver_status', '')}"
                   f"{'' if c.get('within_limits', True) else ' (leaves the joint limits)'}")

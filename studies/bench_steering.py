@@ -56,6 +56,7 @@ def run_case(arm_name, steering, n, seed):
         "median_ms": 1e3 * float(np.median(times)), "p90_ms": 1e3 * float(np.percentile(times, 90)),
         "mean_ms": 1e3 * float(times.mean()),
         "success": statuses.count("success") / n, "infeasible": statuses.count("infeasible") / n,
+        "no_solution": statuses.count("no_solution") / n,
         "solver_failure": statuses.count("solver_failure") / n,
         "resim_checked": len(ok[::10]), "max_resim_goal_error": worst,
     }
@@ -77,7 +78,7 @@ def main(argv=None):
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; "
           f"{n} random pairs per case, seed {args.seed}")
     print(f"{'arm':8s} {'steering':16s} {'median ms':>10s} {'p90 ms':>8s} {'success':>8s} "
-          f"{'infeas.':>8s} {'failure':>8s} {'max resim err':>14s}")
+          f"{'infeas.':>8s} {'none':>8s} {'failure':>8s} {'max resim err':>14s}")
     rows = []
     for arm_name, steering in CASES:
         row = run_case(arm_name, steering, n, args.seed)
@@ -85,7 +86,8 @@ def main(argv=None):
         extra = (f"  (approximate: mean model error {row['mean_model_error']:.3g})"
                  if "mean_model_error" in row else "")
         print(f"{arm_name:8s} {steering:16s} {row['median_ms']:10.3f} {row['p90_ms']:8.3f} "
-              f"{row['success']:8.1%} {row['infeasible']:8.1%} {row['solver_failure']:8.1%} "
+              f"{row['success']:8.1%} {row['infeasible']:8.1%} {row['no_solution']:8.1%} "
+              f"{row['solver_failure']:8.1%} "
               f"{row['max_resim_goal_error']:14.2e}{extra}", flush=True)
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "bench_steering.csv")
