@@ -202,6 +202,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     for k in range(knots):
         prog.AddBoundingBoxConstraint(-tmax, tmax, dircol.input(k))
         prog.AddBoundingBoxConstraint(arm.joint_lower, arm.joint_upper, dircol.state(k)[:n])
+        # the velocity limits are the motors' top speeds: a bound on every knot's speeds
+        prog.AddBoundingBoxConstraint(arm.velocity_lower, arm.velocity_upper,
+                                      dircol.state(k)[n:])
     prog.AddBoundingBoxConstraint(start, start, dircol.initial_state())
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])

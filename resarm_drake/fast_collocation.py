@@ -140,6 +140,7 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
     for k in range(knots):
         prog.AddBoundingBoxConstraint(-tmax, tmax, U[k])
         prog.AddBoundingBoxConstraint(arm.joint_lower, arm.joint_upper, X[k, :n])
+        prog.AddBoundingBoxConstraint(arm.velocity_lower, arm.velocity_upper, X[k, n:])
     prog.AddBoundingBoxConstraint(start, start, X[0])
     prog.AddBoundingBoxConstraint(goal, goal, X[-1])
     prog.AddLinearCost(T[0])

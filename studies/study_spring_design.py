@@ -25,9 +25,10 @@ import numpy as np
 
 #: The thesis's spring (Appendix A): stiffness [N/m] and pre-stress [N].
 THESIS_K, THESIS_F0 = 150.0, 6.0
-#: The grid: shares of the thesis's values (from a quarter, to 8: the one-dof arm's fastest
-#: springs lie at the soft end, the two-dof arm's beyond 4).
-SHARES = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
+#: The grid: shares of the thesis's values, from a quarter to 16 (past where the motors'
+#: top speeds, the arm files' velocity limits, hold the one-dof arm's motion back, and
+#: where the two-dof arm's optimum leaves them).
+SHARES = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0)
 #: The coarser grid of the obstacle case.
 OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0, 8.0)
 QUICK_SHARES = (0.5, 1.0, 1.5)
@@ -63,10 +64,25 @@ def optimum_job(arm_name, k, f0, obstacle_budget):
                                               if arm.ndof == 2 else {}))(
         arm.default_start, arm.default_goal)
     check = verify(arm, res)
+    from resarm_drake.arms.fast import FastArm
+    fast = FastArm(arm.params)
+    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
     row = {"arm": arm_name, "spring": "none" if k is None else "appendix A",
            "k_N_per_m": k, "f0_N": f0, "status": res.status.value,
            "optimum_s": res.duration if res.success and check.verified else None,
-           "verified": bool(check.verified), "wall_s": time.perf_counter() - t0}
+           "verified": bool(check.verified), "wall_s": time.perf_counter() - t0,
+           # the spring's largest torque on joint 1 over its range, beside the motor's
+           "peak_spring_torque_Nm": max(abs(fast.spring_torque(t)) for t in q1),
+           "motor_torque_Nm": float(arm.torque_limits[0]),
+           "peak_speed_rad_s": max(check.peak_speeds) if check.peak_speeds else None,
+           "top_speed_rad_s": float(np.min(np.abs(np.r_[arm.velocity_lower,
+                                                        arm.velocity_upper]))),
+           "speed_limited": bool(res.info.get("speed_limited", False)),
+           "switches": max(len(res.segments) - 1, 0) if res.success else None}
+    if not res.success:
+        reached = [c for c in res.info.get("candidates", []) if c.get("reached")]
+        row["reason"] = (f"{len(reached)} candidate(s) reached the goal, none within the joint "
+                         f"and velocity limits" if reached else "nothing reached the goal")
     if obstacle_budget and arm.ndof == 2:
         import resarm_drake as rd
         plan = rd.plan(arm, obstacles=[(0.8, 0.0, 0.2)], seed=0, time_budget=obstacle_budget)
@@ -199,6 +215,15 @@ def _figure(rows, path):
             ax.plot(k, f0, "k.", ms=3)
             b = int(np.argmin(t))
             ax.plot(k[b], f0[b], "w*", ms=12, label=f"fastest {t[b]:.4f} s")
+            held = [r for r in pts if r.get("speed_limited")]
+            if held:
+                ax.plot([r["k_N_per_m"] for r in held], [r["f0_N"] for r in held], "wo",
+                        ms=4, mfc="none", label="held at the top speed")
+        lost = [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"
+                and r["optimum_s"] is None]
+        if lost:
+            ax.plot([r["k_N_per_m"] for r in lost], [r["f0_N"] for r in lost], "rx", ms=5,
+                    label="no verified motion (beyond the top speed)")
         ax.plot(THESIS_K, THESIS_F0, "r+", ms=14, mew=2, label="thesis's spring")
         none = [r for r in rows if r["arm"] == arm_name and r["spring"] == "none"]
         if none and none[0]["optimum_s"]:

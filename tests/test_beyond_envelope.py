@@ -17,11 +17,15 @@ from reference import OneDof, reference_steer
 DEFAULT = ([-0.88, 0.0], [0.88, 0.0])
 
 
-def spring_arm(tmp_path, name, k, f0):
-    """The built-in arm ``name`` with the spring's stiffness k [N/m] and pre-stress f0 [N]."""
+def spring_arm(tmp_path, name, k, f0, top_speed=None):
+    """The built-in arm ``name`` with the spring's stiffness k [N/m] and pre-stress f0 [N]
+    (and every joint's velocity limits +-``top_speed`` [rad/s], else its own)."""
     base = ARMS[name]
     p = dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
                             name=f"{name}-k{k:g}-f{f0:g}")
+    if top_speed is not None:
+        p = dataclasses.replace(p, velocity_limits=((-top_speed, top_speed),) * p.ndof,
+                                name=f"{p.name}-v{top_speed:g}")
     return rd.load_arm(str(dump_arm(p, tmp_path / f"{p.name}.yaml")))
 
 
@@ -81,13 +85,55 @@ def test_a_spring_stronger_than_the_motor_gets_its_one_switch_optimum(tmp_path):
 def test_springs_four_times_the_thesis_are_verified(tmp_path, name):
     arm = spring_arm(tmp_path, name, 600.0, 24.0)
     res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
-    _verified(arm, res)
+    check = _verified(arm, res)
+    assert check.within_velocity_limits
+
+
+def test_ra1_with_the_4x_spring_is_held_at_its_top_speed(tmp_path):
+    """Its unconstrained optimum (0.315023 s) peaks at 14.3 rad/s, above ra1's 12.5: the
+    answer keeps every speed within 12.5 and is slower, and within 0.1 % of the phase-plane
+    profile's time (the profile is the fastest motion that never turns back, on a grid of
+    4001 angles: a lower bound up to its grid's error)."""
+    from resarm_drake.steering.phase_plane import monotone_speed_profile
+    arm = spring_arm(tmp_path, "ra1", 600.0, 24.0)
+    steer = rd.make_steering(arm, "bang-bang")
+    res = steer(*DEFAULT)
+    check = _verified(arm, res)
+    assert check.within_velocity_limits and max(check.peak_speeds) <= 12.5
+    assert res.info.get("speed_limited")
+    th, om = monotone_speed_profile(steer.fast, *DEFAULT, float(arm.torque_limits[0]), 12.5)
+    bound = float(np.sum(2 * np.diff(th) / (om[1:] + om[:-1])))
+    assert bound * (1 - 1e-4) <= res.duration <= bound * (1 + 1e-3)
+
+
+@pytest.mark.parametrize("name, top", [("ra1", 8.0), ("linear1", 7.0)])
+def test_a_speed_limited_copy_keeps_every_speed_within_its_limit(tmp_path, name, top):
+    base = ARMS[name]
+    p = dataclasses.replace(base, velocity_limits=((-top, top),), name=f"{name}-v{top:g}")
+    arm = rd.load_arm(str(dump_arm(p, tmp_path / f"{p.name}.yaml")))
+    free = rd.make_steering(rd.load_arm(name), "bang-bang")(*DEFAULT)
+    res = rd.make_steering(arm, "bang-bang")(*DEFAULT)
+    check = _verified(arm, res)
+    assert max(check.peak_speeds) <= top < np.abs(free.states[:, 1]).max()
+    assert res.duration > free.duration
+
+
+def test_verification_refuses_a_motion_above_the_top_speed(tmp_path, arms):
+    """The thesis optimum of ra1 (peak 11.5 rad/s) on a copy whose top speed is 8 rad/s."""
+    base = ARMS["ra1"]
+    p = dataclasses.replace(base, velocity_limits=((-8.0, 8.0),), name="ra1-v8")
+    arm = rd.load_arm(str(dump_arm(p, tmp_path / "ra1-v8.yaml")))
+    free = rd.make_steering(arms["ra1"], "bang-bang")(*DEFAULT)
+    check = verify(arm, free)
+    assert check.resim_goal_error <= GOAL_TOLERANCE and check.within_joint_limits
+    assert not check.within_velocity_limits and not check.verified
 
 
 def test_a_spring_one_push_cannot_cross_is_crossed_by_pumping(tmp_path):
     """6000 N/m, 60 N: neither one-switch sequence reaches the goal within the joint limits
-    (its curves leave them); the arm swings back first and crosses with more switches."""
-    arm = spring_arm(tmp_path, "ra1", 6000.0, 60.0)
+    (its curves leave them); the arm swings back first and crosses with more switches.
+    Its motors' top speed is 40 rad/s (the pumped swing passes 27 rad/s)."""
+    arm = spring_arm(tmp_path, "ra1", 6000.0, 60.0, top_speed=40.0)
     steer = rd.make_steering(arm, "bang-bang")
     res = steer(*DEFAULT)
     one_switch = res.info["candidates"][:2]
@@ -131,3 +177,48 @@ def test_no_proof_where_a_motion_exists(arms, rng):
                                        float(arm.joint_lower[0]),
                                        float(arm.joint_upper[0])) is None
     assert n_connected > 0
+
+
+def _vertical(tmp_path, name="ra1", g=9.81):
+    p = dataclasses.replace(ARMS[name], gravity=g, name=f"{name}-vertical")
+    return rd.load_arm(str(dump_arm(p, tmp_path / f"{p.name}.yaml")))
+
+
+def test_a_vertical_one_dof_arm_matches_the_drake_plant_with_gravity(tmp_path):
+    """The compiled path's joint torque against Drake's own gravity field (the plant's
+    CalcGravityGeneralizedForces) and the closed form -g m lc cos(theta)."""
+    from resarm_drake.arms.fast import FastArm
+    arm = _vertical(tmp_path)
+    fast = FastArm(arm.params)
+    flat = FastArm(ARMS["ra1"])
+    link = arm.params.links[0]
+    for th in np.linspace(-1.0, 1.0, 7):
+        drake = float(arm.gravity_forces([th])[0])
+        assert drake == pytest.approx(-9.81 * link.mass * link.com_distance * np.cos(th),
+                                      rel=1e-12)
+        assert fast.spring_torque(th) - flat.spring_torque(th) == pytest.approx(drake, abs=1e-12)
+
+
+def test_a_vertical_arm_is_steered_and_verified_on_the_plant_with_gravity(tmp_path, arms):
+    arm = _vertical(tmp_path)
+    steer = rd.make_steering(arm, "bang-bang")
+    up, down = steer(*DEFAULT), steer(DEFAULT[1], DEFAULT[0])
+    _verified(arm, up)
+    _verified(arm, down)
+    # gravity (even in theta) breaks the thesis arm's mirror symmetry
+    assert abs(up.duration - down.duration) > 1e-3
+    # the horizontal arm's optimum does not reach the goal under gravity
+    flat = rd.make_steering(arms["ra1"], "bang-bang")(*DEFAULT)
+    assert not verify(arm, flat).verified
+
+
+def test_gravity_on_a_two_dof_arm_is_refused_in_one_line(tmp_path):
+    import yaml
+    from resarm_drake.arms.armfile import arm_dict
+    d = arm_dict(ARMS["ra2"])
+    d.update(gravity=9.81, name="ra2-vertical")
+    d.pop("urdf")
+    path = tmp_path / "ra2-vertical.yaml"
+    path.write_text(yaml.safe_dump(d))
+    with pytest.raises(rd.ParameterError, match="one-dof arms only"):
+        rd.load_arm(str(path))

@@ -56,6 +56,11 @@ def test_linear1_bang_bang_equals_analytic(arms, rng):
     n_success = 0
     for a, b in zip(states[::2], states[1::2]):
         r1, r2 = num(a, b), ana(a, b)
+        if r2.status is SteerStatus.NO_SOLUTION and r1.success:
+            # above the top speed the analytic steering has no hold; the numerical one holds
+            assert r1.info.get("speed_limited"), r1.info
+            assert r1.duration > sum(c["duration"] for c in r2.info["candidates"][:1]) - 1e-9
+            continue
         assert r1.status == r2.status, (a, b, r1.info, r2.info)
         if r1.success:
             n_success += 1

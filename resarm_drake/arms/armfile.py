@@ -24,6 +24,9 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
     default_start: [-0.88, 0.0]                  # angles [rad], then speeds [rad/s]
     default_goal: [0.88, 0.0]
     urdf: my_arm.urdf                 # optional; without it the URDF is generated
+    gravity: 9.81                     # optional, m/s^2 (one-dof arms): the arm's plane
+                                      # vertical, gravity along -y, angles from the
+                                      # horizontal x axis; 0 or absent: horizontal
 
 With a URDF of one's own (bodies ``base``, ``link1``, ``link2``; revolute joints about z),
 a link may give its ``length`` alone: its mass, centre of mass and inertia are then taken
@@ -70,7 +73,8 @@ TABLE_FIELDS = {"angle_start": ("rad", _ANY), "angle_step": ("rad", _POSITIVE)}
 #: Most entries of a spring torque table.
 MAX_TABLE = 100_000
 TOP_FIELDS = ("name", "description", "links", "motors", "friction", "spring", "joint_limits",
-              "velocity_limits", "motor_jacobian", "default_start", "default_goal", "urdf")
+              "velocity_limits", "motor_jacobian", "default_start", "default_goal", "urdf",
+              "gravity")
 #: Largest |value| of any number of a file (the arm is a table-top robot, not a crane).
 MAX_VALUE = 1e6
 
@@ -195,9 +199,14 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ParameterError(f"description must be text, got {description!r}")
+    gravity = _number("gravity", data.get("gravity", 0.0), "m/s^2",
+                      lambda v: None if 0 <= v <= 100 else "must lie in [0, 100]")
+    if gravity > 0 and n != 1:
+        raise ParameterError("gravity [m/s^2]: modelled on one-dof arms only (the two-dof "
+                             "compiled path has no gravity terms yet)")
     params = ArmParams(name=name, urdf="", links=links, motors=motors, friction=friction,
                        spring=spring, joint_limits=joints, velocity_limits=speeds,
-                       motor_jacobian=J, description=description, **states)
+                       motor_jacobian=J, description=description, gravity=gravity, **states)
     import dataclasses
     return dataclasses.replace(params, urdf=urdf or str(write_urdf(params)))
 
@@ -311,7 +320,7 @@ def arm_dict(p: ArmParams) -> dict:
             "motor_jacobian": [[float(v) for v in row] for row in p.motor_jacobian],
             "default_start": [float(v) for v in p.default_start],
             "default_goal": [float(v) for v in p.default_goal],
-            "urdf": p.urdf}
+            "urdf": p.urdf, **({"gravity": float(p.gravity)} if p.gravity else {})}
 
 
 def dump_arm(p: ArmParams, path) -> Path:

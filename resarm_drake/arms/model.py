@@ -42,6 +42,10 @@ def add_arm_to_plant(plant, params: ArmParams):
     parser.package_map().AddPackageXml(str(find_resource("package.xml")))
     (instance,) = parser.AddModels(str(find_resource(params.urdf)))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
+    if params.gravity > 0.0:
+        # a vertical arm: the joints turn about z, so gravity along -y works on them (the
+        # default field, along -z, does no work on a planar arm)
+        plant.mutable_gravity_field().set_gravity_vector([0.0, -params.gravity, 0.0])
     plant.Finalize()
     return instance
 
@@ -122,6 +126,12 @@ class ArmModel:
         self.plant.SetVelocities(self._context, np.asarray(v, dtype=float))
         return self.plant.CalcBiasTerm(self._context)
 
+    def gravity_forces(self, q) -> np.ndarray:
+        """The generalized forces of gravity from the MultibodyPlant [Nm] (zero for the
+        horizontal arms)."""
+        self.plant.SetPositions(self._context, np.asarray(q, dtype=float))
+        return self.plant.CalcGravityGeneralizedForces(self._context)
+
     def spring_torque(self, theta1: float) -> float:
         """Spring torque on motor axis 0 (joint 1) [Nm]; 0 for arms without spring."""
         if self.params.spring is None:
@@ -166,7 +176,7 @@ class ArmModel:
                 friction[j] -= self.coulomb[j] * np.sign(y[j])
         axis = tau + friction
         axis[0] += self.spring_torque(q[0])
-        rhs = J.T @ axis - self.bias_term(q, v)
+        rhs = J.T @ axis - self.bias_term(q, v) + self.gravity_forces(q)
         vdot, coulomb, stuck = _resolve_sticking(self.mass_matrix(q), J, rhs, rest, self.coulomb)
         for j, f in coulomb.items():
             friction[j] += f
@@ -237,6 +247,14 @@ class ArmModel:
     def within_joint_limits(self, q, tol: float = 1e-9) -> bool:
         q = np.asarray(q, dtype=float)
         return bool(np.all(q >= self.joint_lower - tol) and np.all(q <= self.joint_upper + tol))
+
+    def within_velocity_limits(self, states, tol: float = 1e-9) -> bool:
+        """Whether every joint speed of ``states`` (k, 2n) lies within the velocity limits
+        (the arm file's ``velocity_limits``: the motors' top speeds, enforced on every
+        trajectory as well as bounding the states one may ask for)."""
+        v = np.asarray(states, dtype=float).reshape(-1, 2 * self.ndof)[:, self.ndof:]
+        return bool(np.all(v >= self.velocity_lower - tol)
+                    and np.all(v <= self.velocity_upper + tol))
 
 
 def _resolve_sticking(M, J, rhs, rest, fc):

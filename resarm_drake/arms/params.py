@@ -158,6 +158,9 @@ class ArmParams:
     description: str = ""  # one line for help texts
     default_start: tuple[float, ...] = ()  # the pick location: angles [rad], speeds [rad/s]
     default_goal: tuple[float, ...] = ()  # the place location
+    #: [m/s^2]: 0 for the thesis's horizontal arms; > 0 puts the arm's plane vertical,
+    #: gravity along -y (angles from the horizontal x axis, counter-clockwise)
+    gravity: float = 0.0
     extra: dict = field(default_factory=dict, compare=False, hash=False)  # free notes
 
     def __post_init__(self):
@@ -168,6 +171,11 @@ class ArmParams:
         for lo, hi in self.joint_limits + self.velocity_limits:
             if not lo < hi:
                 raise ParameterError(f"arm {self.name}: empty limit interval [{lo}, {hi}]")
+        if not 0.0 <= self.gravity <= 100.0:
+            raise ParameterError(f"arm {self.name}: gravity [m/s^2] must lie in [0, 100]")
+        if self.gravity > 0.0 and n != 1:
+            raise ParameterError(f"arm {self.name}: gravity is modelled on one-dof arms only "
+                                 "(the two-dof compiled path has no gravity terms yet)")
         if len(self.default_start) != 2 * n or len(self.default_goal) != 2 * n:
             raise ParameterError(f"arm {self.name}: default states must have {2 * n} values")
 

@@ -53,7 +53,7 @@ def _mode_field(arm: ArmModel, x, tau, mode):
     for j in range(n):
         if mode[j] != 0:
             axis[j] -= arm.coulomb[j] * mode[j]
-    rhs = J.T @ axis - arm.bias_term(q, v)
+    rhs = J.T @ axis - arm.bias_term(q, v) + arm.gravity_forces(q)
     M = arm.mass_matrix(q)
     k = len(stuck)
     A = np.zeros((n + k, n + k))

@@ -154,6 +154,10 @@ def _pick_feasible(steer, x_from, x_to, cands, t0, approximate):
             sim = steer.simulate(x_from, torques, durs)
             lo, hi = sim.qmin, sim.qmax
         ok = steer.limits_ok(lo, hi)
+        if ok and not approximate:  # the velocity limits too (the motors' top speeds)
+            ok = steer.speeds_ok(x_from, torques, durs)
+        elif ok:
+            ok = steer.arm.within_velocity_limits(_arc_states(x_from, cand[4], durs)[1])
         tried.append({"sequence": list(seq), "durations": list(durs), "duration": total,
                       "within_limits": ok})
         if not ok:

@@ -44,8 +44,9 @@ from ..errors import ParameterError
 from ..arms.fast import simulate_1dof
 from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
-from .phase_plane import (braking_certificate, chain_guesses, polyline_crossings,
-                          merged_arcs, pumping_chain)
+from .phase_plane import (braking_certificate, chain_guesses, merged_arcs,
+                          monotone_speed_profile, polyline_crossings, profile_arcs,
+                          pumping_chain)
 from .result import SteerResult, SteerStatus
 from .solvers import autodiff_constraint, snopt_options
 
@@ -68,6 +69,13 @@ PUMP_ITERATIONS = 200
 #: along the projected gradient (whose entries are of order one) [s].
 DESCENT_ITERATIONS = 100
 DESCENT_STEP = 0.01
+#: Under a speed limit the hold runs this far below it [rad/s] (the speed between the
+#: re-simulation's 1 ms samples rises less than 3e-4 rad/s above them on ra1; the larger
+#: margins where the motion rises above the top speed), in segments of this length [s],
+#: each torque found by this many bisections.
+HOLD_MARGINS = (1e-3, 4e-3, 1.6e-2, 6.4e-2)
+HOLD_STEP = 1e-3
+HOLD_BISECTIONS = 40
 
 
 @njit(cache=True)
@@ -334,6 +342,7 @@ class BangBangSteering(SteeringBase):
         self._problem = {"x_from": x_from, "x_to": x_to, "to_rest": to_rest}
         best = None
         tried = []
+        too_fast = []  # one-switch answers above the top speed: (duration, index, durations)
         all_guesses = [self.initial_guess(x_from, x_to, i) for i in range(len(self._programs))]
         # the sequence with the fastest guess first; the other only if it may win
         order = sorted(range(len(self._programs)),
@@ -377,11 +386,28 @@ class BangBangSteering(SteeringBase):
             reached = cand["goal_error"] <= self.goal_tolerance
             cand["reached"] = reached
             cand["within_limits"] = bool(reached and self.limits_ok(lo, hi))
+            if cand["within_limits"]:
+                speeds = self.speeds_ok(x_from, self.sequences[index], tv)
+                cand["within_velocity_limits"] = speeds
+                if not speeds:
+                    too_fast.append((cand["duration"], index, tv))
+                cand["within_limits"] = speeds
             tried.append(cand)
             if not reached or not cand["within_limits"]:
                 continue
             if best is None or cand["duration"] < best[0]:
                 best = (cand["duration"], index, tv)
+        held = None
+        if too_fast and (best is None or min(c[0] for c in too_fast) < best[0]):
+            # the fastest motion is faster than the motor's top speed: the fastest that is not
+            held = self._speed_limited(x_from, x_to, tried)
+        if held is not None and (best is None or held[0] < best[0]):
+            torques, durations = held[1], held[2]
+            info = {"steering": self.name, "solver": self.solver_name,
+                    "sequence": [float(np.sign(torques[0, 0])), float(np.sign(torques[-1, 0]))],
+                    "candidates": tried,
+                    "wall_s": time.perf_counter() - t0, "speed_limited": True}
+            return self.make_result(x_from, x_to, torques, durations, info)
         if best is None:
             return self._beyond_one_switch(x_from, x_to, to_rest, tried, t0)
         wall = time.perf_counter() - t0
@@ -390,6 +416,150 @@ class BangBangSteering(SteeringBase):
                 "sequence": np.sign(self.sequences[index][:, 0]).tolist(),
                 "candidates": tried, "wall_s": wall}
         return self.make_result(x_from, x_to, self.sequences[index], tv, info)
+
+    # ------------------------------------------------------- the speed limits
+    def _speed_limited(self, x_from, x_to, tried):
+        """:meth:`_speed_limited_at` a little below the top speed, further below where the
+        motion it gives rises above the top speed (a grid step of the profile from where the
+        spring begins to beat full braking, the arc before the hold reaches the hold speed
+        early, and the speed rises on): the first that holds."""
+        for margin in HOLD_MARGINS:
+            out = self._speed_limited_at(x_from, x_to, tried, margin)
+            if out is not None or tried[-1].get("reached") is False:
+                return out
+        return None
+
+    def _speed_limited_at(self, x_from, x_to, tried, margin):
+        """The fastest motion that does not turn back under the top speed: the phase-plane
+        profile (:func:`~resarm_drake.steering.phase_plane.monotone_speed_profile`, a
+        little below the top speed) followed with the compiled integrator, arc by arc: full
+        torque where the profile is at full push or braking, up to the angle where it ends
+        (or the top speed), and where it holds the top speed, short constant-torque
+        segments, each torque the one whose largest speed over the segment is the hold
+        speed (the holding torque changes with the spring).  The last segment and the final
+        arc are solved onto the goal.  Returns (duration, torques (m, 1), durations) or
+        None; its record goes to ``tried``."""
+        cand = {"sequence": "speed profile", "solver_status": "speed-limited profile",
+                "reached": False, "within_limits": False, "goal_error": float("inf"),
+                "hold_margin": margin}
+        tried.append(cand)
+        s = float(np.sign(x_to[0] - x_from[0]))
+        top = float(self.arm.velocity_upper[0] if s > 0 else -self.arm.velocity_lower[0])
+        v = top - margin
+        tmax = float(self.tmax[0])
+        profile = monotone_speed_profile(self.fast, x_from, x_to, tmax, v)
+        if profile is None or s * x_from[1] > v or s * x_to[1] > v:
+            cand["solver_status"] = "speed-limited profile: none that never turns back"
+            return None
+        arcs = profile_arcs(self.fast, profile[0], profile[1], s, tmax, v)
+        x = np.asarray(x_from, dtype=float).copy()
+        torques, durations = [], []
+        h = min(self.h_max, HOLD_STEP / 4)
+        for k, (kind, th_end) in enumerate(arcs[:-1]):
+            if kind == "hold":
+                while s * (th_end - x[0]) > 0.5 * HOLD_STEP * v:
+                    w = self._holding_torque(x, s, v, HOLD_STEP, h)
+                    if w is None:  # where the hold meets a spring the motor cannot hold
+                        w = -s * tmax  # (within a grid step of the profile): full braking
+                    x = self.fast.simulate(x, np.array([w]), np.array([HOLD_STEP]),
+                                           h_max=h).xf
+                    torques.append(w)
+                    durations.append(HOLD_STEP)
+                continue
+            u = kind * tmax
+            d = self._time_to(x, u, s, th_end, v)
+            if d is None:
+                cand["solver_status"] = "speed-limited profile: an arc does not reach its end"
+                return None
+            x = self.simulate(x, np.array([[u]]), np.array([d])).xf
+            torques.append(u)
+            durations.append(d)
+        # the final full-torque arc and the segment before it meet the goal (two durations)
+        u_last = arcs[-1][0] * tmax
+        if not torques:
+            torques, durations, x = [u_last], [0.0], np.asarray(x_from, dtype=float)
+        head_t, head_d = torques[:-1], durations[:-1]
+        x_head = self.simulate(x_from, np.array(head_t).reshape(-1, 1),
+                               np.array(head_d)).xf if head_t else np.asarray(x_from, float)
+        tail = np.array([torques[-1], u_last])
+        d_last = self._time_to(x, u_last, s, x_to[0], np.inf) or 0.0
+        tv, rn = newton_1dof(x_head, x_to, tail, np.array([durations[-1], d_last]),
+                             self.fast.P, self.h_max, self.scale, T_SEGMENT_MAX,
+                             2 * NEWTON_ITERATIONS, self.feasibility_tolerance, False)
+        tq = np.array(head_t + tail.tolist())[:, None]
+        du = np.array(head_d + tv.tolist())
+        sim = self.simulate(x_from, tq, du)
+        err = goal_distance(sim.xf, x_to)
+        cand.update(duration=float(du.sum()), goal_error=err, segments=len(du),
+                    durations=du.tolist(), torques=tq[:, 0].tolist(),
+                    profile_duration=float(np.sum(2 * np.abs(np.diff(profile[0]))
+                                                  / np.abs(profile[1][1:] + profile[1][:-1]))),
+                    reached=bool(err <= self.goal_tolerance))
+        cand["within_limits"] = bool(cand["reached"] and self.limits_ok(sim.qmin, sim.qmax)
+                                     and self.speeds_ok(x_from, tq, du))
+        if not cand["within_limits"]:
+            return None
+        return float(du.sum()), tq, du
+
+    def _time_to(self, x, u, s, theta, v):
+        """Time under torque ``u`` from ``x`` until the angle passes ``theta`` or the speed
+        s * omega reaches ``v``, whichever comes first (None if neither within the
+        trace)."""
+        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
+        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        ts, xs = self.fast.trace(x, u, h=self.h_max, t_max=T_SEGMENT_MAX,
+                                 theta_bounds=(lo, hi), omega_bound=1e6)
+        a, w = s * xs[:, 0], s * xs[:, 1]
+        for k in range(1, ts.size):
+            fa = (s * theta - a[k - 1]) / (a[k] - a[k - 1]) if a[k] >= s * theta > a[k - 1] \
+                else np.inf
+            fw = (v - w[k - 1]) / (w[k] - w[k - 1]) if w[k] >= v > w[k - 1] else np.inf
+            f = min(fa, fw)
+            if np.isfinite(f):
+                return float(ts[k - 1] + f * (ts[k] - ts[k - 1]))
+        return None
+
+    def _time_to_speed(self, x, u, s, v, backward):
+        """Time under torque ``u`` from ``x`` (back in time with ``backward``) until the
+        speed s * omega first reaches ``v``, or None."""
+        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
+        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        ts, xs = self.fast.trace(x, u, h=self.h_max, backward=backward, t_max=T_SEGMENT_MAX,
+                                 theta_bounds=(lo, hi), omega_bound=1e6)
+        w = s * xs[:, 1]
+        k = np.flatnonzero(w >= v)
+        if k.size == 0 or k[0] == 0:
+            return None
+        k = int(k[0])
+        return float(ts[k - 1] + (ts[k] - ts[k - 1]) * (v - w[k - 1]) / (w[k] - w[k - 1]))
+
+    def _backward_state(self, x, u, t):
+        """The state a time ``t`` before ``x`` on the curve of torque ``u`` (traced back)."""
+        ts, xs = self.fast.trace(x, u, h=self.h_max, backward=True, t_max=t + self.h_max,
+                                 theta_bounds=(-1e3, 1e3), omega_bound=1e6)
+        return np.array([np.interp(t, ts, xs[:, 0]), np.interp(t, ts, xs[:, 1])])
+
+    def _holding_torque(self, x, s, v, dt, h):
+        """The constant torque whose largest speed s * omega over ``dt`` from ``x`` is ``v``
+        (bisection; the speed grows with s * torque), or None where full torque cannot
+        keep the speed up to it or none keeps it below."""
+        tmax = float(self.tmax[0])
+
+        def peak(w):
+            r = self.fast.simulate(x, np.array([w]), np.array([dt]), h_max=h, record=True)
+            return float(np.max(s * r.states[:, 1]))
+        lo, hi = -s * tmax, s * tmax  # lo gives the smallest peak
+        if peak(lo) > v:
+            return None
+        if peak(hi) <= v:
+            return hi
+        for _ in range(HOLD_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if peak(mid) > v:
+                hi = mid
+            else:
+                lo = mid
+        return lo
 
     # ------------------------------------------------------- beyond one switch
     def _beyond_one_switch(self, x_from, x_to, to_rest, tried, t0):
@@ -537,7 +707,8 @@ class BangBangSteering(SteeringBase):
                  "duration": float(tv.sum()), "goal_error": err,
                  "guess_duration": float(np.sum(guess)), "solver_status": status,
                  "solver_code": code, "reached": bool(reached),
-                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax))}
+                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax)
+                                       and self.speeds_ok(x_from, torques, tv))}
             if cand is None or (c["within_limits"] and not cand["within_limits"]):
                 cand = c
             if cand["within_limits"]:

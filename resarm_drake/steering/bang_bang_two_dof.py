@@ -581,7 +581,10 @@ class BangBang2Steering(SteeringBase):
                                     self.h_max, True, False, False)
             err = goal_distance(sim.xf, x_to)
             reached = err <= self.goal_tolerance
-            within = bool(self.limits_ok(sim.qmin, sim.qmax))
+            # the joint limits, and the velocity limits (the motors' top speeds) on the
+            # recorded samples
+            within = bool(self.limits_ok(sim.qmin, sim.qmax)
+                          and self.arm.within_velocity_limits(sim.states))
             label, sw, _tq = self.candidates[index]
             cand = {"signs": label, "switches": sw, "durations": tv.tolist(),
                     "screened_duration": float(np.sum(guess)),

@@ -309,6 +309,12 @@ class SteeringBase:
         return bool(np.all(np.atleast_1d(qmin) >= self.arm.joint_lower - tol)
                     and np.all(np.atleast_1d(qmax) <= self.arm.joint_upper + tol))
 
+    def speeds_ok(self, x_from, torques, durations) -> bool:
+        """Whether the motion stays within the arm's velocity limits (its top speeds), on
+        the compiled integrator's samples."""
+        r = self.simulate(x_from, torques, durations, record=True)
+        return self.arm.within_velocity_limits(r.states)
+
     def make_result(self, x_from, x_to, torques, durations, info, sim=None) -> SteerResult:
         """A SUCCESS result with states sampled by the compiled integrator.
 

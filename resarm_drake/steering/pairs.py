@@ -40,13 +40,14 @@ def reachable_pairs(arm, n: int, max_interval: float = 0.1, seed: int = 0,
                              rng.uniform(-start_speed, start_speed, k)])
         torques = rng.uniform(-1.0, 1.0, (N_INTERVALS, k)) * arm.torque_limits
         durations = rng.uniform(0.0, max_interval, N_INTERVALS)
-        sim = fast.simulate(x0, torques, durations)
+        sim = fast.simulate(x0, torques, durations, record=within_limits)
         xf, lo, hi = sim.xf, sim.qmin, sim.qmax
         if np.any(xf[k:] < arm.velocity_lower) or np.any(xf[k:] > arm.velocity_upper):
             continue
         if np.any(xf[:k] < arm.joint_lower) or np.any(xf[:k] > arm.joint_upper):
             continue
-        if within_limits and (np.any(lo < arm.joint_lower) or np.any(hi > arm.joint_upper)):
-            continue
+        if within_limits and (np.any(lo < arm.joint_lower) or np.any(hi > arm.joint_upper)
+                              or not arm.within_velocity_limits(sim.states)):
+            continue  # within_limits: the joint and the velocity limits all along
         out.append((x0, xf, float(durations.sum())))
     return out

@@ -13,16 +13,26 @@ for any spring:
 - :func:`pumping_chain`: bang arcs of alternating sign, each run until the arm stops (the
   push that follows the motion, forward from the start or backward from the goal), whose
   crossings give multi-switch guesses (:func:`chain_guesses`);
-- :func:`braking_certificate`: the reachability argument behind an ``infeasible`` answer.
+- :func:`braking_certificate`: the reachability argument behind an ``infeasible`` answer;
+- :func:`monotone_speed_profile`: the fastest motion that does not turn back, under a top
+  speed, as the speed along the angle (the phase-plane form of a time-optimal path
+  parameterization of the one-dof arm's own path).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
+from ..arms.fast.kernels import spring_torque_and_slope
+from ..arms.fast.layout import A1, FC0, FV0
+
 #: Segments per block of the crossings' broad phase.
 _BLOCK = 32
+#: Angles of a speed profile's grid.
+PROFILE_POINTS = 4001
 
 
 @njit(cache=True)
@@ -272,3 +282,88 @@ def _why_not_straight(x_from, x_to, s_from, s_to, braking, push):
         return (f"the goal's speed needs at least {w:.6g} rad/s at the start's angle, more "
                 f"than the start's {abs(x_from[1]):.6g}")
     return None
+
+
+@njit(cache=True)
+def _speed_profile(th, s, z0, z1, zlim, tmax, P):
+    """The two passes of :func:`monotone_speed_profile` on the angle grid ``th``: z = omega^2
+    / 2 forward at full push clipped to ``zlim``, then backward at full braking clipped to
+    the forward pass.  Returns z, or z with a negative entry where the arm would stall."""
+    n = th.size
+    zf = np.empty(n)
+    zf[0] = min(z0, zlim)
+    inertia = P[A1]
+    for i in range(n - 1):
+        d = abs(th[i + 1] - th[i])
+        w = math.sqrt(2.0 * max(zf[i], 0.0))
+        ts, _ = spring_torque_and_slope(th[i], P)
+        a = s * (ts + s * tmax - s * P[FC0] - P[FV0] * s * w) / inertia
+        zf[i + 1] = min(zlim, zf[i] + a * d)
+        if zf[i + 1] <= 0.0 and i + 1 < n - 1:
+            zf[i + 1] = -1.0  # full push cannot carry the arm on: it would stall here
+            return zf
+    z = zf.copy()
+    z[n - 1] = min(z1, zf[n - 1])
+    if z1 > zf[n - 1] + 1e-12:
+        z[0] = -1.0  # even full push from the start does not reach the goal's speed
+        return z
+    for i in range(n - 2, -1, -1):
+        d = abs(th[i + 1] - th[i])
+        w = math.sqrt(2.0 * max(z[i + 1], 0.0))
+        ts, _ = spring_torque_and_slope(th[i + 1], P)
+        a = s * (ts - s * tmax - s * P[FC0] - P[FV0] * s * w) / inertia
+        z[i] = min(zf[i], z[i + 1] - a * d)
+        if z[i] <= 0.0 and i > 0:
+            z[i] = -1.0  # braking into the goal would need the arm to stop before
+            return z
+    if z[0] < zf[0] - 1e-12:
+        z[0] = -1.0  # the start is too fast to brake into the goal without turning back
+    return z
+
+
+def monotone_speed_profile(fast, x_from, x_to, torque: float, top_speed: float,
+                           points: int = PROFILE_POINTS):
+    """The fastest one-dof motion from ``x_from`` to ``x_to`` that never turns back, with
+    |torque| <= ``torque`` and |speed| <= ``top_speed``, as (angles, speeds), or None.
+
+    Along a motion in one direction s the speed is a function of the angle, and
+    z = omega^2 / 2 obeys dz / dtheta = s a(theta, omega, u).  The fastest such motion has,
+    at every angle, the largest z that the start can reach (full push, clipped at the top
+    speed) and from which full braking still reaches the goal: a forward pass and a
+    backward one over ``points`` angles (the classic phase-plane construction of
+    time-optimal path parameterization, on the arm's own path).  Where full push cannot
+    keep the arm moving (a spring barrier it cannot cross) or the ends move against the
+    motion, it returns None.
+    """
+    x_from, x_to = np.asarray(x_from, dtype=float), np.asarray(x_to, dtype=float)
+    s = float(np.sign(x_to[0] - x_from[0]))
+    if s == 0.0 or s * x_from[1] < 0.0 or s * x_to[1] < 0.0:
+        return None
+    th = np.linspace(x_from[0], x_to[0], int(points))
+    z = _speed_profile(th, s, 0.5 * x_from[1] ** 2, 0.5 * x_to[1] ** 2,
+                       0.5 * top_speed ** 2, float(torque), fast.P)
+    if np.any(z < 0.0):
+        return None
+    return th, s * np.sqrt(2.0 * z)
+
+
+def profile_arcs(fast, th, om, s, torque, top_speed):
+    """A speed profile (:func:`monotone_speed_profile`) as arcs in order: (+1 or -1 for
+    full push or braking, or "hold" at the top speed; the angle where the arc ends)."""
+    z = 0.5 * om ** 2
+    arcs = []
+    for i in range(th.size - 1):
+        if abs(om[i]) >= top_speed - 1e-9 and abs(om[i + 1]) >= top_speed - 1e-9:
+            kind = "hold"
+        else:
+            # the profile rises at full push or falls at full braking: which one, from the
+            # acceleration it has (the two differ by 2 torque / inertia)
+            a = (z[i + 1] - z[i]) / (th[i + 1] - th[i])
+            ts = fast.spring_torque(0.5 * (th[i] + th[i + 1]))
+            u = fast.P[A1] * a - ts + s * fast.P[FC0] + fast.P[FV0] * 0.5 * (om[i] + om[i + 1])
+            kind = 1.0 if u > 0.0 else -1.0
+        if arcs and arcs[-1][0] == kind:
+            arcs[-1] = (kind, th[i + 1])
+        else:
+            arcs.append((kind, th[i + 1]))
+    return arcs

@@ -23,7 +23,7 @@ class Verification:
     """The independent re-simulation's verdict on a path (:func:`check_segments`, :func:`verify`).
 
     ``verified``: the re-simulated end lies within ``tolerance`` of the goal, the
-    joint limits hold and, with obstacles, nothing collides.  ``simulation`` is
+    joint limits and the velocity limits hold and, with obstacles, nothing collides.  ``simulation`` is
     the re-simulation itself (None when it failed or was dropped to keep the
     verdict small, :meth:`without_simulation`); :meth:`to_json` is the one JSON
     form, the verdict without the simulation.
@@ -40,16 +40,21 @@ class Verification:
     max_step: float | None = None  # the re-simulation's largest step [s]
     #: with obstacles: a lower bound on the clearance everywhere between the samples [m]
     certified_clearance_m: float | None = None
+    #: every re-simulated joint speed within the arm's velocity limits
+    within_velocity_limits: bool = True
+    peak_speeds: list | None = None  # the largest |speed| of each joint [rad/s]
     simulation: Simulation | None = field(default=None, repr=False, compare=False)
 
     #: The keys of :meth:`to_json`, in order.
-    JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "collision_free",
-                 "min_clearance_m", "certified_clearance_m", "tolerance", "max_step")
+    JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "within_velocity_limits",
+                 "peak_speeds", "collision_free", "min_clearance_m", "certified_clearance_m",
+                 "tolerance", "max_step")
 
     @classmethod
     def failed(cls, reason: str, tolerance: float | None = None) -> Verification:
         """Nothing verified: no path, or the reference integration gave up."""
-        return cls(False, tolerance, float("inf"), False, False, None, reason)
+        return cls(False, tolerance, float("inf"), False, False, None, reason,
+                   within_velocity_limits=False)
 
     def without_simulation(self) -> Verification:
         return replace(self, simulation=None)
@@ -85,16 +90,31 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
             return Verification.failed(f"re-simulation failed: {exc}", tolerance)
         err = goal_distance(sim.final_state, x_to)
         within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
-        if err <= tolerance and within:
+        speeds = arm.within_velocity_limits(sim.states)
+        # a speed near its limit is judged on the fine samples: between 10 ms samples it
+        # can rise above them by more than between 1 ms ones (about 3e-4 rad/s on ra1)
+        near = _near_speed_limit(arm, sim.states)
+        if err <= tolerance and within and speeds and not (near and step == RESIM_STEP):
             break
     free = True
     clearance = certified = None
     if obstacles:
         clearance, certified = certified_clearance(arm, sim, segments, obstacles)
         free = bool(certified >= 0.0)
-    return Verification(bool(err <= tolerance and within and free), tolerance, err, bool(within),
-                        free, clearance, max_step=step, simulation=sim,
-                        certified_clearance_m=certified)
+    return Verification(bool(err <= tolerance and within and free and speeds), tolerance, err,
+                        bool(within), free, clearance, max_step=step, simulation=sim,
+                        certified_clearance_m=certified, within_velocity_limits=bool(speeds),
+                        peak_speeds=np.max(np.abs(sim.states[:, arm.ndof:]), axis=0).tolist())
+
+
+#: A sampled speed within this share of its limit is judged on 1 ms samples.
+SPEED_NEAR = 0.95
+
+
+def _near_speed_limit(arm, states) -> bool:
+    v = np.asarray(states)[:, arm.ndof:]
+    return bool(np.any(v >= SPEED_NEAR * arm.velocity_upper)
+                or np.any(v <= SPEED_NEAR * arm.velocity_lower))
 
 
 #: Sub-steps into which an interval between two samples is re-simulated where the bound

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .layout import (A1, C2, FC0, FC1, FV0, FV1, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
+from .layout import (A1, C2, FC0, FC1, FV0, FV1, GM, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
                      NDOF, NPARAMS, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO,
                      SP_T0, SP_TABLE, SP_TINV, SP_TN)
 
@@ -34,7 +34,19 @@ HOLD_TOLERANCE = 1e-12
 
 @njit(cache=True)
 def spring_torque_and_slope(theta, P):
-    """Spring torque Ts(theta) [Nm] and dTs/dtheta [Nm/rad]; zeros without spring."""
+    """The angle-dependent torque on joint 1, Ts(theta) [Nm], and dTs/dtheta [Nm/rad]: the
+    spring's, plus gravity's on a vertical one-dof arm (-GM cos theta); zeros without
+    either."""
+    ts, dts = _spring_alone(theta, P)
+    if P[GM] != 0.0:
+        ts -= P[GM] * math.cos(theta)
+        dts += P[GM] * math.sin(theta)
+    return ts, dts
+
+
+@njit(cache=True)
+def _spring_alone(theta, P):
+    """The spring's torque on joint 1 [Nm] and its slope [Nm/rad]; zeros without one."""
     if P[HAS_SPRING] == 0.0:
         return 0.0, 0.0
     if P[SP_TABLE] != 0.0:

@@ -25,7 +25,10 @@ J00, J01, J10, J11 = range(21, 25)
 #: (torque, slope, torque, ...).  A spring given as a table (:class:`SpringTable`) is one
 #: with SP_R1 = 0 (no closed form): outside its knots its end torques hold.
 SP_TABLE, SP_T0, SP_TINV, SP_TN = range(25, 29)
-NPARAMS = 29
+#: Gravity's moment on joint 1 of a vertical one-dof arm, g m1 lc1 [Nm]: its torque is
+#: -GM cos(theta1).
+GM = 29
+NPARAMS = 30
 
 
 def pack_params(p: ArmParams) -> np.ndarray:
@@ -47,6 +50,8 @@ def pack_params(p: ArmParams) -> np.ndarray:
     l1 = p.links[0]
     v[A1] = l1.inertia_com + l1.mass * l1.com_distance**2 + p.motors[0].reflected_inertia
     v[J00] = p.motor_jacobian[0][0]
+    if p.gravity > 0.0:
+        v[GM] = p.gravity * l1.mass * l1.com_distance
     if p.ndof == 2:
         l2 = p.links[1]
         v[FC1], v[FV1] = p.friction[1].coulomb, p.friction[1].viscous

@@ -1,0 +1,186 @@
+"""Beyond the thesis's envelope: the default steering against an independent search.
+
+For springs the thesis's steering could not handle (stronger than the motor, and so stiff
+that the arm must pump), and for start and goal pairs it was not tuned on, the default
+``resarm optimal`` answer (bang-bang steering, default settings) is set beside an
+independent multi-start switching-time search:
+
+- structures of 2 to ``--arcs`` bang arcs of alternating sign, each first sign;
+- ``--starts`` random duration vectors per structure (seeded), each solved for minimum
+  time by SciPy's SLSQP (not the project's SNOPT, Gauss-Newton or projected descent) on
+  the compiled integrator at a quarter of the steering's step;
+- every answer re-simulated on the Drake plant (DOP853, :func:`check_segments`) and only
+  verified ones kept; the best is the independent value;
+- where the motion holds a top speed (no bang-bang structure can), DirectCollocation on the
+  plant from a straight line (smoothed friction, 121 knots; its time is a discretized
+  optimum, not a verified motion) stands in.
+
+Per case it prints and writes (``<out>/bench_envelope.csv``) the steering's duration,
+switches, wall time and verdict, the independent best and the gap.  Targets: every case
+verified, within 0.1 % of the independent value, each call <= 5 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import os
+import tempfile
+import time
+
+import numpy as np
+
+#: (arm, k [N/m], f0 [N], top speed [rad/s] (None: the arm's own), start, goal, kind): the
+#: issue's springs on the default pair, pairs off the default, springs whose motion the
+#: motors' top speed (ra1: 12.5 rad/s) holds back, and springs so stiff the arm must pump
+#: (with motors of 40 rad/s: the pumped swing passes 27 rad/s).
+CASES = [
+    ("ra1", 300.0, 9.0, None, None, None, "stronger than the motor"),
+    ("ra1", 450.0, 12.0, None, None, None, "stronger than the motor"),
+    ("ra1", 225.0, 24.0, None, None, None, "stronger than the motor"),
+    ("ra1", 300.0, 9.0, None, [-0.5, 0.0], [0.7, 2.0], "stronger, other pair"),
+    ("ra1", 450.0, 12.0, None, [0.88, 0.0], [-0.88, 0.0], "stronger, reversed pair"),
+    ("ra1", 600.0, 24.0, None, None, None, "held at the top speed"),
+    ("ra1", 900.0, 24.0, None, None, None, "held at the top speed"),
+    ("ra1", 150.0, 6.0, 8.0, None, None, "thesis spring, 8 rad/s motor"),
+    ("ra1", 600.0, 24.0, 9.0, [-0.5, 0.0], [0.7, 2.0], "held, other pair"),
+    ("ra1", 600.0, 24.0, 40.0, None, None, "4x, fast motors"),
+    ("ra1", 900.0, 24.0, 40.0, None, None, "6x, fast motors"),
+    ("ra1", 4000.0, 40.0, 40.0, None, None, "pumping"),
+    ("ra1", 6000.0, 60.0, 40.0, None, None, "pumping"),
+    ("ra1", 8000.0, 40.0, 40.0, None, None, "pumping"),
+    ("ra1", 6000.0, 60.0, 40.0, [-0.88, 0.0], [0.3, 0.0], "pumping, other pair"),
+]
+QUICK_CASES = [CASES[0]]
+#: Knots of the collocation reference (DirectCollocation on the plant, smoothed friction,
+#: from a straight line): the independent value where the motion holds a top speed, which
+#: no bang-bang structure of the switching-time search can.
+COLLOCATION_KNOTS = 121
+
+
+def spring_arm(name, k, f0, top, folder):
+    import resarm_drake as rd
+    from resarm_drake.arms.armfile import ARMS, dump_arm
+    base = ARMS[name]
+    p = dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
+                            name=f"{name}-k{k:g}-f{f0:g}")
+    if top is not None:
+        p = dataclasses.replace(p, velocity_limits=((-top, top),) * p.ndof,
+                                name=f"{p.name}-v{top:g}")
+    return rd.load_arm(str(dump_arm(p, os.path.join(folder, f"{p.name}.yaml"))))
+
+
+def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
+    """The best verified answer of SLSQP from random starts over every alternating
+    structure of 2..max_arcs arcs: (duration, number of arcs, verified answers)."""
+    from scipy.optimize import minimize
+
+    from resarm_drake.steering.common import goal_distance, state_scale
+    from resarm_drake.steering.verify import check_segments
+    rng = np.random.default_rng(seed)
+    tmax = float(arm.torque_limits[0])
+    h = steer.h_max / 4.0
+    W = state_scale(1)
+    best, n_ok = (np.inf, 0), 0
+    for n in range(2, max_arcs + 1):
+        for first in (1.0, -1.0):
+            tq = np.array([first * (-1.0) ** i * tmax for i in range(n)])
+
+            def residual(t):
+                r = steer.fast.simulate(x0, tq, np.maximum(t, 0.0), h_max=h)
+                return W * (r.xf - x1)
+
+            def jac(t):
+                r = steer.fast.simulate(x0, tq, np.maximum(t, 0.0), h_max=h)
+                return W[:, None] * r.grad
+            for _ in range(starts):
+                t0 = rng.uniform(0.0, 0.8 / n * 2, n)
+                sol = minimize(lambda t: float(np.sum(t)), t0, jac=lambda t: np.ones(n),
+                               method="SLSQP", bounds=[(0.0, 2.0)] * n,
+                               constraints=[{"type": "eq", "fun": residual, "jac": jac}],
+                               options={"maxiter": 300, "ftol": 1e-12})
+                t = np.maximum(sol.x, 0.0)
+                r = steer.fast.simulate(x0, tq, t, h_max=h)
+                if goal_distance(r.xf, x1) > 1e-7 or not steer.limits_ok(r.qmin, r.qmax):
+                    continue
+                if float(t.sum()) >= best[0] - 1e-9:
+                    continue  # only a better answer needs the plant's verdict
+                segs = [(np.array([u]), float(d)) for u, d in zip(tq, t) if d > 0.0]
+                if check_segments(arm, x0, x1, segs).verified:
+                    n_ok += 1
+                    best = (float(t.sum()), len(segs))
+    return best[0], best[1], n_ok
+
+
+def run_case(case, max_arcs, starts, seed, folder):
+    import resarm_drake as rd
+    from resarm_drake.steering.verify import verify
+    name, k, f0, top, start, goal, kind = case
+    arm = spring_arm(name, k, f0, top, folder)
+    steer = rd.make_steering(arm, "bang-bang")
+    x0 = np.array(arm.default_start if start is None else start, dtype=float)
+    x1 = np.array(arm.default_goal if goal is None else goal, dtype=float)
+    steer(arm.default_start, arm.default_goal)  # the kernels loaded before timing
+    t0 = time.perf_counter()
+    res = steer(x0, x1)
+    wall = time.perf_counter() - t0
+    check = verify(arm, res) if res.success else None
+    ind, ind_arcs, n_ok = independent_search(arm, steer, x0, x1, max_arcs, starts, seed)
+    col = rd.collocate(arm, x0, x1, init="linear", knots=COLLOCATION_KNOTS, check=False)
+    col_s = col.duration if col.success else None
+    ours = res.duration if res.success else None
+    ref = ind if np.isfinite(ind) else col_s
+    gap = None if ours is None or ref is None else 100.0 * (ours / ref - 1.0)
+    return {"arm": name, "k_N_per_m": k, "f0_N": f0,
+            "top_speed_rad_s": float(arm.velocity_upper[0]), "start": x0.tolist(),
+            "goal": x1.tolist(), "kind": kind, "status": res.status.value, "duration_s": ours,
+            "arcs": len(res.segments), "verified": bool(check and check.verified),
+            "peak_speed_rad_s": max(check.peak_speeds) if check else None,
+            "wall_s": wall, "independent_s": ind if np.isfinite(ind) else None,
+            "independent_arcs": ind_arcs, "independent_verified_answers": n_ok,
+            "collocation_s": col_s, "gap_to": "switching-time search" if np.isfinite(ind)
+            else "collocation", "gap_pct": gap, "seed": seed, "starts": starts,
+            "max_arcs": max_arcs}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one case, two starts")
+    ap.add_argument("--starts", type=int, default=6, help="random starts per structure")
+    ap.add_argument("--arcs", type=int, default=5, help="most arcs of a structure")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="results")
+    args = ap.parse_args(argv)
+    cases = QUICK_CASES if args.quick else CASES
+    starts, arcs = (2, 3) if args.quick else (args.starts, args.arcs)
+    rows = []
+    print(f"{'spring':>12s} {'pair':>26s} {'kind':>28s} {'status':>8s} {'ours s':>10s} "
+          f"{'arcs':>4s} {'wall s':>7s} {'search s':>10s} {'colloc. s':>10s} {'gap %':>9s}")
+    with tempfile.TemporaryDirectory(prefix="envelope_") as folder:
+        for case in cases:
+            row = run_case(case, arcs, starts, args.seed, folder)
+            rows.append(row)
+            pair = f"{row['start']}->{row['goal']}"
+            print(f"{row['k_N_per_m']:6g}/{row['f0_N']:<5g} {pair:>26s} {row['kind']:>28s} "
+                  f"{row['status'][:8]:>8s} {row['duration_s'] or float('nan'):10.6f} "
+                  f"{row['arcs']:4d} {row['wall_s']:7.2f} "
+                  f"{row['independent_s'] or float('nan'):10.6f} "
+                  f"{row['collocation_s'] or float('nan'):10.6f} "
+                  f"{row['gap_pct'] if row['gap_pct'] is not None else float('nan'):+9.4f}"
+                  f"{'' if row['verified'] else '  NOT verified'}", flush=True)
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, "bench_envelope.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    ok = [r for r in rows if r["verified"] and r["gap_pct"] is not None]
+    print(f"{len([r for r in rows if r['verified']])} of {len(rows)} verified; "
+          f"largest gap {max((r['gap_pct'] for r in ok), default=float('nan')):+.4f} %; "
+          f"slowest call {max(r['wall_s'] for r in rows):.2f} s; rows in {path}")
+    print("targets: every case verified, within 0.1 % of the independent value, <= 5 s each")
+
+
+if __name__ == "__main__":
+    main()
