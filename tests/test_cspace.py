@@ -197,23 +197,45 @@ def test_a_refine_job_without_a_usable_first_collocation_gives_the_first(arm, mo
 
 
 @pytest.mark.slow  # 10-18 s: the default suite stays within minutes
-def test_the_certified_clearance_bounds_the_clearance_between_samples(arm):
+@pytest.mark.parametrize("gap_m, where", [(0.002, 0.5), (1e-4, 0.5), (8e-4, 0.5),
+                                          (0.0025, 0.55)])
+def test_the_certified_clearance_bounds_the_clearance_between_samples(arm, gap_m, where):
     # a path that grazes the grown obstacle between its 1 ms samples: the certified bound
-    # lies below every clearance found on a 32x finer re-simulation of the same controls
+    # lies below the exact clearance of a 10x finer (0.1 ms) re-simulation of the same
+    # controls, and the sampled clearance above it
     from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.collision import FastCollisionChecker
     from resarm_drake.steering.verify import certified_clearance
     res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
     sim = resimulate(arm, arm.default_start, res.segments, max_step=1e-3)
-    fine = resimulate(arm, arm.default_start, res.segments, max_step=1e-3 / 32)
+    fine = resimulate(arm, arm.default_start, res.segments, max_step=1e-4)
     ee = np.cumsum(fine.states[:, :2], axis=1)
-    # an obstacle placed so that the free optimum passes it within a few millimetres
+    # an obstacle placed beside the tip at a share ``where`` of the motion, so that the
+    # free optimum passes within 0.7-2.7 mm of the grown obstacle (the tip's offset gap_m
+    # and the link's capsule radius)
     tip = np.column_stack([0.4 * np.cos(ee[:, 0]) + 0.4 * np.cos(ee[:, 1]),
                            0.4 * np.sin(ee[:, 0]) + 0.4 * np.sin(ee[:, 1])])
-    k = len(tip) // 2
+    k = int(where * len(tip))
     normal = np.array([tip[k, 0], tip[k, 1]]) / np.linalg.norm(tip[k])
-    obstacle = Obstacle(*(tip[k] + normal * (0.05 + 0.05 + 0.001 + 0.002)), 0.05)
-    drake = DrakeCollisionChecker(arm, [obstacle])
-    truth = min(drake.distance(x[:2]) for x in fine.states)
+    obstacle = Obstacle(*(tip[k] + normal * (0.05 + 0.05 + 0.001 + gap_m)), 0.05)
+    truth = float(FastCollisionChecker(arm, [obstacle]).clearance(fine.states).min())
     sampled, certified = certified_clearance(arm, sim, res.segments, [obstacle])
+    assert 0.0 < truth < 3e-3  # a close pass, clear
     assert certified <= truth + 1e-9 <= sampled + 1e-9
-    assert certified > truth - 1e-3  # and it is not vacuous
+    # and it is not vacuous: within the refinement's slack (REFINE_SLACK) of the truth
+    assert certified > truth - 2.5e-4 - 1e-9
+
+
+def test_drake_can_only_lower_the_clearance(arm):
+    """The reported clearance is the smaller of the closed form and Drake's, state by state:
+    never above the exact one."""
+    from resarm_drake.arms.simulate import resimulate
+    from resarm_drake.collision import FastCollisionChecker
+    from resarm_drake.steering.verify import certified_clearance
+    res = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    sim = resimulate(arm, arm.default_start, res.segments, max_step=1e-2)
+    obstacle = Obstacle(0.9, 0.0, 0.2)
+    exact = float(FastCollisionChecker(arm, [obstacle]).clearance(sim.states).min())
+    drake = min(DrakeCollisionChecker(arm, [obstacle]).distance(x[:2]) for x in sim.states)
+    sampled, certified = certified_clearance(arm, sim, res.segments, [obstacle])
+    assert sampled == min(exact, drake) and certified <= sampled

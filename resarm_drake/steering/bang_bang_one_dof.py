@@ -425,7 +425,7 @@ class BangBangSteering(SteeringBase):
         early, and the speed rises on): the first that holds."""
         for margin in HOLD_MARGINS:
             out = self._speed_limited_at(x_from, x_to, tried, margin)
-            if out is not None or tried[-1].get("reached") is False:
+            if out is not None or "none that never turns back" in tried[-1]["solver_status"]:
                 return out
         return None
 
@@ -457,14 +457,18 @@ class BangBangSteering(SteeringBase):
         h = min(self.h_max, HOLD_STEP / 4)
         for k, (kind, th_end) in enumerate(arcs[:-1]):
             if kind == "hold":
-                while s * (th_end - x[0]) > 0.5 * HOLD_STEP * v:
-                    w = self._holding_torque(x, s, v, HOLD_STEP, h)
+                # at least one segment (a hold shorter than one still needs its own torque),
+                # of equal lengths near HOLD_STEP
+                n_seg = max(1, int(round(s * (th_end - x[0]) / (HOLD_STEP * v))))
+                dt = max(s * (th_end - x[0]) / v, 1e-6) / n_seg
+                for _ in range(n_seg):
+                    w = self._holding_torque(x, s, v, dt, min(h, dt / 4))
                     if w is None:  # where the hold meets a spring the motor cannot hold
                         w = -s * tmax  # (within a grid step of the profile): full braking
-                    x = self.fast.simulate(x, np.array([w]), np.array([HOLD_STEP]),
-                                           h_max=h).xf
+                    x = self.fast.simulate(x, np.array([w]), np.array([dt]),
+                                           h_max=min(h, dt / 4)).xf
                     torques.append(w)
-                    durations.append(HOLD_STEP)
+                    durations.append(dt)
                 continue
             u = kind * tmax
             d = self._time_to(x, u, s, th_end, v)

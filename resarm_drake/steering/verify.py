@@ -34,7 +34,9 @@ class Verification:
     resim_goal_error: float
     within_joint_limits: bool
     collision_free: bool
-    min_clearance_m: float | None = None  # with obstacles: Drake's smallest signed distance [m]
+    #: with obstacles: the smallest clearance at the samples [m] (closed form, or Drake's
+    #: signed distance where that is smaller)
+    min_clearance_m: float | None = None
     error: str | None = None  # why nothing could be verified
     resim_vs_steering: float | None = None  # verify(): re-simulated end vs the steering's own
     max_step: float | None = None  # the re-simulation's largest step [s]
@@ -77,8 +79,9 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
     """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
 
     The re-simulation takes steps of at most :data:`RESIM_STEP` (10 ms); with
-    obstacles, of at most :data:`RESIM_STEP_FINE` (1 ms), and every state is checked
-    with Drake's SceneGraph (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
+    obstacles, of at most :data:`RESIM_STEP_FINE` (1 ms), and the clearance is certified
+    between the samples (:func:`certified_clearance`: closed form, with Drake's SceneGraph
+    as a second check).
     A path that the 10 ms re-simulation finds off the goal or beyond a joint limit is
     re-simulated at 1 ms before that verdict is given (a grazing friction event can fall
     between two 10 ms steps).
@@ -121,51 +124,63 @@ def _near_speed_limit(arm, states) -> bool:
 #: between its samples does not prove it clear, and how often that is repeated.
 REFINE = 16
 REFINE_DEPTH = 2
+#: Intervals whose bound falls more than this below the smallest sampled clearance [m] are
+#: refined: a close pass is certified near its true clearance, not only as clear.
+REFINE_SLACK = 2.5e-4
 
 
-def _curvature_bound(arm, states, accel, obstacles) -> float:
-    """A bound M on |c''| of every point's distance to every obstacle centre over an interval
-    whose end states are ``states`` (2, 2n): |p''| + |p'|^2 / f with f at least the grown
-    radius, the speeds at most the larger end speed plus half the largest acceleration times
-    the interval... (the caller adds that), the accelerations at most ``accel``."""
-    L = np.array([link.length for link in arm.params.links])
-    w = np.max(np.abs(states[:, arm.ndof:]), axis=0)  # joint speeds [rad/s]
+def _link_speed_bounds(arm, states, dt, accel):
+    """The largest |speed| of each link's absolute angle over an interval of length ``dt``
+    whose end states are ``states`` (2, 2n): the larger end speed plus the largest
+    acceleration times half the interval (the speed cannot rise faster from either end)."""
+    w = np.abs(states[:, arm.ndof:])
     if arm.ndof == 2:
-        w_abs = np.array([w[0], w[0] + w[1]])  # link 1's and link 2's absolute angle
+        w_abs = np.column_stack([w[:, 0], np.abs(states[:, 2] + states[:, 3])])
         a_abs = np.array([accel[0], accel[2]])
     else:
-        w_abs, a_abs = w, np.atleast_1d(accel)
-    v_point = float(L @ w_abs)
-    a_point = float(L @ (a_abs + w_abs ** 2))
-    f_min = min(o.r for o in obstacles) + _margin()
-    return a_point + v_point ** 2 / f_min
+        w_abs, a_abs = w, np.atleast_1d(accel)[:1]
+    return np.max(w_abs, axis=0) + 0.5 * dt * a_abs
 
 
-def _margin():
-    from ..collision import SAFETY_MARGIN
-    return SAFETY_MARGIN
+def acceleration_bounds(arm) -> np.ndarray:
+    """Bounds on |acceleration| over the joint and velocity limits at any admissible torque
+    [rad/s^2]: (q1,) for a one-dof arm; (q1, q2, q1 + q2) for the two-dof arm
+    (:func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`)."""
+    from ..arms.fast import FastArm
+    from .common import two_dof_acceleration_bounds
+    fast = FastArm(arm.params)
+    if arm.ndof == 2:
+        return two_dof_acceleration_bounds(arm, fast)
+    q = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
+    ts = 1.001 * max(abs(fast.spring_torque(t)) for t in q)
+    w = float(np.max(np.abs([arm.velocity_lower, arm.velocity_upper])))
+    torque = arm.torque_limits[0] + ts + arm.coulomb[0] + arm.viscous[0] * w
+    return np.array([1.01 * torque / float(arm.mass_matrix([0.0])[0, 0])])
 
 
 def certified_clearance(arm, sim, segments, obstacles):
     """(smallest sampled clearance, a certified lower bound on the clearance everywhere) [m].
 
-    Drake's signed distance at every re-simulated state, and between two samples at most
-    ``M dt^2 / 8`` below their linear interpolation (M: :func:`_curvature_bound`, a bound on
-    the second derivative of every point's distance, from the largest accelerations of
-    :func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`).  Where that bound
-    does not prove an interval clear, the interval is re-simulated in :data:`REFINE` steps
-    (the same torques), up to :data:`REFINE_DEPTH` times.
+    The clearance is exact, in closed form (:class:`~resarm_drake.collision.
+    FastCollisionChecker`: the links as the arm file gives them, capsules of their length
+    and radius, against each obstacle grown by the safety margin); Drake's signed distance
+    on the URDF's geometry (:class:`~resarm_drake.collision.DrakeCollisionChecker`) is a
+    second check that may only lower both numbers.  Between two samples the clearance can
+    fall no faster than the fastest point of the links moves (it is the smallest distance
+    of those points to an obstacle, so its rate is bounded by their speed), which is at
+    most sum_k L_k |omega_k| over the links' absolute angles, with the speeds bounded over
+    the interval by :func:`_link_speed_bounds`: the clearance there is at least
+    (c_i + c_{i+1} - v dt) / 2.  Where that does not prove an interval clear (or falls
+    more than :data:`REFINE_SLACK` below the smallest sampled clearance), the interval
+    is re-simulated in :data:`REFINE` steps (the same torques), up to :data:`REFINE_DEPTH`
+    times.
     """
-    from ..arms.fast import FastArm
-    from ..collision import DrakeCollisionChecker, Obstacle
-    from .common import two_dof_acceleration_bounds
+    from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    drake = DrakeCollisionChecker(arm, obstacles)
+    exact = FastCollisionChecker(arm, obstacles)
     n = arm.ndof
-    if n == 2:
-        accel = two_dof_acceleration_bounds(arm, FastArm(arm.params))
-    else:
-        accel = np.array([np.inf])
+    accel = acceleration_bounds(arm)
+    L = np.array([link.length for link in arm.params.links])
     edges = np.cumsum([float(d) for _t, d in segments])
     torques = [np.atleast_1d(np.asarray(t, dtype=float)) for t, _d in segments]
 
@@ -174,25 +189,29 @@ def certified_clearance(arm, sim, segments, obstacles):
         return torques[k]
 
     def bound(times, states, depth):
-        c = np.array([drake.distance(x[:n]) for x in states])
+        c = exact.clearance(states)
         low = float(c.min())
         for i in range(len(times) - 1):
             dt = float(times[i + 1] - times[i])
             if dt <= 0.0 or min(c[i], c[i + 1]) < 0.0:
                 continue
-            ends = states[i:i + 2].copy()
-            ends[:, n:] = np.abs(ends[:, n:]) + 0.5 * dt * accel[:n]
-            slack = _curvature_bound(arm, ends, accel, obstacles) * dt * dt / 8.0
-            lower = min(c[i], c[i + 1]) - slack
-            if lower < 0.0 and depth < REFINE_DEPTH:
+            v = float(L @ _link_speed_bounds(arm, states[i:i + 2], dt, accel))
+            lower = 0.5 * (c[i] + c[i + 1] - v * dt)
+            # refined where the bound does not prove the interval clear, or falls more than
+            # REFINE_SLACK below the smallest sampled clearance (the certified number then
+            # lies within that of the true one)
+            if (lower < 0.0 or lower < target) and depth < REFINE_DEPTH:
                 sub = resimulate(arm, states[i], [(torque_at(float(times[i])), dt)],
                                  max_step=dt / REFINE)
                 lower = bound(sub.times, sub.states, depth + 1)
             low = min(low, lower)
         return low
 
-    sampled = float(min(drake.distance(x[:n]) for x in sim.states))
-    return sampled, bound(sim.times, sim.states, 0)
+    target = float(exact.clearance(sim.states).min()) - REFINE_SLACK
+    drake = DrakeCollisionChecker(arm, obstacles)
+    on_drake = min(drake.distance(x[:n]) for x in sim.states)
+    sampled = min(target + REFINE_SLACK, on_drake)
+    return sampled, min(bound(sim.times, sim.states, 0), on_drake)
 
 
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
