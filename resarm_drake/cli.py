@@ -308,6 +308,9 @@ def cmd_optimal(args) -> int:
         out["certificate"] = result.info["certificate"]
     if result.info.get("multi_switch"):
         out["multi_switch"] = True
+    if arm.ndof == 1 and result.success and steer.name == "bang-bang":
+        from .steering.necessary import check_switching_function
+        out["necessary_conditions"] = check_switching_function(steer, result)
     if arm.ndof == 2 and result.segments:
         out.update(_two_dof_summary(result))
         if args.all:
@@ -816,8 +819,11 @@ def _print_summary(out, result):
         elif out["status"] == "no_solution":
             print("  no motion found, and none proved impossible; what was tried:")
         for c in result.info.get("candidates", []):
-            print(f"  candidate {c.get('sequence')}: {c.get('solver_status', '')}"
-                  f"{'' if c.get('within_limits', True) else ' (leaves the joint limits)'}")
+            limits = ("" if c.get("within_limits", True) else
+                      " (exceeds the velocity limits)" if c.get("within_velocity_limits") is False
+                      else " (leaves the joint limits)" if c.get("reached", True)
+                      else " (does not reach the goal)")
+            print(f"  candidate {c.get('sequence')}: {c.get('solver_status', '')}{limits}")
         return
     print(f"duration: {out['duration']:.6f} s   (wall {out['wall_s'] * 1e3:.2f} ms)")
     if "motion" in out:
@@ -830,6 +836,14 @@ def _print_summary(out, result):
     for t, x in zip(out["switch_times"], out["switch_states"]):
         print(f"  switch at t = {t:.6f} s, state [{', '.join(f'{v:.5f}' for v in x)}]")
     print(f"goal error (scaled, eq. 4.28): {out['goal_error']:.2e}  (tolerance {out['goal_tolerance']:.0e})")
+    nc = out.get("necessary_conditions")
+    if nc and nc.get("checked"):
+        print(f"Pontryagin's conditions: {'hold' if nc['holds'] else 'do NOT all hold'} "
+              f"(one costate fits the switches to {nc['costate_residual']:.1e}; the switching "
+              f"function opposes the torque on {sum(a['holds'] for a in nc['arcs'])} of "
+              f"{len(nc['arcs'])} arcs)")
+    elif nc:
+        print(f"Pontryagin's conditions: not checked ({nc['reason']})")
     if "model_error" in out:
         print(f"approximation error on the real dynamics: {out['model_error']:.4f} (scaled)")
     rv = out["resim_goal_error"]

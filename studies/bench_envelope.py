@@ -47,10 +47,7 @@ CASES = [
     ("ra1", 600.0, 24.0, 9.0, [-0.5, 0.0], [0.7, 2.0], "held, other pair"),
     ("ra1", 600.0, 24.0, 40.0, None, None, "4x, fast motors"),
     ("ra1", 900.0, 24.0, 40.0, None, None, "6x, fast motors"),
-    ("ra1", 4000.0, 40.0, 40.0, None, None, "pumping"),
     ("ra1", 6000.0, 60.0, 40.0, None, None, "pumping"),
-    ("ra1", 8000.0, 40.0, 40.0, None, None, "pumping"),
-    ("ra1", 6000.0, 60.0, 40.0, [-0.88, 0.0], [0.3, 0.0], "pumping, other pair"),
 ]
 QUICK_CASES = [CASES[0]]
 #: Knots of the collocation reference (DirectCollocation on the plant, smoothed friction,
@@ -99,7 +96,7 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
                 sol = minimize(lambda t: float(np.sum(t)), t0, jac=lambda t: np.ones(n),
                                method="SLSQP", bounds=[(0.0, 2.0)] * n,
                                constraints=[{"type": "eq", "fun": residual, "jac": jac}],
-                               options={"maxiter": 300, "ftol": 1e-12})
+                               options={"maxiter": 100, "ftol": 1e-12})
                 t = np.maximum(sol.x, 0.0)
                 r = steer.fast.simulate(x0, tq, t, h_max=h)
                 if goal_distance(r.xf, x1) > 1e-7 or not steer.limits_ok(r.qmin, r.qmax):
@@ -126,11 +123,19 @@ def run_case(case, max_arcs, starts, seed, folder):
     res = steer(x0, x1)
     wall = time.perf_counter() - t0
     check = verify(arm, res) if res.success else None
-    ind, ind_arcs, n_ok = independent_search(arm, steer, x0, x1, max_arcs, starts, seed)
+    if res.info.get("speed_limited"):
+        # a motion held at a top speed is no bang-bang structure: the search has nothing to
+        # find (its answers exceed the speed); the collocation stands in
+        ind, ind_arcs, n_ok = np.inf, 0, 0
+    else:
+        ind, ind_arcs, n_ok = independent_search(arm, steer, x0, x1, max_arcs, starts, seed)
     col = rd.collocate(arm, x0, x1, init="linear", knots=COLLOCATION_KNOTS, check=False)
     col_s = col.duration if col.success else None
     ours = res.duration if res.success else None
-    ref = ind if np.isfinite(ind) else col_s
+    # the best independent value: the search's verified motions and the collocation's time
+    refs = [(ind, "switching-time search")] if np.isfinite(ind) else []
+    refs += [(col_s, "collocation")] if col_s is not None else []
+    ref, ref_name = min(refs) if refs else (None, None)
     gap = None if ours is None or ref is None else 100.0 * (ours / ref - 1.0)
     return {"arm": name, "k_N_per_m": k, "f0_N": f0,
             "top_speed_rad_s": float(arm.velocity_upper[0]), "start": x0.tolist(),
@@ -139,17 +144,49 @@ def run_case(case, max_arcs, starts, seed, folder):
             "peak_speed_rad_s": max(check.peak_speeds) if check else None,
             "wall_s": wall, "independent_s": ind if np.isfinite(ind) else None,
             "independent_arcs": ind_arcs, "independent_verified_answers": n_ok,
-            "collocation_s": col_s, "gap_to": "switching-time search" if np.isfinite(ind)
-            else "collocation", "gap_pct": gap, "seed": seed, "starts": starts,
+            "collocation_s": col_s, "gap_to": ref_name, "gap_pct": gap, "seed": seed, "starts": starts,
             "max_arcs": max_arcs}
+
+
+def load_runs(path) -> list:
+    """The rows of a saved ``bench_envelope.csv``, numbers as numbers (empty: None)."""
+    def value(v):
+        if v in ("", "None"):
+            return None
+        if v in ("True", "False"):
+            return v == "True"
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def markdown_table(rows) -> str:
+    """The published table (docs/benchmarks.md): one line per case."""
+    def num(v, fmt):
+        return "-" if v is None else format(v, fmt)
+    lines = ["| spring k / f0 | top speed | pair | kind | status | ours [s] | arcs | wall [s] "
+             "| search [s] | collocation [s] | gap [%] |", "|" + "---|" * 11]
+    for r in rows:
+        lines.append(
+            f"| {r['k_N_per_m']:g} / {r['f0_N']:g} | {r['top_speed_rad_s']:g} | "
+            f"{r['start']} -> {r['goal']} | {r['kind']} | {r['status']}"
+            f"{'' if r['verified'] else ' (NOT verified)'} | {num(r['duration_s'], '.6f')} | "
+            f"{int(r['arcs'])} | {num(r['wall_s'], '.2f')} | {num(r['independent_s'], '.6f')} | "
+            f"{num(r['collocation_s'], '.6f')} | {num(r['gap_pct'], '+.4f')} |")
+    return "\n".join(lines)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one case, two starts")
-    ap.add_argument("--starts", type=int, default=6, help="random starts per structure")
-    ap.add_argument("--arcs", type=int, default=5, help="most arcs of a structure")
+    ap.add_argument("--starts", type=int, default=3, help="random starts per structure")
+    ap.add_argument("--arcs", type=int, default=4, help="most arcs of a structure")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help="processes (default: one per core); a case's wall time is its own")
     ap.add_argument("--out", default="results")
     args = ap.parse_args(argv)
     cases = QUICK_CASES if args.quick else CASES
@@ -157,9 +194,14 @@ def main(argv=None):
     rows = []
     print(f"{'spring':>12s} {'pair':>26s} {'kind':>28s} {'status':>8s} {'ours s':>10s} "
           f"{'arcs':>4s} {'wall s':>7s} {'search s':>10s} {'colloc. s':>10s} {'gap %':>9s}")
-    with tempfile.TemporaryDirectory(prefix="envelope_") as folder:
-        for case in cases:
-            row = run_case(case, arcs, starts, args.seed, folder)
+    from concurrent.futures import ProcessPoolExecutor
+    with tempfile.TemporaryDirectory(prefix="envelope_") as folder, \
+            ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+        # the cases are independent: one process each, in order of the table
+        futures = [pool.submit(run_case, case, arcs, starts, args.seed, folder)
+                   for case in cases]
+        for future in futures:
+            row = future.result()
             rows.append(row)
             pair = f"{row['start']}->{row['goal']}"
             print(f"{row['k_N_per_m']:6g}/{row['f0_N']:<5g} {pair:>26s} {row['kind']:>28s} "

@@ -26,8 +26,7 @@ import numpy as np
 #: The thesis's spring (Appendix A): stiffness [N/m] and pre-stress [N].
 THESIS_K, THESIS_F0 = 150.0, 6.0
 #: The grid: shares of the thesis's values, from a quarter to 16 (past where the motors'
-#: top speeds, the arm files' velocity limits, hold the one-dof arm's motion back, and
-#: where the two-dof arm's optimum leaves them).
+#: top speeds, the arm files' velocity limits, hold the one-dof arm's motion back).
 SHARES = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0)
 #: The coarser grid of the obstacle case.
 OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0, 8.0)
@@ -164,8 +163,8 @@ def load_runs(path) -> list:
 def markdown_table(rows) -> str:
     """The published table (docs/arms.md is written from it): per arm (and around the
     obstacle) the verified optimal time [s] of every spring of the grid, stiffness across
-    and pre-stress down; the thesis's spring in bold, the fastest marked *; "-" where no
-    optimum was verified."""
+    and pre-stress down; the thesis's spring in bold, the fastest marked *, "h" where the
+    motion is held at the motors' top speed; "-" where no optimum was verified."""
     out = []
     cases = [("ra1", "optimum_s", "one dof (ra1)"), ("ra2", "optimum_s", "two dof (ra2)"),
              ("ra2", "obstacle_s", "two dof around the (0.8, 0, 0.2) obstacle")]
@@ -178,6 +177,9 @@ def markdown_table(rows) -> str:
         ks = sorted({r["k_N_per_m"] for r in pts})
         fs = sorted({r["f0_N"] for r in pts})
         at = {(r["k_N_per_m"], r["f0_N"]): r.get(key) for r in pts}
+        # held at the motors' top speed (the optimum's speed-limited arcs)
+        held = {(r["k_N_per_m"], r["f0_N"]): key == "optimum_s" and bool(r.get("speed_limited"))
+                for r in pts}
         best = min(v for v in at.values() if v is not None)
         none = [r.get(key) for r in rows if r["arm"] == arm_name and r["spring"] == "none"]
         extra = f"; without a spring {none[0]:.6f} s" if none and none[0] is not None else ""
@@ -189,6 +191,8 @@ def markdown_table(rows) -> str:
             for k in ks:
                 v = at.get((k, f0))
                 c = "" if (k, f0) not in at else ("-" if v is None else f"{v:.6f}")
+                if v is not None and held.get((k, f0)):
+                    c += " h"
                 if v is not None and v == best:
                     c += " *"
                 if k == THESIS_K and f0 == THESIS_F0 and c:

@@ -222,3 +222,49 @@ def test_gravity_on_a_two_dof_arm_is_refused_in_one_line(tmp_path):
     path.write_text(yaml.safe_dump(d))
     with pytest.raises(rd.ParameterError, match="one-dof arms only"):
         rd.load_arm(str(path))
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda t: __import__("re").sub(r"<collision>.*?</collision>", "", t, flags=16),
+     "0 collision geometries"),
+    (lambda t: t.replace('capsule radius="0.001"', 'capsule radius="0.05"'), "not the arm file"),
+])
+def test_a_urdf_whose_collision_geometry_is_not_the_arm_files_is_refused(tmp_path, change,
+                                                                        needle):
+    """Without collision blocks nothing would be checked; with 5 cm capsules Drake would
+    report 5 cm less clearance than the arm file's links have: both are bad input."""
+    import yaml
+    from resarm_drake.arms.armfile import arm_dict, urdf_text
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(change(urdf_text(ARMS["ra2"])))
+    d = arm_dict(ARMS["ra2"])
+    d.update(name=f"ra2-own-urdf-{len(needle)}", urdf=str(urdf))  # a name per case
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump(d))
+    with pytest.raises(rd.ParameterError, match=needle):
+        rd.load_arm(str(path))
+
+
+def test_pontryagins_conditions_hold_on_the_optima_and_fail_off_them(tmp_path, arms):
+    """One costate fits the switches of the thesis optimum and of the pumping optimum, and
+    the switching function opposes the torque on every arc; a motion that is not optimal
+    (a pumping guess pulled onto the goal, not yet descended) fails."""
+    from resarm_drake.steering.necessary import check_switching_function
+    from resarm_drake.steering.bang_bang_one_dof import newton_1dof
+    steer = rd.make_steering(arms["ra1"], "bang-bang")
+    res = steer(*DEFAULT)
+    assert check_switching_function(steer, res)["holds"]
+    pump = spring_arm(tmp_path, "ra1", 6000.0, 60.0, top_speed=40.0)
+    ps = rd.make_steering(pump, "bang-bang")
+    assert check_switching_function(ps, ps(*DEFAULT))["holds"]
+    # a pumping motion that reaches the goal but is not optimal: a chain crossing's guess
+    # pulled onto the goal by Gauss-Newton, before the descent
+    x0, x1 = np.array(DEFAULT[0]), np.array(DEFAULT[1])
+    signs, guess = ps.multi_switch_guesses(x0, x1)[0]
+    tq = np.array(signs) * float(pump.torque_limits[0])
+    tv, rn = newton_1dof(x0, x1, tq, guess, ps.fast.P, ps.h_max, ps.scale, 2.0, 40, 1e-10,
+                         False)
+    other = ps.make_result(x0, x1, tq[:, None], tv, {})
+    assert other.goal_error <= GOAL_TOLERANCE
+    assert other.duration > ps(*DEFAULT).duration + 1e-3
+    assert not check_switching_function(ps, other)["holds"]

@@ -100,6 +100,7 @@ class ArmModel:
         builder.ExportOutput(plant.get_state_output_port(), "state")
         self.diagram = builder.Build()
         self._context = plant.CreateDefaultContext()
+        check_collision_geometry(plant, scene_graph, params)
 
         self.joint_lower = plant.GetPositionLowerLimits().copy()
         self.joint_upper = plant.GetPositionUpperLimits().copy()
@@ -255,6 +256,44 @@ class ArmModel:
         v = np.asarray(states, dtype=float).reshape(-1, 2 * self.ndof)[:, self.ndof:]
         return bool(np.all(v >= self.velocity_lower - tol)
                     and np.all(v <= self.velocity_upper + tol))
+
+
+#: How far the URDF's collision capsules may differ from the arm file's links [m].
+GEOMETRY_TOLERANCE = 1e-9
+
+
+def check_collision_geometry(plant, scene_graph, params):
+    """Raise ParameterError unless each link of the URDF carries exactly the collision
+    geometry the arm file describes: one capsule along the link (from joint to tip, less
+    its caps), of the links' radius (:func:`~resarm_drake.collision.capsules`).  The
+    clearance behind ``verified`` is computed from the arm file; Drake's distance on the
+    URDF is its second check, so the two must describe the same arm."""
+    from pydrake.geometry import Capsule
+
+    from ..collision import capsules
+    inspector = scene_graph.model_inspector()
+    for k, (rc, a, b) in enumerate(capsules(params)):
+        name = f"link{k + 1}"
+        ids = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
+        if len(ids) != 1:
+            raise ParameterError(f"the URDF's {name} has {len(ids)} collision geometries; it "
+                                 f"needs one capsule along the link (radius {rc:g} m, length "
+                                 f"{b - a:g} m)")
+        shape = inspector.GetShape(ids[0])
+        X = inspector.GetPoseInFrame(ids[0])
+        axis = X.rotation().matrix()[:, 2]  # a capsule's axis is its frame's z
+        centre = X.translation()
+        ok = (isinstance(shape, Capsule)
+              and abs(shape.radius() - rc) <= GEOMETRY_TOLERANCE
+              and abs(shape.length() - (b - a)) <= GEOMETRY_TOLERANCE
+              and np.allclose(centre, [0.5 * (a + b), 0.0, 0.0], atol=GEOMETRY_TOLERANCE)
+              and abs(abs(axis[0]) - 1.0) <= GEOMETRY_TOLERANCE)
+        if not ok:
+            what = type(shape).__name__.lower()
+            raise ParameterError(
+                f"the URDF's {name} collision geometry ({what}) is not the arm file's link: "
+                f"a capsule of radius {rc:g} m and length {b - a:g} m along x, centred at "
+                f"{0.5 * (a + b):g} m")
 
 
 def _resolve_sticking(M, J, rhs, rest, fc):

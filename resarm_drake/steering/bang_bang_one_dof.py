@@ -711,8 +711,10 @@ class BangBangSteering(SteeringBase):
                  "duration": float(tv.sum()), "goal_error": err,
                  "guess_duration": float(np.sum(guess)), "solver_status": status,
                  "solver_code": code, "reached": bool(reached),
-                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax)
-                                       and self.speeds_ok(x_from, torques, tv))}
+                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax))}
+            if c["within_limits"]:
+                c["within_velocity_limits"] = self.speeds_ok(x_from, torques, tv)
+                c["within_limits"] = c["within_velocity_limits"]
             if cand is None or (c["within_limits"] and not cand["within_limits"]):
                 cand = c
             if cand["within_limits"]:
