@@ -63,12 +63,10 @@ class Obstacle:
 
 
 def capsules(params):
-    """Per link: (capsule radius, start and end of its axis along the link's x) [m]."""
-    out = []
-    for link in params.links:
-        rc = float(getattr(link, "collision_radius", 0.001))
-        out.append((rc, rc, link.length - rc))
-    return out
+    """Per link: (capsule radius, start and end of its axis along the link's x) [m]
+    (:func:`~resarm_drake.arms.params.link_capsules`)."""
+    from .arms.params import link_capsules
+    return link_capsules(params)
 
 
 def endpoint_conflict(arm, obstacles, start, goal):

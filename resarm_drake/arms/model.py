@@ -265,12 +265,12 @@ GEOMETRY_TOLERANCE = 1e-9
 def check_collision_geometry(plant, scene_graph, params):
     """Raise ParameterError unless each link of the URDF carries exactly the collision
     geometry the arm file describes: one capsule along the link (from joint to tip, less
-    its caps), of the links' radius (:func:`~resarm_drake.collision.capsules`).  The
+    its caps), of the links' radius (:func:`~resarm_drake.arms.params.link_capsules`).  The
     clearance behind ``verified`` is computed from the arm file; Drake's distance on the
     URDF is its second check, so the two must describe the same arm."""
     from pydrake.geometry import Capsule
 
-    from ..collision import capsules
+    from .params import link_capsules as capsules
     inspector = scene_graph.model_inspector()
     for k, (rc, a, b) in enumerate(capsules(params)):
         name = f"link{k + 1}"

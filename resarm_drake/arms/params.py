@@ -186,3 +186,13 @@ class ArmParams:
     @property
     def torque_limits(self) -> tuple[float, ...]:
         return tuple(m.max_torque for m in self.motors)
+
+
+def link_capsules(params) -> list:
+    """Per link: (capsule radius, start and end of its axis along the link's x) [m]: the
+    links as sticks from joint to tip (thesis 6.4.2), of radius 1 mm."""
+    out = []
+    for link in params.links:
+        rc = float(getattr(link, "collision_radius", 0.001))
+        out.append((rc, rc, link.length - rc))
+    return out
