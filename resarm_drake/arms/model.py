@@ -129,7 +129,10 @@ class ArmModel:
 
     def gravity_forces(self, q) -> np.ndarray:
         """The generalized forces of gravity from the MultibodyPlant [Nm] (zero for the
-        horizontal arms)."""
+        horizontal arms, whose plant's gravity along -z does no work: not asked there, the
+        re-simulation calls this at every step)."""
+        if self.params.gravity == 0.0:
+            return np.zeros(self.ndof)
         self.plant.SetPositions(self._context, np.asarray(q, dtype=float))
         return self.plant.CalcGravityGeneralizedForces(self._context)
 

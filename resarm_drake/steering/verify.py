@@ -172,8 +172,9 @@ def certified_clearance(arm, sim, segments, obstacles):
     the interval by :func:`_link_speed_bounds`: the clearance there is at least
     (c_i + c_{i+1} - v dt) / 2.  Where that does not prove an interval clear (or falls
     more than :data:`REFINE_SLACK` below the smallest sampled clearance), the interval
-    is re-simulated in :data:`REFINE` steps (the same torques), up to :data:`REFINE_DEPTH`
-    times.
+    is re-simulated (the same torques) in enough steps, from :data:`REFINE` to
+    REFINE ** REFINE_DEPTH, that the bound loses a quarter of its clearance, and again
+    where that is not enough, up to :data:`REFINE_DEPTH` times.
     """
     from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
@@ -201,8 +202,12 @@ def certified_clearance(arm, sim, segments, obstacles):
             # REFINE_SLACK below the smallest sampled clearance (the certified number then
             # lies within that of the true one)
             if (lower < 0.0 or lower < target) and depth < REFINE_DEPTH:
+                # as many sub-steps as make the bound's loss (v dt' / 2) a quarter of the
+                # interval's clearance: one re-simulation where 16 x 16 would take 17
+                c_end = max(min(c[i], c[i + 1]), 1e-9)
+                k = int(np.clip(np.ceil(2.0 * v * dt / c_end), REFINE, REFINE ** REFINE_DEPTH))
                 sub = resimulate(arm, states[i], [(torque_at(float(times[i])), dt)],
-                                 max_step=dt / REFINE)
+                                 max_step=dt / k)
                 lower = bound(sub.times, sub.states, depth + 1)
             low = min(low, lower)
         return low
