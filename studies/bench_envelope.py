@@ -150,17 +150,8 @@ def run_case(case, max_arcs, starts, seed, folder):
 
 def load_runs(path) -> list:
     """The rows of a saved ``bench_envelope.csv``, numbers as numbers (empty: None)."""
-    def value(v):
-        if v in ("", "None"):
-            return None
-        if v in ("True", "False"):
-            return v == "True"
-        try:
-            return float(v)
-        except ValueError:
-            return v
-    with open(path, newline="") as f:
-        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    from docs_tables import read_result_rows
+    return read_result_rows(path)
 
 
 def markdown_table(rows) -> str:

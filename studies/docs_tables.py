@@ -40,6 +40,21 @@ def read_csv(path) -> list:
         return list(csv.DictReader(f))
 
 
+def read_result_rows(path) -> list:
+    """The rows of a CSV result file, numbers as numbers, True/False as booleans, empty or
+    "None" as None: what the studies' ``load_runs`` give their ``markdown_table``."""
+    def value(v):
+        if v in ("", "None"):
+            return None
+        if v in ("True", "False"):
+            return v == "True"
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    return [{k: value(v) for k, v in r.items()} for r in read_csv(path)]
+
+
 def _renderers() -> dict:
     """table name -> (page, function of no argument giving the table's markdown)"""
     sys.path.insert(0, str(ROOT / "studies"))

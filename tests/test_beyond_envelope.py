@@ -94,7 +94,7 @@ def test_ra1_with_the_4x_spring_is_held_at_its_top_speed(tmp_path):
     answer keeps every speed within 12.5 and is slower, and within 0.1 % of the phase-plane
     profile's time (the profile is the fastest motion that never turns back, on a grid of
     4001 angles: a lower bound up to its grid's error)."""
-    from resarm_drake.steering.phase_plane import monotone_speed_profile
+    from resarm_drake.steering.phase_plane import monotone_speed_profile, profile_duration
     arm = spring_arm(tmp_path, "ra1", 600.0, 24.0)
     steer = rd.make_steering(arm, "bang-bang")
     res = steer(*DEFAULT)
@@ -102,7 +102,7 @@ def test_ra1_with_the_4x_spring_is_held_at_its_top_speed(tmp_path):
     assert check.within_velocity_limits and max(check.peak_speeds) <= 12.5
     assert res.info.get("speed_limited")
     th, om = monotone_speed_profile(steer.fast, *DEFAULT, float(arm.torque_limits[0]), 12.5)
-    bound = float(np.sum(2 * np.diff(th) / (om[1:] + om[:-1])))
+    bound = profile_duration(th, om)
     assert bound * (1 - 1e-4) <= res.duration <= bound * (1 + 1e-3)
 
 

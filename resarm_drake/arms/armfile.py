@@ -199,11 +199,9 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ParameterError(f"description must be text, got {description!r}")
+    # ArmParams refuses gravity on a two-dof arm
     gravity = _number("gravity", data.get("gravity", 0.0), "m/s^2",
                       lambda v: None if 0 <= v <= 100 else "must lie in [0, 100]")
-    if gravity > 0 and n != 1:
-        raise ParameterError("gravity [m/s^2]: modelled on one-dof arms only (the two-dof "
-                             "compiled path has no gravity terms yet)")
     params = ArmParams(name=name, urdf="", links=links, motors=motors, friction=friction,
                        spring=spring, joint_limits=joints, velocity_limits=speeds,
                        motor_jacobian=J, description=description, gravity=gravity, **states)

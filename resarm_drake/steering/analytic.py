@@ -154,10 +154,11 @@ def _pick_feasible(steer, x_from, x_to, cands, t0, approximate):
             sim = steer.simulate(x_from, torques, durs)
             lo, hi = sim.qmin, sim.qmax
         ok = steer.limits_ok(lo, hi)
+        recorded = None
         if ok and not approximate:  # the velocity limits too (the motors' top speeds)
-            ok = steer.speeds_ok(x_from, torques, durs)
+            ok, recorded = steer.speed_check(x_from, torques, durs)
         elif ok:
-            ok = steer.arm.within_velocity_limits(_arc_states(x_from, cand[4], durs)[1])
+            ok = steer.arm.within_velocity_limits(xs)
         tried.append({"sequence": list(seq), "durations": list(durs), "duration": total,
                       "within_limits": ok})
         if not ok:
@@ -173,7 +174,7 @@ def _pick_feasible(steer, x_from, x_to, cands, t0, approximate):
             return SteerResult(SteerStatus.SUCCESS, float(total), segs, ts, xs, xs[-1].copy(),
                                goal_distance(xs[-1], x_to), x_from, x_to, info)
         info["wall_s"] = time.perf_counter() - t0
-        return steer.make_result(x_from, x_to, torques, durs, info)
+        return steer.make_result(x_from, x_to, torques, durs, info, sim=recorded)
     # no one-switch motion: "infeasible" only with a proof that no motion at all exists
     from .phase_plane import braking_certificate
     cert = braking_certificate(steer.fast, x_from, x_to, float(np.ravel(steer.tmax)[0]),

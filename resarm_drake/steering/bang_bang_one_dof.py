@@ -46,7 +46,7 @@ from .analytic import SEQUENCES_1DOF
 from .common import SteeringBase, goal_distance, state_scale
 from .phase_plane import (braking_certificate, chain_guesses, merged_arcs,
                           monotone_speed_profile, polyline_crossings, profile_arcs,
-                          pumping_chain)
+                          profile_duration, pumping_chain)
 from .result import SteerResult, SteerStatus
 from .solvers import autodiff_constraint, snopt_options
 
@@ -290,6 +290,14 @@ class BangBangSteering(SteeringBase):
         return autodiff_constraint(t, evaluate, 0.0, np.inf)
 
     # ----------------------------------------------------------------- guesses
+    def _trace_bounds(self):
+        """(angle bounds, speed bound) of every curve the guesses trace: the joint limits
+        plus :data:`GUESS_MARGIN`, and four times the largest velocity bound."""
+        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
+        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
+        return (lo, hi), wb
+
     def initial_guess(self, x_from, x_to, index):
         """Switch points where the two maximum-effort curves cross (one dof).
 
@@ -306,13 +314,11 @@ class BangBangSteering(SteeringBase):
         Returns a list of duration vectors (may be empty).
         """
         u1, u2 = self.sequences[index][:, 0]
-        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
-        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
-        wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
+        bounds, wb = self._trace_bounds()
         t1s, x1s = self.fast.trace(x_from, u1, h=self.h_max, t_max=T_SEGMENT_MAX,
-                                   theta_bounds=(lo, hi), omega_bound=wb)
+                                   theta_bounds=bounds, omega_bound=wb)
         t2s, x2s = self.fast.trace(x_to, u2, h=self.h_max, backward=True, t_max=T_SEGMENT_MAX,
-                                   theta_bounds=(lo, hi), omega_bound=wb)
+                                   theta_bounds=bounds, omega_bound=wb)
         found = curve_crossings(t1s, x1s, t2s, x2s, np.sign(u1))
         if not found:
             # a spring stronger than the motor bends the curves back in omega (they are then
@@ -386,8 +392,9 @@ class BangBangSteering(SteeringBase):
             reached = cand["goal_error"] <= self.goal_tolerance
             cand["reached"] = reached
             cand["within_limits"] = bool(reached and self.limits_ok(lo, hi))
+            recorded = None
             if cand["within_limits"]:
-                speeds = self.speeds_ok(x_from, self.sequences[index], tv)
+                speeds, recorded = self.speed_check(x_from, self.sequences[index], tv)
                 cand["within_velocity_limits"] = speeds
                 if not speeds:
                     too_fast.append((cand["duration"], index, tv))
@@ -396,26 +403,26 @@ class BangBangSteering(SteeringBase):
             if not reached or not cand["within_limits"]:
                 continue
             if best is None or cand["duration"] < best[0]:
-                best = (cand["duration"], index, tv)
+                best = (cand["duration"], index, tv, recorded)
         held = None
         if too_fast and (best is None or min(c[0] for c in too_fast) < best[0]):
             # the fastest motion is faster than the motor's top speed: the fastest that is not
             held = self._speed_limited(x_from, x_to, tried)
         if held is not None and (best is None or held[0] < best[0]):
-            torques, durations = held[1], held[2]
+            _, torques, durations, recorded = held
             info = {"steering": self.name, "solver": self.solver_name,
                     "sequence": [float(np.sign(torques[0, 0])), float(np.sign(torques[-1, 0]))],
                     "candidates": tried,
                     "wall_s": time.perf_counter() - t0, "speed_limited": True}
-            return self.make_result(x_from, x_to, torques, durations, info)
+            return self.make_result(x_from, x_to, torques, durations, info, sim=recorded)
         if best is None:
             return self._beyond_one_switch(x_from, x_to, to_rest, tried, t0)
         wall = time.perf_counter() - t0
-        _, index, tv = best
+        _, index, tv, recorded = best
         info = {"steering": self.name, "solver": self.solver_name,
                 "sequence": np.sign(self.sequences[index][:, 0]).tolist(),
                 "candidates": tried, "wall_s": wall}
-        return self.make_result(x_from, x_to, self.sequences[index], tv, info)
+        return self.make_result(x_from, x_to, self.sequences[index], tv, info, sim=recorded)
 
     # ------------------------------------------------------- the speed limits
     def _speed_limited(self, x_from, x_to, tried):
@@ -437,8 +444,8 @@ class BangBangSteering(SteeringBase):
         (or the top speed), and where it holds the top speed, short constant-torque
         segments, each torque the one whose largest speed over the segment is the hold
         speed (the holding torque changes with the spring).  The last segment and the final
-        arc are solved onto the goal.  Returns (duration, torques (m, 1), durations) or
-        None; its record goes to ``tried``."""
+        arc are solved onto the goal.  Returns (duration, torques (m, 1), durations, their
+        recorded simulation) or None; its record goes to ``tried``."""
         cand = {"sequence": "speed profile", "solver_status": "speed-limited profile",
                 "reached": False, "within_limits": False, "goal_error": float("inf"),
                 "hold_margin": margin}
@@ -455,7 +462,7 @@ class BangBangSteering(SteeringBase):
         x = np.asarray(x_from, dtype=float).copy()
         torques, durations = [], []
         h = min(self.h_max, HOLD_STEP / 4)
-        for k, (kind, th_end) in enumerate(arcs[:-1]):
+        for kind, th_end in arcs[:-1]:
             if kind == "hold":
                 # at least one segment (a hold shorter than one still needs its own torque),
                 # of equal lengths near HOLD_STEP
@@ -496,23 +503,22 @@ class BangBangSteering(SteeringBase):
         err = goal_distance(sim.xf, x_to)
         cand.update(duration=float(du.sum()), goal_error=err, segments=len(du),
                     durations=du.tolist(), torques=tq[:, 0].tolist(),
-                    profile_duration=float(np.sum(2 * np.abs(np.diff(profile[0]))
-                                                  / np.abs(profile[1][1:] + profile[1][:-1]))),
+                    profile_duration=profile_duration(*profile),
                     reached=bool(err <= self.goal_tolerance))
-        cand["within_limits"] = bool(cand["reached"] and self.limits_ok(sim.qmin, sim.qmax)
-                                     and self.speeds_ok(x_from, tq, du))
+        cand["within_limits"] = bool(cand["reached"] and self.limits_ok(sim.qmin, sim.qmax))
         if not cand["within_limits"]:
             return None
-        return float(du.sum()), tq, du
+        speeds, recorded = self.speed_check(x_from, tq, du)
+        cand["within_limits"] = speeds
+        return (float(du.sum()), tq, du, recorded) if speeds else None
 
     def _time_to(self, x, u, s, theta, v):
         """Time under torque ``u`` from ``x`` until the angle passes ``theta`` or the speed
         s * omega reaches ``v``, whichever comes first (None if neither within the
         trace)."""
-        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
-        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
+        bounds, _wb = self._trace_bounds()
         ts, xs = self.fast.trace(x, u, h=self.h_max, t_max=T_SEGMENT_MAX,
-                                 theta_bounds=(lo, hi), omega_bound=1e6)
+                                 theta_bounds=bounds, omega_bound=1e6)
         a, w = s * xs[:, 0], s * xs[:, 1]
         for k in range(1, ts.size):
             fa = (s * theta - a[k - 1]) / (a[k] - a[k - 1]) if a[k] >= s * theta > a[k - 1] \
@@ -522,26 +528,6 @@ class BangBangSteering(SteeringBase):
             if np.isfinite(f):
                 return float(ts[k - 1] + f * (ts[k] - ts[k - 1]))
         return None
-
-    def _time_to_speed(self, x, u, s, v, backward):
-        """Time under torque ``u`` from ``x`` (back in time with ``backward``) until the
-        speed s * omega first reaches ``v``, or None."""
-        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
-        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
-        ts, xs = self.fast.trace(x, u, h=self.h_max, backward=backward, t_max=T_SEGMENT_MAX,
-                                 theta_bounds=(lo, hi), omega_bound=1e6)
-        w = s * xs[:, 1]
-        k = np.flatnonzero(w >= v)
-        if k.size == 0 or k[0] == 0:
-            return None
-        k = int(k[0])
-        return float(ts[k - 1] + (ts[k] - ts[k - 1]) * (v - w[k - 1]) / (w[k] - w[k - 1]))
-
-    def _backward_state(self, x, u, t):
-        """The state a time ``t`` before ``x`` on the curve of torque ``u`` (traced back)."""
-        ts, xs = self.fast.trace(x, u, h=self.h_max, backward=True, t_max=t + self.h_max,
-                                 theta_bounds=(-1e3, 1e3), omega_bound=1e6)
-        return np.array([np.interp(t, ts, xs[:, 0]), np.interp(t, ts, xs[:, 1])])
 
     def _holding_torque(self, x, s, v, dt, h):
         """The constant torque whose largest speed s * omega over ``dt`` from ``x`` is ``v``
@@ -599,15 +585,13 @@ class BangBangSteering(SteeringBase):
         from the start (bang arcs of alternating sign, each until the arm stops) crosses one
         traced back from the goal (:func:`~resarm_drake.steering.phase_plane.chain_guesses`),
         both first signs each way; the fastest :data:`PUMP_GUESSES`."""
-        lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
-        hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
-        wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
+        bounds, wb = self._trace_bounds()
         torque = float(self.tmax[0])
         chains = {}
         for backward, x in ((False, x_from), (True, x_to)):
             for sign in (1.0, -1.0):
                 chains[backward, sign] = pumping_chain(
-                    self.fast, x, sign, torque, PUMP_ARCS, backward, self.h_max, (lo, hi), wb,
+                    self.fast, x, sign, torque, PUMP_ARCS, backward, self.h_max, bounds, wb,
                     T_SEGMENT_MAX)
         guesses = []
         for sf in (1.0, -1.0):
@@ -689,36 +673,27 @@ class BangBangSteering(SteeringBase):
                                 np.asarray(guess, dtype=float), self.fast.P, self.h_max,
                                 self.scale, T_SEGMENT_MAX, 4 * NEWTON_ITERATIONS,
                                 self.feasibility_tolerance, to_rest)
-        if rn > self.feasibility_tolerance:
-            start = np.asarray(guess, dtype=float)
-        options = []
         if rn <= self.feasibility_tolerance:
             # the switches of a pumping chain sit where the arm stops, where the end state
             # has kinks in the durations that stall SNOPT's quasi-Newton steps: descend along
             # the goal's constraint surface instead
-            options.append(("projected descent", 0, self._descend(torques[:, 0], start,
-                                                                 x_from, x_to)))
+            status, code = "projected descent", 0
+            tv = self._descend(torques[:, 0], start, x_from, x_to)
         else:  # Gauss-Newton did not reach the goal from the guess: SNOPT from it
-            res = self.solver.Solve(prog, start, self._multi_options)
-            options.append(("SNOPT " + str(res.get_solution_result()), _solver_code(res),
-                            np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)))
-        cand = None
-        for status, code, tv in options:
-            sim = self.simulate(x_from, torques, tv)
-            err = goal_distance(sim.xf, x_to)
-            reached = err <= self.goal_tolerance
-            c = {"sequence": [float(s) for s in signs], "durations": tv.tolist(),
-                 "duration": float(tv.sum()), "goal_error": err,
-                 "guess_duration": float(np.sum(guess)), "solver_status": status,
-                 "solver_code": code, "reached": bool(reached),
-                 "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax))}
-            if c["within_limits"]:
-                c["within_velocity_limits"] = self.speeds_ok(x_from, torques, tv)
-                c["within_limits"] = c["within_velocity_limits"]
-            if cand is None or (c["within_limits"] and not cand["within_limits"]):
-                cand = c
-            if cand["within_limits"]:
-                break
+            res = self.solver.Solve(prog, np.asarray(guess, dtype=float), self._multi_options)
+            status, code = "SNOPT " + str(res.get_solution_result()), _solver_code(res)
+            tv = np.clip(res.GetSolution(t), 0.0, T_SEGMENT_MAX)
+        sim = self.simulate(x_from, torques, tv)
+        err = goal_distance(sim.xf, x_to)
+        reached = err <= self.goal_tolerance
+        cand = {"sequence": [float(s) for s in signs], "durations": tv.tolist(),
+                "duration": float(tv.sum()), "goal_error": err,
+                "guess_duration": float(np.sum(guess)), "solver_status": status,
+                "solver_code": code, "reached": bool(reached),
+                "within_limits": bool(reached and self.limits_ok(sim.qmin, sim.qmax))}
+        if cand["within_limits"]:
+            cand["within_velocity_limits"], _sim = self.speed_check(x_from, torques, tv)
+            cand["within_limits"] = cand["within_velocity_limits"]
         return cand
 
 

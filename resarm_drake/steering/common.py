@@ -185,6 +185,21 @@ def _two_dof_acceleration_bounds(arm, fast, grid):
     return 1.01 * best
 
 
+def max_acceleration(arm, fast):
+    """Bound on |acceleration| within the joint limits [rad/s^2]: a float for a one-dof
+    arm; for the two-dof arm an array of three, for q1, q2 (relative) and q1 + q2 (the
+    absolute angle of link 2), see :func:`two_dof_acceleration_bounds`."""
+    if arm.ndof == 2:
+        return two_dof_acceleration_bounds(arm, fast)
+    if arm.ndof != 1:
+        return float("inf")
+    th = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
+    ts = max(abs(fast.spring_torque(t)) for t in th)
+    w = 4.0 * float(np.max(np.abs([arm.velocity_lower, arm.velocity_upper])))
+    torque = arm.torque_limits[0] + ts * 1.001 + arm.coulomb[0] + arm.viscous[0] * w
+    return float(torque / arm.mass_matrix([0.0])[0, 0])
+
+
 class SteeringBase:
     """Validation and result assembly shared by every steering function.
 
@@ -208,19 +223,8 @@ class SteeringBase:
         self.max_acceleration = self._max_acceleration()
 
     def _max_acceleration(self):
-        """Bound on |acceleration| within the joint limits [rad/s^2]: a float for a one-dof
-        arm; for the two-dof arm an array of three, for q1, q2 (relative) and q1 + q2 (the
-        absolute angle of link 2), see :func:`two_dof_acceleration_bounds`."""
-        if self.arm.ndof == 2:
-            return two_dof_acceleration_bounds(self.arm, self.fast)
-        if self.arm.ndof != 1:
-            return float("inf")
-        th = np.linspace(self.arm.joint_lower[0], self.arm.joint_upper[0], 2001)
-        ts = max(abs(self.fast.spring_torque(t)) for t in th)
-        w = 4.0 * float(np.max(np.abs([self.arm.velocity_lower, self.arm.velocity_upper])))
-        torque = (self.arm.torque_limits[0] + ts * 1.001 + self.arm.coulomb[0]
-                  + self.arm.viscous[0] * w)
-        return float(torque / self.arm.mass_matrix([0.0])[0, 0])
+        """:func:`max_acceleration` of this steering's arm."""
+        return max_acceleration(self.arm, self.fast)
 
     def time_lower_bound(self, x_from, X_to) -> np.ndarray:
         """Admissible lower bound on the steering time between states (rows broadcast).
@@ -309,11 +313,12 @@ class SteeringBase:
         return bool(np.all(np.atleast_1d(qmin) >= self.arm.joint_lower - tol)
                     and np.all(np.atleast_1d(qmax) <= self.arm.joint_upper + tol))
 
-    def speeds_ok(self, x_from, torques, durations) -> bool:
-        """Whether the motion stays within the arm's velocity limits (its top speeds), on
-        the compiled integrator's samples."""
+    def speed_check(self, x_from, torques, durations):
+        """(whether the motion stays within the arm's velocity limits (its top speeds) on
+        the compiled integrator's samples, that recorded simulation): the simulation is the
+        one :meth:`make_result` takes as ``sim``."""
         r = self.simulate(x_from, torques, durations, record=True)
-        return self.arm.within_velocity_limits(r.states)
+        return self.arm.within_velocity_limits(r.states), r
 
     def make_result(self, x_from, x_to, torques, durations, info, sim=None) -> SteerResult:
         """A SUCCESS result with states sampled by the compiled integrator.

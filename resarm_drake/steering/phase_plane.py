@@ -347,6 +347,12 @@ def monotone_speed_profile(fast, x_from, x_to, torque: float, top_speed: float,
     return th, s * np.sqrt(2.0 * z)
 
 
+def profile_duration(th, om) -> float:
+    """The time [s] a speed profile (:func:`monotone_speed_profile`) takes: the sum over its
+    grid of each step's angle over its mean speed."""
+    return float(np.sum(2.0 * np.abs(np.diff(th)) / np.abs(om[1:] + om[:-1])))
+
+
 def profile_arcs(fast, th, om, s, torque, top_speed):
     """A speed profile (:func:`monotone_speed_profile`) as arcs in order: (+1 or -1 for
     full push or braking, or "hold" at the top speed; the angle where the arc ends)."""

@@ -144,18 +144,13 @@ def _link_speed_bounds(arm, states, dt, accel):
 
 def acceleration_bounds(arm) -> np.ndarray:
     """Bounds on |acceleration| over the joint and velocity limits at any admissible torque
-    [rad/s^2]: (q1,) for a one-dof arm; (q1, q2, q1 + q2) for the two-dof arm
-    (:func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`)."""
+    [rad/s^2]: (q1,) for a one-dof arm, the steering's
+    :func:`~resarm_drake.steering.common.max_acceleration` plus 1 %; (q1, q2, q1 + q2) for
+    the two-dof arm (:func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`)."""
     from ..arms.fast import FastArm
-    from .common import two_dof_acceleration_bounds
-    fast = FastArm(arm.params)
-    if arm.ndof == 2:
-        return two_dof_acceleration_bounds(arm, fast)
-    q = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
-    ts = 1.001 * max(abs(fast.spring_torque(t)) for t in q)
-    w = float(np.max(np.abs([arm.velocity_lower, arm.velocity_upper])))
-    torque = arm.torque_limits[0] + ts + arm.coulomb[0] + arm.viscous[0] * w
-    return np.array([1.01 * torque / float(arm.mass_matrix([0.0])[0, 0])])
+    from .common import max_acceleration
+    bound = max_acceleration(arm, FastArm(arm.params))
+    return bound if arm.ndof == 2 else np.array([1.01 * bound])
 
 
 def certified_clearance(arm, sim, segments, obstacles):
@@ -189,8 +184,8 @@ def certified_clearance(arm, sim, segments, obstacles):
         k = min(int(np.searchsorted(edges, t + 1e-12, side="right")), len(torques) - 1)
         return torques[k]
 
-    def bound(times, states, depth):
-        c = exact.clearance(states)
+    def bound(times, states, depth, c=None):
+        c = exact.clearance(states) if c is None else c
         low = float(c.min())
         for i in range(len(times) - 1):
             dt = float(times[i + 1] - times[i])
@@ -212,11 +207,11 @@ def certified_clearance(arm, sim, segments, obstacles):
             low = min(low, lower)
         return low
 
-    target = float(exact.clearance(sim.states).min()) - REFINE_SLACK
+    c0 = exact.clearance(sim.states)
+    target = float(c0.min()) - REFINE_SLACK
     drake = DrakeCollisionChecker(arm, obstacles)
     on_drake = min(drake.distance(x[:n]) for x in sim.states)
-    sampled = min(target + REFINE_SLACK, on_drake)
-    return sampled, min(bound(sim.times, sim.states, 0), on_drake)
+    return min(float(c0.min()), on_drake), min(bound(sim.times, sim.states, 0, c0), on_drake)
 
 
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
