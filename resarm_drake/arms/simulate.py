@@ -39,6 +39,21 @@ class Simulation:
     q_min: np.ndarray  # (n,) smallest joint angles along the trajectory [rad]
     q_max: np.ndarray  # (n,) largest joint angles [rad]
     events: list = field(default_factory=list)  # (time, axis, kind)
+    #: with ``dense=True``: (t_start, t_end, interpolant) of each piece between events,
+    #: DOP853's own dense output (of the integration's order), for states between samples
+    pieces: list | None = None
+    max_step: float | None = None  # the integration's largest step [s]
+
+    def states_between(self, t0: float, t1: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(times, states) at k + 1 evenly spaced times from t0 to t1, which lie within one
+        piece (consecutive samples do: every event is a sample), from the integrator's
+        dense output."""
+        mid = 0.5 * (t0 + t1)
+        for a, b, sol in self.pieces:
+            if a <= mid <= b:
+                times = np.linspace(t0, t1, k + 1)
+                return times, np.asarray(sol(np.clip(times, a, b))).T
+        raise ValueError(f"no piece of the simulation holds [{t0}, {t1}]")
 
 
 def _mode_field(arm: ArmModel, x, tau, mode):
@@ -63,8 +78,21 @@ def _mode_field(arm: ArmModel, x, tau, mode):
     for i, j in enumerate(stuck):
         A[:n, n + i] = -J[j]
         A[n + i, :n] = J[j]
-    sol = np.linalg.solve(A, b)
+    sol = _solve_small(A, b)
     return np.concatenate([v, sol[:n]]), dict(zip(stuck, sol[n:]))
+
+
+def _solve_small(A, b):
+    """A x = b; one and two unknowns in closed form (``np.linalg.solve``'s checks cost more
+    than the solve itself at this size, and this runs at every step of the integration)."""
+    if len(b) == 1:
+        return b / A[0, 0]
+    if len(b) == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if det != 0.0 and np.isfinite(det):
+            return np.array([A[1, 1] * b[0] - A[0, 1] * b[1],
+                             A[0, 0] * b[1] - A[1, 0] * b[0]]) / det
+    return np.linalg.solve(A, b)
 
 
 #: Where a friction mode chosen at an event ends at once (within the event tolerance), the
@@ -104,16 +132,18 @@ def _zero_axis_speed(arm: ArmModel, x, axis):
 
 
 def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = ATOL,
-               max_step: float = 0.01) -> Simulation:
+               max_step: float = 0.01, dense: bool = False) -> Simulation:
     """Integrate ``segments`` = [(torque vector, duration), ...] from ``x0``.
 
     Returns a :class:`Simulation` sampled at the integrator's steps and the
-    events.  The joint extrema include every event and step.
+    events.  The joint extrema include every event and step.  With ``dense`` it keeps the
+    integrator's dense output between the samples (:meth:`Simulation.states_between`).
     """
     n = arm.ndof
     x = np.asarray(x0, dtype=float).copy()
     t_now = 0.0
     times, states, events = [0.0], [x.copy()], []
+    pieces = [] if dense else None
     qmin, qmax = x[:n].copy(), x[:n].copy()
     for tau, dur in segments:
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
@@ -144,7 +174,7 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
 
             sol = solve_ivp(rhs, (t_now, t_end), x, method="DOP853", rtol=rtol, atol=atol,
                             max_step=max_step, events=[e for _, e in evs] or None,
-                            dense_output=False)
+                            dense_output=dense)
             if not sol.success:
                 raise RuntimeError(f"reference integration failed: {sol.message}")
             hit = None
@@ -161,14 +191,18 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                 # that mode and choose the mode again from there; never skip ahead further.
                 t_step = min(t_end, t_now + AT_START_STEP)
                 sol = solve_ivp(rhs, (t_now, t_step), x, method="DOP853", rtol=rtol,
-                                atol=atol, max_step=max_step)
+                                atol=atol, max_step=max_step, dense_output=dense)
                 if not sol.success:
                     raise RuntimeError(f"reference integration failed: {sol.message}")
+                if dense:
+                    pieces.append((t_now, t_step, sol.sol))
                 ts, zs = sol.t[1:], sol.y[:, 1:].T
                 t_now, x = t_step, sol.y[:, -1].copy()
                 mode = _choose_mode(arm, x, tau)
             elif hit is None:
                 ts, zs = sol.t[1:], sol.y[:, 1:].T
+                if dense:
+                    pieces.append((t_now, t_end, sol.sol))
                 t_now, x = t_end, sol.y[:, -1].copy()
             else:
                 th, j = hit
@@ -177,6 +211,8 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                 x = sol.y_events[[e for e, _ in evs].index(j)][0].copy()
                 if mode[j] != 0:
                     x = _zero_axis_speed(arm, x, j)
+                if dense:
+                    pieces.append((t_now, th, sol.sol))
                 t_now = th
                 events.append((th, j, "rest" if mode[j] != 0 else "slip"))
                 ts, zs = np.append(ts, th), np.vstack([zs, x]) if len(zs) else x[None, :]
@@ -192,4 +228,5 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                 states.append(np.asarray(zz))
                 qmin = np.minimum(qmin, zz[:n])
                 qmax = np.maximum(qmax, zz[:n])
-    return Simulation(np.array(times), np.array(states), x, qmin, qmax, events)
+    return Simulation(np.array(times), np.array(states), x, qmin, qmax, events, pieces,
+                      max_step)

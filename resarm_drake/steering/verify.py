@@ -88,7 +88,7 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
     """
     for step in (RESIM_STEP_FINE,) if obstacles else (RESIM_STEP, RESIM_STEP_FINE):
         try:
-            sim = resimulate(arm, x_from, segments, max_step=step)
+            sim = resimulate(arm, x_from, segments, max_step=step, dense=bool(obstacles))
         except RuntimeError as exc:  # the reference integration gave up: nothing is verified
             return Verification.failed(f"re-simulation failed: {exc}", tolerance)
         err = goal_distance(sim.final_state, x_to)
@@ -120,7 +120,7 @@ def _near_speed_limit(arm, states) -> bool:
                 or np.any(v <= SPEED_NEAR * arm.velocity_lower))
 
 
-#: Sub-steps into which an interval between two samples is re-simulated where the bound
+#: Sub-steps into which an interval between two samples is sampled again where the bound
 #: between its samples does not prove it clear, and how often that is repeated.
 REFINE = 16
 REFINE_DEPTH = 2
@@ -167,9 +167,11 @@ def certified_clearance(arm, sim, segments, obstacles):
     the interval by :func:`_link_speed_bounds`: the clearance there is at least
     (c_i + c_{i+1} - v dt) / 2.  Where that does not prove an interval clear (or falls
     more than :data:`REFINE_SLACK` below the smallest sampled clearance), the interval
-    is re-simulated (the same torques) in enough steps, from :data:`REFINE` to
+    is sampled again from the integrator's dense output (DOP853's own interpolant, as
+    accurate as its steps) in enough sub-steps, from :data:`REFINE` to
     REFINE ** REFINE_DEPTH, that the bound loses a quarter of its clearance, and again
-    where that is not enough, up to :data:`REFINE_DEPTH` times.
+    where that is not enough, up to :data:`REFINE_DEPTH` times.  A ``sim`` without its
+    dense output is integrated again with it.
     """
     from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
@@ -177,12 +179,8 @@ def certified_clearance(arm, sim, segments, obstacles):
     n = arm.ndof
     accel = acceleration_bounds(arm)
     L = np.array([link.length for link in arm.params.links])
-    edges = np.cumsum([float(d) for _t, d in segments])
-    torques = [np.atleast_1d(np.asarray(t, dtype=float)) for t, _d in segments]
-
-    def torque_at(t):
-        k = min(int(np.searchsorted(edges, t + 1e-12, side="right")), len(torques) - 1)
-        return torques[k]
+    if sim.pieces is None:  # the samples alone: the same integration with its dense output
+        sim = resimulate(arm, sim.states[0], segments, max_step=sim.max_step, dense=True)
 
     def bound(times, states, depth, c=None):
         c = exact.clearance(states) if c is None else c
@@ -198,12 +196,11 @@ def certified_clearance(arm, sim, segments, obstacles):
             # lies within that of the true one)
             if (lower < 0.0 or lower < target) and depth < REFINE_DEPTH:
                 # as many sub-steps as make the bound's loss (v dt' / 2) a quarter of the
-                # interval's clearance: one re-simulation where 16 x 16 would take 17
+                # interval's clearance: one refinement where 16 x 16 would take 17
                 c_end = max(min(c[i], c[i + 1]), 1e-9)
                 k = int(np.clip(np.ceil(2.0 * v * dt / c_end), REFINE, REFINE ** REFINE_DEPTH))
-                sub = resimulate(arm, states[i], [(torque_at(float(times[i])), dt)],
-                                 max_step=dt / k)
-                lower = bound(sub.times, sub.states, depth + 1)
+                sub_t, sub_x = sim.states_between(float(times[i]), float(times[i + 1]), k)
+                lower = bound(sub_t, sub_x, depth + 1)
             low = min(low, lower)
         return low
 
