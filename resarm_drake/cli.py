@@ -607,26 +607,64 @@ _PLAN_FIELDS = ("steering", "iterations", "time_budget", "neighbors", "cutoff", 
                 "connect", "metric")
 
 
+#: The keys of a scene file's settings: the flags of ``resarm plan`` that it may set.
+SCENE_SETTINGS = _PLAN_FIELDS + ("polish", "region")
+
+
+def _scene_numbers(path, key, value, size=None):
+    """A scene's list of numbers (bools and text refused: YAML reads ``true`` as a bool)."""
+    ok = isinstance(value, list) and (size is None or len(value) == size) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok:
+        what = "numbers" if size is None else f"{size} numbers"
+        raise UsageError(f"--scene {path}: {key} must be a list of {what}, got {value!r}")
+    return [float(v) for v in value]
+
+
 def _load_scene(path):
-    """A scene file: {arm, start, goal, obstacles: [[x, y, r], ...], preset, settings: {...}}."""
+    """A scene file: {arm, start, goal, obstacles: [[x, y, r], ...], preset, settings: {...}};
+    every key of its type, none twice, the settings those of the flags."""
     import yaml
+
+    from .arms.armfile import load_yaml_strict, read_text_file
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise UsageError(f"--scene {path}: cannot read it ({exc})") from exc
+        data = load_yaml_strict(read_text_file(path, "--scene"))
+    except ResarmError as exc:
+        raise UsageError(str(exc)) from None
+    except yaml.YAMLError as exc:
+        raise UsageError(f"--scene {path}: not YAML ({' '.join(str(exc).split())})") from None
     if not isinstance(data, dict):
         raise UsageError(f"--scene {path}: expected a mapping of arm, start, goal, obstacles, "
                          "preset, settings")
     unknown = set(data) - {"arm", "start", "goal", "obstacles", "preset", "settings"}
     if unknown:
-        raise UsageError(f"--scene {path}: unknown keys {', '.join(sorted(unknown))}")
+        raise UsageError(f"--scene {path}: unknown keys {', '.join(sorted(map(str, unknown)))}")
+    for key in ("arm", "preset"):
+        if key in data and not isinstance(data[key], str):
+            raise UsageError(f"--scene {path}: {key} must be a name, got {data[key]!r}")
+    for key in ("start", "goal"):
+        if data.get(key) is not None:
+            data[key] = _scene_numbers(path, key, data[key])
     obs = data.get("obstacles") or []
-    if not isinstance(obs, list) or any(not isinstance(o, (list, tuple)) or len(o) != 3
-                                        for o in obs):
+    if not isinstance(obs, list):
         raise UsageError(f"--scene {path}: obstacles must be a list of [x, y, r]")
+    data["obstacles"] = [_scene_numbers(path, f"obstacles[{k}]", o, 3) for k, o in enumerate(obs)]
     settings = data.get("settings") or {}
     if not isinstance(settings, dict):
         raise UsageError(f"--scene {path}: settings must be a mapping")
+    unknown = sorted(map(str, set(settings) - set(SCENE_SETTINGS)))
+    if unknown:
+        raise UsageError(f"--scene {path}: unknown settings {', '.join(unknown)} (known: "
+                         f"{', '.join(SCENE_SETTINGS)}; a preset is the scene's own key)")
+    if "iterations" in settings and "time_budget" in settings:
+        raise UsageError(f"--scene {path}: settings give one budget, iterations or "
+                         "time_budget, not both")
+    for key in ("time_budget", "iterations"):
+        v = settings.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                              or not math.isfinite(v) or v <= 0):
+            raise UsageError(f"--scene {path}: settings.{key} must be a positive number, "
+                             f"got {v!r}")
     return data, settings
 
 
@@ -891,24 +929,93 @@ def _solver_output_to_stderr():
             os.close(saved)
 
 
+class _GuardedStdout:
+    """stdout that records, instead of raising, the first error of a write (a full disk, a
+    reader gone away): the command goes on and saves its files, and :func:`main` reports
+    the error in one line at the end."""
+
+    def __init__(self, stream, problem: str | None = None):
+        self.stream, self.problem, self.broken_pipe = stream, problem, False
+
+    def _failed(self, exc: OSError):
+        self.broken_pipe = isinstance(exc, BrokenPipeError)
+        self.problem = exc.strerror or str(exc)
+        # the stream's buffer still holds what failed: its descriptor is pointed at
+        # /dev/null, so that the flushes still to come (at exit too) succeed
+        try:
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, self.stream.fileno())
+            os.close(null)
+            self.stream.flush()
+        except (OSError, ValueError, AttributeError):
+            pass
+
+    def write(self, text):
+        if self.problem is None:
+            try:
+                return self.stream.write(text)
+            except OSError as exc:
+                self._failed(exc)
+        return len(text)
+
+    def flush(self):
+        if self.problem is None:
+            try:
+                self.stream.flush()
+            except OSError as exc:
+                self._failed(exc)
+
+    def __getattr__(self, name):  # fileno, isatty, encoding: the stream's own
+        return getattr(self.stream, name)
+
+
+def _stdout_or_placeholder() -> str | None:
+    """Why stdout cannot take the answer (closed: ``>&-``), None when it can.  A closed file
+    descriptor 1 is taken by /dev/null at once, so that no file the command opens later
+    (a result, a checkpoint) becomes descriptor 1, where SNOPT writes."""
+    try:
+        os.fstat(1)
+        closed = sys.stdout is None
+    except OSError:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        if fd != 1:
+            os.dup2(fd, 1)
+            os.close(fd)
+        closed = True
+    if closed:
+        sys.stdout = open(1, "w", closefd=False, encoding="utf-8")
+        return "stdout is closed"
+    return None
+
+
 def main(argv=None) -> int:
     """Run one command; exit codes: 0 done, 1 no verified answer, 2 bad input (one line on
-    stderr), 130 interrupted (``plan`` prints and saves its best path first)."""
+    stderr), 130 interrupted (``plan`` prints and saves its best path first).  An answer
+    that cannot be written to stdout (closed, a full disk) is one line on stderr and exit 1;
+    the files of ``--out`` are written all the same."""
     parser = _build_parser()
     args = parser.parse_args(argv)
     from . import _early_signals
     from .interrupts import InterruptFlag
+    closed = _stdout_or_placeholder()
     flag = InterruptFlag()
     args.stop = flag
+    guard = None
     try:
         with flag, _solver_output_to_stderr():
-            if _early_signals.seen:  # a signal while the command was importing
-                if getattr(args, "json", False):
-                    print(strict_json({"status": "interrupted", "interrupted": True,
-                                       "verified": False, "duration": None}))
-                print("resarm: interrupted", file=sys.stderr)
-                return EXIT_INTERRUPTED
-            return args.func(args)
+            guard = sys.stdout = _GuardedStdout(sys.stdout, closed)
+            try:
+                if _early_signals.seen:  # a signal while the command was importing
+                    if getattr(args, "json", False):
+                        print(strict_json({"status": "interrupted", "interrupted": True,
+                                           "verified": False, "duration": None}))
+                    print("resarm: interrupted", file=sys.stderr)
+                    code = EXIT_INTERRUPTED
+                else:
+                    code = args.func(args)
+                guard.flush()
+            finally:
+                sys.stdout = guard.stream
     except ResarmError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the message holds
         print(f"resarm: error: {message}", file=sys.stderr)
@@ -916,13 +1023,17 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("resarm: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BrokenPipeError:
-        # the reader of stdout went away (e.g. `| head`): nothing more can be said there
+    if guard is not None and guard.problem is not None:
+        if not guard.broken_pipe:  # a reader that went away (`| head`) is not an error
+            print(f"resarm: error: cannot write the answer to stdout ({guard.problem})"
+                  + ("; the run folder holds it" if getattr(args, "out", None) else ""),
+                  file=sys.stderr)
         try:
-            sys.stdout = open(os.devnull, "w")
+            sys.stdout = open(os.devnull, "w")  # nothing more goes there at exit
         except OSError:
             pass
         return EXIT_FAILED
+    return code
 
 
 def command() -> None:

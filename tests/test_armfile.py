@@ -192,6 +192,10 @@ BAD = {
     "a torque table without a step": (
         lambda d: d.update(spring={"torque_table": {"angle_start": -1.0, "torque": [0, 0, 0]}}),
         "spring.torque_table: missing field 'angle_step'"),
+    "a 400-digit mass": (lambda d: d["links"][0].update(mass=10 ** 400),
+                         "links[0].mass [kg] must be finite"),
+    "a 1 mm link": (lambda d: d["links"][1].update(length=0.001),
+                    "links[1].length [m] must be at least"),
 }
 
 
@@ -205,6 +209,71 @@ def test_a_bad_arm_file_is_one_line_naming_the_field(case, tmp_path, capsys):
     assert main(["optimal", "--arm", str(path)]) == EXIT_USAGE
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], lines
+
+
+def _urdf_of(arm_name, change=lambda text: text):
+    from resarm_drake.arms.armfile import ARMS
+    return change(urdf_text(ARMS[arm_name]))
+
+
+#: Arm files whose fields each pass but whose model is not the arm's or not well posed:
+#: (change of the file's mapping, URDF text beside it or None, words of the one line).
+BAD_MODELS = {
+    "zero inertia about the elbow": (
+        lambda d: [d["links"][1].update(inertia_com=0.0, com_ratio=0.0),
+                   d["motors"][1].update(rotor_inertia=0.0)], None, "mass matrix is singular"),
+    "a motor far too strong for the arm": (
+        lambda d: d["motors"][1].update(max_motor_torque=1e6), None, "rad/s^2, beyond"),
+    "a spring far too stiff for the arm": (
+        lambda d: d["spring"].update(k=1e6), None, "spring is too stiff"),
+    "a URDF that is not XML": (lambda d: None, '<robot name="x"><link', "Drake cannot read it"),
+    "a URDF that is text": (lambda d: None, "hello\n", "Drake cannot read it"),
+    "a one-dof URDF for two links": (lambda d: None, _urdf_of("ra1"), "no body named 'link2'"),
+    "a URDF with its links renamed": (
+        lambda d: None, _urdf_of("ra2", lambda t: t.replace("link2", "forearm")),
+        "no body named 'link2'"),
+    "a URDF with other joint limits": (
+        lambda d: d.update(joint_limits=[[-1.0471975511965976, 1.0471975511965976],
+                                         [-2.2689280275926285, 2.2689280275926285]]),
+        _urdf_of("ra2", lambda t: t.replace('lower="-1.0471975511965976"', 'lower="-1.2"')),
+        "are not the arm file's joint_limits[0]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MODELS))
+def test_an_arm_whose_model_is_bad_is_one_line_at_load(case, tmp_path, capsys):
+    change, urdf, needle = BAD_MODELS[case]
+    data = json.loads(json.dumps(PROTO))
+    data["name"] = "bad_" + case.replace(" ", "_").replace("-", "_")
+    change(data)
+    if urdf is not None:
+        # the links from the URDF, as an arm of one's own gives them
+        (tmp_path / "own.urdf").write_text(urdf)
+        data["urdf"] = "own.urdf"
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParameterError) as err:
+        rd.load_arm(str(path))
+    assert needle in str(err.value)
+    assert main(["optimal", "--arm", str(path)]) == EXIT_USAGE
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], lines
+
+
+def test_an_arm_file_is_read_as_bounded_utf8_with_unique_keys(tmp_path, capsys):
+    """Bytes that are not UTF-8, a device that reads without end, a key given twice: each
+    one line and exit 2, before any model is built."""
+    base = yaml.safe_dump(PROTO)
+    (tmp_path / "latin1.yaml").write_bytes(base.encode() + b"# caf\xe9\n")
+    (tmp_path / "zero.yaml").symlink_to("/dev/zero")
+    (tmp_path / "twice.yaml").write_text(base + "name: other\n")
+    for name, needle in (("latin1.yaml", "not UTF-8"), ("zero.yaml", "not a regular file"),
+                         ("twice.yaml", "given twice")):
+        with pytest.raises(ParameterError, match=needle):
+            load_arm_file(tmp_path / name)
+        assert main(["optimal", "--arm", str(tmp_path / name)]) == EXIT_USAGE
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], lines
 
 
 def test_a_file_that_is_not_yaml_or_missing_is_one_line(tmp_path, capsys):

@@ -130,12 +130,29 @@ def _scene(tmp_path, text):
     "arm: ra2\nunknown_key: 1\n",
     "[1, 2, 3]\n",
     "arm: [ra2\n",
+    "arm: ra2\nobstacles: [[0.8, 0, 0.2]]\nobstacles: []\n",  # a key twice
+    "arm: ra2\nsettings: {time_budget: 2, iterations: 50}\n",  # two budgets
+    "arm: ra2\nsettings: {time_budget: '2'}\n",
+    "arm: ra2\nsettings: {preset: thesis-6.5}\n",  # the preset is the scene's own key
+    "arm: ra2\npreset: [1]\n",
+    "arm: 5\n",
+    "arm: ra2\nstart: [true, false, 0, 0]\n",
+    "arm: ra2\nobstacles: [[true, 0, 0.2]]\n",
 ])
 def test_bad_scene_file_is_one_line_and_exit_2(tmp_path, text, capsys):
     code, out, err = _run(["plan", "--scene", _scene(tmp_path, text)], capsys)
     assert code == EXIT_USAGE, (code, err)
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert out == ""
+
+
+def test_a_scene_that_is_not_utf8_or_a_device_is_one_line(tmp_path, capsys):
+    (tmp_path / "latin1.yaml").write_bytes(b"arm: ra2 # caf\xe9\n")
+    (tmp_path / "zero.yaml").symlink_to("/dev/zero")
+    for name, needle in (("latin1.yaml", "not UTF-8"), ("zero.yaml", "not a regular file")):
+        code, out, err = _run(["plan", "--scene", str(tmp_path / name)], capsys)
+        assert code == EXIT_USAGE and out == "", (code, err)
+        assert len(err.strip().splitlines()) == 1 and needle in err, err
 
 
 @pytest.mark.parametrize("segments", [

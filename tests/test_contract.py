@@ -209,3 +209,26 @@ def test_init_from_values_that_cannot_be_used_are_one_line(tmp_path, capsys, con
     code = main(["collocate", "--arm", "ra2", "--init-from", str(f)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == EXIT_USAGE and len(err) == 1 and err[0].startswith("resarm: error:"), err
+
+
+@pytest.mark.parametrize("where", ["closed", "full disk"])
+def test_an_answer_that_cannot_reach_stdout_is_one_line_and_the_folder_is_written(where,
+                                                                                  tmp_path):
+    """stdout closed (``>&-``) or on a full disk (/dev/full): one line on stderr, exit 1, and
+    the run folder holds the verified answer all the same."""
+    import os
+    out_dir = tmp_path / "run"
+    argv = [sys.executable, "-m", "resarm_drake.cli", "plan", "--arm", "ra1", "--iterations",
+            "20", "--out", str(out_dir), "--json"]
+    if where == "closed":
+        proc = subprocess.run(argv, stderr=subprocess.PIPE, text=True, timeout=300,
+                              preexec_fn=lambda: os.close(1))
+    else:
+        with open("/dev/full", "w") as full:
+            proc = subprocess.run(argv, stdout=full, stderr=subprocess.PIPE, text=True,
+                                  timeout=300)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip() and not ln.startswith("[")]
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(lines) == 1 and "cannot write the answer to stdout" in lines[0], lines
+    assert json.loads((out_dir / "result.json").read_text())["verified"] is True

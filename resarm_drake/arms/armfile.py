@@ -58,8 +58,12 @@ FILES = Path(__file__).resolve().parent / "files"
 _POSITIVE = (lambda v: None if v > 0 else "must be > 0")
 _NONNEGATIVE = (lambda v: None if v >= 0 else "must be >= 0")
 _ANY = (lambda v: None)
+#: Shortest link [m]: its collision capsule (radius 1 mm, arms.params.link_capsules) must
+#: have an axis of its own.
+MIN_LINK_LENGTH = 0.01
 LINK_FIELDS = {"mass": ("kg", _POSITIVE), "inertia_com": ("kg m^2", _NONNEGATIVE),
-               "length": ("m", _POSITIVE),
+               "length": ("m", lambda v: None if v >= MIN_LINK_LENGTH
+                          else f"must be at least {MIN_LINK_LENGTH:g}"),
                "com_ratio": ("-", lambda v: None if 0 <= v <= 1 else "must lie in [0, 1]")}
 MOTOR_FIELDS = {"gear_ratio": ("-", _POSITIVE),
                 "efficiency": ("-", lambda v: None if 0 < v <= 1 else "must lie in (0, 1]"),
@@ -82,7 +86,11 @@ MAX_VALUE = 1e6
 def _number(where: str, value, unit: str, check=_ANY) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{where} [{unit}] must be a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        raise ParameterError(f"{where} [{unit}] must be finite (at most {MAX_VALUE:g}), got an "
+                             f"integer of {len(str(abs(value)))} digits") from None
     if not math.isfinite(value) or abs(value) > MAX_VALUE:
         raise ParameterError(f"{where} [{unit}] must be finite (at most {MAX_VALUE:g}), "
                              f"got {value}")
@@ -275,14 +283,63 @@ def urdf_link_inertia(urdf: str, k: int, length: float, motor: MotorParams) -> d
     return {"mass": float(M.get_mass()), "inertia_com": inertia, "com_ratio": ratio}
 
 
+#: Largest input file read (an arm file, a scene, a URDF) [bytes]: a torque table of
+#: MAX_TABLE entries fits; a device or a runaway file is refused, not read without end.
+MAX_FILE_BYTES = 4 << 20
+
+
+def read_text_file(path, what: str) -> str:
+    """The text of a small input file, as UTF-8; a one-line ParameterError when it cannot be
+    read, is not a regular file, is larger than :data:`MAX_FILE_BYTES` or is not UTF-8."""
+    path = Path(path)
+    try:
+        if path.exists() and not path.is_file():
+            raise ParameterError(f"{what} {path}: not a regular file")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ParameterError(f"{what} {path}: cannot read it ({exc.strerror or exc})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ParameterError(f"{what} {path}: larger than {MAX_FILE_BYTES >> 20} MiB")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{what} {path}: not UTF-8 text (byte {exc.start})") from None
+
+
+def load_yaml_strict(text: str):
+    """YAML as ``yaml.safe_load`` reads it, but a key given twice in one mapping is an
+    error (PyYAML keeps the last one silently)."""
+    import yaml
+
+    class StrictLoader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+            except TypeError:  # an unhashable key: construct_mapping says so
+                break
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {key!r} is given twice", key_node.start_mark)
+            seen.add(key)
+        return loader.construct_mapping(node, deep=deep)
+
+    StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return yaml.load(text, Loader=StrictLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def load_arm_file(path) -> ArmParams:
     """Read an arm file (YAML); a one-line ParameterError for anything wrong in it."""
     import yaml
     path = Path(path)
+    text = read_text_file(path, "arm file")
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ParameterError(f"arm file {path}: cannot read it ({exc.strerror or exc})") from None
+        data = load_yaml_strict(text)
     except yaml.YAMLError as exc:
         raise ParameterError(f"arm file {path}: not YAML ({' '.join(str(exc).split())})") \
             from None
@@ -290,7 +347,7 @@ def load_arm_file(path) -> ArmParams:
         return parse_arm(data, path.parent)
     except ParameterError as exc:
         raise ParameterError(f"arm file {path}: {exc}") from None
-    except (TypeError, ValueError) as exc:  # a dataclass's own check
+    except (TypeError, ValueError, OverflowError) as exc:  # a dataclass's own check
         raise ParameterError(f"arm file {path}: {exc}") from None
 
 
@@ -347,7 +404,9 @@ def urdf_text(p: ArmParams) -> str:
         out += [f'  <link name="link{k + 1}">', '    <inertial>',
                 f'      <origin xyz="{r(c)} 0 0" rpy="0 0 0"/>',
                 f'      <mass value="{r(link.mass)}"/>',
-                f'      <inertia ixx="1e-4" ixy="0" ixz="0" iyy="{r(izz)}" iyz="0" '
+                # ixx = iyy = izz: moments that Drake accepts as physical for any izz >= 0
+                # (only izz acts on a planar arm)
+                f'      <inertia ixx="{r(izz)}" ixy="0" ixz="0" iyy="{r(izz)}" iyz="0" '
                 f'izz="{r(izz)}"/>', '    </inertial>',
                 '    <visual>',
                 f'      <origin xyz="{r(link.length / 2)} 0 0" rpy="0 1.5707963267948966 0"/>',
@@ -413,9 +472,49 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
     return worst
 
 
+#: Bounds that keep an arm's model well posed for the steering's fixed-step integration
+#: and the reference's: the fastest acceleration within the limits [rad/s^2] (the thesis
+#: arms reach about 600), the step that the spring's stiffness asks for [s] (1 ms for them;
+#: below this the compiled integration takes over 20 000 steps per second of motion) and
+#: the mass matrix's condition number over the joint range.
+MAX_ACCELERATION = 1e5
+MIN_STIFFNESS_STEP = 5e-5
+MAX_MASS_CONDITION = 1e8
+
+
+def check_well_posed(model):
+    """A ParameterError unless the arm's model is well posed: a mass matrix positive definite
+    and well conditioned over the joint range, accelerations and a spring stiffness within
+    what a fixed-step integration of a table-top arm can follow (the bounds above)."""
+    name = f"arm {model.name}"
+    grid = ([np.zeros(1)] if model.ndof == 1 else
+            [np.array([0.0, q2]) for q2 in np.linspace(model.joint_lower[1],
+                                                       model.joint_upper[1], 41)])
+    for q in grid:
+        eig = np.linalg.eigvalsh(np.asarray(model.mass_matrix(q)))
+        if not (np.all(np.isfinite(eig)) and eig[0] > 0.0
+                and eig[-1] <= MAX_MASS_CONDITION * eig[0]):
+            raise ParameterError(f"{name}: its mass matrix is singular or ill conditioned at "
+                                 f"q = {np.round(q, 3).tolist()} (eigenvalues {eig[0]:.3g}, "
+                                 f"{eig[-1]:.3g} kg m^2): give each link an inertia about its "
+                                 "joint")
+    from ..steering.common import max_acceleration, stiffness_step
+    from .fast import FastArm
+    fast = FastArm(model.params)
+    accel = float(np.max(max_acceleration(model, fast)))
+    if not accel <= MAX_ACCELERATION:
+        raise ParameterError(f"{name}: its torques and spring accelerate it at up to {accel:.3g} "
+                             f"rad/s^2, beyond the {MAX_ACCELERATION:g} a table-top arm's model "
+                             "is checked for (torques or spring too strong for its inertia)")
+    step = stiffness_step(model, fast)
+    if not step >= MIN_STIFFNESS_STEP:
+        raise ParameterError(f"{name}: its spring is too stiff for its inertia (the steering "
+                             f"would step {step:.2g} s, below {MIN_STIFFNESS_STEP:g} s)")
+
+
 #: The built-in arms by name, read from their shipped files (an arm file loaded later joins
 #: under its own name).
 ARMS: dict[str, ArmParams] = {name: builtin(name) for name in ("linear1", "ra1", "ra2")}
 
-__all__ = ["ARMS", "arm_dict", "builtin", "check_fast_path", "dump_arm", "load_arm_file", "parse_arm",
+__all__ = ["ARMS", "arm_dict", "builtin", "check_fast_path", "check_well_posed", "dump_arm", "load_arm_file", "parse_arm",
            "urdf_text", "write_urdf"]

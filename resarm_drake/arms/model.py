@@ -40,7 +40,15 @@ def add_arm_to_plant(plant, params: ArmParams):
     """
     parser = Parser(plant)
     parser.package_map().AddPackageXml(str(find_resource("package.xml")))
-    (instance,) = parser.AddModels(str(find_resource(params.urdf)))
+    try:
+        instances = parser.AddModels(str(find_resource(params.urdf)))
+    except RuntimeError as exc:  # Drake's parser: not XML, not a URDF, a bad element
+        first = " ".join(str(exc).split())[:300]
+        raise ParameterError(f"urdf {params.urdf}: Drake cannot read it ({first})") from None
+    if len(instances) != 1:
+        raise ParameterError(f"urdf {params.urdf}: one robot expected, got {len(instances)}")
+    (instance,) = instances
+    check_urdf_structure(plant, params)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"))
     if params.gravity > 0.0:
         # a vertical arm: the joints turn about z, so gravity along -y works on them (the
@@ -265,6 +273,39 @@ class ArmModel:
 GEOMETRY_TOLERANCE = 1e-9
 
 
+def check_urdf_structure(plant, params):
+    """Raise ParameterError unless the URDF is the arm file's chain: bodies ``base``,
+    ``link1`` .. ``link{n}``, revolute joints ``joint1`` .. ``joint{n}`` about z, each
+    from the previous body, no other joint, and the arm file's joint limits."""
+    from pydrake.multibody.tree import RevoluteJoint
+    where = f"urdf {params.urdf}"
+    n = params.ndof
+    names = ["base"] + [f"link{k + 1}" for k in range(n)]
+    for name in names:
+        if not plant.HasBodyNamed(name):
+            raise ParameterError(f"{where}: no body named {name!r} (the arm's bodies are "
+                                 f"{', '.join(names)})")
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices()]
+    if len(joints) != n:
+        raise ParameterError(f"{where}: {len(joints)} joint(s) for an arm of {n} link(s)")
+    for k in range(n):
+        name = f"joint{k + 1}"
+        if not plant.HasJointNamed(name):
+            raise ParameterError(f"{where}: no joint named {name!r}")
+        joint = plant.GetJointByName(name)
+        if not isinstance(joint, RevoluteJoint) or \
+                not np.allclose(np.abs(joint.revolute_axis()), [0.0, 0.0, 1.0]):
+            raise ParameterError(f"{where}: {name} must be a revolute joint about z")
+        if (joint.parent_body().name(), joint.child_body().name()) != (names[k], names[k + 1]):
+            raise ParameterError(f"{where}: {name} must join {names[k]} to {names[k + 1]}")
+        lo, hi = params.joint_limits[k]
+        if not np.allclose([joint.position_lower_limits()[0], joint.position_upper_limits()[0]],
+                           [lo, hi], rtol=0.0, atol=1e-9):
+            raise ParameterError(f"{where}: {name}'s limits [{joint.position_lower_limits()[0]:g},"
+                                 f" {joint.position_upper_limits()[0]:g}] rad are not the arm "
+                                 f"file's joint_limits[{k}] [{lo:g}, {hi:g}]")
+
+
 def check_collision_geometry(plant, scene_graph, params):
     """Raise ParameterError unless each link of the URDF carries exactly the collision
     geometry the arm file describes: one capsule along the link (from joint to tip, less
@@ -345,7 +386,7 @@ def load_arm(name: str) -> ArmModel:
     """
     from pathlib import Path
     if isinstance(name, (str, Path)) and str(name).lower().endswith((".yaml", ".yml")):
-        from .armfile import check_fast_path, load_arm_file
+        from .armfile import check_fast_path, check_well_posed, load_arm_file
         params = load_arm_file(name)
         if params.name in ("linear1", "ra1", "ra2") and params != ARMS[params.name]:
             raise ParameterError(f"arm file {name}: the name {params.name!r} is a built-in "
@@ -356,6 +397,7 @@ def load_arm(name: str) -> ArmModel:
                                  "loaded in this process; choose another name")
         model = ArmModel(params)
         model.source = _SOURCES[params.name] = str(Path(name).resolve())
+        check_well_posed(model)
         check_fast_path(model)
         return model
     try:

@@ -247,6 +247,8 @@ def resolve_config(arm_name: str, preset: str | None = None, base: PlannerConfig
     if unknown:
         raise ParameterError(f"unknown planner settings: {', '.join(unknown)}")
     changes = {k: v for k, v in changes.items() if v is not None}  # None: not given
+    if "iterations" in changes and "time_budget" in changes:
+        raise ParameterError("give one budget: iterations or time_budget, not both")
     if changes.get("cutoff") == math.inf:
         changes["cutoff"] = None  # an infinite cutoff is none
     # one budget given: it replaces the other
