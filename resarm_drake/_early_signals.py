@@ -17,10 +17,11 @@ _old: dict = {}
 
 
 def _is_command() -> bool:
-    # a child process (multiprocessing's spawn, the seeds' worker, a Dask worker) inherits the command's
+    # a child process (multiprocessing's spawn, a worker of ours, a Dask worker) inherits the command's
     # sys.argv, not its interpreter's command line: it must keep the default handlers, so
     # that its parent can end it
-    if any("multiprocessing" in a or "seed_worker" in a for a in getattr(sys, "orig_argv", [])):
+    if any(w in a for a in getattr(sys, "orig_argv", [])
+           for w in ("multiprocessing", "seed_worker", "child_worker")):
         return False
     arg0 = sys.argv[0] if sys.argv else ""
     return (os.path.basename(arg0) == "resarm" or arg0 == "-m"

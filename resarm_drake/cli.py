@@ -903,7 +903,10 @@ def _solver_output_to_stderr():
     """SNOPT writes some messages straight to file descriptor 1: point it at stderr, so that
     stdout carries only the answer (one JSON object with --json); Python's own stdout keeps
     writing to the real stdout."""
-    sys.stdout.flush()
+    try:
+        sys.stdout.flush()
+    except OSError:  # a reader gone away: the guard of main() reports what follows
+        pass
     try:
         uses_fd1 = sys.stdout.fileno() == 1
     except (AttributeError, OSError, ValueError):
@@ -922,6 +925,8 @@ def _solver_output_to_stderr():
     finally:
         try:
             sys.stdout.flush()
+        except OSError:  # main()'s guard has reported it
+            pass
         finally:
             if uses_fd1:
                 sys.stdout = old

@@ -83,50 +83,90 @@ def end_with_parent():
         pass
 
 
-def _child(fn, args, kwargs, queue):
-    # the terminal's Ctrl-C reaches the whole process group: the parent decides
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    end_with_parent()
-    try:
-        queue.put(("ok", fn(*args, **kwargs)))
-    except BaseException as exc:  # handed to the parent, which raises it
-        queue.put(("error", exc))
-
-
 def run_interruptible(fn, args=(), kwargs=None, stop=None):
-    """``fn(*args, **kwargs)`` in a child process; None when ``stop()`` turned True first
-    (the child is then ended at once).  ``fn`` and its arguments must pickle (a module-level
-    function; arm names rather than models).  An exception of ``fn`` is raised here."""
-    import multiprocessing
-    import queue as queue_module
-    ctx = multiprocessing.get_context("spawn")
-    q = ctx.Queue()
-    proc = ctx.Process(target=_child, args=(fn, args, kwargs or {}, q), daemon=True)
-    proc.start()
+    """``fn(*args, **kwargs)`` in a child process; None when ``stop()`` turned True before
+    the answer came (the child is then ended at once).  ``fn`` and its arguments must
+    pickle (a module-level function; arm names rather than models).  An exception of
+    ``fn`` is raised here.
+
+    The child (:mod:`resarm_drake.child_worker`) is a process of its own in a session of
+    its own: a signal to the command's process group (``timeout``, a closed terminal, a job
+    manager) reaches this process alone, which decides, and multiprocessing's spawn and its
+    resource tracker (which such a signal kills, with tracebacks) are not involved."""
+    import pickle
+    import subprocess
+    import sys
+    payload = pickle.dumps((fn, tuple(args), dict(kwargs or {})))
+    proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            start_new_session=True)
+    box = {}
+
+    def exchange():
+        try:
+            proc.stdin.write(payload)
+            proc.stdin.close()
+            box["answer"] = proc.stdout.read()
+        except (OSError, ValueError):  # ended by the finally below
+            pass
+
+    talk = threading.Thread(target=exchange, daemon=True)
+    talk.start()
     try:
-        while True:
+        while talk.is_alive():
             if stop is not None and stop():
                 return None
-            try:
-                kind, value = q.get(timeout=POLL_S)
-            except queue_module.Empty:
-                if not proc.is_alive():
-                    # the child died without an answer (killed, or crashed in native code)
-                    time.sleep(POLL_S)
-                    try:
-                        kind, value = q.get_nowait()
-                    except queue_module.Empty:
-                        raise RuntimeError(f"the child process ended with code "
-                                           f"{proc.exitcode} before answering") from None
-                else:
-                    continue
-            if kind == "error":
-                raise value
-            return value
+            talk.join(POLL_S)
+        code = proc.wait()
+        try:
+            kind, value = pickle.loads(box.get("answer", b""))
+        except Exception:  # noqa: BLE001 - no answer, or a torn one
+            if stop is not None and stop():
+                return None
+            raise RuntimeError(f"the child process ended with code {code} before "
+                               "answering") from None
+        if kind == "error":
+            raise value
+        return value
     finally:
-        if proc.is_alive():
-            proc.terminate()
-        proc.join(timeout=5)
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        for stream in (proc.stdin, proc.stdout):
+            try:
+                stream.close()
+            except (OSError, ValueError):
+                pass
 
 
-__all__ = ["InterruptFlag", "SIGNALS", "end_with_parent", "run_interruptible"]
+def child_main() -> int:
+    """The child of :func:`run_interruptible`: one pickled call on stdin, its pickled answer
+    (``("ok", value)`` or ``("error", exception)``) on what was stdout; what the call prints
+    (SNOPT writes to descriptor 1) goes to stderr."""
+    import os
+    import pickle
+    import sys
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
+    end_with_parent()
+    answer = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    fn, args, kwargs = pickle.load(sys.stdin.buffer)
+    try:
+        out = ("ok", fn(*args, **kwargs))
+    except BaseException as exc:  # handed to the parent, which raises it
+        out = ("error", exc)
+    try:
+        data = pickle.dumps(out)
+    except Exception as exc:  # noqa: BLE001
+        data = pickle.dumps(("error", RuntimeError(f"the child's answer does not pickle: "
+                                                   f"{exc}")))
+    answer.write(data)
+    answer.flush()
+    return 0
+
+
+__all__ = ["InterruptFlag", "SIGNALS", "child_main", "end_with_parent", "run_interruptible"]

@@ -19,19 +19,30 @@ from resarm_drake.files import RunFolderLock
 RNG = np.random.default_rng(20261222)
 
 
-def _run_and_signal(argv, delay, sig, second=None):
-    """Start ``resarm argv``, send ``sig`` after ``delay`` s (and ``second`` s later once more);
-    (exit code, stdout, stderr, seconds from the first signal to the exit)."""
+def _run_and_signal(argv, delay, sig, second=None, group=False):
+    """Start ``resarm argv``, send ``sig`` after ``delay`` s (and ``second`` s later once more)
+    to the process, or with ``group`` to its whole process group (as ``timeout``, a closed
+    terminal or a job manager do); (exit code, stdout, stderr, seconds from the first
+    signal to the exit)."""
+    import os
     p = subprocess.Popen([sys.executable, "-m", "resarm_drake.cli", *argv],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=group)
+
+    def send():
+        try:
+            os.killpg(p.pid, sig) if group else p.send_signal(sig)
+        except ProcessLookupError:  # it ended in between
+            pass
+
     time.sleep(delay)
     t_sig = time.monotonic()
     if p.poll() is None:
-        p.send_signal(sig)
+        send()
         if second is not None:
             time.sleep(second)
             if p.poll() is None:
-                p.send_signal(sig)
+                send()
     out, err = p.communicate(timeout=300)
     return p.returncode, out, err, time.monotonic() - t_sig
 
@@ -84,6 +95,20 @@ def test_a_signal_during_collocate_ends_it_within_a_second(arm, sig, delay, seco
         assert after < 5.0, after
     else:
         assert answer["success"] is True
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP", "SIGINT"])
+@pytest.mark.parametrize("delay", [round(float(d), 2) for d in RNG.uniform(1.5, 8.0, size=2)])
+def test_a_signal_to_the_process_group_of_collocate_is_exit_130(sig, delay):
+    """The collocation's child process gets its own session: a signal to the command's
+    group reaches the command alone, which ends the child and answers."""
+    code, out, err, after = _run_and_signal(
+        ["collocate", "--arm", "ra2", "--obstacle", "0.8", "0", "0.2", "--knots", "81",
+         "--json"], delay, getattr(signal, sig), group=True)
+    _judge(code, out, err)
+    assert code == EXIT_INTERRUPTED  # the 81-knot program takes minutes
+    assert "KeyError" not in err and "resource_tracker" not in err, err[-2000:]
 
 
 @pytest.mark.parametrize("sig,delay", [("SIGINT", 0.003), ("SIGTERM", 0.01), ("SIGHUP", 0.03)])
