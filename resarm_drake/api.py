@@ -70,9 +70,20 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     from .planning.scenario import Scenario
     from .steering import planner_steering
 
+    from .collision import as_obstacles
     t_call = time.perf_counter()
     require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
                    lo_open=True)
+    if budget_start is not None:
+        require_number("budget_start (a time.perf_counter() time) [s]", budget_start)
+    if should_stop is not None and not callable(should_stop):
+        raise ParameterError(f"should_stop must be a callable (asked: stop now?), got "
+                             f"{should_stop!r}")
+    for name, flag in (("overwrite", overwrite), ("progress", progress),
+                       ("all_classes", all_classes)):
+        if not isinstance(flag, bool):
+            raise ParameterError(f"{name} must be True or False, got {flag!r}")
+    obstacles = as_obstacles(obstacles)
     model = arm if isinstance(arm, ArmModel) else None
     resumed = resume is not None
     saved = None

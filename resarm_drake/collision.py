@@ -69,6 +69,39 @@ def capsules(params):
     return link_capsules(params)
 
 
+def as_obstacles(obstacles) -> list:
+    """Obstacles in their one shape, a list of :class:`Obstacle`, from None, Obstacles,
+    (x, y, r) triples or an (m, 3) array; a ParameterError for anything else."""
+    if obstacles is None:
+        return []
+    if isinstance(obstacles, Obstacle):
+        return [obstacles]
+    if isinstance(obstacles, np.ndarray):
+        if obstacles.size == 0:
+            return []
+        if obstacles.ndim != 2 or obstacles.shape[1] != 3:
+            raise ParameterError(f"obstacles: an (m, 3) array of x, y, r [m], got shape "
+                                 f"{obstacles.shape}")
+        obstacles = obstacles.tolist()
+    if isinstance(obstacles, (str, bytes, dict)):
+        raise ParameterError(f"obstacles: a list of (x, y, r) [m], got {obstacles!r}")
+    try:
+        items = list(obstacles)
+    except TypeError:
+        raise ParameterError(f"obstacles: a list of (x, y, r) [m], got {obstacles!r}") from None
+    out = []
+    for o in items:
+        if isinstance(o, Obstacle):
+            out.append(o)
+            continue
+        if isinstance(o, np.ndarray):
+            o = o.tolist()
+        if not isinstance(o, (list, tuple)) or len(o) != 3:
+            raise ParameterError(f"obstacles: a list of (x, y, r) [m], got {obstacles!r}")
+        out.append(Obstacle(*o))
+    return out
+
+
 def endpoint_conflict(arm, obstacles, start, goal):
     """A message if the start or goal configuration collides with an obstacle, else None."""
     fc = FastCollisionChecker(arm, obstacles)

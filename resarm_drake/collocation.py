@@ -176,11 +176,18 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     between knots the result's ``min_clearance_m`` tells.  ``check=False`` skips the
     open-loop re-simulation and that clearance (a seed that is snapped and verified later).
     """
+    from .arms import ArmModel, load_arm
     from .arms.simulate import resimulate
-    from .steering.common import goal_distance
+    from .collision import as_obstacles, endpoint_conflict
+    from .errors import require_int, require_number
+    from .steering.common import GOAL_TOLERANCE, goal_distance
 
-    if knots < 5:
-        raise ParameterError(f"need at least 5 knots, got {knots}")
+    arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
+    knots = require_int("knots", knots, 5, 10_000)
+    max_iterations = require_int("max_iterations", max_iterations, 1)
+    width = require_number("friction width [rad/s]", width, 0.0, lo_open=True)
+    hold_step = require_number("hold step [s]", hold_step, 0.0, 1.0, lo_open=True)
+    obstacles = as_obstacles(obstacles)
     if init not in ("bang-bang", "linear", "route"):
         raise ParameterError(f"unknown --init {init!r}; choose bang-bang or linear")
     if init == "route" and (route is None or np.asarray(route).ndim != 2
@@ -190,6 +197,13 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         raise ParameterError(f"friction width must be > 0, got {width}")
     start = arm.check_state(start, "start state")
     goal = arm.check_state(goal, "goal state")
+    if goal_distance(start, goal) <= GOAL_TOLERANCE:
+        raise ParameterError("the start and goal states are the same (within the goal "
+                             f"tolerance {GOAL_TOLERANCE:g}): nothing to move")
+    if obstacles and arm.ndof != 2:
+        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
+    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
+        raise ParameterError(msg)
     t0 = time.perf_counter()
     diagram, _plant = smooth_diagram(arm, width)
     context = diagram.CreateDefaultContext()

@@ -229,3 +229,33 @@ def test_plan_api_refuses_bad_problems_with_typed_errors(tmp_path):
         rd.plan("ra1", iterations=3, checkpoint_every=math.nan)
     with pytest.raises(ResarmError):
         rd.plan("ra1", iterations=3, out_dir="/dev/null/x")
+
+
+def test_the_api_takes_names_and_arrays_and_refuses_what_the_cli_refuses():
+    """Issue 49 item 8: names where the CLI takes names, an (m, 3) array of obstacles, and a
+    typed ResarmError (never a TypeError or AttributeError) for each bad argument."""
+    import resarm_drake as rd
+    steer = rd.make_steering("ra1", "bang-bang")
+    assert steer(np.array([-0.88, 0.0]), np.array([0.88, 0.0])).success
+    res = rd.collocate("ra1", [-0.88, 0.0], [0.88, 0.0], knots=11, max_iterations=5,
+                       check=False)
+    assert res.duration > 0
+    best = rd.plan("ra2", obstacles=np.array([[0.8, 0.0, 0.2]]), iterations=3, polish=False)
+    assert [(o.x, o.y, o.r) for o in best.obstacles] == [(0.8, 0.0, 0.2)]
+    ra2 = rd.load_arm("ra2")
+    near_start = (0.8 * math.cos(-0.88), 0.8 * math.sin(-0.88), 0.1)
+    bad = [
+        (lambda: rd.collocate("ra1", [-0.88, 0.0], [0.88, 0.0], knots="61"), "knots"),
+        (lambda: rd.collocate("ra1", [0.3, 0.0], [0.3, 0.0], knots=11), "the same"),
+        (lambda: rd.collocate(ra2, ra2.default_start, ra2.default_goal, knots=11,
+                              obstacles=[near_start]), "start state collides"),
+        (lambda: rd.plan("ra1", budget_start="x", iterations=3), "budget_start"),
+        (lambda: rd.plan("ra1", should_stop=5, iterations=3), "should_stop"),
+        (lambda: rd.plan("ra1", progress="yes", iterations=3), "progress"),
+        (lambda: rd.plan("ra2", obstacles=np.zeros((2, 2)), iterations=3), "(m, 3) array"),
+        (lambda: rd.make_steering("ra1", 5), "unknown steering"),
+    ]
+    for call, needle in bad:
+        with pytest.raises(ResarmError) as err:
+            call()
+        assert needle in str(err.value), err.value

@@ -474,11 +474,11 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
 
 #: Bounds that keep an arm's model well posed for the steering's fixed-step integration
 #: and the reference's: the fastest acceleration within the limits [rad/s^2] (the thesis
-#: arms reach about 600), the step that the spring's stiffness asks for [s] (1 ms for them;
-#: below this the compiled integration takes over 20 000 steps per second of motion) and
-#: the mass matrix's condition number over the joint range.
+#: arms reach about 600), the spring's fastest small oscillation [rad/s] (about 14 on the
+#: thesis arms; at 300 the compiled integration takes 20 000 steps per second of motion)
+#: and the mass matrix's condition number over the joint range.
 MAX_ACCELERATION = 1e5
-MIN_STIFFNESS_STEP = 5e-5
+MAX_SPRING_FREQUENCY = 300.0
 MAX_MASS_CONDITION = 1e8
 
 
@@ -486,30 +486,39 @@ def check_well_posed(model):
     """A ParameterError unless the arm's model is well posed: a mass matrix positive definite
     and well conditioned over the joint range, accelerations and a spring stiffness within
     what a fixed-step integration of a table-top arm can follow (the bounds above)."""
+    from .fast import FastArm, spring_torque_and_slope
     name = f"arm {model.name}"
     grid = ([np.zeros(1)] if model.ndof == 1 else
             [np.array([0.0, q2]) for q2 in np.linspace(model.joint_lower[1],
                                                        model.joint_upper[1], 41)])
+    inverses = []
     for q in grid:
-        eig = np.linalg.eigvalsh(np.asarray(model.mass_matrix(q)))
+        M = np.asarray(model.mass_matrix(q))
+        eig = np.linalg.eigvalsh(M)
         if not (np.all(np.isfinite(eig)) and eig[0] > 0.0
                 and eig[-1] <= MAX_MASS_CONDITION * eig[0]):
             raise ParameterError(f"{name}: its mass matrix is singular or ill conditioned at "
                                  f"q = {np.round(q, 3).tolist()} (eigenvalues {eig[0]:.3g}, "
                                  f"{eig[-1]:.3g} kg m^2): give each link an inertia about its "
                                  "joint")
-    from ..steering.common import max_acceleration, stiffness_step
-    from .fast import FastArm
+        inverses.append(np.linalg.inv(M))
     fast = FastArm(model.params)
-    accel = float(np.max(max_acceleration(model, fast)))
+    q1 = np.linspace(model.joint_lower[0], model.joint_upper[0], 401)
+    spring = [spring_torque_and_slope(float(t), fast.P) for t in q1]
+    torque_s = max(abs(ts) for ts, _ in spring)
+    slope = max(abs(k) for _, k in spring)
+    J = model.motor_jacobian
+    axis = model.torque_limits + model.coulomb
+    accel = max(float(np.max(np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * torque_s))
+                for Mi in inverses)
     if not accel <= MAX_ACCELERATION:
         raise ParameterError(f"{name}: its torques and spring accelerate it at up to {accel:.3g} "
                              f"rad/s^2, beyond the {MAX_ACCELERATION:g} a table-top arm's model "
                              "is checked for (torques or spring too strong for its inertia)")
-    step = stiffness_step(model, fast)
-    if not step >= MIN_STIFFNESS_STEP:
-        raise ParameterError(f"{name}: its spring is too stiff for its inertia (the steering "
-                             f"would step {step:.2g} s, below {MIN_STIFFNESS_STEP:g} s)")
+    frequency = math.sqrt(slope * max(float(Mi[0, 0]) for Mi in inverses))
+    if not frequency <= MAX_SPRING_FREQUENCY:
+        raise ParameterError(f"{name}: its spring is too stiff for its inertia (it oscillates at "
+                             f"up to {frequency:.3g} rad/s, beyond {MAX_SPRING_FREQUENCY:g})")
 
 
 #: The built-in arms by name, read from their shipped files (an arm file loaded later joins

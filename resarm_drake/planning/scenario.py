@@ -58,19 +58,13 @@ class Scenario:
     config: PlannerConfig | None = None  # None: the arm's measured defaults
 
     def __post_init__(self):
-        from ..collision import Obstacle
+        from ..collision import as_obstacles
 
         if not isinstance(self.arm, str):
             raise ParameterError(f"a scenario's arm is a name, got {self.arm!r}")
         object.__setattr__(self, "start", _state_tuple(self.start, "start state"))
         object.__setattr__(self, "goal", _state_tuple(self.goal, "goal state"))
-        try:
-            obstacles = tuple(o if isinstance(o, Obstacle) else Obstacle(*o)
-                              for o in (self.obstacles or ()))
-        except TypeError:
-            raise ParameterError("obstacles: a list of (x, y, r) [m], got "
-                                 f"{self.obstacles!r}") from None
-        object.__setattr__(self, "obstacles", obstacles)
+        object.__setattr__(self, "obstacles", tuple(as_obstacles(self.obstacles)))
         if self.config is not None and not isinstance(self.config, PlannerConfig):
             raise ParameterError(f"config must be a PlannerConfig, got {type(self.config).__name__}")
 

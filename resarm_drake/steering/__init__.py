@@ -55,16 +55,24 @@ def steering_names_for(arm) -> list[str]:
     return names
 
 
+def _model(arm):
+    """An ArmModel from a model, an arm's name or an arm file's path."""
+    from ..arms import ArmModel, load_arm
+    return arm if isinstance(arm, ArmModel) else load_arm(arm)
+
+
 def make_steering(arm, name: str | None = None, **options):
-    """Build the steering function ``name`` for ``arm`` (an :class:`ArmModel`).
+    """Build the steering function ``name`` for ``arm`` (an :class:`ArmModel`, an arm's
+    name or an arm file's path).
 
     ``name`` defaults to the arm's usual steering (:data:`DEFAULT_STEERING`).
     Raises :class:`UnknownSteeringError` for an unknown name or one that does
     not apply to this arm, and :class:`ParameterError` for an option out of its range.
     """
+    arm = _model(arm)
     if name is None:
         name = default_steering(arm)
-    if name not in STEERINGS:
+    if not isinstance(name, str) or name not in STEERINGS:
         raise UnknownSteeringError(
             f"unknown steering {name!r}; choose one of {', '.join(STEERINGS)}")
     try:
