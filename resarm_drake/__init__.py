@@ -25,12 +25,49 @@ from .errors import (
                      UnknownArmError,
                      UnknownSteeringError,
 )
-from .animation import animate
-from .collocation import CollocationResult, CollocationStatus, collocate
-from .api import plan
-from .planning import PlannerConfig, PlanResult, PlanStatus, Scenario
-from .polish import PolishStatus, polish
-from .steering import SteerResult, SteerStatus, make_steering
+
+#: The rest of the public API, imported on first use (PEP 562): ``import resarm_drake`` (and
+#: the ``resarm`` command) loads no compiled steering, which a fresh install compiles in a
+#: minute or more, until a run needs it; a separated scene's certificate needs none.
+_WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
+          "CollocationStatus": ".collocation", "collocate": ".collocation", "plan": ".api",
+          "PlannerConfig": ".planning", "PlanResult": ".planning", "PlanStatus": ".planning",
+          "Scenario": ".planning", "PolishStatus": ".polish",
+          "SteerResult": ".steering", "SteerStatus": ".steering",
+          "make_steering": ".steering"}
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    value = getattr(importlib.import_module(_WHERE[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE) | {"polish"})
+
+
+class _Package(type(_early_signals)):
+    """This package's module type: ``rd.polish`` is the function, even once the submodule
+    of that name is imported (which binds the submodule to the package's attribute)."""
+
+    @property
+    def polish(self):
+        from .polish import polish as function
+        return function
+
+    @polish.setter
+    def polish(self, _submodule):  # the import system's binding: the function stays
+        pass
+
+
+import sys as _sys  # noqa: E402
+
+_sys.modules[__name__].__class__ = _Package
+
 
 __version__ = "0.1.0"
 

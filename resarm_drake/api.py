@@ -34,8 +34,8 @@ MAX_CHECKPOINT_EVERY = 24 * 3600.0
 #: cache takes well under this.
 COMPILE_S = 5.0
 #: The files of a run folder (the figures' names come from the plots).
-RUN_FILES = ("settings.json", "result.json", "checkpoint.npz", "tree.png", "cspace.png",
-             "motion.png", "workspace.png", "cost_history.png")
+RUN_FILES = ("settings.json", "arm.yaml", "best.json", "result.json", "checkpoint.npz",
+             "tree.png", "cspace.png", "motion.png", "workspace.png", "cost_history.png")
 
 
 def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
@@ -67,10 +67,8 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     bad input, before any work.
     """
     from .arms import ArmModel, load_arm
-    from .planning.scenario import Scenario
-    from .steering import planner_steering
-
     from .collision import as_obstacles
+    from .planning.scenario import Scenario
     t_call = time.perf_counter()
     require_number("checkpoint period [s]", checkpoint_every, 0.0, MAX_CHECKPOINT_EVERY,
                    lo_open=True)
@@ -108,10 +106,22 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
         elif settings:
             config = resolve_config(name, base=config, **settings)
         scenario = Scenario(name, start, goal, obstacles, config)
-    if model is None or model.name != scenario.arm:
+    if resumed:
+        model = Scenario.load_arm(resume, scenario.arm)  # the arm the run ran on
+    elif model is None or model.name != scenario.arm:
         model = load_arm(scenario.arm)
     scenario = scenario.resolved(model)
-    steer = planner_steering(model, scenario.config.steering)  # no fallbacks (PLANNER_OPTIONS)
+    # the map first: a certificate that no motion exists needs no compiled kernel (on a
+    # fresh install their compile takes a minute or more), and then no steering is built
+    early_map = None if resumed else _early_map(model, scenario, t_call)
+    steer = None
+    if early_map is None or early_map[1] is None:
+        # the run's modules, imported outside the budget (as when the package imported them)
+        t_import = time.perf_counter()
+        import_run_modules()
+        t_call += time.perf_counter() - t_import
+        from .steering import planner_steering
+        steer = planner_steering(model, scenario.config.steering)  # no fallbacks
     lock = None
     if out_dir is not None:
         from .files import RunFolderLock, check_writable_folder
@@ -133,35 +143,63 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     try:
         if should_stop is not None:
             return _run(model, steer, scenario, should_stop, saved, checkpoint, resume, out_dir,
-                        progress, all_classes, checkpoint_every, t_call if budget_start is None else budget_start)
+                        progress, all_classes, checkpoint_every,
+                        t_call if budget_start is None else budget_start, early_map)
         with InterruptFlag() as stop:
             return _run(model, steer, scenario, stop, saved, checkpoint, resume, out_dir,
-                        progress, all_classes, checkpoint_every, t_call if budget_start is None else budget_start)
+                        progress, all_classes, checkpoint_every,
+                        t_call if budget_start is None else budget_start, early_map)
     finally:
         if lock is not None:
             lock.release()
 
 
+def import_run_modules():
+    """Import what a run that plans uses (the steering, the tree, the seeds, the polish)."""
+    import importlib
+    for name in (".steering", ".planning.run", ".planning.runner", ".planning.classes",
+                 ".planning.seeds", ".polish", ".fast_collocation"):
+        importlib.import_module(name, __package__)
+
+
+def _early_map(arm, scenario, t_call):
+    """On the two-dof arm with obstacles: the configuration-space map and its certificate
+    (None: a path may exist), before anything else of the run; None elsewhere."""
+    if not (arm.ndof == 2 and scenario.obstacles):
+        return None
+    from .planning.cspace import map_and_certificate
+    budget = scenario.config.time_budget
+    deadline = None if scenario.config.iterations is not None or budget is None \
+        else t_call + budget
+    return map_and_certificate(arm, list(scenario.obstacles), scenario.start_array,
+                               scenario.goal_array, deadline=deadline)
+
+
 def _run(arm, steer, scenario, stop, saved, checkpoint, resume, out_dir, progress, all_classes,
-         checkpoint_every, budget_start) -> PlanResult:
+         checkpoint_every, budget_start, early_map=None) -> PlanResult:
     """The run (its seeds' process started first: its imports overlap the warm-up), and its
-    answer written to the run folder."""
+    answer written to the run folder.  ``steer`` None: ``early_map`` holds a certificate,
+    and the run only reports it."""
     from .files import versions
     from .planning.run import PlanRun, seeds_wanted
-    from .planning.seeds import BackgroundCollocation
-    background = BackgroundCollocation() if seeds_wanted(arm, scenario) else None
+    background = None
+    if steer is not None and seeds_wanted(arm, scenario):
+        from .planning.seeds import BackgroundCollocation
+        background = BackgroundCollocation()
     try:
         t0 = time.perf_counter()
-        _warm_up(arm, steer)
+        if steer is not None:
+            _warm_up(arm, steer)
         if time.perf_counter() - t0 >= COMPILE_S:
             budget_start = time.perf_counter()  # a fresh install compiled: not the run's time
         if out_dir is not None and resume is None:
             scenario.save(out_dir, {"versions": versions()})
+            scenario.save_arm(out_dir, arm)
         run = PlanRun(arm, steer, scenario, stop, checkpoint=checkpoint,
                       owner=saved.config.to_json() if saved is not None else None,
                       resume=resume, out_dir=out_dir, progress=progress,
                       all_classes=all_classes, checkpoint_every=checkpoint_every,
-                      background=background, budget_start=budget_start)
+                      background=background, budget_start=budget_start, early_map=early_map)
         background = None  # the run's now
         result = run.execute()
     finally:
@@ -233,7 +271,7 @@ def _prepare_folder(out_dir: Path, resumed, overwrite):
     """Refuse a folder that holds an earlier run (unless ``overwrite``) or files a run did not
     write; with ``overwrite``, remove the earlier run's files."""
     from .files import foreign_entries
-    from .planning.checkpoint import CHECKPOINT_FILE
+    from .planning.checkpoint import BEST_FILE, CHECKPOINT_FILE
     from .planning.scenario import SETTINGS_FILE
     if resumed:
         return
@@ -241,7 +279,8 @@ def _prepare_folder(out_dir: Path, resumed, overwrite):
         if not overwrite:
             raise ParameterError(f"{out_dir} holds an earlier run: resume it, or overwrite "
                                  "it, or choose another folder")
-        for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE):
+        from .planning.scenario import ARM_FILE
+        for f in (CHECKPOINT_FILE, RESULT_FILE, SETTINGS_FILE, ARM_FILE, BEST_FILE):
             (out_dir / f).unlink(missing_ok=True)
         return
     foreign = foreign_entries(out_dir, RUN_FILES)

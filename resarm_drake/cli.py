@@ -730,10 +730,11 @@ def _plan(args, stop) -> int:
         extra = [k for k in settings if k not in ("iterations", "time_budget")]
         if args.out or args.overwrite:
             raise UsageError("--resume DIR writes to DIR; --out / --overwrite do not go with it")
-        if extra or obstacles or start is not None or goal is not None or preset:
-            raise UsageError("--resume takes the run's own problem and settings; only "
+        if (extra or obstacles or start is not None or goal is not None or preset
+                or args.arm_given or args.scene):
+            raise UsageError("--resume takes the run's own arm, problem and settings; only "
                              "--iterations / --time-budget may be given with it")
-        arm = load_arm(saved.arm)
+        arm = Scenario.load_arm(args.resume, saved.arm)
         config = resumed_config(saved.config, **settings)
     else:
         arm = load_arm(req.arm)

@@ -239,3 +239,25 @@ def test_drake_can_only_lower_the_clearance(arm):
     drake = min(DrakeCollisionChecker(arm, [obstacle]).distance(x[:2]) for x in sim.states)
     sampled, certified = certified_clearance(arm, sim, res.segments, [obstacle])
     assert sampled == min(exact, drake) and certified <= sampled
+
+
+def test_a_separated_scene_is_certified_before_any_steering_kernel_loads(tmp_path):
+    """Issue 49 item 9: the map and its certificate need no compiled steering (a fresh
+    install compiles it for a minute or more): ``resarm plan`` on a separated scene imports
+    neither the steering nor the two-dof integrator."""
+    probe = (
+        "import sys\n"
+        "from resarm_drake.cli import main\n"
+        f"code = main(['plan', '--arm', 'ra2', '--out', {str(tmp_path / 'run')!r}, '--json'"
+        + "".join(f", '--obstacle', '{o[0]}', '{o[1]}', '{o[2]}'" for o in WALL) + "])\n"
+        "loaded = [m for m in ('resarm_drake.steering', 'resarm_drake.arms.fast.two_dof',"
+        " 'resarm_drake.polish') if m in sys.modules]\n"
+        "print('LOADED', code, loaded)\n")
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=300).stdout
+    line = [ln for ln in out.splitlines() if ln.startswith("LOADED")][-1]
+    assert line == "LOADED 1 []", line
+    answer = json.loads((tmp_path / "run" / "result.json").read_text())
+    assert answer["status"] == "infeasible" and answer["certificate"]["drake_check"]["agrees"]

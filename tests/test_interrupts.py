@@ -300,3 +300,49 @@ def test_run_folder_removed_during_the_run_still_returns_the_answer(tmp_path):
     assert out["verified"] and out["status"] == "success"
     assert out["write_errors"] and not out["ok"]
     assert "figures" not in out
+
+
+def test_a_run_of_an_arm_file_resumes_from_its_folder_alone(tmp_path, capsys):
+    """Issue 49 item 7: the arm file's contents go into the run folder, and ``--resume`` uses
+    them (the original file may be gone); ``--arm`` beside ``--resume`` is refused."""
+    import yaml
+
+    from resarm_drake.cli import main
+    from test_armfile import PROTO
+    arm_file = tmp_path / "proto2.yaml"
+    arm_file.write_text(yaml.safe_dump(PROTO))
+    folder = tmp_path / "run"
+    assert main(["plan", "--arm", str(arm_file), "--iterations", "20", "--out", str(folder),
+                 "--json"]) == EXIT_OK
+    capsys.readouterr()
+    assert yaml.safe_load((folder / "arm.yaml").read_text())["name"] == "proto2"
+    arm_file.unlink()
+    assert main(["plan", "--resume", str(folder), "--arm", "ra2", "--iterations", "5"]) == 2
+    assert "--resume takes the run's own arm" in capsys.readouterr().err
+    assert main(["plan", "--resume", str(folder), "--iterations", "5", "--json"]) == EXIT_OK
+    out = json.loads(capsys.readouterr().out)
+    assert out["arm"] == "proto2" and out["verified"]
+
+
+@pytest.mark.slow
+def test_a_resumed_run_keeps_the_polished_path_of_the_run_it_resumes(tmp_path):
+    """Issue 49 item 7: the best verified path is saved as it improves (``best.json``); after
+    kill -9 the resumed run starts from it, verified again, rather than from the tree alone
+    (one iteration of the tree does not get around the obstacle)."""
+    folder = tmp_path / "run"
+    argv = [sys.executable, "-m", "resarm_drake.cli", "plan", "--arm", "ra2", "--obstacle",
+            "0.8", "0", "0.2", "--time-budget", "300", "--out", str(folder)]
+    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 280  # a fresh install compiles its kernels first
+    while not (folder / "best.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    saved = json.loads((folder / "best.json").read_text())
+    r = subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", "--resume",
+                        str(folder), "--iterations", "1", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == EXIT_OK, r.stderr[-2000:]
+    out = json.loads(r.stdout)
+    assert out["verified"] and out["duration"] <= saved["duration"] + 1e-12
+    assert any(c["source"].startswith("resumed") for c in out["classes"]), out["classes"]

@@ -1,15 +1,31 @@
-"""Sampling-based planning: RRT* over interfaces (sampler, metric, steering, validity)."""
+"""Sampling-based planning: RRT* over interfaces (sampler, metric, steering, validity).
 
-from .metrics import ScaledEuclidean
-from .presets import PRESETS, PlannerConfig, default_config, resolve_config
-from .result import PlanResult, PlanStatus
-from .rrt_star import RRTStar, RRTStarSettings, TreeResult
-from .runner import build_planner, default_region
-from .sampling import BoxSampler, InformedSampler, PathBiasedSampler
-from .scenario import Scenario
-from .validity import JointLimitValidity
+The names below are imported on first use (PEP 562): a run whose map proves at once that
+no motion exists loads none of the compiled steering.
+"""
 
-__all__ = ["PRESETS", "BoxSampler", "InformedSampler", "JointLimitValidity", "PathBiasedSampler",
-           "PlanResult", "PlanStatus", "PlannerConfig", "RRTStar", "RRTStarSettings",
-           "ScaledEuclidean", "Scenario", "TreeResult", "build_planner", "default_config",
-           "default_region", "resolve_config"]
+import importlib
+
+#: name -> module (relative to this package) that defines it
+_WHERE = {"ScaledEuclidean": ".metrics", "PRESETS": ".presets", "PlannerConfig": ".presets",
+          "default_config": ".presets", "resolve_config": ".presets", "PlanResult": ".result",
+          "PlanStatus": ".result", "RRTStar": ".rrt_star", "RRTStarSettings": ".rrt_star",
+          "TreeResult": ".rrt_star", "build_planner": ".runner", "default_region": ".runner",
+          "BoxSampler": ".sampling", "InformedSampler": ".sampling",
+          "PathBiasedSampler": ".sampling", "Scenario": ".scenario",
+          "JointLimitValidity": ".validity"}
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_WHERE[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
+
+
+__all__ = sorted(_WHERE)

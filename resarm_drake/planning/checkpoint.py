@@ -25,6 +25,9 @@ from ..errors import ResarmError
 from ..files import atomic_write_bytes, jsonable
 
 CHECKPOINT_FILE = "checkpoint.npz"
+#: The best verified path of a run so far, written whenever it improves (a run killed
+#: before its end resumes from it as well as from the tree's checkpoint).
+BEST_FILE = "best.json"
 #: Format of ``checkpoint.npz`` (1 was tree.npz + planner_state.json, not atomic as a set).
 CHECKPOINT_VERSION = 2
 _ARRAYS = ("states", "parent", "cost", "edge_ptr", "edge_torques", "edge_durations")

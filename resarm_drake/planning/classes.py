@@ -87,6 +87,8 @@ class Polisher:
         self.should_stop = should_stop or (lambda: False)
         #: [wall since t0 [s], duration [s], source] each time the best verified path improves
         self.timeline = []
+        #: called with the new best entry each time the best verified path improves
+        self.on_improve = None
         #: seconds left of the run's budget (a polish needs :data:`MIN_POLISH_S` to start)
         self.time_left = time_left or (lambda: math.inf)
         #: perf_counter time after which a running polish stops simulating (None: none)
@@ -120,7 +122,8 @@ class Polisher:
     def _offer(self, label, duration, segments, source, planned, check, quick=False):
         cur = self.classes.get(label)
         b = self.best()
-        if b is None or duration < b["duration"] - 1e-12:
+        improved = b is None or duration < b["duration"] - 1e-12
+        if improved:
             self.timeline.append([time.perf_counter() - self.t0, float(duration), source])
         if cur is None or duration < cur["duration"] - 1e-12:
             self.classes[label] = {"class": label, "duration": float(duration),
@@ -128,6 +131,8 @@ class Polisher:
                                                 for t, d in segments],
                                    "source": source, "planned": planned, "check": check,
                                    "quick": quick}
+        if improved and self.on_improve is not None:
+            self.on_improve(self.classes[label])
 
     def polish_path(self, segments, source: str, feasible_input: bool = True,
                     quick: bool = True):

@@ -87,11 +87,12 @@ class PlanRun:
 
     def __init__(self, arm, steer, scenario, stop, *, owner=None, checkpoint=None, resume=None,
                  out_dir=None, progress=False, all_classes=True, checkpoint_every=30.0,
-                 background=None, budget_start=None):
+                 background=None, budget_start=None, early_map=None):
         from .runner import region_of
         self.t_run = time.perf_counter()
         self.arm, self.steer = arm, steer
-        self.approximate = steer.name == "approx-analytic"  # its edges: the approximate model
+        # its edges: the approximate model
+        self.approximate = steer is not None and steer.name == "approx-analytic"
         if self.approximate and scenario.config.polish:
             scenario = scenario.with_settings(polish=False)
         self.scenario, self.config = scenario, scenario.config
@@ -113,6 +114,7 @@ class PlanRun:
         self.deadline = Deadline(t0, None if self.config.iterations is not None
                                  or budget is None else max(0.5 * budget, budget - reserve))
         self.cspace, self.certificate, self.routes = None, None, []
+        self.early_map = early_map  # (map, certificate) computed before the run, or None
         self.optimum = self.polisher = self.planner = self.check = self.tree = None
         self.seeds = []  # the collocation seeds' entries, in the order they came
         self.seed_wall = 0.0
@@ -188,8 +190,11 @@ class PlanRun:
         if not (self.arm.ndof == 2 and self.obstacles):
             return False
         from .cspace import map_and_certificate
-        self.cspace, self.certificate = map_and_certificate(
-            self.arm, self.obstacles, self.start, self.goal, deadline=self.deadline.end)
+        if self.early_map is not None:
+            self.cspace, self.certificate = self.early_map
+        else:
+            self.cspace, self.certificate = map_and_certificate(
+                self.arm, self.obstacles, self.start, self.goal, deadline=self.deadline.end)
         if self.certificate is not None:
             self.say(f"no motion exists: {self.certificate['reason']} ({self.cspace.shape[0]} x "
                      f"{self.cspace.shape[1]} cells, bound {1e3 * self.cspace.bound:.2f} mm)")
@@ -235,6 +240,10 @@ class PlanRun:
                                      fast=self.steer.fast, h_max=self.steer.h_max,
                                      t0=self.t_run, should_stop=self.stopped,
                                      time_left=self.deadline.left, deadline=self.deadline.end)
+            if self.out_dir is not None:
+                self.polisher.on_improve = self.save_best
+            if self.resume is not None:
+                self.restore_best()
             direct_ok = False
             if self.optimum.success and self._may_clear(self.optimum.segments):
                 from ..steering.verify import check_segments
@@ -256,6 +265,47 @@ class PlanRun:
             if b is not None:
                 self.say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
         self.seed_wall = time.perf_counter() - self.t_run
+
+    def save_best(self, entry):
+        """The run folder's ``best.json``: the best verified path so far, with the problem
+        and the settings it belongs to (a run killed before its end resumes from it)."""
+        from .checkpoint import BEST_FILE
+        from ..files import atomic_write_text, strict_json
+        record = {"problem": self.problem, "owner": self.owner, "duration": entry["duration"],
+                  "class": entry["class"], "source": entry["source"],
+                  "segments": Controls.json_of(entry["segments"])}
+        try:
+            atomic_write_text(self.out_dir / BEST_FILE, strict_json(record, indent=1))
+        except OSError as exc:  # the run goes on; the answer is still printed and returned
+            self.write_errors.append(f"best path: {exc}")
+
+    def restore_best(self):
+        """A resumed run's saved best path (``best.json``), verified again before it counts;
+        a file of another problem or run, or one that does not verify, is left out."""
+        import json as _json
+
+        from .checkpoint import BEST_FILE
+        from ..steering.verify import check_segments
+        from pathlib import Path
+        path = Path(self.resume) / BEST_FILE
+        if not path.is_file():
+            return
+        try:
+            record = _json.loads(path.read_text())
+            if record["problem"] != self.problem or record["owner"] != self.owner:
+                raise ValueError("another problem or run")
+            segments = list(Controls.from_json(record["segments"], self.arm.ndof))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            self.say(f"{path} is not this run's best path ({exc}): left out")
+            return
+        chk = check_segments(self.arm, self.start, self.goal, segments,
+                             self.steer.goal_tolerance + 1e-6, obstacles=self.obstacles)
+        if chk.verified:
+            self.polisher.add_verified(segments, f"resumed ({record['source']})",
+                                       chk.without_simulation())
+            self.say(f"resumed the saved best path: {record['duration']:.6f} s")
+        else:
+            self.say(f"{path}: the saved path does not verify again: left out")
 
     def build_tree(self):
         """The RRT* for the budget left (restored from a resumed run's checkpoint)."""
@@ -449,7 +499,10 @@ class PlanRun:
         self.interrupted = False
         out = dict(self.problem)
         out.update({
-            "steering": self.steer.name, "settings": self.config.to_json(),
+            # no steering was built (the map came first): a two-dof arm's default is bang-bang
+            "steering": self.steer.name if self.steer is not None else
+            (self.config.steering or "bang-bang"),
+            "settings": self.config.to_json(),
             "status": PlanStatus.INFEASIBLE.value, "duration": None, "segments": [],
             "verified": False, "reason": "no motion exists: " + self.certificate["reason"],
             "certificate": self.certificate, "cspace": _map_json(self.cspace, []),

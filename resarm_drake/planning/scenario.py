@@ -30,6 +30,8 @@ from ..errors import ParameterError
 from .presets import PlannerConfig, default_config
 
 #: ``settings.json``: the file name in a run folder and its format version.
+#: The arm file of a run on an arm of one's own, in its run folder.
+ARM_FILE = "arm.yaml"
 SETTINGS_FILE = "settings.json"
 SETTINGS_VERSION = 2
 
@@ -177,6 +179,37 @@ class Scenario:
         atomic_write_text(path, strict_json({**self.to_json(), **(extra or {})}, indent=1))
         return path
 
+    @staticmethod
+    def save_arm(folder, model) -> Path | None:
+        """An arm file's arm in ``folder`` (:data:`ARM_FILE`), so that the run resumes on
+        the arm it ran on wherever the original file went; None for a built-in arm.  A
+        generated URDF is left out (it is generated again, the same); a URDF of one's own
+        keeps its absolute path."""
+        import tempfile
+
+        import yaml
+
+        from ..arms.armfile import arm_dict, builtin
+        from ..files import atomic_write_text
+        params = model.params
+        if params.name in ("linear1", "ra1", "ra2") and params == builtin(params.name):
+            return None
+        data = arm_dict(params)
+        generated = Path(tempfile.gettempdir()) / "resarm_drake_urdf"
+        if Path(data["urdf"]).parent == generated:
+            data.pop("urdf")
+        path = Path(folder) / ARM_FILE
+        atomic_write_text(path, yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
+        return path
+
+    @staticmethod
+    def load_arm(folder, name: str):
+        """The arm of a run folder: its saved arm file (:meth:`save_arm`), or the built-in
+        arm ``name``."""
+        from ..arms import load_arm
+        path = Path(folder) / ARM_FILE
+        return load_arm(str(path) if path.is_file() else name)
+
     @classmethod
     def load(cls, folder) -> Scenario:
         """The scenario of a run folder (its ``settings.json``); ParameterError naming the file."""
@@ -192,4 +225,4 @@ class Scenario:
                                  f"({type(exc).__name__}: {exc})") from None
 
 
-__all__ = ["SETTINGS_FILE", "SETTINGS_VERSION", "Scenario"]
+__all__ = ["ARM_FILE", "SETTINGS_FILE", "SETTINGS_VERSION", "Scenario"]
