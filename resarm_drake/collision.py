@@ -171,28 +171,39 @@ class DrakeCollisionChecker:
 
 @njit(cache=True)
 def _min_clearance(Q, link_len, cap_r, obs, out):
-    """Clearance [m] of each configuration (rows of Q) to the grown obstacles (rows x, y, R)."""
+    """Clearance [m] of each configuration (rows of Q) to the grown obstacles (rows x, y, R,
+    lb), exact.  Obstacles come sorted by ``lb``, a lower bound on their clearance from any
+    configuration (:meth:`FastCollisionChecker.__init__`): once it reaches the smallest
+    clearance found, no obstacle left can be nearer, and the loop ends (a broad phase that
+    keeps a scene of many obstacles, most out of reach, fast)."""
     n = Q.shape[0]
     nl = link_len.shape[0]
+    ax_ = np.empty(nl)
+    ay_ = np.empty(nl)
+    dx = np.empty(nl)
+    dy = np.empty(nl)
     for i in range(n):
         bx, by, ang = 0.0, 0.0, 0.0
-        best = 1e300
         for k in range(nl):
             ang += Q[i, k]
             c, s = math.cos(ang), math.sin(ang)
-            ax_, ay_ = bx + cap_r[k] * c, by + cap_r[k] * s  # capsule axis start
+            ax_[k], ay_[k] = bx + cap_r[k] * c, by + cap_r[k] * s  # capsule axis start
             ex, ey = bx + (link_len[k] - cap_r[k]) * c, by + (link_len[k] - cap_r[k]) * s
-            dx, dy = ex - ax_, ey - ay_
-            dd = dx * dx + dy * dy
-            for j in range(obs.shape[0]):
-                px, py = obs[j, 0] - ax_, obs[j, 1] - ay_
-                t = (px * dx + py * dy) / dd if dd > 0 else 0.0  # eq. 6.16
+            dx[k], dy[k] = ex - ax_[k], ey - ay_[k]
+            bx, by = bx + link_len[k] * c, by + link_len[k] * s
+        best = 1e300
+        for j in range(obs.shape[0]):
+            if obs[j, 3] >= best:
+                break
+            for k in range(nl):
+                dd = dx[k] * dx[k] + dy[k] * dy[k]
+                px, py = obs[j, 0] - ax_[k], obs[j, 1] - ay_[k]
+                t = (px * dx[k] + py * dy[k]) / dd if dd > 0 else 0.0  # eq. 6.16
                 t = min(1.0, max(0.0, t))
-                qx, qy = px - t * dx, py - t * dy
+                qx, qy = px - t * dx[k], py - t * dy[k]
                 d = math.sqrt(qx * qx + qy * qy) - obs[j, 2] - cap_r[k]
                 if d < best:
                     best = d
-            bx, by = bx + link_len[k] * c, by + link_len[k] * s
         out[i] = best
     return out
 
@@ -207,7 +218,13 @@ class FastCollisionChecker:
         caps = capsules(arm.params)
         self._len = np.array([link.length for link in arm.params.links])
         self._cap = np.array([c[0] for c in caps])
-        self._obs = np.array([[o.x, o.y, o.r + self.margin] for o in self.obstacles]).reshape(-1, 3)
+        # each obstacle's lower bound on its clearance from any configuration: every point of
+        # the capsules' axes lies within the arm's reach of the base
+        reach = float(np.sum(self._len))
+        rows = [[o.x, o.y, o.r + self.margin,
+                 math.hypot(o.x, o.y) - (o.r + self.margin) - reach - float(np.max(self._cap))]
+                for o in self.obstacles]
+        self._obs = np.array(sorted(rows, key=lambda r: r[3])).reshape(-1, 4)
 
     def clearance(self, Q) -> np.ndarray:
         """Signed clearance [m] of each configuration (rows of Q, shape (m, ndof))."""

@@ -29,8 +29,8 @@ def _obstacles(count: int) -> list:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("count", [1, 5, 100])
-@pytest.mark.parametrize("budget", [2, 5, 20])
+@pytest.mark.parametrize("budget,count", [(b, c) for c in (1, 5, 100) for b in (2, 5, 20)]
+                         + [(5, 300), (5, 1000)])
 def test_a_budget_cuts_every_phase_and_still_answers(budget, count, tmp_path):
     """Every budget ends in an answer: strict JSON, a verified path or none, ``budget_cut``
     set where the budget cut a phase short, each step's wall time given.  How long each

@@ -312,7 +312,9 @@ def load_yaml_strict(text: str):
     error (PyYAML keeps the last one silently)."""
     import yaml
 
-    class StrictLoader(yaml.SafeLoader):
+    # libyaml's loader where PyYAML has it: a scene of a thousand obstacles reads in
+    # milliseconds, not a second
+    class StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
         pass
 
     def mapping(loader, node, deep=False):
