@@ -116,10 +116,6 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     early_map = None if resumed else _early_map(model, scenario, t_call)
     steer = None
     if early_map is None or early_map[1] is None:
-        # the run's modules, imported outside the budget (as when the package imported them)
-        t_import = time.perf_counter()
-        import_run_modules()
-        t_call += time.perf_counter() - t_import
         from .steering import planner_steering
         steer = planner_steering(model, scenario.config.steering)  # no fallbacks
     lock = None
@@ -152,14 +148,6 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     finally:
         if lock is not None:
             lock.release()
-
-
-def import_run_modules():
-    """Import what a run that plans uses (the steering, the tree, the seeds, the polish)."""
-    import importlib
-    for name in (".steering", ".planning.run", ".planning.runner", ".planning.classes",
-                 ".planning.seeds", ".polish", ".fast_collocation"):
-        importlib.import_module(name, __package__)
 
 
 def _early_map(arm, scenario, t_call):

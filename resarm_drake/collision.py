@@ -147,11 +147,21 @@ class DrakeCollisionChecker:
         self._pctx = plant.GetMyMutableContextFromRoot(self._ctx)
         self._sgctx = sg.GetMyContextFromRoot(self._ctx)
 
-    def distance(self, q) -> float:
-        """Smallest signed distance [m] between a link and a grown obstacle (inf if none)."""
+    def distance(self, q, max_distance: float = math.inf) -> float:
+        """Smallest signed distance [m] between a link and a grown obstacle (inf if none).
+
+        With a finite ``max_distance`` only pairs nearer than it count (inf when none is):
+        Drake's broad phase then skips the far obstacles, which a scene of hundreds needs."""
         self.plant.SetPositions(self._pctx, np.asarray(q, dtype=float))
         query = self.scene_graph.get_query_output_port().Eval(self._sgctx)
         best = math.inf
+        if math.isfinite(max_distance):
+            links, obstacles = set(self.link_ids), set(self.obstacle_ids)
+            for pair in query.ComputeSignedDistancePairwiseClosestPoints(max(0.0, max_distance)):
+                a, b = pair.id_A, pair.id_B
+                if (a in links and b in obstacles) or (b in links and a in obstacles):
+                    best = min(best, pair.distance)
+            return best
         for a in self.link_ids:
             for b in self.obstacle_ids:
                 best = min(best, query.ComputeSignedDistancePairClosestPoints(a, b).distance)

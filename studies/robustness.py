@@ -21,8 +21,15 @@ one strict JSON object (no NaN / Infinity).  Groups:
 * ``commands``: SIGINT / SIGTERM / SIGHUP at random moments of ``optimal`` and
   ``collocate`` (exit 130 with strict JSON, or 0 with the answer), a second signal 10 ms
   after the first;
-* ``budgets``: ``--time-budget`` 2, 5 and 20 s with 1, 5 and 100 obstacles, each ending
-  within the budget plus 3 s.
+* ``budgets``: ``--time-budget`` 2, 5 and 20 s with 1, 5 and 100 obstacles, and 5 s with
+  300 and 1000, each ending within the budget plus 3 s;
+* ``armfiles``: arm files and URDFs whose fields pass but whose model is not the arm's or
+  not well posed, files that are not UTF-8, a device, a key given twice (exit 2, one line);
+* ``groups``: SIGTERM / SIGHUP / SIGINT to the process group of ``collocate`` (what
+  ``timeout``, a closed terminal or a job manager send), exit 130 with strict JSON;
+* ``stdout``: stdout closed and on a full disk (exit 1, one line, the run folder written);
+* ``resume``: a run of an arm file resumed from its folder alone (the file removed); kill -9
+  after the first polished path, resumed for one iteration, keeping that path.
 
 ``tests/test_bad_input.py`` and ``tests/test_interrupts.py`` hold the same
 checks as tests (in-process where they can be); this script is the record.
@@ -223,26 +230,154 @@ def command_signal_cases(seed, n):
 
 
 def budget_cases():
-    """--time-budget 2 / 5 / 20 s with 1 / 5 / 100 obstacles: each within the budget + 3 s."""
+    """--time-budget 2 / 5 / 20 s with 1 / 5 / 100 obstacles, 5 s with 300 and 1000: each
+    within the budget + 3 s."""
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
     from test_budgets import SLACK_S, _obstacles
     rows = []
-    for count in (1, 5, 100):
-        for budget in (2, 5, 20):
-            argv = ["plan", "--arm", "ra2", "--json", "--time-budget", str(budget)]
-            for o in _obstacles(count):
-                argv += ["--obstacle", *map(str, o)]
-            t0 = time.monotonic()
-            p = subprocess.run(CLI + argv, capture_output=True, text=True, timeout=budget + 300)
-            wall = time.monotonic() - t0
-            problems = _judge(p.returncode if p.returncode == 1 else p.returncode, p.stdout,
-                              p.stderr, p.returncode if p.returncode in (0, 1) else 0, True)
-            if wall > budget + SLACK_S:
-                problems.append(f"{wall:.1f} s")
-            rows.append({"group": "budgets", "case": f"plan, {count} obstacles, budget {budget} s",
-                         "expected": f"<= {budget + SLACK_S:g} s", "got": f"{wall:.1f} s",
-                         "ok": not problems, "problems": "; ".join(problems), "message": "",
-                         "wall_s": round(wall, 1)})
+    for count, budget in [(c, b) for c in (1, 5, 100) for b in (2, 5, 20)] + [(300, 5),
+                                                                               (1000, 5)]:
+        argv = ["plan", "--arm", "ra2", "--json", "--time-budget", str(budget)]
+        for o in _obstacles(count):
+            argv += ["--obstacle", *map(str, o)]
+        t0 = time.monotonic()
+        p = subprocess.run(CLI + argv, capture_output=True, text=True, timeout=budget + 300)
+        wall = time.monotonic() - t0
+        problems = _judge(p.returncode if p.returncode == 1 else p.returncode, p.stdout,
+                          p.stderr, p.returncode if p.returncode in (0, 1) else 0, True)
+        if wall > budget + SLACK_S:
+            problems.append(f"{wall:.1f} s")
+        rows.append({"group": "budgets", "case": f"plan, {count} obstacles, budget {budget} s",
+                     "expected": f"<= {budget + SLACK_S:g} s", "got": f"{wall:.1f} s",
+                     "ok": not problems, "problems": "; ".join(problems), "message": "",
+                     "wall_s": round(wall, 1)})
+    return rows
+
+
+def armfile_cases(tmp):
+    """The model checks at load (tests/test_armfile.py's BAD_MODELS and bounded reads)."""
+    import yaml
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    from test_armfile import BAD_MODELS, PROTO
+    cases = []
+    for k, (name, (change, urdf, _needle)) in enumerate(sorted(BAD_MODELS.items())):
+        folder = tmp / f"arm{k}"
+        folder.mkdir()
+        data = json.loads(json.dumps(PROTO))
+        data["name"] = f"bad{k}"
+        change(data)
+        if urdf is not None:
+            (folder / "own.urdf").write_text(urdf)
+            data["urdf"] = "own.urdf"
+        (folder / "arm.yaml").write_text(yaml.safe_dump(data))
+        cases.append(("armfiles", ["optimal", "--arm", str(folder / "arm.yaml")], 2))
+    base = yaml.safe_dump(PROTO)
+    (tmp / "latin1.yaml").write_bytes(base.encode() + b"# caf\xe9\n")
+    (tmp / "zero.yaml").symlink_to("/dev/zero")
+    (tmp / "twice.yaml").write_text(base + "name: other\n")
+    big = json.loads(json.dumps(PROTO))
+    big["links"][0]["mass"] = 10 ** 400
+    (tmp / "digits.yaml").write_text(yaml.safe_dump(big))
+    for name in ("latin1.yaml", "zero.yaml", "twice.yaml", "digits.yaml"):
+        cases.append(("armfiles", ["optimal", "--arm", str(tmp / name)], 2))
+    return cases
+
+
+def group_signal_cases(seed, n):
+    """A signal to the whole process group of collocate (ra2, an obstacle, 81 knots)."""
+    rng = np.random.default_rng(seed + 2)
+    argv = ["collocate", "--arm", "ra2", "--obstacle", "0.8", "0", "0.2", "--knots", "81",
+            "--json"]
+    rows = []
+    for sig in ("SIGTERM", "SIGHUP", "SIGINT"):
+        for delay in np.r_[rng.uniform(0.05, 1.0), rng.uniform(1.0, 8.0, max(0, n - 1))]:
+            p = subprocess.Popen(CLI + argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True, start_new_session=True)
+            time.sleep(float(delay))
+            try:
+                os.killpg(p.pid, getattr(signal, sig))
+            except ProcessLookupError:
+                pass
+            out, err = p.communicate(timeout=300)
+            problems = _judge(p.returncode, out, err, 130, True)
+            rows.append({"group": "groups", "case": f"{' '.join(argv)}: {sig} to the group at "
+                                                    f"{delay:.2f} s",
+                         "expected": 130, "got": p.returncode, "ok": not problems,
+                         "problems": "; ".join(problems), "message": "", "wall_s": ""})
+    return rows
+
+
+def stdout_cases(tmp):
+    """stdout closed (>&-) and on a full disk (/dev/full): exit 1, one line, folder written."""
+    rows = []
+    for where in ("closed", "full disk"):
+        folder = tmp / f"stdout-{where.replace(' ', '-')}"
+        argv = ["plan", "--arm", "ra1", "--iterations", "20", "--out", str(folder), "--json"]
+        if where == "closed":
+            p = subprocess.run(CLI + argv, stderr=subprocess.PIPE, text=True, timeout=300,
+                               preexec_fn=lambda: os.close(1))
+        else:
+            with open("/dev/full", "w") as full:
+                p = subprocess.run(CLI + argv, stdout=full, stderr=subprocess.PIPE, text=True,
+                                   timeout=300)
+        lines = [ln for ln in p.stderr.splitlines() if ln.strip() and not ln.startswith("[")]
+        problems = [] if p.returncode == 1 else [f"exit {p.returncode}"]
+        if "Traceback" in p.stderr or len(lines) != 1:
+            problems.append(f"{len(lines)} error lines")
+        if not (folder / "result.json").is_file():
+            problems.append("no result.json")
+        rows.append({"group": "stdout", "case": f"plan --out, stdout {where}", "expected": 1,
+                     "got": p.returncode, "ok": not problems, "problems": "; ".join(problems),
+                     "message": lines[-1][:110] if lines else "", "wall_s": ""})
+    return rows
+
+
+def resume_cases(tmp):
+    """An arm file's run resumed from its folder alone; kill -9 after the first polished
+    path, then a resume of one iteration that keeps it."""
+    import yaml
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    from test_armfile import PROTO
+    rows = []
+    arm_file = tmp / "proto2.yaml"
+    arm_file.write_text(yaml.safe_dump(PROTO))
+    folder = tmp / "resume-arm"
+    p = subprocess.run(CLI + ["plan", "--arm", str(arm_file), "--iterations", "20", "--out",
+                              str(folder), "--json"], capture_output=True, text=True,
+                       timeout=600)
+    arm_file.unlink()
+    r = subprocess.run(CLI + ["plan", "--resume", str(folder), "--iterations", "5", "--json"],
+                       capture_output=True, text=True, timeout=600)
+    problems = _judge(r.returncode, r.stdout, r.stderr, 0, True) if p.returncode == 0 else \
+        [f"first run exit {p.returncode}"]
+    rows.append({"group": "resume", "case": "arm file removed, --resume DIR", "expected": 0,
+                 "got": r.returncode, "ok": not problems, "problems": "; ".join(problems),
+                 "message": "", "wall_s": ""})
+    folder = tmp / "resume-kill"
+    run = subprocess.Popen(CLI + ["plan", "--arm", "ra2", "--obstacle", "0.8", "0", "0.2",
+                                  "--time-budget", "300", "--out", str(folder)],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 280
+    while not (folder / "best.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    run.send_signal(signal.SIGKILL)
+    run.wait()
+    problems = []
+    try:
+        saved = json.loads((folder / "best.json").read_text())["duration"]
+        r = subprocess.run(CLI + ["plan", "--resume", str(folder), "--iterations", "1",
+                                  "--json"], capture_output=True, text=True, timeout=600)
+        problems = _judge(r.returncode, r.stdout, r.stderr, 0, True)
+        got = json.loads(r.stdout)["duration"] if r.returncode == 0 else None
+        if got is None or got > saved + 1e-12:
+            problems.append(f"resumed {got} s, saved {saved:.6f} s")
+    except (OSError, ValueError, KeyError) as exc:
+        problems.append(str(exc))
+        got, saved = None, None
+    rows.append({"group": "resume", "case": "kill -9 after the first polish, --resume "
+                                            "--iterations 1", "expected": "0, kept",
+                 "got": f"{got} s (saved {saved} s)", "ok": not problems,
+                 "problems": "; ".join(problems), "message": "", "wall_s": ""})
     return rows
 
 
@@ -302,12 +437,13 @@ def signal_cases(tmp, seed, n):
     return rows
 
 
-GROUPS = ("flags", "files", "output", "contract", "signals", "commands", "budgets")
+GROUPS = ("flags", "files", "output", "contract", "armfiles", "signals", "commands", "groups",
+          "stdout", "resume", "budgets")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/robustness")
+    ap.add_argument("--out", default="results", help="folder of robustness.csv")
     ap.add_argument("--seed", type=int, default=0, help="seed of the signal moments")
     ap.add_argument("--signals", type=int, default=3, help="moments per arm and signal")
     ap.add_argument("--quick", action="store_true", help="a few cases of each group")
@@ -319,7 +455,7 @@ def main(argv=None):
     tmp = Path(tempfile.mkdtemp(prefix="resarm-robustness-"))
     try:
         cases = [c for c in flag_cases(tmp) + file_cases(tmp) + output_cases(tmp)
-                 + contract_cases(tmp) if c[0] in wanted]
+                 + contract_cases(tmp) + armfile_cases(tmp) if c[0] in wanted]
         if args.quick:
             cases = cases[::12]
         rows = []
@@ -331,6 +467,8 @@ def main(argv=None):
         if not args.quick:
             later = ((signal_cases, (tmp, args.seed, args.signals), "signals"),
                      (command_signal_cases, (args.seed, args.signals), "commands"),
+                     (group_signal_cases, (args.seed, args.signals), "groups"),
+                     (stdout_cases, (tmp,), "stdout"), (resume_cases, (tmp,), "resume"),
                      (budget_cases, (), "budgets"))
             for r in (r for fn, fn_args, group in later if group in wanted
                       for r in fn(*fn_args)):

@@ -126,3 +126,25 @@ def test_plan_ra2_bad_input(args, needle):
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], p.stderr
+
+
+def test_the_tree_steers_on_one_thread_while_the_seeds_process_works():
+    """Issue 48 item 4: while the seeds' process collocates on the other core, the tree's
+    compiled screen runs on one thread (its two threads would wait on each other); the
+    threads are given back when the seeds end or the run does, and the run reports its
+    steering calls per second in that phase."""
+    import numba
+    threads_before = numba.get_num_threads()
+    seen = []
+
+    def should_stop():
+        seen.append(numba.get_num_threads())
+        return False
+
+    res = rd.plan("ra2", obstacles=[(0.8, 0.0, 0.2)], seed=0, time_budget=8.0,
+                  should_stop=should_stop)
+    assert res["tree_threads_with_seeds"] == 1
+    assert 1 in seen  # asked between the tree's iterations, while the seeds worked
+    assert numba.get_num_threads() == threads_before
+    rate = res["steer_calls_per_s_with_seeds"]
+    assert rate is None or rate > 0

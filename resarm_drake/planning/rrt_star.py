@@ -28,6 +28,7 @@ shifts the cost of the whole subtree by the same amount.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -490,7 +491,8 @@ class RRTStar:
             should_stop=None, until=None, on_improvement=None) -> TreeResult:
         """Iterate until the iteration count or the time budget is spent.
 
-        ``progress(planner)`` is called about every second; ``checkpoint(planner)``
+        ``progress(planner)`` is called after the first iteration and then about every
+        second; ``checkpoint(planner)``
         as soon as the first solution is found, then every ``checkpoint_every``
         seconds and at the end (also on Ctrl-C).
         ``should_stop()`` is asked before every iteration: True ends the run there
@@ -502,7 +504,8 @@ class RRTStar:
         """
         s = self.settings
         self._t0 = time.perf_counter()
-        last_p = last_c = self._t0
+        last_c = self._t0
+        last_p = -math.inf  # the first progress report comes after the first iteration
         self.run_start_iteration = start_iter = self.iteration
         try:
             while True:

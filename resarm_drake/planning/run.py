@@ -120,6 +120,8 @@ class PlanRun:
         self.seed_wall = 0.0
         self.write_errors = []
         self._state = {"polished_cost": None}
+        self._threads = None  # numba's threads to restore once the seeds' process ends
+        self._rates = {}  # (time, steering calls) when the seeds' process started / ended
 
     # ------------------------------------------------------------------ helpers
     def say(self, msg):
@@ -143,6 +145,38 @@ class PlanRun:
     def poll_seeds(self):
         if self.background is not None and not self.background.done and not self.stop():
             self.take_seeds(self.background.poll())
+            if self.background.done:
+                self._seeds_ended()
+
+    # the tree's compiled screen (numba, parallel) on one thread while the seeds' process
+    # keeps the other core busy: its two threads otherwise wait on each other, several
+    # times slower than one thread alone (issue 48)
+    def _tree_on_one_thread(self):
+        import numba
+        self._threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        self._rates["seeds_started"] = (time.perf_counter(), self._steer_calls())
+
+    def _seeds_ended(self):
+        if self._threads is not None:
+            import numba
+            numba.set_num_threads(self._threads)
+            self._threads = None
+            self._rates["seeds_ended"] = (time.perf_counter(), self._steer_calls())
+
+    def _steer_calls(self) -> int:
+        return 0 if self.planner is None else int(self.planner.counters.get("steer_calls", 0))
+
+    def _steer_rates(self) -> dict:
+        """The tree's steering calls per second while the seeds' process worked (on one
+        thread) and after it (on all), as measured in this run."""
+        out = {"tree_threads_with_seeds": 1 if "seeds_started" in self._rates else None}
+        a, b, c = (self._rates.get(k) for k in ("seeds_started", "seeds_ended", "tree_ended"))
+        for key, (p, q) in (("steer_calls_per_s_with_seeds", (a, b or c)),
+                            ("steer_calls_per_s_after_seeds", (b, c))):
+            out[key] = None if p is None or q is None or q[0] - p[0] < 0.5 else \
+                round((q[1] - p[1]) / (q[0] - p[0]), 1)
+        return out
 
     def guide(self):
         """Point the tree's path-biased samples at the best polished path, or, until there
@@ -364,10 +398,14 @@ class PlanRun:
         """RRT* until the budget, the iterations or a stop; then its best path verified."""
         from .runner import verify_plan
         self.build_tree()
+        if self.background is not None and not self.background.done:
+            self._tree_on_one_thread()
         try:
             self.planner.run(progress=self.on_progress, checkpoint=self.save_checkpoint,
                              should_stop=self.stopped, checkpoint_every=self.checkpoint_every)
         finally:
+            self._rates["tree_ended"] = (time.perf_counter(), self._steer_calls())
+            self._seeds_ended()
             if self.background is not None:
                 self.take_seeds(self.background.poll())
                 self.seeds.extend(self.background.close())
@@ -436,7 +474,7 @@ class PlanRun:
             "planner_wall_s": tree.wall_s, "seed_wall_s": self.seed_wall,
             "goal_tolerance": self.planner.settings.goal_tolerance,
             "optimum": self.optimum.duration if self.optimum.success else None,
-            "interrupted": self.interrupted,
+            "interrupted": self.interrupted, **self._steer_rates(),
         }
         for k in ("steer_calls", "steer_successes", "rewire_attempts", "rewire_successes",
                   "goal_attempts", "goal_successes"):

@@ -207,7 +207,10 @@ def certified_clearance(arm, sim, segments, obstacles):
     c0 = exact.clearance(sim.states)
     target = float(c0.min()) - REFINE_SLACK
     drake = DrakeCollisionChecker(arm, obstacles)
-    on_drake = min(drake.distance(x[:n]) for x in sim.states)
+    # only pairs nearer than the exact clearance can lower it: Drake's broad phase skips the
+    # rest (inf where no pair is nearer)
+    on_drake = min(drake.distance(x[:n], max_distance=float(c))
+                   for x, c in zip(sim.states, c0))
     return min(float(c0.min()), on_drake), min(bound(sim.times, sim.states, 0, c0), on_drake)
 
 
