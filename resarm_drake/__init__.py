@@ -37,17 +37,9 @@ _WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
           "make_steering": ".steering"}
 
 
-def __getattr__(name):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-    value = getattr(importlib.import_module(_WHERE[name], __name__), name)
-    globals()[name] = value
-    return value
+from ._lazy import lazy_attributes  # noqa: E402
 
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE) | {"polish"})
+__getattr__, __dir__ = lazy_attributes(globals(), _WHERE, extra=("polish",))
 
 
 class _Package(type(_early_signals)):

@@ -268,7 +268,8 @@ def cmd_optimal(args) -> int:
     _check_output("plot", args.plot)
     _check_output("csv", args.csv)
     _check_output("html", args.html)
-    _require_distinct(start, goal)
+    from .steering.common import require_distinct
+    require_distinct(start, goal)
     stop = args.stop
     t0 = time.perf_counter()
     # the first call loads the compiled kernels: made on the arm's default pair (quick),
@@ -376,7 +377,8 @@ def cmd_collocate(args) -> int:
         raise UsageError("--obstacle applies to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
         raise UsageError(msg)
-    _require_distinct(start, goal)
+    from .steering.common import require_distinct
+    require_distinct(start, goal)
     bb = make_steering(arm, "bang-bang")(start, goal)
     initial = bb if bb.success else None
     if args.init_from:
@@ -460,14 +462,6 @@ def _interrupted(args, arm, start, goal) -> int:
                            "interrupted": True, "verified": False, "duration": None}))
     print("resarm: interrupted", file=sys.stderr)
     return EXIT_INTERRUPTED
-
-
-def _require_distinct(start, goal):
-    """Start == goal (within the goal tolerance) is bad input: there is nothing to move."""
-    from .steering.common import GOAL_TOLERANCE, goal_distance
-    if goal_distance(start, goal) <= GOAL_TOLERANCE:
-        raise UsageError("the start and goal states are the same (within the goal tolerance "
-                         f"{GOAL_TOLERANCE:g}): nothing to move")
 
 
 def _verify_collocation(arm, start, goal, res, obstacles, stop) -> dict:

@@ -141,6 +141,7 @@ class DrakeCollisionChecker:
         for k in range(arm.ndof):
             body = plant.GetBodyByName(f"link{k + 1}")
             self.link_ids.extend(plant.GetCollisionGeometriesForBody(body))
+        self._link_set, self._obstacle_set = set(self.link_ids), set(self.obstacle_ids)
         self.diagram = builder.Build()
         self.plant, self.scene_graph = plant, sg
         self._ctx = self.diagram.CreateDefaultContext()
@@ -156,7 +157,7 @@ class DrakeCollisionChecker:
         query = self.scene_graph.get_query_output_port().Eval(self._sgctx)
         best = math.inf
         if math.isfinite(max_distance):
-            links, obstacles = set(self.link_ids), set(self.obstacle_ids)
+            links, obstacles = self._link_set, self._obstacle_set
             for pair in query.ComputeSignedDistancePairwiseClosestPoints(max(0.0, max_distance)):
                 a, b = pair.id_A, pair.id_B
                 if (a in links and b in obstacles) or (b in links and a in obstacles):

@@ -180,7 +180,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     from .arms.simulate import resimulate
     from .collision import as_obstacles, endpoint_conflict
     from .errors import require_int, require_number
-    from .steering.common import GOAL_TOLERANCE, goal_distance
+    from .steering.common import goal_distance, require_distinct
 
     arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
     knots = require_int("knots", knots, 5, 10_000)
@@ -193,13 +193,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     if init == "route" and (route is None or np.asarray(route).ndim != 2
                             or len(route) < 2 or np.asarray(route).shape[1] != arm.ndof):
         raise ParameterError(f"init 'route' needs configurations of shape (m >= 2, {arm.ndof})")
-    if not width > 0:
-        raise ParameterError(f"friction width must be > 0, got {width}")
     start = arm.check_state(start, "start state")
     goal = arm.check_state(goal, "goal state")
-    if goal_distance(start, goal) <= GOAL_TOLERANCE:
-        raise ParameterError("the start and goal states are the same (within the goal "
-                             f"tolerance {GOAL_TOLERANCE:g}): nothing to move")
+    require_distinct(start, goal)
     if obstacles and arm.ndof != 2:
         raise ParameterError("obstacles apply to the two-dof arm (ra2)")
     if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):

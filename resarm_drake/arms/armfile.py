@@ -437,12 +437,17 @@ def urdf_text(p: ArmParams) -> str:
     return "\n".join(out) + "\n"
 
 
+def generated_urdf_folder() -> Path:
+    """The cache folder of the generated URDFs."""
+    import tempfile
+    return Path(tempfile.gettempdir()) / "resarm_drake_urdf"
+
+
 def write_urdf(p: ArmParams) -> Path:
     """The generated URDF in a cache folder, named by its content (the same file gives the
     same path)."""
-    import tempfile
     text = urdf_text(p)
-    folder = Path(tempfile.gettempdir()) / "resarm_drake_urdf"
+    folder = generated_urdf_folder()
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{p.name}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.is_file():

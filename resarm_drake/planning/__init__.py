@@ -4,7 +4,7 @@ The names below are imported on first use (PEP 562): a run whose map proves at o
 no motion exists loads none of the compiled steering.
 """
 
-import importlib
+from .._lazy import lazy_attributes
 
 #: name -> module (relative to this package) that defines it
 _WHERE = {"ScaledEuclidean": ".metrics", "PRESETS": ".presets", "PlannerConfig": ".presets",
@@ -16,16 +16,6 @@ _WHERE = {"ScaledEuclidean": ".metrics", "PRESETS": ".presets", "PlannerConfig":
           "JointLimitValidity": ".validity"}
 
 
-def __getattr__(name):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_WHERE[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE))
-
+__getattr__, __dir__ = lazy_attributes(globals(), _WHERE)
 
 __all__ = sorted(_WHERE)

@@ -29,9 +29,9 @@ import numpy as np
 from ..errors import ParameterError
 from .presets import PlannerConfig, default_config
 
-#: ``settings.json``: the file name in a run folder and its format version.
 #: The arm file of a run on an arm of one's own, in its run folder.
 ARM_FILE = "arm.yaml"
+#: ``settings.json``: the file name in a run folder and its format version.
 SETTINGS_FILE = "settings.json"
 SETTINGS_VERSION = 2
 
@@ -185,18 +185,16 @@ class Scenario:
         the arm it ran on wherever the original file went; None for a built-in arm.  A
         generated URDF is left out (it is generated again, the same); a URDF of one's own
         keeps its absolute path."""
-        import tempfile
-
         import yaml
 
-        from ..arms.armfile import arm_dict, builtin
+        from ..arms.armfile import ARMS, arm_dict, generated_urdf_folder
         from ..files import atomic_write_text
         params = model.params
-        if params.name in ("linear1", "ra1", "ra2") and params == builtin(params.name):
+        # the built-in arms keep their own entries (an arm file may not take their names)
+        if params.name in ("linear1", "ra1", "ra2") and params == ARMS[params.name]:
             return None
         data = arm_dict(params)
-        generated = Path(tempfile.gettempdir()) / "resarm_drake_urdf"
-        if Path(data["urdf"]).parent == generated:
+        if Path(data["urdf"]).parent == generated_urdf_folder():
             data.pop("urdf")
         path = Path(folder) / ARM_FILE
         atomic_write_text(path, yaml.safe_dump(data, sort_keys=False, default_flow_style=None))

@@ -45,6 +45,13 @@ def stiffness_step(arm, fast, grid: int = 2001) -> float:
     return STEP_PHASE / math.sqrt(slope * inv)
 
 
+def require_distinct(start, goal):
+    """Start == goal (within the goal tolerance) is bad input: there is nothing to move."""
+    if goal_distance(start, goal) <= GOAL_TOLERANCE:
+        raise ParameterError("the start and goal states are the same (within the goal "
+                             f"tolerance {GOAL_TOLERANCE:g}): nothing to move")
+
+
 def state_scale(ndof: int, velocity_weight: float = VELOCITY_WEIGHT) -> np.ndarray:
     """Per-component weights of the scaled metric: 1 for angles, w for speeds."""
     return np.concatenate([np.ones(ndof), np.full(ndof, velocity_weight)])
