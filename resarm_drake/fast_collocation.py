@@ -19,7 +19,8 @@ import time
 import numpy as np
 from numba import njit
 
-from .arms.fast.kernels import bias_term, mass_matrix, motor_jacobian, spring_torque_and_slope
+from .arms.fast.kernels import (bias_term, gravity_two_dof, mass_matrix, motor_jacobian,
+                                spring_torque_and_slope)
 from .arms.fast.layout import FC0, FC1, FV0, FV1, NDOF, pack_params
 from .collocation import (FRICTION_WIDTH, KNOTS, LINEAR_STAGE_WIDTH, CollocationResult,
                           add_obstacle_constraints, obstacle_geometry)
@@ -37,7 +38,7 @@ T_MIN, T_MAX = 1e-3, 5.0
 @njit(cache=True)
 def smooth_field(x, u, P, width):
     """d/dt [q, v] of the smoothed-friction model: M v' = J^T (u - fv y - fc tanh(y / w))
-    + J0^T Ts(q0) - C(q, v) v, y = J v (the model of ``collocation.smooth_diagram``)."""
+    + J0^T Ts(q0) - C(q, v) v + G(q), y = J v (the model of ``collocation.smooth_diagram``)."""
     n = int(P[NDOF])
     q = x[:n]
     v = x[n:]
@@ -50,6 +51,10 @@ def smooth_field(x, u, P, width):
     ts, _ = spring_torque_and_slope(q[0], P)
     axis[0] += ts
     rhs = J.T @ axis - bias_term(q, v, P)
+    if n == 2:
+        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
+        rhs[0] += g0
+        rhs[1] += g1
     M = mass_matrix(q, P)
     out = np.empty(2 * n)
     out[:n] = v

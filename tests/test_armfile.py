@@ -178,8 +178,12 @@ BAD = {
                                  "default_start[0] [rad] lies outside joint_limits[0]"),
     "a string for a number": (lambda d: d["links"][0].update(length="long"),
                               "links[0].length [m] must be a number"),
-    "motor at the elbow": (lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.0, 1.0]]),
-                           "motor_jacobian[1] must be"),
+    "a motor at the elbow with a rotor": (
+        lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.0, 1.0]]),
+        "needs motors[1].rotor_inertia 0"),
+    "a motor jacobian of neither kind": (
+        lambda d: d.update(motor_jacobian=[[1.0, 0.0], [1.0, 2.0]]), "motor_jacobian must be"),
+    "no motor at all": (lambda d: d.update(motors=[None, None]), "at least one joint needs"),
     "a torque table short of the joint limits": (
         lambda d: d.update(spring=_table(lambda a: -a, lo=-0.5, hi=0.5)),
         "must cover joint_limits[0]"),

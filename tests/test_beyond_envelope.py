@@ -212,16 +212,125 @@ def test_a_vertical_arm_is_steered_and_verified_on_the_plant_with_gravity(tmp_pa
     assert not verify(arm, flat).verified
 
 
-def test_gravity_on_a_two_dof_arm_is_refused_in_one_line(tmp_path):
+def _arm_file(tmp_path, name, change):
+    """The built-in arm ``name``'s file, changed by ``change(dict)``, its URDF generated."""
     import yaml
     from resarm_drake.arms.armfile import arm_dict
-    d = arm_dict(ARMS["ra2"])
-    d.update(gravity=9.81, name="ra2-vertical")
+    d = arm_dict(ARMS[name])
     d.pop("urdf")
-    path = tmp_path / "ra2-vertical.yaml"
+    change(d)
+    path = tmp_path / f"{d['name']}.yaml"
     path.write_text(yaml.safe_dump(d))
-    with pytest.raises(rd.ParameterError, match="one-dof arms only"):
-        rd.load_arm(str(path))
+    return path
+
+
+def _compiled_against_plant(arm, states=50, seed=1):
+    """The largest difference of the compiled path's accelerations from the plant's, relative
+    to the plant's, at random states and torques within the arm's limits."""
+    from resarm_drake.arms.fast import FastArm
+    fast = FastArm(arm.params)
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(states):
+        x = np.r_[rng.uniform(arm.joint_lower, arm.joint_upper),
+                  rng.uniform(arm.velocity_lower, arm.velocity_upper)]
+        tau = rng.uniform(-1.0, 1.0, arm.ndof) * arm.torque_limits
+        a_plant = np.asarray(arm.acceleration(x, tau)[0])
+        a_fast = np.asarray(fast.acceleration(x, tau)[0])
+        worst = max(worst, float(np.max(np.abs(a_plant - a_fast)) / max(1.0, np.max(np.abs(a_plant)))))
+    return worst
+
+
+def test_a_vertical_two_dof_arm_matches_the_drake_plant_with_gravity(tmp_path):
+    """Drake's gravity field on the two links against the closed form (angles from the
+    horizontal, link 2's relative), and the compiled path against the plant at random states
+    (1e-9 relative: the arm file's load check's tolerance)."""
+    arm = rd.load_arm(str(_arm_file(tmp_path, "ra2", lambda d: d.update(
+        gravity=9.81, name="ra2-vertical"))))
+    l1, l2 = arm.params.links
+    for q in np.random.default_rng(0).uniform(-1.0, 1.0, (7, 2)):
+        c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
+        expected = -9.81 * np.array([(l1.mass * l1.com_distance + l2.mass * l1.length) * c1
+                                     + l2.mass * l2.com_distance * c12,
+                                     l2.mass * l2.com_distance * c12])
+        assert np.allclose(arm.gravity_forces(q), expected, rtol=1e-12, atol=1e-12)
+    assert _compiled_against_plant(arm) <= 1e-9
+
+
+def test_a_vertical_two_dof_arm_is_steered_and_verified_on_the_plant(tmp_path, arms):
+    arm = rd.load_arm(str(_arm_file(tmp_path, "ra2", lambda d: d.update(
+        gravity=9.81, name="ra2-vertical"))))
+    start, goal = [-0.88, 0.0, 0.0, 0.0], [0.88, 0.0, 0.0, 0.0]
+    up = rd.make_steering(arm, "bang-bang")(start, goal)
+    _verified(arm, up)
+    # the horizontal arm's optimum does not reach the goal under gravity
+    flat = rd.make_steering(arms["ra2"], "bang-bang")(start, goal)
+    assert flat.success and not verify(arm, flat).verified
+
+
+def _passive_elbow(d):
+    d.update(name="ra2-passive-elbow")
+    d["motors"][1] = None
+    d["friction"][1] = {"coulomb": 0.0, "viscous": 0.0}
+
+
+def test_a_passive_elbow_has_no_actuator_and_matches_the_plant(tmp_path):
+    from resarm_drake.arms.armfile import arm_dict
+    arm = rd.load_arm(str(_arm_file(tmp_path, "ra2", _passive_elbow)))
+    assert arm.params.motors[1].passive and arm.torque_limits[1] == 0.0
+    assert arm.plant.num_actuators() == 1  # Drake's own: no transmission on the elbow
+    assert arm_dict(arm.params)["motors"][1] is None  # written back as a passive joint
+    assert _compiled_against_plant(arm) <= 1e-9
+
+
+def test_a_passive_elbow_is_steered_with_the_shoulder_alone_and_verified(tmp_path):
+    """A goal that the shoulder's motor reaches by construction (push, pull, push: 0.28 s, the
+    elbow swinging freely), then the steering from the start on its own."""
+    from resarm_drake.steering.verify import resimulate
+    arm = rd.load_arm(str(_arm_file(tmp_path, "ra2", _passive_elbow)))
+    T = arm.torque_limits[0]
+    start = np.array([-0.5, 0.0, 0.0, 0.0])
+    built = [(np.array([T, 0.0]), 0.12), (np.array([-T, 0.0]), 0.10), (np.array([T, 0.0]), 0.06)]
+    goal = resimulate(arm, start, built, max_step=1e-4).final_state
+    assert abs(goal[1]) > 1.0 and abs(goal[3]) > 1.0  # the elbow has swung
+    res = rd.make_steering(arm, "bang-bang")(start, goal)
+    check = _verified(arm, res)
+    assert check.within_joint_limits and check.within_velocity_limits
+    assert all(float(torque[1]) == 0.0 for torque, _ in res.segments)
+    # within the steering's goal tolerance of the construction's time, or faster
+    assert res.duration <= 0.28 + 1e-6
+
+
+def _acrobot_like(d):
+    """A vertical arm whose shoulder is passive and whose elbow's motor rides on link 1."""
+    d.update(name="ra2-acrobot", gravity=9.81, spring=None,
+             motor_jacobian=[[1.0, 0.0], [0.0, 1.0]])
+    d["motors"][0] = None
+    d["motors"][1]["rotor_inertia"] = 0.0
+    d["friction"][0] = {"coulomb": 0.0, "viscous": 0.0}
+
+
+def test_a_passive_shoulder_with_the_elbow_driven_matches_the_plant(tmp_path):
+    arm = rd.load_arm(str(_arm_file(tmp_path, "ra2", _acrobot_like)))
+    assert arm.torque_limits[0] == 0.0 and arm.plant.num_actuators() == 1
+    assert _compiled_against_plant(arm) <= 1e-9
+    # the elbow's torque acts on the relative angle alone: at rest, hanging straight down
+    # (no gravity torque), the elbow's torque less its Coulomb friction moves it
+    x = np.array([-np.pi / 2, 0.0, 0.0, 0.0])
+    fc = arm.params.friction[1].coulomb
+    M = arm.mass_matrix(x[:2])
+    assert np.allclose(arm.acceleration(x, np.array([0.0, 1.0]))[0],
+                       np.linalg.solve(M, [0.0, 1.0 - fc]), atol=1e-9)
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda d: d["motors"].__setitem__(slice(None), [None, None]), "at least one joint"),
+    (lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.0, 1.0]]), "rotor_inertia 0"),
+    (lambda d: d.update(motor_jacobian=[[1.0, 0.0], [0.5, 1.0]]), "motor_jacobian must be"),
+])
+def test_motors_that_the_model_cannot_take_are_one_line(tmp_path, change, needle):
+    with pytest.raises(rd.ParameterError, match=needle):
+        rd.load_arm(str(_arm_file(tmp_path, "ra2", change)))
 
 
 @pytest.mark.parametrize("change, needle", [

@@ -11,6 +11,7 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
       - {mass: 0.6, inertia_com: 0.03, length: 0.4, com_ratio: 0.5}   # kg, kg m^2, m, -
     motors:                           # one per link: motor k drives link k's absolute angle
       - {gear_ratio: 54.0, efficiency: 0.87, rotor_inertia: 3.35e-6, max_motor_torque: 0.085}
+                                      # null: a passive joint (no motor, its torque zero)
     friction:                         # on each motor axis: Coulomb [Nm], viscous [Nm s/rad]
       - {coulomb: 0.4793, viscous: 0.0003}
     spring: {r1: 0.105, r2: 0.02, ratio: 5.4, dl: 0.1, d: 0.005, k: 150.0, l0: 0.1, f0: 6.0}
@@ -20,13 +21,17 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
     # spring: {torque_table: {angle_start: -1.1, angle_step: 0.1, torque: [...]}}
     joint_limits: [[-1.0472, 1.0472]]            # rad, per joint
     velocity_limits: [[-12.5, 12.5]]             # rad/s, per joint (the state bounds)
-    motor_jacobian: [[1.0]]                      # motor axis speeds = J v
+    motor_jacobian: [[1.0]]                      # motor axis speeds = J v; two links:
+                                                 # [[1, 0], [1, 1]] (motor 2 at the base
+                                                 # drives link 2's absolute angle) or
+                                                 # [[1, 0], [0, 1]] (it drives the elbow)
     default_start: [-0.88, 0.0]                  # angles [rad], then speeds [rad/s]
     default_goal: [0.88, 0.0]
     urdf: my_arm.urdf                 # optional; without it the URDF is generated
-    gravity: 9.81                     # optional, m/s^2 (one-dof arms): the arm's plane
-                                      # vertical, gravity along -y, angles from the
-                                      # horizontal x axis; 0 or absent: horizontal
+    gravity: 9.81                     # optional, m/s^2: the arm's plane vertical,
+                                      # gravity along -y, joint 1's angle from the
+                                      # horizontal x axis (joint 2's relative to link 1);
+                                      # 0 or absent: horizontal
 
 With a URDF of one's own (bodies ``base``, ``link1``, ``link2``; revolute joints about z),
 a link may give its ``length`` alone: its mass, centre of mass and inertia are then taken
@@ -175,8 +180,11 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     n = len(links)
     if n not in (1, 2):
         raise ParameterError(f"links: one or two links (the compiled path's arms), got {n}")
-    motors = tuple(MotorParams(**_record(f"motors[{k}]", r, MOTOR_FIELDS))
+    motors = tuple(MotorParams.none() if r is None
+                   else MotorParams(**_record(f"motors[{k}]", r, MOTOR_FIELDS))
                    for k, r in enumerate(_list("motors", data["motors"], n)))
+    if all(m.passive for m in motors):
+        raise ParameterError("motors: at least one joint needs a motor (null: a passive joint)")
     urdf = _urdf_path(data.get("urdf"), folder)
     links = tuple(_link(k, r, urdf, motors[k]) for k, r in enumerate(links))
     friction = tuple(FrictionParams(**_record(f"friction[{k}]", r, FRICTION_FIELDS))
@@ -189,11 +197,18 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     J = tuple(tuple(_number(f"motor_jacobian[{i}][{j}]", v, "-")
                     for j, v in enumerate(_list(f"motor_jacobian[{i}]", row, n)))
               for i, row in enumerate(_list("motor_jacobian", data["motor_jacobian"], n)))
-    for k, row in enumerate(J):
-        # motor k drives link k's absolute angle: the model of the compiled fast path
-        if list(row) != [1.0] * (k + 1) + [0.0] * (n - k - 1):
-            raise ParameterError(f"motor_jacobian[{k}] must be {[1.0] * (k + 1) + [0.0] * (n - k - 1)}"
-                                 " (motor k drives link k's absolute angle)")
+    absolute = [[1.0] * (k + 1) + [0.0] * (n - k - 1) for k in range(n)]
+    relative = [[1.0 if i == k else 0.0 for i in range(n)] for k in range(n)]
+    if [list(row) for row in J] == relative and n == 2:
+        # the elbow's motor rides on link 1 and drives the relative angle; the compiled
+        # path puts a rotor's reflected inertia on link 2's absolute angle, so it has none
+        if motors[1].reflected_inertia != 0.0:
+            raise ParameterError("motor_jacobian [[1, 0], [0, 1]] (the elbow's motor drives the "
+                                 "relative angle) needs motors[1].rotor_inertia 0")
+    elif [list(row) for row in J] != absolute:
+        raise ParameterError(f"motor_jacobian must be {absolute} (motor k drives link k's "
+                             f"absolute angle) or, with two links, {relative} (the elbow's "
+                             "motor drives the relative angle)")
     states = {}
     for f in ("default_start", "default_goal"):
         x = tuple(_number(f"{f}[{i}]", v, "rad" if i < n else "rad/s")
@@ -207,7 +222,6 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ParameterError(f"description must be text, got {description!r}")
-    # ArmParams refuses gravity on a two-dof arm
     gravity = _number("gravity", data.get("gravity", 0.0), "m/s^2",
                       lambda v: None if 0 <= v <= 100 else "must lie in [0, 100]")
     params = ArmParams(name=name, urdf="", links=links, motors=motors, friction=friction,
@@ -369,7 +383,7 @@ def arm_dict(p: ArmParams) -> dict:
         return {f: float(getattr(obj, f)) for f in fields}
     return {"name": p.name, "description": p.description,
             "links": [rec(link, LINK_FIELDS) for link in p.links],
-            "motors": [rec(m, MOTOR_FIELDS) for m in p.motors],
+            "motors": [None if m.passive else rec(m, MOTOR_FIELDS) for m in p.motors],
             "friction": [rec(f, FRICTION_FIELDS) for f in p.friction],
             "spring": _spring_dict(p.spring, rec),
             "joint_limits": [[float(a), float(b)] for a, b in p.joint_limits],
@@ -426,6 +440,8 @@ def urdf_text(p: ArmParams) -> str:
                 f'    <limit lower="{r(lo)}" upper="{r(hi)}" '
                 f'effort="{r(p.motors[k].max_torque)}" velocity="100"/>', '  </joint>']
     for k, motor in enumerate(p.motors):
+        if motor.passive:
+            continue  # no actuator: the plant's actuation input is the motors' torques
         out += [f'  <transmission name="motor{k + 1}">',
                 '    <type>transmission_interface/SimpleTransmission</type>',
                 f'    <joint name="joint{k + 1}"><hardwareInterface>EffortJointInterface'
@@ -516,12 +532,14 @@ def check_well_posed(model):
     slope = max(abs(k) for _, k in spring)
     J = model.motor_jacobian
     axis = model.torque_limits + model.coulomb
-    accel = max(float(np.max(np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * torque_s))
-                for Mi in inverses)
+    from .fast.layout import gravity_bound
+    gravity = gravity_bound(fast.P)
+    accel = max(float(np.max(np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * torque_s
+                             + np.abs(Mi) @ gravity)) for Mi in inverses)
     if not accel <= MAX_ACCELERATION:
-        raise ParameterError(f"{name}: its torques and spring accelerate it at up to {accel:.3g} "
-                             f"rad/s^2, beyond the {MAX_ACCELERATION:g} a table-top arm's model "
-                             "is checked for (torques or spring too strong for its inertia)")
+        raise ParameterError(f"{name}: its torques, spring and gravity accelerate it at up to "
+                             f"{accel:.3g} rad/s^2, beyond the {MAX_ACCELERATION:g} a table-top "
+                             "arm's model is checked for (too strong for its inertia)")
     frequency = math.sqrt(slope * max(float(Mi[0, 0]) for Mi in inverses))
     if not frequency <= MAX_SPRING_FREQUENCY:
         raise ParameterError(f"{name}: its spring is too stiff for its inertia (it oscillates at "

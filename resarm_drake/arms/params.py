@@ -54,8 +54,22 @@ class MotorParams:
     def __post_init__(self):
         if self.gear_ratio <= 0 or not 0 < self.efficiency <= 1:
             raise ParameterError(f"non-physical motor parameters: {self}")
-        if self.rotor_inertia < 0 or self.max_motor_torque <= 0:
+        if self.rotor_inertia < 0 or self.max_motor_torque < 0:
             raise ParameterError(f"non-physical motor parameters: {self}")
+        if self.max_motor_torque == 0 and (self.gear_ratio, self.efficiency,
+                                           self.rotor_inertia) != (1.0, 1.0, 0.0):
+            raise ParameterError("a joint without a motor is MotorParams.none() (no torque, "
+                                 f"no rotor): {self}")
+
+    @classmethod
+    def none(cls) -> "MotorParams":
+        """No motor: a passive joint (its torque fixed at zero, no rotor inertia)."""
+        return cls(gear_ratio=1.0, efficiency=1.0, rotor_inertia=0.0, max_motor_torque=0.0)
+
+    @property
+    def passive(self) -> bool:
+        """True for a joint that no motor drives."""
+        return self.max_motor_torque == 0.0
 
     @property
     def max_torque(self) -> float:
@@ -159,7 +173,8 @@ class ArmParams:
     default_start: tuple[float, ...] = ()  # the pick location: angles [rad], speeds [rad/s]
     default_goal: tuple[float, ...] = ()  # the place location
     #: [m/s^2]: 0 for the thesis's horizontal arms; > 0 puts the arm's plane vertical,
-    #: gravity along -y (angles from the horizontal x axis, counter-clockwise)
+    #: gravity along -y (link 1's angle from the horizontal x axis, counter-clockwise; link
+    #: 2's relative to link 1)
     gravity: float = 0.0
     extra: dict = field(default_factory=dict, compare=False, hash=False)  # free notes
 
@@ -173,9 +188,8 @@ class ArmParams:
                 raise ParameterError(f"arm {self.name}: empty limit interval [{lo}, {hi}]")
         if not 0.0 <= self.gravity <= 100.0:
             raise ParameterError(f"arm {self.name}: gravity [m/s^2] must lie in [0, 100]")
-        if self.gravity > 0.0 and n != 1:
-            raise ParameterError(f"arm {self.name}: gravity is modelled on one-dof arms only "
-                                 "(the two-dof compiled path has no gravity terms yet)")
+        if all(m.passive for m in self.motors):
+            raise ParameterError(f"arm {self.name}: no joint has a motor")
         if len(self.default_start) != 2 * n or len(self.default_goal) != 2 * n:
             raise ParameterError(f"arm {self.name}: default states must have {2 * n} values")
 

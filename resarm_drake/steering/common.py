@@ -169,7 +169,9 @@ def two_dof_acceleration_bounds(arm, fast, grid: int = 4001) -> np.ndarray:
 
 def _two_dof_acceleration_bounds(arm, fast, grid):
     from ..arms.fast import bias_term, mass_matrix, motor_jacobian
+    from ..arms.fast.layout import gravity_bound
     P = fast.P
+    gravity = gravity_bound(P)
     J = motor_jacobian(P)
     vmax = np.maximum(np.abs(arm.velocity_lower), np.abs(arm.velocity_upper))
     ymax = np.abs(J) @ vmax
@@ -182,7 +184,7 @@ def _two_dof_acceleration_bounds(arm, fast, grid):
     for q2 in np.linspace(arm.joint_lower[1], arm.joint_upper[1], grid):
         q = np.array([0.0, q2])
         Mi = S @ np.linalg.inv(mass_matrix(q, P))
-        acc = np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * ts
+        acc = np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * ts + np.abs(Mi) @ gravity
         cor = np.zeros(3)
         for s0 in (-1.0, 1.0):
             for s1 in (-1.0, 1.0):

@@ -7,11 +7,13 @@ equal to 1e-9 relative on random states.
 Closed forms (planar, z joints, relative angles, link i with mass m_i,
 com distance c_i, com inertia I_i):
 
-* one dof: ``M = I1 + m1 c1^2 + Ir n1^2``, no bias term.
+* one dof: ``M = I1 + m1 c1^2 + Ir n1^2``, no bias term; gravity (a vertical arm) with
+  the spring, ``-g m1 c1 cos q1``.
 * two dof (motor 2's rotor inertia folded into I2', docs/model.md):
   ``M11 = A1 + I2' + m2 (l1^2 + c2^2 + 2 l1 c2 cos q2)``,
   ``M12 = I2' + m2 (c2^2 + l1 c2 cos q2)``, ``M22 = I2' + m2 c2^2``,
-  ``C v = h [-(2 w1 w2 + w2^2), w1^2]`` with ``h = m2 l1 c2 sin q2``.
+  ``C v = h [-(2 w1 w2 + w2^2), w1^2]`` with ``h = m2 l1 c2 sin q2``; gravity (a vertical
+  arm) ``G = -g [(m1 c1 + m2 l1) cos q1 + m2 c2 cos(q1 + q2), m2 c2 cos(q1 + q2)]``.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .layout import (A1, C2, FC0, FC1, FV0, FV1, GM, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
+from .layout import (A1, C2, FC0, FC1, FV0, FV1, GA, GB, GM, HAS_SPRING, I2P, J00, J01, J10, J11, L1, M2,
                      NDOF, NPARAMS, SP_D, SP_DL, SP_F0, SP_K, SP_L0, SP_R1, SP_R2, SP_RATIO,
                      SP_T0, SP_TABLE, SP_TINV, SP_TN)
 
@@ -42,6 +44,18 @@ def spring_torque_and_slope(theta, P):
         ts -= P[GM] * math.cos(theta)
         dts += P[GM] * math.sin(theta)
     return ts, dts
+
+
+@njit(cache=True)
+def gravity_two_dof(q1, q2, P):
+    """Gravity's generalized forces on a vertical two-dof arm [Nm], (G0, G1), and their
+    slopes (dG0/dq1, dG0/dq2, dG1/dq, the same for both angles); zeros when horizontal."""
+    if P[GA] == 0.0 and P[GB] == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
+    g1 = -P[GB] * c12
+    d1 = P[GB] * s12
+    return g1 - P[GA] * math.cos(q1), g1, P[GA] * math.sin(q1) + d1, d1, d1
 
 
 @njit(cache=True)
@@ -178,6 +192,10 @@ def acceleration(x, tau, P, rest_tol):
     ts, _ = spring_torque_and_slope(q[0], P)
     axis[0] += ts
     rhs = J.T @ axis - bias_term(q, v, P)
+    if n == 2:
+        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
+        rhs[0] += g0
+        rhs[1] += g1
     M = mass_matrix(q, P)
     stuck = np.zeros(n)
     n_rest = 0

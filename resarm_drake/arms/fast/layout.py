@@ -28,7 +28,10 @@ SP_TABLE, SP_T0, SP_TINV, SP_TN = range(25, 29)
 #: Gravity's moment on joint 1 of a vertical one-dof arm, g m1 lc1 [Nm]: its torque is
 #: -GM cos(theta1).
 GM = 29
-NPARAMS = 30
+#: Gravity on a vertical two-dof arm: g (m1 c1 + m2 l1) and g m2 c2 [Nm]; its generalized
+#: forces are -GA cos q1 - GB cos(q1 + q2) and -GB cos(q1 + q2).
+GA, GB = 30, 31
+NPARAMS = 32
 
 
 def pack_params(p: ArmParams) -> np.ndarray:
@@ -50,10 +53,12 @@ def pack_params(p: ArmParams) -> np.ndarray:
     l1 = p.links[0]
     v[A1] = l1.inertia_com + l1.mass * l1.com_distance**2 + p.motors[0].reflected_inertia
     v[J00] = p.motor_jacobian[0][0]
-    if p.gravity > 0.0:
+    if p.ndof == 1 and p.gravity > 0.0:
         v[GM] = p.gravity * l1.mass * l1.com_distance
     if p.ndof == 2:
         l2 = p.links[1]
+        v[GA] = p.gravity * (l1.mass * l1.com_distance + l2.mass * l1.length)
+        v[GB] = p.gravity * l2.mass * l2.com_distance
         v[FC1], v[FV1] = p.friction[1].coulomb, p.friction[1].viscous
         v[TMAX1] = p.motors[1].max_torque
         v[I2P] = l2.inertia_com + p.motors[1].reflected_inertia
@@ -63,3 +68,10 @@ def pack_params(p: ArmParams) -> np.ndarray:
         raise ParameterError("the compiled path supports one- and two-dof arms")
     return v if table is None else np.concatenate([v, table])
 
+
+def gravity_bound(P) -> np.ndarray:
+    """The largest |generalized force| of gravity on each joint of a vertical two-dof arm
+    [Nm] (zeros for one dof, whose gravity is in the spring's torque, and when horizontal)."""
+    if int(P[NDOF]) == 1:
+        return np.zeros(1)
+    return np.array([abs(P[GA]) + abs(P[GB]), abs(P[GB])])

@@ -36,8 +36,8 @@ import math
 import numpy as np
 from numba import njit, types
 
-from .kernels import (HOLD_TOLERANCE, acceleration, motor_jacobian, record_capacity,
-                      spring_torque_and_slope)
+from .kernels import (HOLD_TOLERANCE, acceleration, gravity_two_dof, motor_jacobian,
+                      record_capacity, spring_torque_and_slope)
 from .layout import A1, C2, FC0, FC1, FV0, FV1, I2P, J00, J01, J10, J11, L1, M2
 from .results import TwoDofSimResult
 
@@ -73,8 +73,9 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
     s2, cq = math.sin(q2), math.cos(q2)
     h = m2 * l1 * c2 * s2
     hp = m2 * l1 * c2 * cq
-    r0 = j00 * a0 + j10 * a1 + h * (2.0 * w1 * w2 + w2 * w2)
-    r1 = j01 * a0 + j11 * a1 - h * w1 * w1
+    gr0, gr1, dg00, dg01, dg1 = gravity_two_dof(q1, q2, P)
+    r0 = j00 * a0 + j10 * a1 + h * (2.0 * w1 * w2 + w2 * w2) + gr0
+    r1 = j01 * a0 + j11 * a1 - h * w1 * w1 + gr1
     M00 = P[A1] + i2 + m2 * (l1 * l1 + c2 * c2 + 2.0 * l1 * c2 * cq)
     M01 = i2 + m2 * (c2 * c2 + l1 * c2 * cq)
     M11 = i2 + m2 * c2 * c2
@@ -86,8 +87,8 @@ def _field2_into(x, u, m0, m1, P, f, A, lam, dlam):
     # (no allocation in the hot loop); each branch reads a column before it writes it
     g0 = dlam[0]
     g1 = dlam[1]
-    g0[0], g1[0] = j00 * dts, j01 * dts
-    g0[1], g1[1] = hp * (2.0 * w1 * w2 + w2 * w2), -hp * w1 * w1
+    g0[0], g1[0] = j00 * dts + dg00, j01 * dts + dg1
+    g0[1], g1[1] = hp * (2.0 * w1 * w2 + w2 * w2) + dg01, -hp * w1 * w1 + dg1
     g0[2] = -(j00 * fv0 * j00 + j10 * fv1 * j10) + 2.0 * h * w2
     g0[3] = -(j00 * fv0 * j01 + j10 * fv1 * j11) + h * (2.0 * w1 + 2.0 * w2)
     g1[2] = -(j01 * fv0 * j00 + j11 * fv1 * j10) - 2.0 * h * w1
