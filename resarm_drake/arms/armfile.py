@@ -19,7 +19,8 @@ file gives, with these units (every field is checked; a bad one raises a one-lin
     # or a measured spring, its torque on motor axis 0 at evenly spaced angles (rad, rad,
     # Nm; cubic Hermite between them, covering joint 1's limits):
     # spring: {torque_table: {angle_start: -1.1, angle_step: 0.1, torque: [...]}}
-    joint_limits: [[-1.0472, 1.0472]]            # rad, per joint
+    joint_limits: [[-1.0472, 1.0472]]            # rad, per joint; null: no limits (a
+                                                 # continuous joint; no spring on it)
     velocity_limits: [[-12.5, 12.5]]             # rad/s, per joint (the state bounds)
     motor_jacobian: [[1.0]]                      # motor axis speeds = J v; two links:
                                                  # [[1, 0], [1, 1]] (motor 2 at the base
@@ -189,9 +190,18 @@ def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
     links = tuple(_link(k, r, urdf, motors[k]) for k, r in enumerate(links))
     friction = tuple(FrictionParams(**_record(f"friction[{k}]", r, FRICTION_FIELDS))
                      for k, r in enumerate(_list("friction", data["friction"], n)))
-    joints = _pairs("joint_limits", data["joint_limits"], n, "rad")
-    if any(lo < -math.pi or hi > math.pi for lo, hi in joints):
-        raise ParameterError("joint_limits [rad] must lie within [-pi, pi]")
+    raw_joints = _list("joint_limits", data["joint_limits"], n)
+    # null: a joint without limits (a continuous joint)
+    limited = _pairs("joint_limits", [[-1.0, 1.0] if r is None else r for r in raw_joints],
+                     n, "rad")
+    joints = tuple((-math.inf, math.inf) if r is None else lim
+                   for r, lim in zip(raw_joints, limited))
+    if any(lo < -math.pi or hi > math.pi for lo, hi in joints if math.isfinite(lo)):
+        raise ParameterError("joint_limits [rad] must lie within [-pi, pi] (null: a joint "
+                             "without limits)")
+    if data.get("spring") is not None and not math.isfinite(joints[0][0]):
+        raise ParameterError("spring: joint 1 needs limits for a spring (it winds up without "
+                             "end on a joint that turns freely)")
     spring = _spring(data.get("spring"), joints[0])
     speeds = _pairs("velocity_limits", data["velocity_limits"], n, "rad/s")
     J = tuple(tuple(_number(f"motor_jacobian[{i}][{j}]", v, "-")
@@ -386,7 +396,8 @@ def arm_dict(p: ArmParams) -> dict:
             "motors": [None if m.passive else rec(m, MOTOR_FIELDS) for m in p.motors],
             "friction": [rec(f, FRICTION_FIELDS) for f in p.friction],
             "spring": _spring_dict(p.spring, rec),
-            "joint_limits": [[float(a), float(b)] for a, b in p.joint_limits],
+            "joint_limits": [[float(a), float(b)] if math.isfinite(a) else None
+                             for a, b in p.joint_limits],
             "velocity_limits": [[float(a), float(b)] for a, b in p.velocity_limits],
             "motor_jacobian": [[float(v) for v in row] for row in p.motor_jacobian],
             "default_start": [float(v) for v in p.default_start],
@@ -433,11 +444,15 @@ def urdf_text(p: ArmParams) -> str:
                 '</geometry>', '    </collision>', '  </link>']
     for k, (lo, hi) in enumerate(p.joint_limits):
         x = 0.0 if k == 0 else p.links[k - 1].length
-        out += [f'  <joint name="joint{k + 1}" type="revolute">',
+        # a joint without limits is URDF's continuous joint (Drake: a revolute joint
+        # whose limits are infinite)
+        kind, bounds = (("revolute", f'lower="{r(lo)}" upper="{r(hi)}" ')
+                        if math.isfinite(lo) else ("continuous", ""))
+        out += [f'  <joint name="joint{k + 1}" type="{kind}">',
                 f'    <parent link="{"base" if k == 0 else f"link{k}"}"/>',
                 f'    <child link="link{k + 1}"/>',
                 f'    <origin xyz="{r(x)} 0 0" rpy="0 0 0"/>', '    <axis xyz="0 0 1"/>',
-                f'    <limit lower="{r(lo)}" upper="{r(hi)}" '
+                f'    <limit {bounds}'
                 f'effort="{r(p.motors[k].max_torque)}" velocity="100"/>', '  </joint>']
     for k, motor in enumerate(p.motors):
         if motor.passive:
@@ -482,7 +497,7 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
     n = model.ndof
     worst = 0.0
     for _ in range(states):
-        x = np.r_[rng.uniform(model.joint_lower, model.joint_upper),
+        x = np.r_[rng.uniform(*model.angle_span),
                   rng.uniform(0.5 * model.velocity_lower, 0.5 * model.velocity_upper)]
         tau = rng.choice((-1.0, 1.0), size=n) * model.torque_limits
         a_plant = np.asarray(model.acceleration(x, tau)[0])
@@ -511,9 +526,9 @@ def check_well_posed(model):
     what a fixed-step integration of a table-top arm can follow (the bounds above)."""
     from .fast import FastArm, spring_torque_and_slope
     name = f"arm {model.name}"
+    lo, hi = model.angle_span
     grid = ([np.zeros(1)] if model.ndof == 1 else
-            [np.array([0.0, q2]) for q2 in np.linspace(model.joint_lower[1],
-                                                       model.joint_upper[1], 41)])
+            [np.array([0.0, q2]) for q2 in np.linspace(lo[1], hi[1], 41)])
     inverses = []
     for q in grid:
         M = np.asarray(model.mass_matrix(q))
@@ -526,7 +541,7 @@ def check_well_posed(model):
                                  "joint")
         inverses.append(np.linalg.inv(M))
     fast = FastArm(model.params)
-    q1 = np.linspace(model.joint_lower[0], model.joint_upper[0], 401)
+    q1 = np.linspace(lo[0], hi[0], 401)
     spring = [spring_torque_and_slope(float(t), fast.P) for t in q1]
     torque_s = max(abs(ts) for ts, _ in spring)
     slope = max(abs(k) for _, k in spring)

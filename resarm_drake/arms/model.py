@@ -256,6 +256,21 @@ class ArmModel:
         n = self.ndof
         return [f"theta{i + 1}" for i in range(n)] + [f"omega{i + 1}" for i in range(n)]
 
+    @property
+    def angle_span(self):
+        """(lower, upper) angles [rad] over which the model's angle-dependent terms range: the
+        joint limits, and one turn [-pi, pi] for a joint without limits (its terms are
+        periodic there: mass matrix, gravity; no spring acts on it)."""
+        lo = np.where(np.isfinite(self.joint_lower), self.joint_lower, -np.pi)
+        hi = np.where(np.isfinite(self.joint_upper), self.joint_upper, np.pi)
+        return lo, hi
+
+    @property
+    def unlimited_joints(self) -> list[int]:
+        """The joints without limits (continuous joints)."""
+        return [k for k in range(self.ndof)
+                if not (np.isfinite(self.joint_lower[k]) and np.isfinite(self.joint_upper[k]))]
+
     def within_joint_limits(self, q, tol: float = 1e-9) -> bool:
         q = np.asarray(q, dtype=float)
         return bool(np.all(q >= self.joint_lower - tol) and np.all(q <= self.joint_upper + tol))
@@ -300,7 +315,7 @@ def check_urdf_structure(plant, params):
             raise ParameterError(f"{where}: {name} must join {names[k]} to {names[k + 1]}")
         lo, hi = params.joint_limits[k]
         if not np.allclose([joint.position_lower_limits()[0], joint.position_upper_limits()[0]],
-                           [lo, hi], rtol=0.0, atol=1e-9):
+                           [lo, hi], rtol=0.0, atol=1e-9, equal_nan=False):
             raise ParameterError(f"{where}: {name}'s limits [{joint.position_lower_limits()[0]:g},"
                                  f" {joint.position_upper_limits()[0]:g}] rad are not the arm "
                                  f"file's joint_limits[{k}] [{lo:g}, {hi:g}]")

@@ -36,6 +36,10 @@ def build_planner(arm, steer, start, goal, settings: RRTStarSettings, region, ve
 
 def default_region(arm):
     """Joint limits x the velocity bounds (thesis eq. 4.29 for one dof: +-12.5 rad/s)."""
+    if arm.unlimited_joints:
+        raise ParameterError(f"arm {arm.name}: plan needs limits on every joint (its map and "
+                             f"samples cover them); joint {arm.unlimited_joints[0] + 1} has "
+                             "none (optimal and collocate take it)")
     return (np.r_[arm.joint_lower, arm.velocity_lower], np.r_[arm.joint_upper, arm.velocity_upper])
 
 

@@ -33,7 +33,8 @@ def stiffness_step(arm, fast, grid: int = 2001) -> float:
     """The largest RK4 step [s] for the arm's spring: :data:`STEP_PHASE` over its fastest
     small-oscillation frequency (inf without a spring)."""
     from ..arms.fast import mass_matrix, spring_torque_and_slope
-    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], grid)
+    lo, hi = arm.angle_span
+    q1 = np.linspace(lo[0], hi[0], grid)
     slope = max(abs(spring_torque_and_slope(float(t), fast.P)[1]) for t in q1)
     if slope == 0.0:
         return float("inf")
@@ -41,7 +42,7 @@ def stiffness_step(arm, fast, grid: int = 2001) -> float:
         inv = 1.0 / float(mass_matrix(np.zeros(1), fast.P)[0, 0])
     else:
         inv = max(float(np.linalg.inv(mass_matrix(np.array([0.0, q2]), fast.P))[0, 0])
-                  for q2 in np.linspace(arm.joint_lower[1], arm.joint_upper[1], 201))
+                  for q2 in np.linspace(lo[1], hi[1], 201))
     return STEP_PHASE / math.sqrt(slope * inv)
 
 
@@ -177,11 +178,12 @@ def _two_dof_acceleration_bounds(arm, fast, grid):
     ymax = np.abs(J) @ vmax
     axis = np.asarray(arm.torque_limits) + np.asarray(arm.coulomb) \
         + np.asarray(arm.viscous) * ymax
-    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
+    lo, hi = arm.angle_span
+    q1 = np.linspace(lo[0], hi[0], 2001)
     ts = 1.001 * max(abs(fast.spring_torque(t)) for t in q1)
     S = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])  # q1, q2, q1 + q2
     best = np.zeros(3)
-    for q2 in np.linspace(arm.joint_lower[1], arm.joint_upper[1], grid):
+    for q2 in np.linspace(lo[1], hi[1], grid):
         q = np.array([0.0, q2])
         Mi = S @ np.linalg.inv(mass_matrix(q, P))
         acc = np.abs(Mi @ J.T) @ axis + np.abs(Mi[:, 0]) * ts + np.abs(Mi) @ gravity
@@ -202,7 +204,7 @@ def max_acceleration(arm, fast):
         return two_dof_acceleration_bounds(arm, fast)
     if arm.ndof != 1:
         return float("inf")
-    th = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
+    th = np.linspace(*(b[0] for b in arm.angle_span), 2001)
     ts = max(abs(fast.spring_torque(t)) for t in th)
     w = 4.0 * float(np.max(np.abs([arm.velocity_lower, arm.velocity_upper])))
     torque = arm.torque_limits[0] + ts * 1.001 + arm.coulomb[0] + arm.viscous[0] * w
