@@ -3,6 +3,7 @@ docs_dir: docs
 site_dir: site
 nav:
   - Home: index.md
+  - Install: install.md
   - Command line: cli.md
   - Python API: api.md
   - Layout: layout.md
@@ -18,4 +19,8 @@ plugins:
           paths: [.]
           options:
             show_source: false
-            docstring_style: sphinx
+            show_root_heading: true
+            show_root_full_path: false
+            show_signature_annotations: true
+            separate_signature: true
+            docstring_style: numpy

@@ -2,18 +2,18 @@
 their safety margin, and the end-effector path.
 
 The arm's motion is the independent re-simulation of the result's controls
-(:func:`resarm_drake.export.sample`, DOP853 on the plant), never the planner's
+(``resarm_drake.export.sample``, DOP853 on the plant), never the planner's
 own states.  The arm is drawn by Drake's ``MeshcatVisualizer`` from the
 URDF's visual geometry (illustration role) on a MultibodyPlant built by
-:func:`resarm_drake.arms.model.add_arm_to_plant`; the recording is published
-as a Meshcat animation, and :meth:`pydrake.geometry.Meshcat.StaticHtml` turns
+``resarm_drake.arms.model.add_arm_to_plant``; the recording is published
+as a Meshcat animation, and ``pydrake.geometry.Meshcat.StaticHtml`` turns
 it into one self-contained HTML file (``resarm optimal|plan|collocate
 --html FILE.html``; ``--meshcat`` serves it live instead).
 
-Colours: links blue (:data:`ARM_COLOR`), obstacles red with their margin as a
+Colours: links blue (``ARM_COLOR``), obstacles red with their margin as a
 translucent ring, the end-effector path green.  The view is orthographic,
 from above the plane of motion, with the base frame's x (front) up the picture
-and y to the right, as in the PNG figures (:mod:`resarm_drake.plots`): the
+and y to the right, as in the PNG figures (``resarm_drake.plots``): the
 scene is drawn mirrored (x and y swapped) under ``/drake/scene``.
 """
 
@@ -98,8 +98,8 @@ def animate(result=None, *, arm=None, start=None, segments=None, obstacles=(),
             meshcat=None, html=None, margin: float = SAFETY_MARGIN, fps: int = FPS):
     """Animate a result in Meshcat; returns the ``pydrake.geometry.Meshcat`` instance.
 
-    ``result``: a result of :func:`resarm_drake.plan`, ``resarm ... --json``
-    output, a :class:`~resarm_drake.steering.SteerResult` or ``None`` with
+    ``result``: a result of ``resarm_drake.plan``, ``resarm ... --json``
+    output, a ``SteerResult`` or ``None`` with
     ``arm``, ``start`` and ``segments`` given.  ``obstacles``: Obstacle or (x,
     y, r) tuples (a plan result's own obstacles are used when none are given).
     ``meshcat``: an existing Meshcat to draw in (default: a new one, served at
@@ -183,7 +183,7 @@ __all__ = ["animate", "view_box"]
 
 #: Real seconds one headless Chromium run may take; it normally takes 4-8 s on a 2-core machine.
 CHROMIUM_WALL_S = 60
-#: Chromium runs tried before :func:`screenshot` gives up.  Headless Chromium with
+#: Chromium runs tried before ``screenshot`` gives up.  Headless Chromium with
 #: ``--virtual-time-budget`` sometimes never exits (CI, 2026-12-17: one run hung 180 s) and
 #: sometimes writes the screenshot and then hangs on shutdown, so each run is guarded, gets a
 #: fresh profile, and the file it wrote decides, not its exit code.
@@ -204,7 +204,7 @@ def screenshot(html, png, size: int = 600, *, exe: str | None = None,
 
     Each try runs Chromium in its own session with a fresh profile, and kills the whole
     process group after ``wall_s`` real seconds.  A try counts when ``png`` reads back as a
-    picture, whatever Chromium's exit status.  Raises :class:`~resarm_drake.errors.ScreenshotError`
+    picture, whatever Chromium's exit status.  Raises ``ScreenshotError``
     (each try's status and the tail of its log) when no try gave one, or when Chromium is not
     installed.
     """

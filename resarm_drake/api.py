@@ -1,13 +1,13 @@
 """``plan()``: one planning run from Python, with the same defaults as ``resarm plan``.
 
 A run is: the problem (arm, start, goal, obstacles) and a
-:class:`~resarm_drake.planning.presets.PlannerConfig` (the per-arm defaults, a thesis
-preset, or either with changes), planned by :class:`~resarm_drake.planning.run.PlanRun`
+``PlannerConfig`` (the per-arm defaults, a thesis
+preset, or either with changes), planned by ``PlanRun``
 (the map, the seeds, the tree, the polish of the classes, the verified answer; see
 there).  This module is the run folder's layer: the folder's lock, ``settings.json``,
 ``result.json`` and the figures.
 
-The answer is a :class:`~resarm_drake.planning.result.PlanResult`: ``duration`` /
+The answer is a ``PlanResult``: ``duration`` /
 ``segments`` of the best verified path, ``planned`` (the tree's own best), ``polished``
 (the best polished path, with its class and source), ``classes`` (best per class,
 fastest first), ``collocation``, ``collocation_refined`` and ``route_seeds`` (the seeds),
@@ -46,7 +46,7 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
     ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``), an ArmModel, or a
-    :class:`~resarm_drake.planning.scenario.Scenario` (the whole problem and
+    ``Scenario`` (the whole problem and
     configuration; then only keyword settings may change it).
     ``config`` / ``preset`` / ``settings``: the configuration (default: the
     arm's measured defaults); keyword settings are PlannerConfig fields.
@@ -59,11 +59,11 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     starts its tree afresh).
     ``budget_start``: the ``time.perf_counter()`` time the time budget counts from (default:
     this call, so that loading the compiled kernels counts; a fresh install's one-time
-    compile of them, :data:`COMPILE_S` or more, never does).
+    compile of them, ``COMPILE_S`` or more, never does).
     ``should_stop``: a callable asked between iterations and polish steps (True
     ends the run, which then verifies and reports as usual); by default Ctrl-C
-    and SIGTERM set such a flag for the run's duration (:class:`InterruptFlag`).
-    Returns a :class:`~resarm_drake.planning.result.PlanResult`; raises a ResarmError on
+    and SIGTERM set such a flag for the run's duration (``InterruptFlag``).
+    Returns a ``PlanResult``; raises a ResarmError on
     bad input, before any work.
     """
     from .arms import ArmModel, load_arm

@@ -1,4 +1,4 @@
-"""The child process of :func:`resarm_drake.interrupts.run_interruptible`:
+"""The child process of ``resarm_drake.interrupts.run_interruptible``:
 ``python -m resarm_drake.child_worker`` (one pickled call on stdin, its answer on stdout)."""
 
 from __future__ import annotations

@@ -664,18 +664,18 @@ def _load_scene(path):
 
 class PlanRequest(NamedTuple):
     """What ``resarm plan``'s flags and scene file ask for (a flag over the scene's value),
-    before any check against the arm (:func:`plan_request`)."""
+    before any check against the arm (``plan_request``)."""
 
     arm: str  #: the arm's name
     start: list | None  #: the start state as given, None for the arm's default
     goal: list | None  #: the goal state as given, None for the arm's default
-    obstacles: list  #: :class:`~resarm_drake.collision.Obstacle` s
+    obstacles: list  #: ``Obstacle`` s
     preset: str | None  #: the preset's name, if any
     settings: dict  #: the planner settings given (``resolve_config``'s keywords)
 
 
 def plan_request(args) -> PlanRequest:
-    """The :class:`PlanRequest` of ``resarm plan``'s flags and scene."""
+    """The ``PlanRequest`` of ``resarm plan``'s flags and scene."""
     scene, scene_settings = ({}, {}) if not args.scene else _load_scene(args.scene)
     arm = args.arm if args.arm_given else scene.get("arm", args.arm)
     start = args.start if args.start is not None else scene.get("start")
@@ -804,7 +804,7 @@ def _signed_pct(pct, decimals=2):
 
 
 def _gap_pct(duration, optimum):
-    """The gap of ``duration`` over ``optimum`` as printed (:func:`_signed_pct`): a path a
+    """The gap of ``duration`` over ``optimum`` as printed (``_signed_pct``): a path a
     few microseconds from the optimum may lie on either side of it, the optimum being itself
     an answer within the steering's tolerance."""
     return _signed_pct(100.0 * (duration / optimum - 1.0))
@@ -931,7 +931,7 @@ def _solver_output_to_stderr():
 
 class _GuardedStdout:
     """stdout that records, instead of raising, the first error of a write (a full disk, a
-    reader gone away): the command goes on and saves its files, and :func:`main` reports
+    reader gone away): the command goes on and saves its files, and ``main`` reports
     the error in one line at the end."""
 
     def __init__(self, stream, problem: str | None = None):
@@ -1037,7 +1037,7 @@ def main(argv=None) -> int:
 
 
 def command() -> None:
-    """The ``resarm`` command: :func:`main`, then its exit code, whatever signal comes once
+    """The ``resarm`` command: ``main``, then its exit code, whatever signal comes once
     the answer is out."""
     from .interrupts import ignore_signals_from_now
     code = main()

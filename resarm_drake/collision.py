@@ -6,11 +6,11 @@ frame (x to the front, y to the right), grown by the safety margin of thesis
 from the URDF comes closer than ``r + margin`` to the centre.  Self-collision
 is the joint limits.
 
-* :class:`DrakeCollisionChecker` is the reference: the MultibodyPlant and
+* ``DrakeCollisionChecker`` is the reference: the MultibodyPlant and
   SceneGraph of the URDF (the links' capsules) plus one anchored cylinder per
   obstacle, queried with ``QueryObject.ComputeSignedDistancePairClosestPoints``
   for every (link, obstacle) pair.
-* :class:`FastCollisionChecker` is the hot-loop version: the same capsules in
+* ``FastCollisionChecker`` is the hot-loop version: the same capsules in
   closed form (segment-to-point distance, thesis Fig. 6.8), compiled with
   numba, vectorized over many states.  ``tests/test_collision.py`` checks
   that both agree on 10 000 random configurations and obstacles.
@@ -64,13 +64,13 @@ class Obstacle:
 
 def capsules(params):
     """Per link: (capsule radius, start and end of its axis along the link's x) [m]
-    (:func:`~resarm_drake.arms.params.link_capsules`)."""
+    (``link_capsules``)."""
     from .arms.params import link_capsules
     return link_capsules(params)
 
 
 def as_obstacles(obstacles) -> list:
-    """Obstacles in their one shape, a list of :class:`Obstacle`, from None, Obstacles,
+    """Obstacles in their one shape, a list of ``Obstacle``, from None, Obstacles,
     (x, y, r) triples or an (m, 3) array; a ParameterError for anything else."""
     if obstacles is None:
         return []
@@ -184,7 +184,7 @@ class DrakeCollisionChecker:
 def _min_clearance(Q, link_len, cap_r, obs, out):
     """Clearance [m] of each configuration (rows of Q) to the grown obstacles (rows x, y, R,
     lb), exact.  Obstacles come sorted by ``lb``, a lower bound on their clearance from any
-    configuration (:meth:`FastCollisionChecker.__init__`): once it reaches the smallest
+    configuration (``FastCollisionChecker.__init__``): once it reaches the smallest
     clearance found, no obstacle left can be nearer, and the loop ends (a broad phase that
     keeps a scene of many obstacles, most out of reach, fast)."""
     n = Q.shape[0]

@@ -2,9 +2,9 @@
 
 The optimizer needs smooth dynamics, so Coulomb friction is smoothed:
 ``fc * tanh(y / width)`` on each motor axis speed y (viscous friction as is),
-width :data:`FRICTION_WIDTH` unless told otherwise.  The system is a Drake
-diagram: the MultibodyPlant from the URDF, :class:`~resarm_drake.arms.spring.
-SpringForce` on joint 1 and :class:`MotorFriction` (motor torques and the
+width ``FRICTION_WIDTH`` unless told otherwise.  The system is a Drake
+diagram: the MultibodyPlant from the URDF, ``
+SpringForce`` on joint 1 and ``MotorFriction`` (motor torques and the
 smoothed friction as generalized forces ``J^T (u + friction)``), summed into
 the plant's applied-generalized-force port.  ``DirectCollocation`` (Hermite-
 Simpson states, first-order-hold inputs, equal intervals) minimizes the
@@ -13,7 +13,7 @@ goal states, solved by SNOPT.  Drake converts the diagram to AutoDiffXd for
 the gradients.
 
 The answer is re-simulated on the true non-smooth model (coupled sticking
-rule, :func:`~resarm_drake.arms.simulate.resimulate`) with the collocation
+rule, ``resimulate``) with the collocation
 input held piecewise constant on a 1 ms grid; that open-loop re-simulation
 error is reported, not hidden.  The *singular-arc check* is the share of
 time where a torque is more than 5 % inside its limit.
@@ -130,7 +130,7 @@ class CollocationStatus(str, Enum):
 
 @dataclass
 class CollocationResult:
-    """Outcome of :func:`collocate` (``status``: :class:`CollocationStatus`)."""
+    """Outcome of ``collocate`` (``status``: ``CollocationStatus``)."""
 
     success: bool
     solver_status: str
@@ -170,9 +170,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     ``states``, ``durations`` and ``torques``, e.g. a SteerResult or a
     planner's path), ``"linear"`` from a straight line in state space with
     zero torque over 0.6 s, ``"route"`` from configurations ``route`` (m, n) from the
-    start to the goal (a route of :mod:`resarm_drake.planning.cspace`), followed at rest-to-
+    start to the goal (a route of ``resarm_drake.planning.cspace``), followed at rest-to-
     rest speed over a time that grows with its length.  ``obstacles``: round obstacles (grown by the
-    safety margin) kept clear at every knot (:func:`obstacle_clearance`);
+    safety margin) kept clear at every knot (``obstacle_clearance``);
     between knots the result's ``min_clearance_m`` tells.  ``check=False`` skips the
     open-loop re-simulation and that clearance (a seed that is snapped and verified later).
     """
@@ -301,7 +301,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
 
 
 def collocate_named(arm_name: str, *args, **kwargs) -> CollocationResult:
-    """:func:`collocate` on the arm of that name (what a child process is handed: a name
+    """``collocate`` on the arm of that name (what a child process is handed: a name
     pickles, a model with its Drake plant does not)."""
     from .arms import load_arm
     return collocate(load_arm(arm_name), *args, **kwargs)
@@ -347,7 +347,7 @@ def initial_from_segments(arm, x0, segments):
         raise ParameterError(f"the segments cannot be re-simulated ({exc})") from None
 
 
-#: Points per link at which :func:`obstacle_clearance` keeps the obstacles clear.
+#: Points per link at which ``obstacle_clearance`` keeps the obstacles clear.
 OBSTACLE_POINTS = 9
 
 
@@ -359,7 +359,7 @@ def obstacle_clearance(arm, q, obstacles, points: int = OBSTACLE_POINTS):
     + capsule radius + delta, where delta = s^2 / (8 rho0) is the most a chord
     of length s (the point spacing) can dip into a circle of radius rho0: so
     g >= 0 at every point means the whole axis, hence the capsule, is clear
-    (the geometry of :class:`~resarm_drake.collision.FastCollisionChecker`).
+    (the geometry of ``FastCollisionChecker``).
     Returns (g (P,), dg/dq (P, ndof)).
     """
     return _clearance(obstacle_geometry(arm, obstacles, points), q)
@@ -381,7 +381,7 @@ def obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
 
 
 def _clearance(geometry, q):
-    """(g, dg/dq) of :func:`obstacle_clearance` for precomputed :func:`obstacle_geometry`."""
+    """(g, dg/dq) of ``obstacle_clearance`` for precomputed ``obstacle_geometry``."""
     q = np.asarray(q, dtype=float)
     g, J = [], []
     base = np.zeros(2)
@@ -402,9 +402,9 @@ def _clearance(geometry, q):
 
 
 def add_obstacle_constraints(prog, geometry, q_vars):
-    """g(q) >= 0 of :func:`obstacle_clearance` on the knot's angles, with its exact gradient.
+    """g(q) >= 0 of ``obstacle_clearance`` on the knot's angles, with its exact gradient.
 
-    ``geometry``: :func:`obstacle_geometry`, built once rather than in every evaluation.
+    ``geometry``: ``obstacle_geometry``, built once rather than in every evaluation.
     """
     def clearance(q):  # AutoDiffXd: chain rule through the closed-form Jacobian
         return autodiff_constraint(q, lambda qv: _clearance(geometry, qv))

@@ -2,15 +2,15 @@
 
 Every answer of this package (a steering call, a planned or polished path, a
 collocation snapped to bang-bang) is a sequence of segments: a torque vector
-[Nm] held for a duration [s], from the answer's start state.  :class:`Controls`
+[Nm] held for a duration [s], from the answer's start state.  ``Controls``
 holds them as two arrays, ``torques`` (m, nu) and ``durations`` (m,), and reads
 as the list of ``(torque, duration)`` pairs that the integrators take, so it
 goes wherever segments go.  Its one JSON form is::
 
     [{"torque": [tau_1, ..., tau_nu], "duration": s}, ...]
 
-:meth:`Controls.from_json` checks a JSON list read from a file or a user;
-:meth:`Controls.of` takes either form.
+``Controls.from_json`` checks a JSON list read from a file or a user;
+``Controls.of`` takes either form.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ class Controls(Sequence):
 
         Raises ParameterError for a list that is empty, holds a torque of another
         size than ``nu`` or not finite, or a duration that is negative, not finite
-        or beyond :data:`MAX_SEGMENT_DURATION`.
+        or beyond ``MAX_SEGMENT_DURATION``.
         """
         if not isinstance(data, list) or not data:
             raise ParameterError("segments: a non-empty list of {torque, duration}")

@@ -1,19 +1,19 @@
 """Trajectories out: Drake ``PiecewisePolynomial`` s and CSV, from the re-simulation.
 
 A result's controls are its ``segments``: piecewise-constant motor torques
-from its start state, a :class:`~resarm_drake.controls.Controls` (or the
+from its start state, a ``Controls`` (or the
 ``(torque vector, duration)`` pairs it reads as; JSON:
 ``[{"torque": [...], "duration": s}, ...]``).
 The states are never taken from the planner or the steering: they come from
 the independent re-simulation on the MultibodyPlant
-(:func:`resarm_drake.arms.simulate.resimulate`, DOP853, steps of at most
+(``resarm_drake.arms.simulate.resimulate``, DOP853, steps of at most
 1 ms, every friction event located).
 
-* :func:`trajectories` -> (states, torques): states as a first-order hold
+* ``trajectories`` -> (states, torques): states as a first-order hold
   through the re-simulation's samples, torques as a zero-order hold on the
   segment boundaries (``PiecewisePolynomial.ZeroOrderHold``).
-* :func:`sample` -> t, states, torques on a uniform grid (default 1 ms) plus
-  the final instant; :func:`write_csv` writes them (``resarm optimal|plan
+* ``sample`` -> t, states, torques on a uniform grid (default 1 ms) plus
+  the final instant; ``write_csv`` writes them (``resarm optimal|plan
   --csv FILE``) with a header naming every column.
 """
 
@@ -33,7 +33,7 @@ from .files import atomic_write_text
 @dataclass(frozen=True)
 class Trajectory(WithControls):
     """A re-simulated motion with its piecewise-constant controls: what the plots and a
-    collocation start read (the attributes a :class:`~resarm_drake.steering.SteerResult`
+    collocation start read (the attributes a ``SteerResult``
     has too), for controls that did not come from a steering call."""
 
     times: np.ndarray
@@ -107,7 +107,7 @@ def sample(arm, start, segments, dt: float = 1e-3):
 
 
 def write_csv(path, arm, start, segments, dt: float = 1e-3) -> None:
-    """CSV of :func:`sample`: t, the state components, the motor torques."""
+    """CSV of ``sample``: t, the state components, the motor torques."""
     t, X, U = sample(arm, start, segments, dt)
     buf = io.StringIO()
     w = csv.writer(buf)

@@ -1,12 +1,12 @@
 """Minimum-time collocation on the compiled closed-form model: the route seeds' fast path.
 
-The same transcription as :func:`resarm_drake.collocation.collocate` (Hermite-Simpson
+The same transcription as ``resarm_drake.collocation.collocate`` (Hermite-Simpson
 states, first-order-hold inputs, equal intervals, the duration as cost, SNOPT through
 Drake's ``MathematicalProgram``) and the same smoothed-friction model, but the dynamics
-come from the compiled closed forms of :mod:`resarm_drake.arms.fast.kernels` instead of
+come from the compiled closed forms of ``resarm_drake.arms.fast.kernels`` instead of
 the Drake diagram converted to AutoDiffXd: each interval's defect and its Jacobian are one
-compiled call.  :func:`smooth_field` is checked against :func:`resarm_drake.collocation.
-smooth_diagram`'s plant (``tests/test_fast_collocation.py``).  Its answers are seeds: they
+compiled call.  ``smooth_field`` is checked against ``resarm_drake.collocation.
+smooth_diagram``'s plant (``tests/test_fast_collocation.py``).  Its answers are seeds: they
 are snapped to bang-bang, polished and verified on the true model before anything is
 reported.
 """
@@ -115,10 +115,10 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
     """Minimum-time trajectory from ``start`` to ``goal`` from the initial guess ``ts``,
     ``xs`` (knot times and states; ``len(ts)`` knots) and ``us`` (inputs, zero by default).
 
-    Below :data:`~resarm_drake.collocation.LINEAR_STAGE_WIDTH` a first stage at that
+    Below ``LINEAR_STAGE_WIDTH`` a first stage at that
     width starts it (continuation in the friction width, as in ``collocate``).
     ``obstacles``: kept clear at every knot as in ``collocate``.  Returns a
-    :class:`~resarm_drake.collocation.CollocationResult` without the re-simulation
+    ``CollocationResult`` without the re-simulation
     (``segments`` unset): it is a seed.
     """
     from pydrake.solvers import MathematicalProgram, SnoptSolver

@@ -1,17 +1,17 @@
 """Files the package writes: atomically, as strict JSON, and checked before the work starts.
 
-* :func:`atomic_write_bytes` / :func:`atomic_write_text`: write a temporary
+* ``atomic_write_bytes`` / ``atomic_write_text``: write a temporary
   file beside the target, fsync it, rename it over the target and fsync the
   folder, so that a reader (or a run killed at any moment) sees the old file
   or the new one, never half of one.
-* :func:`save_figure`: a matplotlib figure, the same way.
-* :func:`append_jsonl`: one record appended to a JSON-lines log (a study's
+* ``save_figure``: a matplotlib figure, the same way.
+* ``append_jsonl``: one record appended to a JSON-lines log (a study's
   runs as they finish), always on a line of its own.
-* :func:`strict_json`: ``json.dumps`` that never writes ``NaN`` / ``Infinity``
+* ``strict_json``: ``json.dumps`` that never writes ``NaN`` / ``Infinity``
   (not JSON): non-finite numbers become ``null``; numpy scalars and arrays
   become numbers and lists.
-* :func:`check_writable_file` / :func:`check_writable_folder`: raise a
-  :class:`~resarm_drake.errors.ParameterError` before a long run when its
+* ``check_writable_file`` / ``check_writable_folder``: raise a
+  ``ParameterError`` before a long run when its
   output could not be written afterwards.
 """
 
@@ -104,7 +104,7 @@ def append_jsonl(path, record) -> None:
 
 
 def save_figure(fig, path, **kwargs) -> None:
-    """``fig.savefig`` through :func:`atomic_write_bytes` (the format from the file name)."""
+    """``fig.savefig`` through ``atomic_write_bytes`` (the format from the file name)."""
     path = Path(path)
     buf = io.BytesIO()
     fmt = path.suffix.lstrip(".").lower() or "png"

@@ -2,9 +2,9 @@
 
 A signal handler that raises lands wherever Python happens to be, which may be
 inside a SNOPT callback or a compiled kernel (a crash, or a ``SystemError``).
-:class:`InterruptFlag` only sets a flag; the work asks it between solver and
+``InterruptFlag`` only sets a flag; the work asks it between solver and
 kernel calls.  Work that cannot be asked halfway (one long SNOPT program, e.g.
-a collocation) runs in a child process that :func:`run_interruptible` ends at
+a collocation) runs in a child process that ``run_interruptible`` ends at
 once when the flag is set.
 """
 
@@ -21,7 +21,7 @@ POLL_S = 0.05
 
 
 def install_handlers(handler) -> dict:
-    """Set ``handler`` (a function, ``signal.SIG_IGN`` ...) for each of :data:`SIGNALS` this
+    """Set ``handler`` (a function, ``signal.SIG_IGN`` ...) for each of ``SIGNALS`` this
     platform has, from the main thread only (elsewhere nothing changes); the handlers it
     replaced, by signal."""
     old = {}
@@ -89,7 +89,7 @@ def run_interruptible(fn, args=(), kwargs=None, stop=None):
     pickle (a module-level function; arm names rather than models).  An exception of
     ``fn`` is raised here.
 
-    The child (:mod:`resarm_drake.child_worker`) is a process of its own in a session of
+    The child (``resarm_drake.child_worker``) is a process of its own in a session of
     its own: a signal to the command's process group (``timeout``, a closed terminal, a job
     manager) reaches this process alone, which decides, and multiprocessing's spawn and its
     resource tracker (which such a signal kills, with tracebacks) are not involved."""
@@ -140,7 +140,7 @@ def run_interruptible(fn, args=(), kwargs=None, stop=None):
 
 
 def child_main() -> int:
-    """The child of :func:`run_interruptible`: one pickled call on stdin, its pickled answer
+    """The child of ``run_interruptible``: one pickled call on stdin, its pickled answer
     (``("ok", value)`` or ``("error", exception)``) on what was stdout; what the call prints
     (SNOPT writes to descriptor 1) goes to stderr."""
     import os

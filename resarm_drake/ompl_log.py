@@ -8,7 +8,7 @@ its run properties and one line per run, and its progress properties (time,
 best cost) with one line of samples per run.  The grammar is the one OMPL's
 ``Benchmark::saveResultsToStream`` writes and its statistics script reads
 (run values separated by ``"; "``, progress samples ``"t,c,"`` separated by
-``";"``, each planner closed by a ``.`` line); :func:`read_benchmark_log`
+``";"``, each planner closed by a ``.`` line); ``read_benchmark_log``
 reads it back by the same rules.
 
 Run properties written: ``time REAL`` (wall time of the run [s]), ``solved
@@ -90,7 +90,7 @@ def benchmark_log_text(experiment: str, planners: dict, time_limit: float, seed:
 
 
 def write_benchmark_log(path, experiment: str, planners: dict, time_limit: float, **kw) -> None:
-    """Write :func:`benchmark_log_text` to ``path`` (atomically)."""
+    """Write ``benchmark_log_text`` to ``path`` (atomically)."""
     atomic_write_text(path, benchmark_log_text(experiment, planners, time_limit, **kw))
 
 

@@ -1,12 +1,12 @@
 """Matplotlib figures, built with the object-oriented API.
 
 Nothing here selects a backend or touches pyplot's global state: each
-figure is a :class:`matplotlib.figure.Figure` of its own (saved through the
+figure is a ``matplotlib.figure.Figure`` of its own (saved through the
 Agg canvas that ``Figure.savefig`` uses by default), so the functions work
 the same in a script, a notebook or a GUI session.  Every function returns
 its Figure (the run-folder functions their files' paths), saves it when
 given a path, and the single-panel ones draw into a caller's ``ax=``
-instead of a new figure (:func:`plot_cost_history`, :func:`plot_workspace`).
+instead of a new figure (``plot_cost_history``, ``plot_workspace``).
 """
 
 from __future__ import annotations
@@ -251,7 +251,7 @@ def plot_plan_2dof(arm, planner, optimum, check, folder, obstacles=(), reported=
     space beside the tree's best, and ``motion.png`` / ``workspace.png`` show it.
 
     ``cspace.png``: the tree and the best path in configuration space over the
-    configuration-space map (``cspace``: a :class:`~resarm_drake.planning.cspace.CSpaceMap`,
+    configuration-space map (``cspace``: a ``CSpaceMap``,
     with its ``routes``; built here when not given);
     ``motion.png``: states and torques against time and the arm's motion in
     the workspace with the obstacles; ``cost_history.png``.
@@ -394,7 +394,7 @@ def plot_bench_ra2(arm, cases, optimum, path):
     """The ra2 planner benchmark: best cost over time per case and seed, and each case's best path.
 
     ``cases``: ``{name: (obstacles, thesis_best or None, [run dict, ...])}`` with the
-    run dicts of :func:`resarm_drake.planning.jobs.plan_ra2`.  Top row: best
+    run dicts of ``resarm_drake.planning.jobs.plan_ra2``.  Top row: best
     cost against wall time (one line per seed; the thesis's 43-hour result
     dashed, the optimum without obstacles dotted).  Bottom row: the best
     run's path re-simulated on the plant (1 ms steps) in the workspace.

@@ -1,7 +1,7 @@
 """Polish: from a planned path to a verified local optimum on the true model (beyond the thesis).
 
 A planned path is a chain of bang-bang edges: a list of segments (torque
-vector, duration).  :func:`polish` keeps the torques and optimizes the
+vector, duration).  ``polish`` keeps the torques and optimizes the
 durations with one Drake ``MathematicalProgram`` solved by SNOPT:
 
     minimize   sum_i t_i
@@ -12,7 +12,7 @@ durations with one Drake ``MathematicalProgram`` solved by SNOPT:
 
 with x(t) from the compiled integrator (friction modes, events, saltation)
 and exact gradients: the two-dof samples carry their derivatives with respect
-to the durations (:func:`resarm_drake.arms.fast.two_dof.simulate_2dof_sensitivity`),
+to the durations (``resarm_drake.arms.fast.two_dof.simulate_2dof_sensitivity``),
 the clearance of the link capsules to each obstacle is differentiated in
 closed form, and the extremum over a segment is taken with the envelope
 theorem (the gradient of the sample where it is attained).  The margins
@@ -26,7 +26,7 @@ segments (each motor's torque flipped) are inserted, so that the program may
 add a switch the planner's path did not have.  A result is reported only
 after it is re-simulated independently on the MultibodyPlant (DOP853, 1 ms
 steps) to the goal, within the joint limits and, with obstacles, clear of
-every obstacle by Drake's SceneGraph (:func:`resarm_drake.steering.verify.check_segments`).
+every obstacle by Drake's SceneGraph (``resarm_drake.steering.verify.check_segments``).
 The polished duration is never above the planned one: when no candidate
 verifies shorter, the planned path is returned unchanged (status
 ``not_improved``).
@@ -62,7 +62,7 @@ ACTIVE_TOL = 1e-5
 
 
 class PolishStatus(str, Enum):
-    """Outcome of :func:`polish` (compares equal to its value)."""
+    """Outcome of ``polish`` (compares equal to its value)."""
 
     IMPROVED = "improved"  # a shorter verified path
     NOT_IMPROVED = "not_improved"  # the input is returned
@@ -71,7 +71,7 @@ class PolishStatus(str, Enum):
 
 @dataclass
 class PolishResult:
-    """Outcome of :func:`polish`: the best verified segments and how they were obtained."""
+    """Outcome of ``polish``: the best verified segments and how they were obtained."""
 
     status: PolishStatus
     duration: float | None  # the returned path's duration [s]
@@ -95,7 +95,7 @@ def clearance_and_gradient(q, link_len, cap_r, ox, oy, rho):
     The capsule of link k has its axis from ``cap_r[k]`` to ``link_len[k] - cap_r[k]``
     along the link; the clearance is the smallest axis-to-centre distance minus
     ``rho + cap_r[k]`` over the links (same closed form as
-    :class:`resarm_drake.collision.FastCollisionChecker`).
+    ``resarm_drake.collision.FastCollisionChecker``).
     """
     nl = link_len.shape[0]
     best = 1e300
@@ -158,7 +158,7 @@ def _vertex(t0, t1, t2, dm, d0, dp):
 def _between_samples(T, states, dX, j, link_len, cap_r, ox, oy, rho, d0, g0, out_grad):
     """The smallest clearance near sample j (the smallest sample, d0 with gradient g0 in the
     durations) between the samples: the vertex of the parabola through samples j - 1, j and
-    j + 1 (:func:`_vertex`), with its gradient through the three samples' (written to
+    j + 1 (``_vertex``), with its gradient through the three samples' (written to
     ``out_grad``).  Returns d0 (and g0) where j has no neighbour on either side."""
     k = states.shape[0]
     m = out_grad.shape[0]
@@ -303,7 +303,7 @@ class _Program:
         self.qhi = np.asarray(arm.joint_upper, dtype=float) - JOINT_MARGIN
         self.no = self.obs.shape[0]
         self._cache = (None, None)
-        #: perf_counter time after which the program stops simulating (see :meth:`_eval`)
+        #: perf_counter time after which the program stops simulating (see ``_eval``)
         self.deadline = deadline
         prog = MathematicalProgram()
         t = prog.NewContinuousVariables(self.m, "t")
@@ -440,7 +440,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            feasible_input: bool = True, should_stop=None, deadline=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
 
-    Returns a :class:`PolishResult` whose ``segments`` are re-simulated and
+    Returns a ``PolishResult`` whose ``segments`` are re-simulated and
     verified (see the module docstring).  With ``feasible_input`` (a planned,
     verified path) the result is never longer than the input; with False
     (a seed that may collide or miss the goal, e.g. an unobstructed optimum or

@@ -10,22 +10,22 @@ workers do not oversubscribe the cores.  ``on_result(i, result)`` is called
 as each job finishes (progress output, saving partial results).
 
 A job that fails does not end the sweep: its place in the returned list
-holds a :class:`JobFailure` (the error, one line), ``on_failure(i, failure)``
+holds a ``JobFailure`` (the error, one line), ``on_failure(i, failure)``
 is called, and every other job runs to its end.  A job whose worker process
 died (killed, out of memory; jobs queued on that worker die with it) is run
 again after the others, alone, up to ``worker_retries`` times, before it
 counts as failed: run alone, a job that kills its worker takes no other job
-with it.  :func:`successes` and
-:func:`failures` split a returned list; :func:`failure_report` prints the
+with it.  ``successes`` and
+``failures`` split a returned list; ``failure_report`` prints the
 failures at the end of a study.
 
 Ctrl-C during a sweep stops it without a traceback from any process: the
 local workers ignore SIGINT (they are stopped with the cluster), and
-``run_sweep`` raises :class:`SweepInterrupted`, a ``KeyboardInterrupt``
+``run_sweep`` raises ``SweepInterrupted``, a ``KeyboardInterrupt``
 that carries the results of the jobs that had finished (an
-:class:`Unfinished` in the place of each other one), so that a study can
+``Unfinished`` in the place of each other one), so that a study can
 still report them and then exit with 130.  With ``stoppable=True`` the jobs
-are asked to stop first: a job that polls :func:`stop_requested` (a planning
+are asked to stop first: a job that polls ``stop_requested`` (a planning
 run passes it as ``should_stop``) ends early and returns what it has, which
 counts as finished; jobs not yet started do not start; a second Ctrl-C, or
 ``stop_grace_s`` without an answer, drops the jobs still running.
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 #: The exit status of a study stopped by Ctrl-C (128 + SIGINT, as a shell reports it).
 INTERRUPTED_EXIT = 130
-#: Seconds between two looks of :func:`stop_requested` at the scheduler's stop event.
+#: Seconds between two looks of ``stop_requested`` at the scheduler's stop event.
 STOP_POLL_S = 0.5
 #: Seconds a stoppable sweep waits, after Ctrl-C, for its running jobs to return.
 STOP_GRACE_S = 300.0
@@ -72,10 +72,10 @@ class Unfinished:
 
 
 class SweepInterrupted(KeyboardInterrupt):
-    """Ctrl-C during :func:`run_sweep`, after its workers were stopped.
+    """Ctrl-C during ``run_sweep``, after its workers were stopped.
 
     ``results`` is the list ``run_sweep`` would have returned, with an
-    :class:`Unfinished` in the place of every job that had not finished;
+    ``Unfinished`` in the place of every job that had not finished;
     ``stopped_early``: the indices of the jobs that returned early when asked to
     stop (``stoppable=True``).
     """
@@ -115,7 +115,7 @@ def is_result(r) -> bool:
 
 
 def failures(results) -> list:
-    """The :class:`JobFailure` entries of a returned list."""
+    """The ``JobFailure`` entries of a returned list."""
     return [r for r in results if isinstance(r, JobFailure)]
 
 
@@ -142,7 +142,7 @@ class _NotStarted(Exception):
 
 def stop_requested() -> bool:
     """Inside a job of ``run_sweep(..., stoppable=True)``: whether the sweep was interrupted
-    (Ctrl-C); it asks the scheduler at most every :data:`STOP_POLL_S` s.  False elsewhere.
+    (Ctrl-C); it asks the scheduler at most every ``STOP_POLL_S`` s.  False elsewhere.
 
     A long job passes it on as its stop test, e.g. ``plan(scenario, should_stop=stop_requested)``,
     so that an interrupted study keeps what its running jobs had.
@@ -177,9 +177,9 @@ def _call(fn, job, numba_threads, stop_name=None):
 
 
 def run_study_sweep(fn, jobs, *args, **kwargs):
-    """:func:`run_sweep` for a study that reports what it has after a Ctrl-C:
-    ``(results, stopped)``, where ``stopped`` is the :class:`SweepInterrupted` (whose results
-    these are) or None.  The study ends with :func:`end_study`."""
+    """``run_sweep`` for a study that reports what it has after a Ctrl-C:
+    ``(results, stopped)``, where ``stopped`` is the ``SweepInterrupted`` (whose results
+    these are) or None.  The study ends with ``end_study``."""
     try:
         return run_sweep(fn, jobs, *args, **kwargs), None
     except SweepInterrupted as stop:
@@ -196,8 +196,8 @@ def stopped_early_note(result: dict, wall_s: float | None = None) -> str:
 
 def end_study(stopped, failed: int = 0, saved_in: str | None = None) -> None:
     """How a study ends once it has reported what it has: after Ctrl-C (``stopped``, the
-    :class:`SweepInterrupted` it caught) its one summary line on stderr and exit status
-    :data:`INTERRUPTED_EXIT`; with ``failed`` jobs exit status 1; else it returns."""
+    ``SweepInterrupted`` it caught) its one summary line on stderr and exit status
+    ``INTERRUPTED_EXIT``; with ``failed`` jobs exit status 1; else it returns."""
     if stopped is not None:
         print(stopped.summary(saved_in), file=sys.stderr)
         raise SystemExit(INTERRUPTED_EXIT)
@@ -216,9 +216,9 @@ def run_sweep(fn, jobs, scheduler: str | None = None, workers: int | None = None
               stop_grace_s: float = STOP_GRACE_S):
     """Run ``fn(*job)`` for each job on Dask; results (or JobFailure) in job order.
 
-    ``stoppable``: the jobs poll :func:`stop_requested`; on Ctrl-C they are asked to stop
+    ``stoppable``: the jobs poll ``stop_requested``; on Ctrl-C they are asked to stop
     and their results are waited for (up to ``stop_grace_s``, or a second Ctrl-C) before
-    :class:`SweepInterrupted` is raised.
+    ``SweepInterrupted`` is raised.
     """
     import warnings
 

@@ -441,6 +441,38 @@ GROUPS = ("flags", "files", "output", "contract", "armfiles", "signals", "comman
           "stdout", "resume", "budgets")
 
 
+def load_runs(path) -> list:
+    """The rows of a robustness.csv."""
+    from docs_tables import read_result_rows
+    return read_result_rows(path)
+
+
+def _integral(v):
+    """An exit code read back as a float (130.0) written as one (130); other values as
+    they are."""
+    return int(v) if isinstance(v, float) and v.is_integer() else v
+
+
+def markdown_table(rows) -> str:
+    """The published table (docs/benchmarks.md is written from it): per group the cases and
+    how many came as expected, then each case that did not, with what came instead."""
+    from docs_tables import markdown
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    summary = [[g, sum(r["group"] == g for r in rows),
+                sum(r["group"] == g and r["ok"] for r in rows)] for g in groups]
+    summary.append(["all", len(rows), sum(bool(r["ok"]) for r in rows)])
+    text = markdown(["group", "cases", "as expected"], summary)
+    bad = [r for r in rows if not r["ok"]]
+    if bad:
+        def cell(v):
+            return str(v).replace("|", "/")
+        text += "\n\nNot as expected:\n\n" + markdown(
+            ["group", "case", "expected", "got", "what came"],
+            [[r["group"], f"`{cell(r['case'])}`", cell(_integral(r["expected"])),
+              cell(_integral(r["got"])), cell(r["problems"])] for r in bad])
+    return text
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="folder of robustness.csv")

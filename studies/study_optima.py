@@ -138,11 +138,13 @@ def markdown_headline(rows: list, defaults: list) -> str:
             f"{float(opt['ra1']['duration_s']):.6f} s, switch after {first} s"],
            ["`ra2` optimum (push)", "0.5553 s",
             f"{float(opt['ra2']['duration_s']):.6f} s (32 three-switch candidates)"],
-           ["`ra2` RRT*, no obstacle", "0.5682 s (+2.32 %) after 43 h",
-            f"{float(plan['duration_s']):.6f} s, the optimum, verified after "
-            f"{float(plan['wall_s']):.1f} s"]]
-    thesis = {"ra2 (0.8, 0)": "0.9209 s after 43 h", "ra2 (0.9, 0)": "0.6416 s",
-              "ra2 (0.8, 0.2)": "0.7513 s"}
+           ["`ra2`, no obstacle: the thesis's RRT*, our `plan`",
+            "0.5682 s (+2.32 %), RRT* after 43 h",
+            f"{float(plan['duration_s']):.6f} s, the steering's direct answer (no tree "
+            f"search), verified after {float(plan['wall_s']):.1f} s"]]
+    # the thesis gives the obstacle runs' best paths, not their run times
+    thesis = {"ra2 (0.8, 0)": "0.9209 s (RRT*)", "ra2 (0.9, 0)": "0.6416 s (RRT*)",
+              "ra2 (0.8, 0.2)": "0.7513 s (RRT*)"}
     for name, text in thesis.items():
         runs = [r for r in defaults if r["name"] == name and r["verified"]]
         if not runs:

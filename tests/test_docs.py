@@ -37,6 +37,16 @@ def test_python_blocks_run_as_written(page, tmp_path, monkeypatch):
         assert namespace["best"].verified, namespace["best"].status
 
 
+def test_the_api_reference_shows_every_public_name():
+    """docs/api.md renders each name of resarm_drake.__all__ from the module defining it
+    (mkdocstrings reads the source, and the package's names load lazily)."""
+    import resarm_drake as rd
+    text = (ROOT / "docs" / "api.md").read_text()
+    shown = set(re.findall(r"^::: (\S+)$", text, re.M))
+    missing = [n for n in rd.__all__ if f"{getattr(rd, n).__module__}.{n}" not in shown]
+    assert not missing, missing
+
+
 def test_the_readme_is_for_users():
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 250

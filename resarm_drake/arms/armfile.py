@@ -3,7 +3,7 @@
 ``rd.load_arm("my_arm.yaml")`` and ``resarm plan|optimal|collocate --arm my_arm.yaml``
 read one; the three built-in arms are such files too (``resarm_drake/arms/files/``).  A
 file gives, with these units (every field is checked; a bad one raises a one-line
-:class:`~resarm_drake.errors.ParameterError` naming it)::
+``ParameterError`` naming it)::
 
     name: my_arm                      # letters, digits, - and _
     description: one line
@@ -41,7 +41,7 @@ URDF writes it.
 
 The generated URDF puts each motor's reflected rotor inertia (rotor inertia times the
 gear ratio squared) on the link whose absolute angle it drives, the model of the compiled
-fast path; :func:`check_fast_path` compares the two at random states when a file is
+fast path; ``check_fast_path`` compares the two at random states when a file is
 loaded.
 """
 
@@ -163,7 +163,7 @@ def _spring(raw, joint1) -> SpringParams | SpringTable | None:
 
 
 def parse_arm(data: dict, folder: Path | None = None) -> ArmParams:
-    """An :class:`ArmParams` from the mapping of an arm file (see the module docstring)."""
+    """An ``ArmParams`` from the mapping of an arm file (see the module docstring)."""
     if not isinstance(data, dict):
         raise ParameterError(f"an arm file holds a mapping of {', '.join(TOP_FIELDS)}")
     unknown = sorted(set(data) - set(TOP_FIELDS))
@@ -314,7 +314,7 @@ MAX_FILE_BYTES = 4 << 20
 
 def read_text_file(path, what: str) -> str:
     """The text of a small input file, as UTF-8; a one-line ParameterError when it cannot be
-    read, is not a regular file, is larger than :data:`MAX_FILE_BYTES` or is not UTF-8."""
+    read, is not a regular file, is larger than ``MAX_FILE_BYTES`` or is not UTF-8."""
     path = Path(path)
     try:
         if path.exists() and not path.is_file():
@@ -388,7 +388,7 @@ def _spring_dict(spring, rec):
 
 
 def arm_dict(p: ArmParams) -> dict:
-    """The mapping of an arm file that gives ``p`` back (:func:`parse_arm`)."""
+    """The mapping of an arm file that gives ``p`` back (``parse_arm``)."""
     def rec(obj, fields):
         return {f: float(getattr(obj, f)) for f in fields}
     return {"name": p.name, "description": p.description,

@@ -3,15 +3,15 @@
 The MultibodyPlant is the truth for the rigid-body terms (mass matrix with the
 rotors' reflected inertia, bias terms).  Motor torques, the spring (joint 1)
 and friction act on *motor axes* whose velocities are ``J v``
-(:attr:`ArmParams.motor_jacobian`), so their generalized force is
+(``ArmParams.motor_jacobian``), so their generalized force is
 ``J^T tau_axis``.
 
 Friction follows eq. 5.1-5.3 with the coupled sticking rule of docs/model.md: an
 axis at rest sticks while the friction torque needed to hold it at rest,
 given the other axes' motion, is within +-fc; otherwise it slips in the
 direction it then accelerates, with fc opposing.  For one dof this is exactly
-eq. 5.1.  :meth:`ArmModel.acceleration` implements the rule on the plant;
-:mod:`resarm_drake.arms.fast` is the compiled closed form of the same
+eq. 5.1.  ``ArmModel.acceleration`` implements the rule on the plant;
+``resarm_drake.arms.fast`` is the compiled closed form of the same
 dynamics, tested equal to this one.
 """
 
@@ -86,7 +86,7 @@ class ArmModel:
     def __init__(self, params: ArmParams):
         self.params = params
         self.name = params.name
-        #: what :func:`load_arm` takes to build this arm again (a child process does): the
+        #: what ``load_arm`` takes to build this arm again (a child process does): the
         #: name of a built-in arm, or the path of its arm file
         self.source = params.name
         self.ndof = params.ndof
@@ -217,7 +217,7 @@ class ArmModel:
 
     # ---------------------------------------------------------------- validation
     def check_state(self, x, what: str = "state") -> np.ndarray:
-        """Return ``x`` as a float array or raise :class:`InvalidStateError`.
+        """Return ``x`` as a float array or raise ``InvalidStateError``.
 
         Checks the size, finiteness, the joint limits and the velocity bounds.
         """
@@ -324,7 +324,7 @@ def check_urdf_structure(plant, params):
 def check_collision_geometry(plant, scene_graph, params):
     """Raise ParameterError unless each link of the URDF carries exactly the collision
     geometry the arm file describes: one capsule along the link (from joint to tip, less
-    its caps), of the links' radius (:func:`~resarm_drake.arms.params.link_capsules`).  The
+    its caps), of the links' radius (``link_capsules``).  The
     clearance behind ``verified`` is computed from the arm file; Drake's distance on the
     URDF is its second check, so the two must describe the same arm."""
     from pydrake.geometry import Capsule
@@ -394,10 +394,10 @@ def _resolve_sticking(M, J, rhs, rest, fc):
 
 def load_arm(name: str) -> ArmModel:
     """Build the model of arm ``name``: ``"linear1"``, ``"ra1"``, ``"ra2"``, or the path of
-    an arm file (``*.yaml``, :mod:`resarm_drake.arms.armfile`), whose compiled fast path is
+    an arm file (``*.yaml``, ``resarm_drake.arms.armfile``), whose compiled fast path is
     checked against its plant at random states.
 
-    Raises :class:`~resarm_drake.errors.UnknownArmError` for other names.
+    Raises ``UnknownArmError`` for other names.
     """
     from pathlib import Path
     if isinstance(name, (str, Path)) and str(name).lower().endswith((".yaml", ".yml")):

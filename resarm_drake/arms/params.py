@@ -1,13 +1,13 @@
 """The parameter records of an arm; the values live in arm files.
 
 The three built-in arms are the shipped files ``resarm_drake/arms/files/*.yaml``
-(:mod:`resarm_drake.arms.armfile`), from the thesis's tables: Table 4.1 / 6.2 (motors),
+(``resarm_drake.arms.armfile``), from the thesis's tables: Table 4.1 / 6.2 (motors),
 Fig. 4.1 / 5.1 / 6.1 (links), Table 5.1 / 6.1 (friction), Fig. A.1 (spring mechanism),
 with the readings of ``docs/model.md`` where the extracted text is ambiguous (the link
 inertias are 0.03 kg m^2; the tables print 0.3).
 
 Every field carries its unit.  All values are immutable; build variants with
-:func:`dataclasses.replace`.
+``dataclasses.replace``.
 """
 
 from __future__ import annotations

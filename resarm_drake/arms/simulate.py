@@ -11,7 +11,7 @@ direction (Coulomb torque -fc * mode), 0 sticking (axis speed held at zero
 by a friction torque within +-fc).  Events end a mode: a slipping axis's
 speed crossing zero, or a sticking axis's holding torque reaching fc.  At an
 event the next mode is chosen by the coupled sticking rule
-(:meth:`ArmModel.acceleration`).
+(``ArmModel.acceleration``).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ RTOL, ATOL = 1e-11, 1e-12
 
 @dataclass
 class Simulation:
-    """Outcome of :func:`resimulate`."""
+    """Outcome of ``resimulate``."""
 
     times: np.ndarray  # (k,) [s]
     states: np.ndarray  # (k, 2n)
@@ -135,9 +135,9 @@ def resimulate(arm: ArmModel, x0, segments, rtol: float = RTOL, atol: float = AT
                max_step: float = 0.01, dense: bool = False) -> Simulation:
     """Integrate ``segments`` = [(torque vector, duration), ...] from ``x0``.
 
-    Returns a :class:`Simulation` sampled at the integrator's steps and the
+    Returns a ``Simulation`` sampled at the integrator's steps and the
     events.  The joint extrema include every event and step.  With ``dense`` it keeps the
-    integrator's dense output between the samples (:meth:`Simulation.states_between`).
+    integrator's dense output between the samples (``Simulation.states_between``).
     """
     n = arm.ndof
     x = np.asarray(x0, dtype=float).copy()

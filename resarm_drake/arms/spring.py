@@ -11,10 +11,10 @@ R*theta).  With
     Ts = -dEp/dtheta = -(F0 + k dL) (A A' + B B') / sqrt(A^2 + B^2)
 
 the torque has stable zeros at 0 and +-0.878 rad and unstable zeros at
-+-0.704 rad (docs/model.md).  :func:`spring_torque` is written once for any Drake
-scalar (float, AutoDiffXd, symbolic Expression) and :class:`SpringForce` is a
++-0.704 rad (docs/model.md).  ``spring_torque`` is written once for any Drake
+scalar (float, AutoDiffXd, symbolic Expression) and ``SpringForce`` is a
 Drake system that applies it to joint 1 of a MultibodyPlant.  A spring given as a
-torque table (:class:`~resarm_drake.arms.params.SpringTable`) is its cubic Hermite
+torque table (``SpringTable``) is its cubic Hermite
 interpolant, the same function the compiled kernels evaluate.
 """
 
@@ -52,7 +52,7 @@ def _value(theta) -> float | None:
 
 
 def table_torque(theta, table: SpringTable):
-    """The torque of a :class:`SpringTable` at ``theta``: the cubic Hermite interpolant of
+    """The torque of a ``SpringTable`` at ``theta``: the cubic Hermite interpolant of
     its torques and central-difference slopes; the end torques outside it.  For float and
     AutoDiffXd (the interval from the value); a symbolic Expression gets the first
     interval's cubic (Drake probes the system's sparsity with it)."""

@@ -4,12 +4,12 @@ A checkpoint is one file, ``checkpoint.npz``: the tree's arrays plus a
 ``meta`` JSON text holding the format version, the problem (arm, start, goal,
 obstacles), the planner configuration and the planner's counters, history and
 RNG state.  It is written to a temporary file, fsynced and renamed over the
-previous one (:func:`resarm_drake.files.atomic_write_bytes`), so a run killed
+previous one (``resarm_drake.files.atomic_write_bytes``), so a run killed
 at any moment leaves the previous checkpoint or the new one, never a mix of
-two.  :func:`check_checkpoint` reads it once and checks the version, that the
+two.  ``check_checkpoint`` reads it once and checks the version, that the
 checkpoint belongs to the run (same problem and configuration) and that its
-arrays fit together, raising :class:`CheckpointError` otherwise;
-:func:`restore_tree` puts the checked data into a planner.
+arrays fit together, raising ``CheckpointError`` otherwise;
+``restore_tree`` puts the checked data into a planner.
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ def check_checkpoint(folder, problem: dict | None = None, config: dict | None = 
 
 
 def restore_tree(planner, checkpoint) -> None:
-    """Put a checkpoint checked by :func:`check_checkpoint` into a freshly built planner."""
+    """Put a checkpoint checked by ``check_checkpoint`` into a freshly built planner."""
     arrays, meta = checkpoint
     try:
         _restore(planner, arrays, meta)

@@ -7,11 +7,11 @@ x axis, to the front, towards the y axis, to the right).  Two paths of one
 class can be deformed into each other without crossing an obstacle (for the
 end effector) and with the same leading link.
 
-:class:`Polisher` keeps the best verified path of every class, from the
+``Polisher`` keeps the best verified path of every class, from the
 planner's tree and from seeds (collocations along the configuration-space map's
 routes snapped to bang-bang, computed in a second process while the planner
 runs), each polished
-to a local optimum on the true model (:func:`resarm_drake.polish.polish`).
+to a local optimum on the true model (``resarm_drake.polish.polish``).
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ class Polisher:
         self.timeline = []
         #: called with the new best entry each time the best verified path improves
         self.on_improve = None
-        #: seconds left of the run's budget (a polish needs :data:`MIN_POLISH_S` to start)
+        #: seconds left of the run's budget (a polish needs ``MIN_POLISH_S`` to start)
         self.time_left = time_left or (lambda: math.inf)
         #: perf_counter time after which a running polish stops simulating (None: none)
         self.deadline = deadline
@@ -136,7 +136,7 @@ class Polisher:
 
     def polish_path(self, segments, source: str, feasible_input: bool = True,
                     quick: bool = True):
-        """Polish one path (``quick``: :data:`QUICK`, else in full); keep it if it is the best
+        """Polish one path (``quick``: ``QUICK``, else in full); keep it if it is the best
         of its class.  Returns the PolishResult (None when the budget left is too short)."""
         if not self._fits():
             self.log.append({"source": source, "status": "skipped: the budget was spent"})
@@ -178,7 +178,7 @@ class Polisher:
 
     # ------------------------------------------------------------------ seeds
     def seed_snapped(self, entry: dict):
-        """Polish the snapped collocation of :meth:`~resarm_drake.planning.seeds.SeedJobs.run` (if it is usable)."""
+        """Polish the snapped collocation of ``run`` (if it is usable)."""
         segs = Controls.of(entry.get("segments", []), self.arm.ndof)
         # a collocation that chatters (many sign changes) is a poor local optimum to start
         # from: one such case (36 segments, 2.19 s) took 74 s of polish for nothing

@@ -3,7 +3,7 @@ connected components, a certificate that no motion exists, and the distinct rout
 
 The joint-limit rectangle of (q1, q2) is cut into a grid of cells.  At each
 cell's centre the closed-form capsule clearance of
-:class:`~resarm_drake.collision.FastCollisionChecker` is evaluated.  The
+``FastCollisionChecker`` is evaluated.  The
 clearance is Lipschitz in q: when joint k turns by dq_k, no point of the arm
 moves farther than ``sum_k R_k |dq_k|`` with ``R_k`` the summed lengths of the
 links beyond joint k (chords are shorter than arcs), and a distance to a fixed
@@ -19,12 +19,12 @@ A continuous motion passes from cell to cell through shared edges or corners,
 and never through a blocked cell: when the start and the goal lie in
 different 8-connected components of the cells that are not blocked, no motion
 at all (whatever its speeds or torques) connects them.  That is the
-certificate of :meth:`CSpaceMap.certificate`; the grid is refined until it is
+certificate of ``CSpaceMap.certificate``; the grid is refined until it is
 given, the two are joined by free cells (certainly connected), or the finest
 grid is reached.  The blocked cells bordering the start's component (the wall)
-are re-checked with Drake's geometry (:class:`~resarm_drake.collision.DrakeCollisionChecker`).
+are re-checked with Drake's geometry (``DrakeCollisionChecker``).
 
-Routes (:meth:`CSpaceMap.routes`): the distinct ways around the C-space
+Routes (``CSpaceMap.routes``): the distinct ways around the C-space
 obstacles (the connected regions of cells whose centre collides).  For an
 island that touches neither the lower nor the upper q2 border, a route passes
 it above or below; blocking the grid column below it (to pass above) or above
@@ -270,7 +270,7 @@ def _ray_column(cells, a, b):
 
 def _grid_edges(m, passable):
     """Directed 8-neighbour edges between passable cells: (index grid, cells, src, dst,
-    weights), the step length weighted by the clearance (:data:`CLEARANCE_WEIGHT`)."""
+    weights), the step length weighted by the clearance (``CLEARANCE_WEIGHT``)."""
     n1, n2 = m.shape
     idx = -np.ones(m.shape, dtype=np.int64)
     cells = np.argwhere(passable)

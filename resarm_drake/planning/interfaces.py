@@ -1,17 +1,17 @@
 """What the planner needs of its parts: the declared interfaces (``typing.Protocol``).
 
-:class:`~resarm_drake.planning.rrt_star.RRTStar` sees its steering, metric,
+``RRTStar`` sees its steering, metric,
 sampler and validity check only through these.  Each attribute and method
 below is read by the planner; none is looked up with a fallback, so a part
-that lacks one is refused when the planner is built (:func:`check_parts`)
+that lacks one is refused when the planner is built (``check_parts``)
 rather than failing deep inside a run.  The house's implementations:
 
-* steering: :class:`~resarm_drake.steering.common.SteeringBase` and its
+* steering: ``SteeringBase`` and its
   subclasses (the no-op batching of the base class; the two-dof bang-bang
   steering screens a rewire's targets in one call);
-* metric: :mod:`resarm_drake.planning.metrics`;
-* sampler: :class:`~resarm_drake.planning.sampling.BoxSampler`;
-* validity: :mod:`resarm_drake.planning.validity`.
+* metric: ``resarm_drake.planning.metrics``;
+* sampler: ``BoxSampler``;
+* validity: ``resarm_drake.planning.validity``.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class Steering(Protocol):
         """Prepare several calls from ``x_from`` at once (batched rewiring); 0 if it does not."""
 
     def clear_prescreen(self) -> None:
-        """Forget what :meth:`prescreen` prepared and no call used."""
+        """Forget what ``prescreen`` prepared and no call used."""
 
 
 @runtime_checkable
@@ -94,7 +94,7 @@ def _members(proto) -> list[str]:
 
 
 def check_parts(steer, metric, sampler, validity) -> None:
-    """Raise :class:`~resarm_drake.errors.ParameterError` naming the first part that does
+    """Raise ``ParameterError`` naming the first part that does
     not provide its interface (and what it lacks)."""
     for label, part, proto in (("steering", steer, Steering), ("metric", metric, Metric),
                                ("sampler", sampler, Sampler), ("validity", validity, Validity)):

@@ -87,7 +87,7 @@ METRICS = ("euclidean", "simple-penalty", "complex-penalty")
 
 def make_metric(name: str, ndof: int, velocity_weight: float = 0.1, factors=(1.5, 1.5),
                 omega_max=None):
-    """The metric ``name`` of :data:`METRICS`."""
+    """The metric ``name`` of ``METRICS``."""
     if name == "euclidean":
         return ScaledEuclidean(ndof, velocity_weight)
     if name == "simple-penalty":

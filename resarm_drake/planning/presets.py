@@ -1,14 +1,14 @@
 """Planner configurations: the measured defaults per arm and the thesis's settings as presets.
 
-A :class:`PlannerConfig` is every setting of one ``resarm plan`` run that is
+A ``PlannerConfig`` is every setting of one ``resarm plan`` run that is
 not the problem itself (arm, start, goal, obstacles): steering, budget, RRT*
 settings, metric, sampling region and whether the best path is polished.
 It has one JSON form (``to_json`` / ``from_json``), the one that
 ``resarm plan --show-settings`` prints and every result records.
 
-* :func:`default_config` gives, per arm, the settings that measured best
+* ``default_config`` gives, per arm, the settings that measured best
   here (``README.md``, "Planning defaults"; ``studies/bench_defaults.py``).
-* :data:`PRESETS` are the thesis's settings tables, each exactly the table
+* ``PRESETS`` are the thesis's settings tables, each exactly the table
   of its section (thesis 4.4, 5.5, 6.5, 6.6 and runs c / d of 6.9).
 """
 

@@ -1,12 +1,12 @@
-"""What :func:`resarm_drake.plan` returns: a :class:`PlanResult`.
+"""What ``resarm_drake.plan`` returns: a ``PlanResult``.
 
 A dataclass: the answer's main parts as typed fields (the status as a
-:class:`PlanStatus`, the controls as :class:`~resarm_drake.controls.Controls`, the
-states as arrays, the obstacles as :class:`~resarm_drake.collision.Obstacle`) and
-everything else of the answer in ``details``.  :meth:`PlanResult.to_json` gives the
+``PlanStatus``, the controls as ``Controls``, the
+states as arrays, the obstacles as ``Obstacle``) and
+everything else of the answer in ``details``.  ``PlanResult.to_json`` gives the
 JSON object that ``resarm plan --json`` prints; the result also reads as that
 object (``result["duration"]``, ``result.get("classes")``), and
-:meth:`PlanResult.trajectories` gives Drake ``PiecewisePolynomial`` s from the
+``PlanResult.trajectories`` gives Drake ``PiecewisePolynomial`` s from the
 re-simulation.
 """
 
@@ -27,14 +27,14 @@ class PlanStatus(str, Enum):
     INFEASIBLE = "infeasible"  # no motion exists (the ``certificate`` key holds the proof)
 
 
-#: The JSON keys that are typed fields of :class:`PlanResult` (the rest is ``details``).
+#: The JSON keys that are typed fields of ``PlanResult`` (the rest is ``details``).
 _FIELDS = ("arm", "start", "goal", "obstacles", "status", "duration", "verified",
            "interrupted", "segments")
 
 
 @dataclass(eq=False)
 class PlanResult(Mapping):
-    """The answer of :func:`resarm_drake.plan` (see the module docstring)."""
+    """The answer of ``resarm_drake.plan`` (see the module docstring)."""
 
     arm: str
     start: np.ndarray

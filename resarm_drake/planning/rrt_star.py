@@ -1,6 +1,6 @@
 """RRT* for kinodynamic time-optimal planning (thesis Algorithms 1 and 2, 3.2, 5.5.2).
 
-The planner sees only the interfaces of :mod:`resarm_drake.planning.interfaces`
+The planner sees only the interfaces of ``resarm_drake.planning.interfaces``
 (checked when it is built):
 
 * ``sampler.sample(goal_in_tree) -> (state, is_goal)``, ``sampler.sample_uniform(m)``,
@@ -109,8 +109,8 @@ MAX_SEED = 2 ** 63 - 1
 @dataclass
 class TreeResult:
     """The tree's best start-to-goal trajectory, with the anytime history (what
-    :meth:`RRTStar.run` returns; :class:`resarm_drake.planning.result.PlanResult` is what
-    :func:`resarm_drake.plan` returns)."""
+    ``RRTStar.run`` returns; ``resarm_drake.planning.result.PlanResult`` is what
+    ``resarm_drake.plan`` returns)."""
 
     status: PlanStatus  # SUCCESS when a goal vertex exists, else NO_SOLUTION
     duration: float | None  # best cost [s]
@@ -473,7 +473,7 @@ class RRTStar:
         return segs
 
     def _sample_near_path(self):
-        """A state near the best path and the guides (:class:`PathBiasedSampler`); the rest of
+        """A state near the best path and the guides (``PathBiasedSampler``); the rest of
         the samples stay uniform, so asymptotic optimality is kept."""
         states = self._best_path_states() if self.goal_vertices else None
         if self.guides is not None:
@@ -500,7 +500,7 @@ class RRTStar:
         ``until(planner)`` is asked after every iteration: True ends the run (e.g. once
         the best cost is close enough); ``on_improvement(planner, cost)`` is called
         whenever the best cost improves (the time is ``planner.history[-1][0]``).
-        The wall clock of :attr:`history` runs on across calls (``wall_offset``).
+        The wall clock of ``history`` runs on across calls (``wall_offset``).
         """
         s = self.settings
         self._t0 = time.perf_counter()
@@ -538,7 +538,7 @@ class RRTStar:
 
     @property
     def run_elapsed(self) -> float:
-        """Wall time of the current (or last) :meth:`run` so far [s]."""
+        """Wall time of the current (or last) ``run`` so far [s]."""
         return time.perf_counter() - self._t0
 
     def goal_paths(self, limit: int = 200) -> list:

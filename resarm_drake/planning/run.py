@@ -1,26 +1,26 @@
-"""One planning run on a resolved scenario, step by step (:class:`PlanRun`).
+"""One planning run on a resolved scenario, step by step (``PlanRun``).
 
 The steps, each a method:
 
-1. :meth:`PlanRun.map_scene`: on the two-dof arm with obstacles, the configuration-space
+1. ``PlanRun.map_scene``: on the two-dof arm with obstacles, the configuration-space
    map; a certificate that no motion joins start and goal ends the run at once;
    otherwise the routes around the obstacles.
-2. :meth:`PlanRun.seed`: with polish on, the steering's direct answer (verified: the
+2. ``PlanRun.seed``: with polish on, the steering's direct answer (verified: the
    optimum when nothing is in the way, and then also with the obstacles); otherwise,
    around the obstacles, the collocations along every route and from a straight line
    (computed in a second process while this one works), each snapped to bang-bang and
-   polished around the obstacles (:mod:`resarm_drake.polish`) as it comes, the
+   polished around the obstacles (``resarm_drake.polish``) as it comes, the
    shortest of those waiting first.
-3. :meth:`PlanRun.grow_tree`: RRT* for the budget left, its path-biased samples drawn
+3. ``PlanRun.grow_tree``: RRT* for the budget left, its path-biased samples drawn
    near the routes and then near the best polished path; whenever the tree's best path
    improves it is polished (anytime, at most a quarter of the wall time).
-4. :meth:`PlanRun.polish_classes`: the best tree path of each homotopy class (push /
+4. ``PlanRun.polish_classes``: the best tree path of each homotopy class (push /
    pull, side of each obstacle) is polished, then the best of the classes in full.
-5. :meth:`PlanRun.report`: the reported path is the best *verified* one: re-simulated
+5. ``PlanRun.report``: the reported path is the best *verified* one: re-simulated
    on the plant (DOP853, 1 ms steps with obstacles) and checked with Drake's geometry.
 
 Files other than the tree's checkpoints (``result.json``, the figures) are the run
-folder layer's (:mod:`resarm_drake.api`); this module writes none.
+folder layer's (``resarm_drake.api``); this module writes none.
 """
 
 from __future__ import annotations
@@ -74,13 +74,13 @@ def seeds_wanted(arm, scenario) -> bool:
 
 
 class PlanRun:
-    """A run of :func:`resarm_drake.plan` on a resolved scenario (see the module docstring).
+    """A run of ``resarm_drake.plan`` on a resolved scenario (see the module docstring).
 
     ``owner``: a resumed run's saved configuration (JSON), which its checkpoints keep
     belonging to; ``checkpoint``: its checked checkpoint (None: the tree starts afresh);
     ``out_dir``: where the tree's checkpoints go (None: nowhere); ``stop()``: True ends
     the run (it then verifies and reports as usual); ``background``: a started
-    :class:`~resarm_drake.planning.seeds.BackgroundCollocation` (the seeds' process,
+    ``BackgroundCollocation`` (the seeds' process,
     given its jobs once the routes are known), or None; ``budget_start``: the
     ``time.perf_counter()`` time the time budget counts from (None: now).
     """
@@ -133,7 +133,7 @@ class PlanRun:
         return self.stop() or self.deadline.passed()
 
     def take_seeds(self, entries):
-        """Polish the seeds that came in the order of :func:`_seed_order` (those that came
+        """Polish the seeds that came in the order of ``_seed_order`` (those that came
         while the last polish ran wait together: the likeliest to come clear goes first)."""
         for entry in sorted(entries, key=_seed_order):
             self.seeds.append(entry)
@@ -565,8 +565,8 @@ def _seed_order(entry) -> tuple:
 
 
 def _route_states(routes, start, goal, per_route: int = 200):
-    """States along the routes (rest-to-rest speeds, :func:`~resarm_drake.collocation.
-    route_guess`) for the path-biased samples, or None without routes."""
+    """States along the routes (rest-to-rest speeds, ``
+    route_guess``) for the path-biased samples, or None without routes."""
     if not routes:
         return None
     from ..collocation import route_guess
@@ -582,7 +582,7 @@ def _map_json(cspace, routes) -> dict:
 
 def _progress_line(p, msg, state):
     """Progress of a run: on a terminal one live line with a bar of the budget spent; in a
-    log (stderr not a terminal) a plain line every :data:`LOG_PROGRESS_EVERY` seconds."""
+    log (stderr not a terminal) a plain line every ``LOG_PROGRESS_EVERY`` seconds."""
     s = p.settings
     elapsed = p.run_elapsed
     if s.time_budget is not None:

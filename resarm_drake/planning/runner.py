@@ -1,4 +1,4 @@
-"""Building an RRT* on an arm and verifying its best path (used by :mod:`.api` and the studies)."""
+"""Building an RRT* on an arm and verifying its best path (used by ``.api`` and the studies)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def build_planner(arm, steer, start, goal, settings: RRTStarSettings, region, ve
     """An RRT* on ``arm``: box sampler, the named metric, joint limits (and obstacles).
 
     ``cspace``: a configuration-space map; the sampler then draws only configurations whose
-    cell may be free (:class:`~resarm_drake.planning.sampling.MapSampler`).
+    cell may be free (``MapSampler``).
     """
     rng = np.random.default_rng(settings.seed)
     if cspace is not None:
@@ -57,7 +57,7 @@ def region_of(arm, config):
 def verify_plan(arm, planner, obstacles=()):
     """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry).
 
-    Returns a :class:`~resarm_drake.steering.verify.Verification`, or None without a path.
+    Returns a ``Verification``, or None without a path.
     """
     from ..steering.verify import check_segments
 

@@ -39,8 +39,8 @@ class BoxSampler:
 
 
 class MapSampler(BoxSampler):
-    """A :class:`BoxSampler` that draws only states whose configuration may be free in a
-    configuration-space map (:class:`~resarm_drake.planning.cspace.CSpaceMap`): a state in
+    """A ``BoxSampler`` that draws only states whose configuration may be free in a
+    configuration-space map (``CSpaceMap``): a state in
     a surely blocked cell can lie on no path, so drawing it only costs a steering call."""
 
     #: Batches drawn before giving up on a free state (the box's own state then).
@@ -96,7 +96,7 @@ class PathBiasedSampler:
     """States near given path states (path-biased sampling, beyond the thesis).
 
     A path state, moved by Gaussian noise whose scale is drawn log-uniformly from
-    :attr:`NOISE` times the box's width, redrawn until it lies in the box (a uniform
+    ``NOISE`` times the box's width, redrawn until it lies in the box (a uniform
     state of the box after 20 tries).  A planner draws only a share of its samples
     here, so every part of the region keeps being sampled.  Uses the box's generator.
     """

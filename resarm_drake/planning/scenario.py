@@ -1,19 +1,19 @@
 """One planning scenario: the problem (arm, start, goal, obstacles) and its planner configuration.
 
-A :class:`Scenario` is what every planning entry point passes around: the
-CLI builds one from its flags and scene file, :func:`~resarm_drake.planning.plan`
+A ``Scenario`` is what every planning entry point passes around: the
+CLI builds one from its flags and scene file, ``plan``
 runs one, a run folder's ``settings.json`` is its JSON form (so ``--resume``
 reads one back), and the studies' and benchmarks' Dask jobs are scenarios in
-JSON form (:mod:`.jobs`).  It has one JSON form::
+JSON form (``.jobs``).  It has one JSON form::
 
     {"version": 2,
      "problem": {"arm": "ra2", "start": [...], "goal": [...], "obstacles": [[x, y, r], ...]},
      "config": PlannerConfig.to_json()}
 
 A scenario may leave ``start`` / ``goal`` / ``config`` open (None: the arm's
-default); :meth:`Scenario.resolved` fills them in and checks the problem
+default); ``Scenario.resolved`` fills them in and checks the problem
 against the arm (states, sampling region, obstacles), raising a
-:class:`~resarm_drake.errors.ParameterError` (or ``InvalidStateError``)
+``ParameterError`` (or ``InvalidStateError``)
 before any work.
 """
 
@@ -81,7 +81,7 @@ class Scenario:
     def resolved(self, arm=None) -> Scenario:
         """This scenario with start, goal and configuration filled in, checked against the arm.
 
-        ``arm``: the ArmModel of :attr:`arm` (loaded when not given).  Raises a
+        ``arm``: the ArmModel of ``arm`` (loaded when not given).  Raises a
         ParameterError / InvalidStateError naming what is wrong.
         """
         from ..arms import load_arm
@@ -116,8 +116,8 @@ class Scenario:
         """An RRT* on this scenario (resolved first): its sampler, metric, validity and settings.
 
         ``steer``: the steering (default: the planner steering of ``config.steering``,
-        :func:`~resarm_drake.steering.planner_steering`).  Polish is not the tree's
-        business: :func:`~resarm_drake.planning.plan` adds it.
+        ``planner_steering``).  Polish is not the tree's
+        business: ``plan`` adds it.
         """
         from ..arms import load_arm
         from .runner import build_planner, region_of
@@ -154,7 +154,7 @@ class Scenario:
 
     @classmethod
     def from_json(cls, data) -> Scenario:
-        """The scenario of :meth:`to_json`'s form; ParameterError on anything else."""
+        """The scenario of ``to_json``'s form; ParameterError on anything else."""
         if not isinstance(data, dict):
             raise ParameterError(f"a scenario is a mapping, got {type(data).__name__}")
         if data.get("version") != SETTINGS_VERSION:
@@ -181,7 +181,7 @@ class Scenario:
 
     @staticmethod
     def save_arm(folder, model) -> Path | None:
-        """An arm file's arm in ``folder`` (:data:`ARM_FILE`), so that the run resumes on
+        """An arm file's arm in ``folder`` (``ARM_FILE``), so that the run resumes on
         the arm it ran on wherever the original file went; None for a built-in arm.  A
         generated URDF is left out (it is generated again, the same); a URDF of one's own
         keeps its absolute path."""
@@ -202,7 +202,7 @@ class Scenario:
 
     @staticmethod
     def load_arm(folder, name: str):
-        """The arm of a run folder: its saved arm file (:meth:`save_arm`), or the built-in
+        """The arm of a run folder: its saved arm file (``save_arm``), or the built-in
         arm ``name``."""
         from ..arms import load_arm
         path = Path(folder) / ARM_FILE

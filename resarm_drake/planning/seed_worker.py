@@ -1,7 +1,7 @@
 """The seeds' second process: ``python -m resarm_drake.planning.seed_worker``.
 
 It reads one JSON job description on stdin (the arm's source, start, goal, obstacles
-and the jobs of :class:`~resarm_drake.planning.seeds.BackgroundCollocation`) and
+and the jobs of ``BackgroundCollocation``) and
 writes one JSON line per finished job on stdout.  A process of its own, not
 multiprocessing's spawn: spawn imports the caller's main module again, which a
 script without an ``if __name__ == "__main__":`` guard (or a notebook) does not allow.

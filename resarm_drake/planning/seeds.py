@@ -1,7 +1,7 @@
 """The seeds of a planning run around obstacles: collocations along the configuration-space
 map's routes and from a straight line, snapped to bang-bang, computed in a second process
-(:mod:`resarm_drake.planning.seed_worker`) while the planner works; the run polishes each
-(:meth:`resarm_drake.planning.classes.Polisher.seed_snapped`)."""
+(``resarm_drake.planning.seed_worker``) while the planner works; the run polishes each
+(``resarm_drake.planning.classes.Polisher.seed_snapped``)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ NEAR_M = 0.15
 
 def near_obstacles(arm, obstacles, states) -> list:
     """The obstacles a seed's collocation keeps clear: all of a few, and of many those within
-    :data:`NEAR_M` of the arm along its guess ``states`` (each knot carries one constraint
+    ``NEAR_M`` of the arm along its guess ``states`` (each knot carries one constraint
     per point and obstacle; a far one cannot bind, and the polish and the verification
     that follow see every obstacle)."""
     obstacles = list(obstacles)
@@ -51,7 +51,7 @@ def near_obstacles(arm, obstacles, states) -> list:
 def first_collocation(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0]):
     """The collocation from a straight line, or along ``route`` (configurations (m, 2) of the
     configuration-space map), around the obstacles (the compiled one,
-    :func:`resarm_drake.fast_collocation.fast_collocate`), and the obstacles it kept clear."""
+    ``resarm_drake.fast_collocation.fast_collocate``), and the obstacles it kept clear."""
     from ..collocation import linear_guess, route_guess
     from ..fast_collocation import fast_collocate
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
@@ -65,7 +65,7 @@ def first_collocation(arm, start, goal, obstacles, route=None, knots: int = ROUT
 
 
 def refined_collocation(arm, start, goal, col, obstacles):
-    """The collocation ``col`` again at :data:`REFINE_KNOTS` knots, from its own trajectory
+    """The collocation ``col`` again at ``REFINE_KNOTS`` knots, from its own trajectory
     (times, states and inputs resampled)."""
     from ..fast_collocation import fast_collocate
     ts = np.linspace(0.0, col.duration, REFINE_KNOTS)
@@ -83,7 +83,7 @@ def seed_entry(arm, col, init: str, knots: int, wall_s: float) -> dict:
     """A seed's JSON-ready dict: how it began (``init``: ``route``, ``linear``, ``refined
     route``, ``refined linear``), the collocation's knots, duration, status and wall time, and
     ``segments`` of its bang-bang snap in the one JSON form of controls
-    (:meth:`resarm_drake.controls.Controls.to_json`)."""
+    (``resarm_drake.controls.Controls.to_json``)."""
     entry = {"init": init, "knots": knots, "duration": col.duration,
              "success": col.success, "status": col.solver_status,
              "wall_s": wall_s, "min_clearance_m": col.min_clearance_m}
@@ -94,7 +94,7 @@ def seed_entry(arm, col, init: str, knots: int, wall_s: float) -> dict:
 
 
 class SeedJobs:
-    """Runs the jobs of :func:`seed_jobs` in order (in the seeds' process, or inline), keeping
+    """Runs the jobs of ``seed_jobs`` in order (in the seeds' process, or inline), keeping
     each first collocation for the other job of its route and knots.  The seed is polished
     and verified on the true model afterwards."""
 
@@ -115,7 +115,7 @@ class SeedJobs:
     def run(self, job: dict) -> dict:
         """The labelled entry of one job: the first collocation of its route (none: the
         straight line) at its knots, or with ``refine`` that collocation again at
-        :data:`REFINE_KNOTS` (where the first failed, its entry)."""
+        ``REFINE_KNOTS`` (where the first failed, its entry)."""
         t0 = time.perf_counter()
         route, knots = job.get("route"), job.get("knots", ROUTE_KNOTS[0])
         col, near, first_wall = self._first_of(route, knots)
@@ -129,7 +129,7 @@ class SeedJobs:
 
 
 def seed_jobs(routes) -> list:
-    """The jobs of the seeds' process: every route at each of :data:`ROUTE_KNOTS` in turn
+    """The jobs of the seeds' process: every route at each of ``ROUTE_KNOTS`` in turn
     (each pass first as it is, which comes soonest, then refined, whose polish comes clear
     more often), then the straight line (as it is, then refined)."""
     jobs = []
@@ -144,13 +144,13 @@ def seed_jobs(routes) -> list:
 
 
 class BackgroundCollocation:
-    """:meth:`SeedJobs.run` for each job in a second process, while the planner uses this one.
+    """``SeedJobs.run`` for each job in a second process, while the planner uses this one.
 
-    The process (:mod:`resarm_drake.planning.seed_worker`) starts at once (its imports
-    take seconds) and waits for its jobs (:meth:`submit`); given the problem here, the
+    The process (``resarm_drake.planning.seed_worker``) starts at once (its imports
+    take seconds) and waits for its jobs (``submit``); given the problem here, the
     jobs are submitted at once.  ``jobs``: dicts with an optional ``route``
     (configurations) and a ``label``; the default is the one collocation from a straight
-    line.  Its time is bounded by the run: :meth:`close` ends it when the run is over.
+    line.  Its time is bounded by the run: ``close`` ends it when the run is over.
     Where no process can be started, the jobs run at once, inline.
     """
 

@@ -32,7 +32,7 @@ class ObstacleValidity(JointLimitValidity):
     The steering's states are at most 1 ms apart (its RK4 steps and friction
     events); the 0.05 m safety margin of thesis 6.4.4 covers the motion between
     samples (the tip moves at most 0.8 m x 30 rad/s x 1 ms = 2.4 cm).
-    The check is the closed form of :class:`~resarm_drake.collision.FastCollisionChecker`
+    The check is the closed form of ``FastCollisionChecker``
     (tested equal to Drake's SceneGraph queries).
     """
 

@@ -38,7 +38,7 @@ DEFAULT_STEERING = {"linear1": "analytic", "ra1": "bang-bang", "ra2": "bang-bang
 
 
 def default_steering(arm) -> str:
-    """The arm's usual steering: :data:`DEFAULT_STEERING` for the built-in arms, the
+    """The arm's usual steering: ``DEFAULT_STEERING`` for the built-in arms, the
     numerical bang-bang steering for an arm file's (the analytic one needs the linear arm)."""
     return DEFAULT_STEERING.get(arm.name, "bang-bang")
 
@@ -62,12 +62,12 @@ def _model(arm):
 
 
 def make_steering(arm, name: str | None = None, **options):
-    """Build the steering function ``name`` for ``arm`` (an :class:`ArmModel`, an arm's
+    """Build the steering function ``name`` for ``arm`` (an ``ArmModel``, an arm's
     name or an arm file's path).
 
-    ``name`` defaults to the arm's usual steering (:data:`DEFAULT_STEERING`).
-    Raises :class:`UnknownSteeringError` for an unknown name or one that does
-    not apply to this arm, and :class:`ParameterError` for an option out of its range.
+    ``name`` defaults to the arm's usual steering (``DEFAULT_STEERING``).
+    Raises ``UnknownSteeringError`` for an unknown name or one that does
+    not apply to this arm, and ``ParameterError`` for an option out of its range.
     """
     arm = _model(arm)
     if name is None:
@@ -93,8 +93,8 @@ PLANNER_OPTIONS = {"fallback_starts": 0, "bound_guess": False, "fallback_snopt":
 
 
 def planner_steering(arm, name: str | None = None, **options):
-    """:func:`make_steering` as a planner uses it: for the two-dof bang-bang steering with
-    :data:`PLANNER_OPTIONS` (``options`` override them)."""
+    """``make_steering`` as a planner uses it: for the two-dof bang-bang steering with
+    ``PLANNER_OPTIONS`` (``options`` override them)."""
     if arm.ndof == 2 and (name or default_steering(arm)) == "bang-bang":
         options = {**PLANNER_OPTIONS, **options}
     return make_steering(arm, name, **options)

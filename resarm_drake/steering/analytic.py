@@ -1,12 +1,12 @@
 """Analytic bang-bang steering for one dof (thesis 4.3 and 5.4).
 
-* :class:`AnalyticSteering` is exact for the linear arm (a double
+* ``AnalyticSteering`` is exact for the linear arm (a double
   integrator): by Pontryagin's principle the time-optimal control is
   +-Tmax with at most one switch (eq. 4.7-4.15).  The four candidates (two
   sequences, two roots of the switch speed, eq. 4.22-4.27) are formed, those
   with a negative segment time dropped, and the fastest one that stays within
   the joint limits is returned.
-* :class:`ApproxAnalyticSteering` treats the spring-plus-friction torque of
+* ``ApproxAnalyticSteering`` treats the spring-plus-friction torque of
   the Resonating Arm as a constant, F1 at the start and F2 at the goal
   (eq. 5.18-5.27), which turns each segment into a double-integrator arc.  The
   result is the trajectory of that approximate model; ``info["model_error"]``

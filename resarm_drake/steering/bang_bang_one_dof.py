@@ -8,13 +8,13 @@ segment durations t >= 0:
     subject to  W (x(t) - x_goal) = 0,
 
 where x(t) is the end state of the compiled integrator
-(:mod:`resarm_drake.arms.fast`) and W the scaled metric of eq. 4.28.  The
+(``resarm_drake.arms.fast``) and W the scaled metric of eq. 4.28.  The
 constraint's Jacobian is exact: the integrator propagates the
 state-transition matrix, with saltation where friction switches, so
 ``dx/dt_i = Phi(T, s_i) f_i(x(s_i))``.  The thesis instead penalized the goal
 distance in the cost (eq. 5.28); with the goal as a constraint the program
 reaches it to the solver's feasibility tolerance, far inside
-:data:`~resarm_drake.steering.common.GOAL_TOLERANCE`.
+``GOAL_TOLERANCE``.
 
 For one dof the candidates are the two one-switch sequences (+-, -+), the
 structure Pontryagin's principle gives (thesis 5.3).  Initial guesses come
@@ -24,7 +24,7 @@ checked against the joint limits and the fastest feasible one wins.
 
 Where neither one-switch sequence reaches the goal within the limits (a spring so stiff
 that one push cannot carry the arm over its barrier), the steering first looks for a
-proof that nothing can (:func:`~resarm_drake.steering.phase_plane.braking_certificate`:
+proof that nothing can (``braking_certificate``:
 status INFEASIBLE with ``info["certificate"]``), then solves multi-switch structures from
 the crossings of pumping chains (``info["multi_switch"]``), and otherwise answers
 NO_SOLUTION with what it tried.
@@ -132,7 +132,7 @@ def curve_crossings_numpy(t1s, x1s, t2s, x2s, direction):
     Curve 1 (forward from the start) moves in omega with sign ``direction``;
     curve 2 (backward from the goal) with the same sign.  Returns a list of
     (t1, t2): the time along each curve at every crossing, by linear
-    interpolation on the samples.  The reference that :func:`curve_crossings` (compiled,
+    interpolation on the samples.  The reference that ``curve_crossings`` (compiled,
     the same bits) is tested against.
     """
     w1, w2 = direction * x1s[:, 1], direction * x2s[:, 1]
@@ -168,7 +168,7 @@ def curve_crossings_numpy(t1s, x1s, t2s, x2s, direction):
 
 @njit(cache=True)
 def _crossings(t1s, w1, th1, t2s, w2, th2):
-    """:func:`curve_crossings_numpy` from its monotonicity check on (both curves with at
+    """``curve_crossings_numpy`` from its monotonicity check on (both curves with at
     least two samples), compiled: the same operations in the same order.  Returns (n, 2)."""
     out = np.empty((0, 2))
     for i in range(w1.size - 1):
@@ -212,8 +212,8 @@ def curve_crossings(t1s, x1s, t2s, x2s, direction):
     Curve 1 (forward from the start) moves in omega with sign ``direction``;
     curve 2 (backward from the goal) with the same sign.  Returns a list of
     (t1, t2): the time along each curve at every crossing, by linear
-    interpolation on the samples.  Compiled (:func:`_crossings`); the numpy code it replaced
-    (:func:`curve_crossings_numpy`, about half of a ra1 steering call) gives the same bits.
+    interpolation on the samples.  Compiled (``_crossings``); the numpy code it replaced
+    (``curve_crossings_numpy``, about half of a ra1 steering call) gives the same bits.
     """
     w1, w2 = direction * x1s[:, 1], direction * x2s[:, 1]
     if w1.size < 2 or w2.size < 2:  # the rare short curves: the reference itself
@@ -292,7 +292,7 @@ class BangBangSteering(SteeringBase):
     # ----------------------------------------------------------------- guesses
     def _trace_bounds(self):
         """(angle bounds, speed bound) of every curve the guesses trace: the joint limits
-        plus :data:`GUESS_MARGIN`, and four times the largest velocity bound."""
+        plus ``GUESS_MARGIN``, and four times the largest velocity bound."""
         lo = float(self.arm.joint_lower[0]) - GUESS_MARGIN
         hi = float(self.arm.joint_upper[0]) + GUESS_MARGIN
         wb = 4.0 * float(max(abs(self.arm.velocity_lower[0]), abs(self.arm.velocity_upper[0])))
@@ -307,9 +307,9 @@ class BangBangSteering(SteeringBase):
         under the second are graphs theta(omega); where they cross is the
         switch state (thesis Fig. 4.3).  A stiffer spring bends them back; their
         crossings are then found as polylines in the phase plane
-        (:func:`~resarm_drake.steering.phase_plane.polyline_crossings`).  The curves are
+        (``polyline_crossings``).  The curves are
         traced with the compiled integrator within the joint limits plus
-        :data:`GUESS_MARGIN`, so a sequence whose switch lies outside them
+        ``GUESS_MARGIN``, so a sequence whose switch lies outside them
         gets no guess: its trajectory would leave the joint limits.
         Returns a list of duration vectors (may be empty).
         """
@@ -426,7 +426,7 @@ class BangBangSteering(SteeringBase):
 
     # ------------------------------------------------------- the speed limits
     def _speed_limited(self, x_from, x_to, tried):
-        """:meth:`_speed_limited_at` a little below the top speed, further below where the
+        """``_speed_limited_at`` a little below the top speed, further below where the
         motion it gives rises above the top speed (a grid step of the profile from where the
         spring begins to beat full braking, the arc before the hold reaches the hold speed
         early, and the speed rises on): the first that holds."""
@@ -438,7 +438,7 @@ class BangBangSteering(SteeringBase):
 
     def _speed_limited_at(self, x_from, x_to, tried, margin):
         """The fastest motion that does not turn back under the top speed: the phase-plane
-        profile (:func:`~resarm_drake.steering.phase_plane.monotone_speed_profile`, a
+        profile (``monotone_speed_profile``, a
         little below the top speed) followed with the compiled integrator, arc by arc: full
         torque where the profile is at full push or braking, up to the angle where it ends
         (or the top speed), and where it holds the top speed, short constant-torque
@@ -583,8 +583,8 @@ class BangBangSteering(SteeringBase):
     def multi_switch_guesses(self, x_from, x_to):
         """(signs, durations) guesses with any number of switches: where a pumping chain
         from the start (bang arcs of alternating sign, each until the arm stops) crosses one
-        traced back from the goal (:func:`~resarm_drake.steering.phase_plane.chain_guesses`),
-        both first signs each way; the fastest :data:`PUMP_GUESSES`."""
+        traced back from the goal (``chain_guesses``),
+        both first signs each way; the fastest ``PUMP_GUESSES``."""
         bounds, wb = self._trace_bounds()
         torque = float(self.tmax[0])
         chains = {}

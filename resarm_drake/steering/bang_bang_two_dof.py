@@ -9,7 +9,7 @@ durations t in [0, T_SEGMENT_MAX]:
     find t  subject to  W (x(t) - x_goal) = 0        (4 equations, 4 unknowns)
 
 with x(t) the end state of the compiled two-dof integrator
-(:mod:`resarm_drake.arms.fast.two_dof`, friction modes with the coupled sticking
+(``resarm_drake.arms.fast.two_dof``, friction modes with the coupled sticking
 rule) and the exact Jacobian ``dx/dt_i = Phi(T, s_i) f_i`` it propagates
 (saltation at every friction event).  W is the scaled metric of eq. 4.28 and
 the solver aims two orders inside the goal tolerance.  The thesis minimized
@@ -22,21 +22,21 @@ solved, every candidate is *screened* by a compiled damped Newton iteration
 on the same equations (coarser step, friction events placed by interpolation in
 the first iterations, a few iterations); a candidate is
 handed on only when the screen brings its residual below
-:data:`SCREEN_TOLERANCE`, and the screen's point is the starting point of
+``SCREEN_TOLERANCE``, and the screen's point is the starting point of
 its refinement (compiled Newton at full accuracy, SNOPT where that does not
 converge).  The starting guesses (the pair's time-bound guess, then the
 thesis's) are screened one after the other, each later screen capped at the
-fastest answer so far plus :data:`POLISH_MARGIN`: only a faster root is of
+fastest answer so far plus ``POLISH_MARGIN``: only a faster root is of
 use, and a capped screen stalls early on candidates without one.  When
-nothing survives, one longer guess (:data:`LONG_GUESS`, 0.6 s in all) is
+nothing survives, one longer guess (``LONG_GUESS``, 0.6 s in all) is
 screened alike, and a call it answers ends there.  When that finds nothing
-either, the screen runs again from :data:`FALLBACK_STARTS` seeded
+either, the screen runs again from ``FALLBACK_STARTS`` seeded
 random guesses, one after another (shortest first, each after the first answer
 capped alike), and when they find nothing too, all 32 programs go to SNOPT
 from the thesis guess (``fallback_snopt``, default on: one reachable long pair
 in 100 that no screen solves, found in 0.1-0.7 s; a planner, whose connection
 attempts mostly have no answer, does without the long guess and both fallbacks:
-:data:`resarm_drake.steering.PLANNER_OPTIONS`).
+``resarm_drake.steering.PLANNER_OPTIONS``).
 A caller's ``max_duration`` (a planner's budget: only a connection faster
 than it is of use) bounds the screen's iterates too, so a candidate that
 has no root within it stalls early, on short trajectories.
@@ -171,14 +171,14 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     up when the projected step is not a descent direction of the residual
     norm, when no step of the line search reduces the residual, or when after
     ``abort_at[k]`` iterations the residual is still above ``abort_ratio[k]``
-    times its start (:data:`SCREEN_ABORT`).
+    times its start (``SCREEN_ABORT``).
 
     ``coarse_iterations``: the first this many iterations simulate with friction
     events placed by interpolation (``simulate_2dof(coarse_events=True)``), the later
     ones exactly: most candidates without a root stop within three iterations, while a
     converging one ends on exact simulations (the screen's setting; the refinement
     uses 0).  ``h_coarse`` (> 0): those iterations also take RK4 steps of up to this
-    length instead of ``h`` (:data:`SCREEN_H_COARSE`); at the first exact iteration, or
+    length instead of ``h`` (``SCREEN_H_COARSE``); at the first exact iteration, or
     when the residual falls below ``tol`` before it, the iterate is simulated again with
     ``h``, so the line search compares residuals of one model and a candidate converges
     on ``h``'s only.
@@ -198,7 +198,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
     answer's trajectory when the goal is not at rest; the samples cost next to nothing).
 
     Returns (t, scaled residual norm, iterations used, residual history, the simulation
-    at t: a :data:`~resarm_drake.arms.fast.results.TwoDofSimResult`).
+    at t: a ``TwoDofSimResult``).
     """
     t = t0.copy()
     _cap_sum(t, sum_max)
@@ -289,7 +289,7 @@ def screen_newton(x0, x_goal, torques, t0, P, h, W, t_max, iters, tol, smooth_en
 def screen_pairs(X0, XG, cand_torques, guesses, n_guesses, P, h, W, t_max, iters, tol,
                  smooth_end, abort_at, abort_ratio, max_step, sum_max, coarse_iterations=0,
                  h_coarse=0.0):
-    """:func:`screen_newton` for every pair, candidate and guess (its first
+    """``screen_newton`` for every pair, candidate and guess (its first
     ``coarse_iterations`` with friction events placed by interpolation and RK4 steps of up
     to ``h_coarse`` where that is > 0): the pairs' candidates spread over the cores (one
     call screens k pairs x 32 candidates).
@@ -410,7 +410,7 @@ class BangBang2Steering(SteeringBase):
     # ----------------------------------------------------------------- guesses
     def guesses(self, x_from=None, x_to=None, max_duration=None):
         """Starting durations: with the pair and no budget, first a quarter of
-        :data:`BOUND_GUESS_FACTOR` times its time bound each (:meth:`time_lower_bound`);
+        ``BOUND_GUESS_FACTOR`` times its time bound each (``time_lower_bound``);
         the thesis's 0.1 s each; then the seeded multi-starts.  Within a caller's budget,
         each is scaled down to fit it, and guesses that coincide are screened once.
         """
@@ -431,7 +431,7 @@ class BangBang2Steering(SteeringBase):
         return unique
 
     def _long_guesses(self, primary, max_duration=None):
-        """The long guess (:data:`LONG_GUESS`) as a list of at most one: scaled to fit a
+        """The long guess (``LONG_GUESS``) as a list of at most one: scaled to fit a
         caller's budget as the primary guesses are, and none where it is off or coincides
         with a primary guess (the bound's guess at the top of its range)."""
         if self.long_guess <= 0.0:
@@ -445,8 +445,8 @@ class BangBang2Steering(SteeringBase):
         """Screened starts [(candidate index, durations)], at most one per candidate.
 
         With ``max_duration`` the screen's iterates stay within it (plus
-        :data:`BUDGET_SLACK`): only roots within the caller's budget are sought.
-        A screen made beforehand by :meth:`prescreen` for exactly these inputs is used
+        ``BUDGET_SLACK``): only roots within the caller's budget are sought.
+        A screen made beforehand by ``prescreen`` for exactly these inputs is used
         instead of screening again.
         """
         cap = _budget_cap(max_duration)
@@ -457,8 +457,8 @@ class BangBang2Steering(SteeringBase):
         return self._screen_many([x_from], [x_to], [guesses], [cap], coarse_iterations)[0]
 
     def _screen_many(self, X_from, X_to, guesses, caps, coarse_iterations=None):
-        """:meth:`_screen` of several pairs in one compiled call (:func:`screen_pairs`);
-        ``coarse_iterations`` defaults to :data:`SCREEN_COARSE_ITERATIONS`."""
+        """``_screen`` of several pairs in one compiled call (``screen_pairs``);
+        ``coarse_iterations`` defaults to ``SCREEN_COARSE_ITERATIONS``."""
         T, R = self._screen_points(X_from, X_to, guesses, caps, coarse_iterations)
         # per pair and candidate, the shortest of the guesses' points that converged (the
         # first of equal ones)
@@ -469,9 +469,9 @@ class BangBang2Steering(SteeringBase):
                 for p in range(len(X_from))]
 
     def _screen_points(self, X_from, X_to, guesses, caps, coarse_iterations=None):
-        """The screen's end points of several pairs (:func:`screen_pairs`' durations (k, 32,
+        """The screen's end points of several pairs (``screen_pairs``' durations (k, 32,
         g, 4) and scaled residuals (k, 32, g), inf where a pair has fewer guesses), whether
-        they converged or not; :meth:`_screen_many` keeps those that did."""
+        they converged or not; ``_screen_many`` keeps those that did."""
         if coarse_iterations is None:
             coarse_iterations = SCREEN_COARSE_ITERATIONS
         k = len(X_from)
@@ -498,7 +498,7 @@ class BangBang2Steering(SteeringBase):
         A later call with exactly these inputs (states and budget, bit for bit) uses the
         stored screen instead of screening again, so its answer is the one it would have
         given alone; a call whose inputs changed in between screens afresh.
-        :meth:`clear_prescreen` drops what was not used.  Returns the number of pairs
+        ``clear_prescreen`` drops what was not used.  Returns the number of pairs
         screened.
         """
         X_to = np.atleast_2d(np.asarray(X_to, dtype=float))
@@ -523,7 +523,7 @@ class BangBang2Steering(SteeringBase):
         return k
 
     def clear_prescreen(self):
-        """Drop the screens of :meth:`prescreen` that no call used."""
+        """Drop the screens of ``prescreen`` that no call used."""
         self._prescreened.clear()
 
     def _refine(self, index, guess):
@@ -548,7 +548,7 @@ class BangBang2Steering(SteeringBase):
         """Solve the candidates of ``starts``, fastest screened first; append to tried / found.
 
         With ``newton`` (the default) a screened candidate is first refined by
-        compiled Newton (:meth:`_refine`); its SNOPT program is solved only
+        compiled Newton (``_refine``); its SNOPT program is solved only
         when that does not converge, or always with ``newton=False`` (the
         thesis's programs; ``studies/bench_steering_kinds.py`` compares both).
         """
@@ -685,7 +685,7 @@ def _budget_cap(max_duration):
 
 
 def _within_budget(g, max_duration):
-    """Guess g scaled down so that its total fits a caller's budget (:func:`_budget_cap`)."""
+    """Guess g scaled down so that its total fits a caller's budget (``_budget_cap``)."""
     return g * min(1.0, _budget_cap(max_duration) / g.sum()) if g.sum() > 0 else g
 
 

@@ -30,7 +30,7 @@ STEP_PHASE = 0.015
 
 
 def stiffness_step(arm, fast, grid: int = 2001) -> float:
-    """The largest RK4 step [s] for the arm's spring: :data:`STEP_PHASE` over its fastest
+    """The largest RK4 step [s] for the arm's spring: ``STEP_PHASE`` over its fastest
     small-oscillation frequency (inf without a spring)."""
     from ..arms.fast import mass_matrix, spring_torque_and_slope
     lo, hi = arm.angle_span
@@ -67,7 +67,7 @@ def goal_distance(x, goal, velocity_weight: float = VELOCITY_WEIGHT) -> float:
 
 @njit(cache=True)
 def _double_integrator_time(th0, w0, th1, w1, accel):
-    """:func:`double_integrator_min_time` of one pair (the same operations, in the same
+    """``double_integrator_min_time`` of one pair (the same operations, in the same
     order, as the array version it replaced: the same bits)."""
     best = math.inf
     for s in (1.0, -1.0):
@@ -94,7 +94,7 @@ def _double_integrator_times(A, B, accel, n):
 
 @njit(cache=True)
 def _two_dof_time_bounds(A, B, a1, a2, a12, slack, n):
-    """:meth:`SteeringBase.time_lower_bound` of the two-dof arm for rows of A (n, 4) or
+    """``SteeringBase.time_lower_bound`` of the two-dof arm for rows of A (n, 4) or
     (1, 4) against rows of B (m, 4) or (1, 4): one compiled loop instead of some thirty
     small numpy operations (about 0.35 ms per standalone steering call, which asks for the
     bound of its pair)."""
@@ -199,7 +199,7 @@ def _two_dof_acceleration_bounds(arm, fast, grid):
 def max_acceleration(arm, fast):
     """Bound on |acceleration| within the joint limits [rad/s^2]: a float for a one-dof
     arm; for the two-dof arm an array of three, for q1, q2 (relative) and q1 + q2 (the
-    absolute angle of link 2), see :func:`two_dof_acceleration_bounds`."""
+    absolute angle of link 2), see ``two_dof_acceleration_bounds``."""
     if arm.ndof == 2:
         return two_dof_acceleration_bounds(arm, fast)
     if arm.ndof != 1:
@@ -214,7 +214,7 @@ def max_acceleration(arm, fast):
 class SteeringBase:
     """Validation and result assembly shared by every steering function.
 
-    Subclasses implement :meth:`_steer` on validated float arrays.
+    Subclasses implement ``_steer`` on validated float arrays.
     ``exact_connections`` says whether an edge ends exactly on its target
     state (analytic steering) or within the goal tolerance (numerical), in
     which case a planner re-applies the controls of child edges after a
@@ -234,7 +234,7 @@ class SteeringBase:
         self.max_acceleration = self._max_acceleration()
 
     def _max_acceleration(self):
-        """:func:`max_acceleration` of this steering's arm."""
+        """``max_acceleration`` of this steering's arm."""
         return max_acceleration(self.arm, self.fast)
 
     def time_lower_bound(self, x_from, X_to) -> np.ndarray:
@@ -243,8 +243,8 @@ class SteeringBase:
         One dof: the double integrator with the arm's largest acceleration.  Two
         dof: the largest of the double-integrator times of q1, q2 and q1 + q2,
         each with its largest acceleration over the joint limits and the arm's
-        velocity bounds (:func:`two_dof_acceleration_bounds`), less
-        :data:`BOUND_SLACK` for the goal tolerance.
+        velocity bounds (``two_dof_acceleration_bounds``), less
+        ``BOUND_SLACK`` for the goal tolerance.
         """
         if self.arm.ndof == 1:
             return double_integrator_min_time(x_from, X_to, self.max_acceleration)
@@ -264,7 +264,7 @@ class SteeringBase:
         return 0
 
     def clear_prescreen(self) -> None:
-        """Forget what :meth:`prescreen` prepared (nothing by default)."""
+        """Forget what ``prescreen`` prepared (nothing by default)."""
 
     def propagate(self, x_from, torques, durations, with_states: bool = False):
         """Re-apply an edge's controls from another start: (end state, q_min, q_max[, states]).
@@ -327,7 +327,7 @@ class SteeringBase:
     def speed_check(self, x_from, torques, durations):
         """(whether the motion stays within the arm's velocity limits (its top speeds) on
         the compiled integrator's samples, that recorded simulation): the simulation is the
-        one :meth:`make_result` takes as ``sim``."""
+        one ``make_result`` takes as ``sim``."""
         r = self.simulate(x_from, torques, durations, record=True)
         return self.arm.within_velocity_limits(r.states), r
 
@@ -335,7 +335,7 @@ class SteeringBase:
         """A SUCCESS result with states sampled by the compiled integrator.
 
         ``sim``: the recorded simulation of exactly these controls from ``x_from`` at
-        ``h_max`` without end smoothing (:meth:`simulate` with ``record=True``; a steering
+        ``h_max`` without end smoothing (``simulate`` with ``record=True``; a steering
         that checked its answer that way already), used instead of simulating again.
         """
         torques = np.asarray(torques, dtype=float).reshape(len(durations), -1)

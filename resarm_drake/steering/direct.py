@@ -10,7 +10,7 @@ residual being zero and the torque limits, solved by SNOPT.  Gradients are
 forward differences of the compiled integrator (21 variables); the
 integration step is the study's ``h`` (0.01 or 0.001 s).  A PWL control is
 integrated as a piecewise-constant hold of the linear interpolation at
-:data:`PWL_HOLD` sub-intervals per interval, each at its midpoint value
+``PWL_HOLD`` sub-intervals per interval, each at its midpoint value
 (the integration step is ``h`` either way).
 
 This is a comparison baseline: it is slower than the bang-bang steering by

@@ -47,7 +47,7 @@ def check_switching_function(steer, result) -> dict:
     costate: 0 for one switch, small when the switches are consistent), and per arc its
     torque's sign and whether the switching function has the opposite sign on all of its
     samples (``arcs``); ``holds`` when every arc does and the residual is below
-    :data:`COSTATE_TOLERANCE`.
+    ``COSTATE_TOLERANCE``.
     """
     tq = np.array([np.ravel(t)[0] for t, _d in result.segments])
     du = np.array([float(d) for _t, d in result.segments])

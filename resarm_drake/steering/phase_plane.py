@@ -1,20 +1,20 @@
 """Phase-plane constructions of the one-dof arms: where bang arcs cross, pumping chains and
 proofs that no motion exists.
 
-The one-switch guesses of :mod:`~resarm_drake.steering.bang_bang_one_dof` intersect two
+The one-switch guesses of ``bang_bang_one_dof`` intersect two
 maximum-effort curves as graphs theta(omega), which they are only while the motor
 overpowers spring and friction.  A stiffer spring bends them back (the arm slows under full
 torque), and stiffer still it stops them: one push cannot cross the spring's barrier and the
 fastest motion pumps energy in over several swings.  This module gives the pieces that hold
 for any spring:
 
-- :func:`polyline_crossings`: every crossing of two sampled curves in the (theta, omega)
+- ``polyline_crossings``: every crossing of two sampled curves in the (theta, omega)
   plane, whatever their shape;
-- :func:`pumping_chain`: bang arcs of alternating sign, each run until the arm stops (the
+- ``pumping_chain``: bang arcs of alternating sign, each run until the arm stops (the
   push that follows the motion, forward from the start or backward from the goal), whose
-  crossings give multi-switch guesses (:func:`chain_guesses`);
-- :func:`braking_certificate`: the reachability argument behind an ``infeasible`` answer;
-- :func:`monotone_speed_profile`: the fastest motion that does not turn back, under a top
+  crossings give multi-switch guesses (``chain_guesses``);
+- ``braking_certificate``: the reachability argument behind an ``infeasible`` answer;
+- ``monotone_speed_profile``: the fastest motion that does not turn back, under a top
   speed, as the speed along the angle (the phase-plane form of a time-optimal path
   parameterization of the one-dof arm's own path).
 """
@@ -151,7 +151,7 @@ def pumping_chain(fast, x, first_sign: float, torque: float, n_arcs: int, backwa
 def chain_guesses(forward, backward, max_guesses: int = 8):
     """Switching structures and duration guesses where a forward and a backward chain cross.
 
-    ``forward`` and ``backward`` are :func:`pumping_chain` outputs (from the start, and
+    ``forward`` and ``backward`` are ``pumping_chain`` outputs (from the start, and
     backward from the goal).  Where forward arc i crosses backward arc j of the opposite
     sign, the arm may follow the forward chain up to the crossing, switch, and follow the
     backward chain into the goal.  Returns up to ``max_guesses`` (signs, durations), the
@@ -286,7 +286,7 @@ def _why_not_straight(x_from, x_to, s_from, s_to, braking, push):
 
 @njit(cache=True)
 def _speed_profile(th, s, z0, z1, zlim, tmax, P):
-    """The two passes of :func:`monotone_speed_profile` on the angle grid ``th``: z = omega^2
+    """The two passes of ``monotone_speed_profile`` on the angle grid ``th``: z = omega^2
     / 2 forward at full push clipped to ``zlim``, then backward at full braking clipped to
     the forward pass.  Returns z, or z with a negative entry where the arm would stall."""
     n = th.size
@@ -348,13 +348,13 @@ def monotone_speed_profile(fast, x_from, x_to, torque: float, top_speed: float,
 
 
 def profile_duration(th, om) -> float:
-    """The time [s] a speed profile (:func:`monotone_speed_profile`) takes: the sum over its
+    """The time [s] a speed profile (``monotone_speed_profile``) takes: the sum over its
     grid of each step's angle over its mean speed."""
     return float(np.sum(2.0 * np.abs(np.diff(th)) / np.abs(om[1:] + om[:-1])))
 
 
 def profile_arcs(fast, th, om, s, torque, top_speed):
-    """A speed profile (:func:`monotone_speed_profile`) as arcs in order: (+1 or -1 for
+    """A speed profile (``monotone_speed_profile``) as arcs in order: (+1 or -1 for
     full push or braking, or "hold" at the top speed; the angle where the arc ends)."""
     z = 0.5 * om ** 2
     arcs = []

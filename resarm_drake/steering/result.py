@@ -66,7 +66,7 @@ class SteerResult(WithControls):
 
     @property
     def controls(self) -> Controls:
-        """The segments as one :class:`~resarm_drake.controls.Controls`."""
+        """The segments as one ``Controls``."""
         return Controls.from_segments(self.segments)
 
 

@@ -13,19 +13,19 @@ from .common import GOAL_TOLERANCE, goal_distance
 #: obstacles and in the confirmation of a failing verdict [s]: a friction event that only
 #: grazes (an axis's speed touching zero and leaving it again within one step) can be
 #: stepped over at the longer step, and the re-simulated end then misses a goal that the
-#: path does reach.  The export (:mod:`resarm_drake.export`) re-simulates at the fine step.
+#: path does reach.  The export (``resarm_drake.export``) re-simulates at the fine step.
 RESIM_STEP = 0.01
 RESIM_STEP_FINE = 1e-3
 
 
 @dataclass(frozen=True)
 class Verification:
-    """The independent re-simulation's verdict on a path (:func:`check_segments`, :func:`verify`).
+    """The independent re-simulation's verdict on a path (``check_segments``, ``verify``).
 
     ``verified``: the re-simulated end lies within ``tolerance`` of the goal, the
     joint limits and the velocity limits hold and, with obstacles, nothing collides.  ``simulation`` is
     the re-simulation itself (None when it failed or was dropped to keep the
-    verdict small, :meth:`without_simulation`); :meth:`to_json` is the one JSON
+    verdict small, ``without_simulation``); ``to_json`` is the one JSON
     form, the verdict without the simulation.
     """
 
@@ -47,7 +47,7 @@ class Verification:
     peak_speeds: list | None = None  # the largest |speed| of each joint [rad/s]
     simulation: Simulation | None = field(default=None, repr=False, compare=False)
 
-    #: The keys of :meth:`to_json`, in order.
+    #: The keys of ``to_json``, in order.
     JSON_KEYS = ("verified", "resim_goal_error", "within_joint_limits", "within_velocity_limits",
                  "peak_speeds", "collision_free", "min_clearance_m", "certified_clearance_m",
                  "tolerance", "max_step")
@@ -67,7 +67,7 @@ class Verification:
         return None if self.simulation is None else self.simulation.final_state
 
     def to_json(self) -> dict:
-        """The verdict as JSON: :data:`JSON_KEYS` (and ``error`` when set)."""
+        """The verdict as JSON: ``JSON_KEYS`` (and ``error`` when set)."""
         out = {k: getattr(self, k) for k in self.JSON_KEYS}
         if self.error is not None:
             out["error"] = self.error
@@ -78,9 +78,9 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
                    obstacles=None) -> Verification:
     """Re-simulate ``segments`` from ``x_from`` (DOP853 on the plant) and judge them against ``x_to``.
 
-    The re-simulation takes steps of at most :data:`RESIM_STEP` (10 ms); with
-    obstacles, of at most :data:`RESIM_STEP_FINE` (1 ms), and the clearance is certified
-    between the samples (:func:`certified_clearance`: closed form, with Drake's SceneGraph
+    The re-simulation takes steps of at most ``RESIM_STEP`` (10 ms); with
+    obstacles, of at most ``RESIM_STEP_FINE`` (1 ms), and the clearance is certified
+    between the samples (``certified_clearance``: closed form, with Drake's SceneGraph
     as a second check).
     A path that the 10 ms re-simulation finds off the goal or beyond a joint limit is
     re-simulated at 1 ms before that verdict is given (a grazing friction event can fall
@@ -145,8 +145,8 @@ def _link_speed_bounds(arm, states, dt, accel):
 def acceleration_bounds(arm) -> np.ndarray:
     """Bounds on |acceleration| over the joint and velocity limits at any admissible torque
     [rad/s^2]: (q1,) for a one-dof arm, the steering's
-    :func:`~resarm_drake.steering.common.max_acceleration` plus 1 %; (q1, q2, q1 + q2) for
-    the two-dof arm (:func:`~resarm_drake.steering.common.two_dof_acceleration_bounds`)."""
+    ``max_acceleration`` plus 1 %; (q1, q2, q1 + q2) for
+    the two-dof arm (``two_dof_acceleration_bounds``)."""
     from ..arms.fast import FastArm
     from .common import max_acceleration
     bound = max_acceleration(arm, FastArm(arm.params))
@@ -156,21 +156,21 @@ def acceleration_bounds(arm) -> np.ndarray:
 def certified_clearance(arm, sim, segments, obstacles):
     """(smallest sampled clearance, a certified lower bound on the clearance everywhere) [m].
 
-    The clearance is exact, in closed form (:class:`~resarm_drake.collision.
-    FastCollisionChecker`: the links as the arm file gives them, capsules of their length
+    The clearance is exact, in closed form (``
+    FastCollisionChecker``: the links as the arm file gives them, capsules of their length
     and radius, against each obstacle grown by the safety margin); Drake's signed distance
-    on the URDF's geometry (:class:`~resarm_drake.collision.DrakeCollisionChecker`) is a
+    on the URDF's geometry (``DrakeCollisionChecker``) is a
     second check that may only lower both numbers.  Between two samples the clearance can
     fall no faster than the fastest point of the links moves (it is the smallest distance
     of those points to an obstacle, so its rate is bounded by their speed), which is at
     most sum_k L_k |omega_k| over the links' absolute angles, with the speeds bounded over
-    the interval by :func:`_link_speed_bounds`: the clearance there is at least
+    the interval by ``_link_speed_bounds``: the clearance there is at least
     (c_i + c_{i+1} - v dt) / 2.  Where that does not prove an interval clear (or falls
-    more than :data:`REFINE_SLACK` below the smallest sampled clearance), the interval
+    more than ``REFINE_SLACK`` below the smallest sampled clearance), the interval
     is sampled again from the integrator's dense output (DOP853's own interpolant, as
-    accurate as its steps) in enough sub-steps, from :data:`REFINE` to
+    accurate as its steps) in enough sub-steps, from ``REFINE`` to
     REFINE ** REFINE_DEPTH, that the bound loses a quarter of its clearance, and again
-    where that is not enough, up to :data:`REFINE_DEPTH` times.  A ``sim`` without its
+    where that is not enough, up to ``REFINE_DEPTH`` times.  A ``sim`` without its
     dense output is integrated again with it.
     """
     from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
@@ -217,7 +217,7 @@ def certified_clearance(arm, sim, segments, obstacles):
 def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
     """Re-simulate ``result.segments`` from ``result.x_from`` (DOP853 on the plant).
 
-    As :func:`check_segments`, with ``resim_vs_steering``: the distance between
+    As ``check_segments``, with ``resim_vs_steering``: the distance between
     the re-simulated end state and the steering's own.
     """
     if not result.segments:

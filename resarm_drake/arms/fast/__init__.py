@@ -2,12 +2,12 @@
 
 Modules, each importing only those above it:
 
-* :mod:`.layout`   the packed parameter vector (:func:`pack_params`, its indices);
-* :mod:`.results`  the integrators' named results (:data:`SimResult`, :data:`TwoDofSimResult`);
-* :mod:`.kernels`  spring, mass matrix, bias term, the coupled sticking rule;
-* :mod:`.one_dof`  the one-dof integrator and curve tracer;
-* :mod:`.two_dof`  the two-dof integrator (friction modes, saltation, exact gradients);
-* :mod:`.facade`   :class:`FastArm`, the Python face.
+* ``.layout``   the packed parameter vector (``pack_params``, its indices);
+* ``.results``  the integrators' named results (``SimResult``, ``TwoDofSimResult``);
+* ``.kernels``  spring, mass matrix, bias term, the coupled sticking rule;
+* ``.one_dof``  the one-dof integrator and curve tracer;
+* ``.two_dof``  the two-dof integrator (friction modes, saltation, exact gradients);
+* ``.facade``   ``FastArm``, the Python face.
 """
 
 from .facade import FastArm

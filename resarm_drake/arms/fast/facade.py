@@ -36,11 +36,11 @@ class FastArm:
 
     def simulate(self, x0, torques, durations, h_max=1e-3, record=False,
                  smooth_end=False) -> SimResult:
-        """Piecewise-constant torques, either arm: a :data:`SimResult` (end state, d end /
+        """Piecewise-constant torques, either arm: a ``SimResult`` (end state, d end /
         d durations, joint extrema, recorded samples, segment end states).
 
-        See :func:`~resarm_drake.arms.fast.one_dof.simulate_1dof` and
-        :func:`~resarm_drake.arms.fast.two_dof.simulate_2dof`.
+        See ``simulate_1dof`` and
+        ``simulate_2dof``.
         """
         if self.ndof == 2:
             r = self.simulate_full(x0, torques, durations, h_max, record, smooth_end)
@@ -53,7 +53,7 @@ class FastArm:
     def simulate_full(self, x0, torques, durations, h_max=1e-3, record=False, smooth_end=False,
                       with_phi=True):
         """Two-dof integration with every output of
-        :func:`~resarm_drake.arms.fast.two_dof.simulate_2dof` (a :data:`TwoDofSimResult`)."""
+        ``simulate_2dof`` (a ``TwoDofSimResult``)."""
         if self.ndof != 2:
             raise NotImplementedError("simulate_full is the two-dof integrator")
         tq = np.ascontiguousarray(np.asarray(torques, dtype=float).reshape(-1, 2))
@@ -63,7 +63,7 @@ class FastArm:
 
     def trace(self, x0, torque, h=1e-3, backward=False, t_max=2.0,
               theta_bounds=(-10.0, 10.0), omega_bound=100.0):
-        """Constant-torque curve through ``x0``; see :func:`trace_1dof`."""
+        """Constant-torque curve through ``x0``; see ``trace_1dof``."""
         if self.ndof != 1:
             raise NotImplementedError("curve tracing covers one-dof arms")
         return trace_1dof(np.asarray(x0, dtype=float).reshape(-1), float(np.ravel(torque)[0]),

@@ -1,6 +1,6 @@
 """Closed-form dynamics (numba): spring, mass matrix, bias term, the coupled sticking rule.
 
-The same model as :class:`~resarm_drake.arms.model.ArmModel` (MultibodyPlant +
+The same model as ``ArmModel`` (MultibodyPlant +
 spring + friction with the sticking rule); ``tests/test_fast.py`` checks them
 equal to 1e-9 relative on random states.
 

@@ -1,8 +1,8 @@
 """Layout of the packed parameter vector the compiled kernels read.
 
-The parameters of one arm travel as one float array (:func:`pack_params`);
+The parameters of one arm travel as one float array (``pack_params``);
 the module-level integers index it.  The lowest layer of
-:mod:`resarm_drake.arms.fast`: it imports nothing from the package.
+``resarm_drake.arms.fast``: it imports nothing from the package.
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ FC0, FV0, FC1, FV1 = range(10, 14)
 TMAX0, TMAX1 = 14, 15
 A1, I2P, M2, L1, C2 = range(16, 21)  # A1: link 1 + rotor 1 about joint 1
 J00, J01, J10, J11 = range(21, 25)
-#: Tabulated spring (:func:`resarm_drake.arms.fast.kernels.with_spring_table`): 1 when the
+#: Tabulated spring (``resarm_drake.arms.fast.kernels.with_spring_table``): 1 when the
 #: table is present, the angle of its first knot [rad], 1 / knot spacing [1/rad], the number
 #: of knots; the knots' torque and slope follow the NPARAMS fixed entries, interleaved
-#: (torque, slope, torque, ...).  A spring given as a table (:class:`SpringTable`) is one
+#: (torque, slope, torque, ...).  A spring given as a table (``SpringTable``) is one
 #: with SP_R1 = 0 (no closed form): outside its knots its end torques hold.
 SP_TABLE, SP_T0, SP_TINV, SP_TN = range(25, 29)
 #: Gravity's moment on joint 1 of a vertical one-dof arm, g m1 lc1 [Nm]: its torque is
@@ -35,7 +35,7 @@ NPARAMS = 32
 
 
 def pack_params(p: ArmParams) -> np.ndarray:
-    """Pack an :class:`ArmParams` into the float vector the compiled code reads."""
+    """Pack an ``ArmParams`` into the float vector the compiled code reads."""
     v = np.zeros(NPARAMS)
     v[NDOF] = p.ndof
     table = None

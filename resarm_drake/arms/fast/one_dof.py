@@ -1,6 +1,6 @@
 """Compiled one-dof integrator and maximum-effort curve tracer.
 
-:func:`simulate_1dof` integrates piecewise-constant torques with RK4, locates
+``simulate_1dof`` integrates piecewise-constant torques with RK4, locates
 the instants where the speed crosses zero (friction switches there; the
 integrator never steps across them) and propagates the state-transition
 matrix with saltation at those events, which gives the exact derivative of
@@ -116,7 +116,7 @@ def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
     x0 : (2,) start state [theta, omega].
     torques : (m,) motor torque of each segment [Nm].
     durations : (m,) segment durations [s], >= 0.
-    P : packed parameters (:func:`resarm_drake.arms.fast.layout.pack_params`).
+    P : packed parameters (``resarm_drake.arms.fast.layout.pack_params``).
     h_max : largest RK4 step [s]; each segment uses ceil(t / h_max) equal steps,
         split at the zero-speed events.
     record : store every step (for plots and checks) when True.
@@ -129,7 +129,7 @@ def simulate_1dof(x0, torques, durations, P, h_max, record, smooth_end=False):
 
     Returns
     -------
-    A :data:`~resarm_drake.arms.fast.results.SimResult`:
+    A ``SimResult``:
     xf : (2,) end state.
     grad : (2, m) d xf / d duration_i.
     theta_min, theta_max : extreme angles along the trajectory (exact at the

@@ -1,6 +1,6 @@
 """Compiled two-dof integrator with coupled friction modes and exact duration gradients.
 
-The two-dof counterpart of :func:`resarm_drake.arms.fast.one_dof.simulate_1dof`.
+The two-dof counterpart of ``resarm_drake.arms.fast.one_dof.simulate_1dof``.
 Piecewise-constant motor torques are integrated with RK4 (steps of at most
 ``h_max``) in a fixed *friction mode* per motor axis: +1 / -1 slipping in
 that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
@@ -8,7 +8,7 @@ that direction (Coulomb torque -fc * mode), 0 sticking (the axis speed
 mode ends at an *event*, located inside the step and never stepped across:
 
 * a slipping axis's speed reaches zero -> the next mode comes from the
-  coupled sticking rule (docs/model.md; :func:`resarm_drake.arms.fast.kernels.acceleration`);
+  coupled sticking rule (docs/model.md; ``resarm_drake.arms.fast.kernels.acceleration``);
 * a sticking axis's holding torque reaches +-fc -> it slips.
 
 In a mode the dynamics are the KKT system
@@ -175,9 +175,9 @@ def _mode_consistent(x, u, m0, m1, r0, r1, P, f, A, lam, dlam):
 def _choose_mode2(x, u, P, wk):
     """Mode per axis: the sign of a moving axis's speed; the coupled rule at rest.
 
-    The rule of :func:`resarm_drake.arms.fast.kernels.acceleration` (splits of the resting
+    The rule of ``resarm_drake.arms.fast.kernels.acceleration`` (splits of the resting
     axes, most sticking first, slipping signs + before -) written for two axes with the
-    closed-form fixed-mode field (:func:`_field2_into`, into the scratch arrays ``wk``)
+    closed-form fixed-mode field (``_field2_into``, into the scratch arrays ``wk``)
     instead of a dense solve per split: a mode choice at rest is a few hundred
     nanoseconds instead of microseconds (it is made at every friction event).
     """
@@ -227,7 +227,7 @@ def _choose_mode2(x, u, P, wk):
 
 @njit(cache=True)
 def _choose_mode2_dense(x, u, P):
-    """:func:`_choose_mode2` by :func:`resarm_drake.arms.fast.kernels.acceleration` (the dense rule
+    """``_choose_mode2`` by ``resarm_drake.arms.fast.kernels.acceleration`` (the dense rule
     for any number of axes); kept as the reference the closed form is tested against."""
     J = motor_jacobian(P)
     mode = np.zeros(2, dtype=np.int64)
@@ -256,7 +256,7 @@ def _choose_mode2_dense(x, u, P):
 
 @njit(cache=True)
 def _work():
-    """Scratch arrays for :func:`_rk4_2` (allocated once per simulation)."""
+    """Scratch arrays for ``_rk4_2`` (allocated once per simulation)."""
     return (np.empty((4, 4)), np.empty((4, 2, 4)), np.empty(2), np.empty((2, 4)), np.empty(4),
             np.empty((4, 4, 4)), np.empty((4, 4)))
 
@@ -338,7 +338,7 @@ def _first_event(x, xn, u, mode, P, h):
 
 @njit(cache=True)
 def _event_rate(x, u, mode, P, j, wk):
-    """Event function of axis j (:func:`_event_value`) and its time derivative along the
+    """Event function of axis j (``_event_value``) and its time derivative along the
     flow of ``mode``: one field evaluation, into the scratch arrays ``wk``."""
     f, Ab, lam, dlam = wk[0][0], wk[1][0], wk[2], wk[3]
     _field2_into(x, u, mode[0], mode[1], P, f, Ab, lam, dlam)
@@ -391,7 +391,7 @@ def _locate(x, xb, u, mode, P, h, j, wk, coarse=False):
     both ends), then Newton steps on the RK4 map from x (the rate from one
     field evaluation), each kept inside the bracket (an Illinois regula falsi
     step where Newton would leave it), until the bracket is narrower than
-    :data:`LOCATE_TOLERANCE` (1 + h).  Typically two or three RK4 steps
+    ``LOCATE_TOLERANCE`` (1 + h).  Typically two or three RK4 steps
     instead of six to eight by regula falsi alone.  Returns the end of the
     bracket where the event has happened (g <= 0).
 
@@ -524,7 +524,7 @@ def _matmul4(A, B, out):
             out[r, c] = acc
 
 
-#: the one signature :func:`_simulate_2dof_impl` is compiled for: its callers pass flags
+#: the one signature ``_simulate_2dof_impl`` is compiled for: its callers pass flags
 #: that are constants in some places and variables in others, and every such mix would
 #: otherwise compile its own copy of the integrator (seconds each on a fresh install)
 _VEC = types.Array(types.float64, 1, "C")
@@ -535,11 +535,11 @@ _IMPL_SIGNATURE = (_VEC, types.Array(types.float64, 2, "C"), _VEC, _VEC, types.f
 @njit(_IMPL_SIGNATURE, cache=True)
 def _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, rec_phi,
                         coarse_events):
-    """:func:`simulate_2dof` (same arguments; its fields as a plain tuple, the segment ends
+    """``simulate_2dof`` (same arguments; its fields as a plain tuple, the segment ends
     and the forced steps last); with ``rec_phi``
     (and ``record``) also each recorded sample's segment and partial transition matrix
     (from its segment's start), the per-segment transition matrices and end fields, for
-    :func:`simulate_2dof_sensitivity`.
+    ``simulate_2dof_sensitivity``.
     """
     m = torques.shape[0]
     x = x0.copy()
@@ -700,10 +700,10 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
     x0 : (4,) start state [q1, q2, w1, w2].
     torques : (m, 2) motor torques of each segment [Nm].
     durations : (m,) segment durations [s], >= 0.
-    P : packed parameters (:func:`resarm_drake.arms.fast.pack_params`).
+    P : packed parameters (``resarm_drake.arms.fast.pack_params``).
     h_max : largest RK4 step [s].
     record : store every step and event when True.
-    smooth_end : in the last :data:`SMOOTH_END_WINDOW` seconds of the last
+    smooth_end : in the last ``SMOOTH_END_WINDOW`` seconds of the last
         segment keep a slipping mode through a zero crossing of its speed (an
         optimizer steering to rest meets those switches exactly at its
         solution; the extension is smooth there).  Re-check with False.
@@ -712,13 +712,13 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
         steps): the field evaluations dominate.
     coarse_events : place each friction event at the root of the cubic Hermite
         interpolant of its event function over the step, without locating it by
-        further RK4 steps (:func:`_locate`).  About a fifth cheaper on bang-bang
+        further RK4 steps (``_locate``).  About a fifth cheaper on bang-bang
         candidates, and not exact: for the two-dof screen only, whose points are
         refined at full accuracy before they are used.
 
     Returns
     -------
-    A :data:`~resarm_drake.arms.fast.results.TwoDofSimResult`:
+    A ``TwoDofSimResult``:
     xf : (4,) end state.
     grad : (4, m) d xf / d duration_i (zeros unless ``with_phi``).
     qmin, qmax : (2,) joint extrema over steps and events.
@@ -726,7 +726,7 @@ def simulate_2dof(x0, torques, durations, P, h_max, record, smooth_end=False, wi
     times, states : recorded samples (empty unless ``record``).
     n_events : number of friction events.
     segment_ends : (m, 4) the state at the end of each segment.
-    forced_steps : steps taken across an event after :data:`MAX_EVENTS_PER_STEP` events
+    forced_steps : steps taken across an event after ``MAX_EVENTS_PER_STEP`` events
         within one step (0 unless the event location broke down: a diagnostic).
     """
     r = _simulate_2dof_impl(x0, torques, durations, P, h_max, record, smooth_end, with_phi, False,
