@@ -6,6 +6,7 @@ Public API::
     arm = rd.load_arm("ra2")
     result = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
     result.status, result.duration, result.segments       # SteerStatus, s, controls
+    best = rd.optimal("ra2")                              # the same, verified on the plant
     best = rd.plan("ra2", obstacles=[(0.8, 0.0, 0.2)], time_budget=60)
     best.status, best.duration, best.trajectories()       # PlanStatus, s, Drake trajectories
     ref = rd.collocate(arm, arm.default_start, arm.default_goal)   # CollocationStatus in .status
@@ -34,7 +35,8 @@ _WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
           "PlannerConfig": ".planning", "PlanResult": ".planning", "PlanStatus": ".planning",
           "Scenario": ".planning", "PolishStatus": ".polish",
           "SteerResult": ".steering", "SteerStatus": ".steering",
-          "make_steering": ".steering"}
+          "make_steering": ".steering", "optimal": ".optimal",
+          "OptimalResult": ".optimal"}
 
 
 from ._lazy import lazy_attributes  # noqa: E402
@@ -64,7 +66,7 @@ _sys.modules[__name__].__class__ = _Package
 __version__ = "0.1.0"
 
 __all__ = ["ArmModel", "CollocationResult", "CollocationStatus", "InvalidStateError",
-           "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "PolishStatus",
+           "OptimalResult", "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "PolishStatus",
            "ResarmError", "Scenario", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
-           "UnknownSteeringError", "animate", "collocate", "load_arm", "make_steering", "plan",
-           "polish"]
+           "UnknownSteeringError", "animate", "collocate", "load_arm", "make_steering", "optimal",
+           "plan", "polish"]

@@ -27,8 +27,6 @@ EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 EXIT_INTERRUPTED = 130
 ONE_DOF_ARMS = ("linear1", "ra1")
 ALL_ARMS = ("linear1", "ra1", "ra2")
-#: Random initial guesses per candidate with `resarm optimal --all` (seeded).
-ALL_MULTISTART = 16
 
 
 class _Parser(argparse.ArgumentParser):
@@ -254,8 +252,8 @@ def _state(arm, values, default, what):
 
 def cmd_optimal(args) -> int:
     from .arms import load_arm
+    from .optimal import ALL_MULTISTART, optimal
     from .steering import make_steering
-    from .steering.verify import verify
 
     arm = load_arm(args.arm)
     start = _state(arm, args.start, arm.default_start, "start")
@@ -278,46 +276,12 @@ def cmd_optimal(args) -> int:
     startup = time.perf_counter() - t0
     if stop():
         return _interrupted(args, arm, start, goal)
-    t0 = time.perf_counter()
-    result = steer(start, goal)
-    wall = time.perf_counter() - t0
+    answer = optimal(arm, start, goal, all_optima=args.all, steer=steer, should_stop=stop)
+    result = answer.result
     if stop():
         return _interrupted(args, arm, start, goal)
-    check = verify(arm, result)
-    out = {
-        "arm": arm.name,
-        "steering": steer.name,
-        "start": start.tolist(),
-        "goal": goal.tolist(),
-        "status": result.status.value,
-        "duration": None if math.isnan(result.duration) else result.duration,
-        "segments": result.segments_json(),
-        "final_state": None if not result.segments else result.final_state.tolist(),
-        "goal_error": None if not result.segments else result.goal_error,
-        "switch_times": result.info.get("switch_times", []),
-        "switch_states": result.info.get("switch_states", []),
-        "wall_s": wall,
-        "startup_s": startup,
-        "verified": check.verified,
-        "resim_final_state": None if check.final_state is None else check.final_state.tolist(),
-        "resim_goal_error": None if check.simulation is None else check.resim_goal_error,
-        "goal_tolerance": steer.goal_tolerance,
-    }
-    if "model_error" in result.info:
-        out["model_error"] = result.info["model_error"]
-    if "certificate" in result.info:  # "infeasible" carries its proof
-        out["certificate"] = result.info["certificate"]
-    if result.info.get("multi_switch"):
-        out["multi_switch"] = True
-    if arm.ndof == 1 and result.success and steer.name == "bang-bang":
-        from .steering.necessary import check_switching_function
-        out["necessary_conditions"] = check_switching_function(steer, result)
-    if arm.ndof == 2 and result.segments:
-        out.update(_two_dof_summary(result))
-        if args.all:
-            out["local_optima"] = _local_optima(arm, steer, start, goal, result, stop)
-    if stop():
-        return _interrupted(args, arm, start, goal)
+    out = answer.to_json(arm)
+    out["startup_s"] = startup
     if args.plot and result.segments:
         def draw():
             if arm.ndof == 1:
@@ -326,13 +290,11 @@ def cmd_optimal(args) -> int:
             else:
                 from .plots import plot_motion_2dof
                 others = [(f"{o['motion']} {o['duration']:.4f} s", o["_result"])
-                          for o in out.get("local_optima", [])[1:]]
+                          for o in answer.local_optima[1:]]
                 plot_motion_2dof(arm, result, args.plot, others=others,
                                  title=f"{arm.name}: {out['motion']} motion, "
                                        f"{result.duration:.4f} s")
         _write_output(out, "plot", args.plot, draw)
-    for o in out.get("local_optima", []):
-        o.pop("_result", None)
     if args.csv and result.segments:
         _write_csv(out, args.csv, arm, start, result.segments)
     viewer = _animation(out, args, arm, start, result.segments)
@@ -347,8 +309,7 @@ def cmd_optimal(args) -> int:
     _serve(viewer, stop)
     # an exact steering's answer must survive the independent re-simulation; the
     # approximate steering reports its model error instead
-    approximate = "model_error" in result.info
-    ok = result.success and (out["verified"] or approximate) and "write_errors" not in out
+    ok = answer.success and "write_errors" not in out
     return EXIT_OK if ok else EXIT_FAILED
 
 
@@ -395,7 +356,7 @@ def cmd_collocate(args) -> int:
                              "obstacles": obstacles}, stop)
     if res is None:
         return _interrupted(args, arm, start, goal)
-    check = _verify_collocation(arm, start, goal, res, obstacles, stop)
+    check = res.verification_json()  # verified in the child, as rd.collocate verifies
     if stop():
         return _interrupted(args, arm, start, goal)
     bb_t = bb.duration if bb.success else None
@@ -462,25 +423,6 @@ def _interrupted(args, arm, start, goal) -> int:
                            "interrupted": True, "verified": False, "duration": None}))
     print("resarm: interrupted", file=sys.stderr)
     return EXIT_INTERRUPTED
-
-
-def _verify_collocation(arm, start, goal, res, obstacles, stop) -> dict:
-    """The collocation's answer, verified as ``plan`` verifies: snapped to bang-bang
-    (sign(u) Tmax), polished to the goal on the true model and re-simulated on the plant
-    (DOP853; with obstacles at 1 ms, checked with Drake's geometry).  The smoothed-friction
-    optimum itself never meets the true model's goal within the tolerance."""
-    from .controls import Controls
-    from .polish import polish, snap_to_bang_bang
-    if not res.success or not math.isfinite(res.duration):
-        return {"verified": False, "verification": "the collocation did not converge"}
-    segs = snap_to_bang_bang(res.times, res.inputs, arm.torque_limits)
-    pol = polish(arm, start, goal, segs, obstacles, feasible_input=False, should_stop=stop)
-    if not pol.improved:
-        return {"verified": False, "verification": f"its bang-bang snap ({len(segs)} segments) "
-                f"did not polish to a verified path ({pol.status.value})"}
-    return {"verified": True, "verification": "snapped to bang-bang, polished, re-simulated",
-            "verified_duration": pol.duration, "verified_segments": Controls.json_of(pol.segments),
-            **{f"verified_{k}": v for k, v in pol.check.to_json().items() if k != "verified"}}
 
 
 def _check_output(flag, path):
@@ -567,32 +509,6 @@ def _initial_from_file(arm, path, start):
                                     or not np.allclose(other_start, start)):
         raise UsageError(f"--init-from {path}: its start {data['start']} is not {start.tolist()}")
     return initial_from_segments(arm, start, segs)
-
-
-def _two_dof_summary(result) -> dict:
-    from .motion import classify_motion, peak_speeds
-    return {"motion": classify_motion(result.times, result.states),
-            "signs": result.info.get("signs"), "switches": result.info.get("switches"),
-            "peak_speeds": peak_speeds(result.states)}
-
-
-def _local_optima(arm, steer, start, goal, best, stop=lambda: False) -> list:
-    """Every distinct reached candidate, re-simulated and classified, fastest first
-    (``stop()`` is asked between two: True ends the list)."""
-    from .steering.verify import verify
-    out = []
-    for cand in best.info.get("local_optima", []):
-        if stop():
-            break
-        res = steer.candidate_result(start, goal, cand)
-        check = verify(arm, res)
-        entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
-                 "segments": res.segments_json(), "verified": check.verified,
-                 "resim_goal_error": check.resim_goal_error, "_result": res}
-        entry.update({k: v for k, v in _two_dof_summary(res).items()
-                      if k in ("motion", "peak_speeds")})
-        out.append(entry)
-    return out
 
 
 #: PlannerConfig fields that ``resarm plan`` flags set (flag value None: not given).

@@ -149,6 +149,26 @@ class CollocationResult:
     segments: list = field(default_factory=list)  # the 1 ms piecewise-constant hold
     min_clearance_m: float | None = None  # with obstacles: along the collocation's own
     # cubic state trajectory at 1 ms, by Drake's geometry (not the open-loop re-simulation)
+    #: the answer verified as ``plan`` verifies (``verify_collocation``): snapped to
+    #: bang-bang, polished on the true model, re-simulated on the plant (and clear by
+    #: Drake's geometry); False when ``collocate`` ran with ``check=False``
+    verified: bool = False
+    verification: str = "not checked"  # how it was verified, or why not
+    verified_duration: float | None = None  # [s] of the verified bang-bang path
+    verified_segments: list = field(default_factory=list)  # its (torques, duration)
+    verified_check: dict = field(default_factory=dict)  # its re-simulation's record
+
+    def verification_json(self) -> dict:
+        """The verification's record as the commands print it (``verified``,
+        ``verification``, and the verified path's ``verified_*`` fields)."""
+        out = {"verified": self.verified, "verification": self.verification}
+        if self.verified:
+            from .controls import Controls
+            out.update(verified_duration=self.verified_duration,
+                       verified_segments=Controls.json_of(self.verified_segments),
+                       **{f"verified_{k}": v for k, v in self.verified_check.items()
+                          if k != "verified"})
+        return out
 
     @property
     def status(self) -> CollocationStatus:
@@ -162,7 +182,7 @@ class CollocationResult:
 def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
               width: float = FRICTION_WIDTH, initial=None, max_iterations: int = 3000,
               hold_step: float = 1e-3, obstacles=(), route=None,
-              check: bool = True) -> CollocationResult:
+              check: bool = True, should_stop=None) -> CollocationResult:
     """Minimum-time trajectory from ``start`` to ``goal`` by DirectCollocation on the plant.
 
     ``init``: ``"bang-bang"`` starts from the three-switch steering's answer
@@ -175,6 +195,9 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     safety margin) kept clear at every knot (``obstacle_clearance``);
     between knots the result's ``min_clearance_m`` tells.  ``check=False`` skips the
     open-loop re-simulation and that clearance (a seed that is snapped and verified later).
+    With ``check`` the answer is also verified (``verify_collocation``: the result's
+    ``verified``, ``verified_duration`` and ``verified_segments``); ``should_stop()`` True
+    ends that polish early.
     """
     from .arms import ArmModel, load_arm
     from .arms.simulate import resimulate
@@ -297,7 +320,33 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
         drake = DrakeCollisionChecker(arm, obstacles)
         grid = np.linspace(0.0, duration, max(2, int(np.ceil(duration / 1e-3)) + 1))
         out.min_clearance_m = float(min(drake.distance(traj.value(t).ravel()[:n]) for t in grid))
-    return out
+    return verify_collocation(arm, start, goal, out, obstacles, should_stop)
+
+
+def verify_collocation(arm, start, goal, res: CollocationResult, obstacles=(),
+                       should_stop=None) -> CollocationResult:
+    """Verify a collocation's answer as ``plan`` verifies its paths, in place: snapped to
+    bang-bang (sign(u) Tmax), polished to the goal on the true model and re-simulated on the
+    plant (DOP853; with obstacles at 1 ms, checked with Drake's geometry).  The
+    smoothed-friction optimum itself never meets the true model's goal within the
+    tolerance, so only its polished snap can be verified."""
+    from .polish import polish, snap_to_bang_bang
+    if not res.success or not math.isfinite(res.duration):
+        res.verified, res.verification = False, "the collocation did not converge"
+        return res
+    segs = snap_to_bang_bang(res.times, res.inputs, arm.torque_limits)
+    pol = polish(arm, start, goal, segs, list(obstacles), feasible_input=False,
+                 should_stop=should_stop or (lambda: False))
+    if not pol.improved:
+        res.verified = False
+        res.verification = (f"its bang-bang snap ({len(segs)} segments) did not polish to a "
+                            f"verified path ({pol.status.value})")
+        return res
+    res.verified, res.verification = True, "snapped to bang-bang, polished, re-simulated"
+    res.verified_duration = pol.duration
+    res.verified_segments = [(np.asarray(t, dtype=float), float(d)) for t, d in pol.segments]
+    res.verified_check = pol.check.to_json()
+    return res
 
 
 def collocate_named(arm_name: str, *args, **kwargs) -> CollocationResult:

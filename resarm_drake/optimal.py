@@ -1,0 +1,166 @@
+"""The optimal motion between two states with nothing in the way, verified: what ``resarm
+optimal`` prints (``rd.optimal``).
+
+The steering function's answer (``rd.make_steering``) is re-simulated independently on the
+plant (``steering.verify``); a one-dof bang-bang answer is checked against Pontryagin's
+necessary conditions; a two-dof answer is classified (push or pull) and, with
+``all_optima``, every distinct local optimum the steering reached comes with it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Random starts of the two-dof steering when every local optimum is asked for.
+ALL_MULTISTART = 16
+
+
+@dataclass
+class OptimalResult:
+    """``rd.optimal``'s answer: the steering's result, its verification and the record
+    ``resarm optimal --json`` prints (``to_json()``)."""
+
+    result: object  # SteerResult
+    check: object  # Verification
+    steering: str
+    goal_tolerance: float
+    wall_s: float  # [s] of the steering call
+    local_optima: list = field(default_factory=list)  # with all_optima: each a dict
+    extra: dict = field(default_factory=dict)  # motion class, conditions, certificate
+
+    @property
+    def status(self):
+        return self.result.status
+
+    @property
+    def duration(self) -> float:
+        return self.result.duration
+
+    @property
+    def segments(self):
+        return self.result.segments
+
+    @property
+    def approximate(self) -> bool:
+        """True for an approximate steering, which reports its model error instead of
+        reaching the goal on the plant."""
+        return "model_error" in self.result.info
+
+    @property
+    def verified(self) -> bool:
+        return bool(self.check.verified)
+
+    @property
+    def success(self) -> bool:
+        """A path found that the plant's re-simulation confirms (an approximate steering's
+        path: found)."""
+        return self.result.success and (self.verified or self.approximate)
+
+    def to_json(self, arm) -> dict:
+        r, check = self.result, self.check
+        out = {
+            "arm": arm.name, "steering": self.steering,
+            "start": np.asarray(r.x_from).tolist(), "goal": np.asarray(r.x_to).tolist(),
+            "status": r.status.value,
+            "duration": None if math.isnan(r.duration) else r.duration,
+            "segments": r.segments_json(),
+            "final_state": None if not r.segments else r.final_state.tolist(),
+            "goal_error": None if not r.segments else r.goal_error,
+            "switch_times": r.info.get("switch_times", []),
+            "switch_states": r.info.get("switch_states", []),
+            "wall_s": self.wall_s,
+            "verified": check.verified,
+            "resim_final_state": None if check.final_state is None
+            else check.final_state.tolist(),
+            "resim_goal_error": None if check.simulation is None else check.resim_goal_error,
+            "goal_tolerance": self.goal_tolerance,
+        }
+        out.update(self.extra)
+        if self.local_optima:
+            out["local_optima"] = [{k: v for k, v in o.items() if k != "_result"}
+                                   for o in self.local_optima]
+        return out
+
+
+def two_dof_summary(result) -> dict:
+    """A two-dof answer's motion class, switch structure and peak speeds."""
+    from .motion import classify_motion, peak_speeds
+    return {"motion": classify_motion(result.times, result.states),
+            "signs": result.info.get("signs"), "switches": result.info.get("switches"),
+            "peak_speeds": peak_speeds(result.states)}
+
+
+def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> list:
+    """Every distinct reached candidate, re-simulated and classified, fastest first
+    (``should_stop()`` is asked between two: True ends the list)."""
+    from .steering.verify import verify
+    out = []
+    for cand in best.info.get("local_optima", []):
+        if should_stop():
+            break
+        res = steer.candidate_result(start, goal, cand)
+        check = verify(arm, res)
+        entry = {"duration": res.duration, "signs": cand["signs"], "switches": cand["switches"],
+                 "segments": res.segments_json(), "verified": check.verified,
+                 "resim_goal_error": check.resim_goal_error, "_result": res}
+        entry.update({k: v for k, v in two_dof_summary(res).items()
+                      if k in ("motion", "peak_speeds")})
+        out.append(entry)
+    return out
+
+
+def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
+            all_optima: bool = False, steer=None, should_stop=None) -> OptimalResult:
+    """The steering function's optimal motion from ``start`` to ``goal`` (default: the arm's
+    pick and place), verified on the plant.
+
+    ``arm``: an ``ArmModel`` or a name or arm file; ``steering``: a name of
+    ``rd.make_steering`` (or ``steer``, a steering built already); ``all_optima``: the
+    two-dof arm's every local optimum too (``local_optima``); ``should_stop()`` True ends
+    that list early.  Bad input raises a ``ResarmError``; an answer not found is the
+    result's status (``infeasible`` carries its certificate in ``extra``).
+    """
+    from .arms import ArmModel, load_arm
+    from .errors import ParameterError
+    from .steering import make_steering
+    from .steering.common import require_distinct
+    from .steering.verify import verify
+    arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
+    start = arm.check_state(arm.default_start if start is None else start, "start state")
+    goal = arm.check_state(arm.default_goal if goal is None else goal, "goal state")
+    if all_optima and arm.ndof != 2:
+        raise ParameterError("all_optima lists the local optima of a two-dof arm")
+    require_distinct(start, goal)
+    if steer is None:
+        options = {"all_optima": True, "multistart": ALL_MULTISTART} if all_optima else {}
+        steer = make_steering(arm, steering, **options)
+    stop = should_stop or (lambda: False)
+    t0 = time.perf_counter()
+    result = steer(start, goal)
+    wall = time.perf_counter() - t0
+    check = verify(arm, result)
+    extra = {}
+    if "model_error" in result.info:
+        extra["model_error"] = result.info["model_error"]
+    if "certificate" in result.info:  # "infeasible" carries its proof
+        extra["certificate"] = result.info["certificate"]
+    if result.info.get("multi_switch"):
+        extra["multi_switch"] = True
+    if arm.ndof == 1 and result.success and steer.name == "bang-bang":
+        from .steering.necessary import check_switching_function
+        extra["necessary_conditions"] = check_switching_function(steer, result)
+    optima = []
+    if arm.ndof == 2 and result.segments:
+        extra.update(two_dof_summary(result))
+        if all_optima:
+            optima = local_optima(arm, steer, start, goal, result, stop)
+    return OptimalResult(result=result, check=check, steering=steer.name,
+                         goal_tolerance=steer.goal_tolerance, wall_s=wall,
+                         local_optima=optima, extra=extra)
+
+
+__all__ = ["ALL_MULTISTART", "OptimalResult", "local_optima", "optimal", "two_dof_summary"]
