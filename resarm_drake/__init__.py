@@ -35,8 +35,8 @@ _WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
           "PlannerConfig": ".planning", "PlanResult": ".planning", "PlanStatus": ".planning",
           "Scenario": ".planning", "PolishStatus": ".polish",
           "SteerResult": ".steering", "SteerStatus": ".steering",
-          "make_steering": ".steering", "optimal": ".optimal",
-          "OptimalResult": ".optimal"}
+          "make_steering": ".steering", "optimal": ".optimal_motion",
+          "OptimalResult": ".optimal_motion"}
 
 
 from ._lazy import lazy_attributes  # noqa: E402

@@ -252,7 +252,7 @@ def _state(arm, values, default, what):
 
 def cmd_optimal(args) -> int:
     from .arms import load_arm
-    from .optimal import ALL_MULTISTART, optimal
+    from .optimal_motion import ALL_MULTISTART, optimal
     from .steering import make_steering
 
     arm = load_arm(args.arm)
