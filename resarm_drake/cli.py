@@ -158,6 +158,10 @@ def _build_parser():
     pl.add_argument("--scene", metavar="FILE.yaml",
                     help="problem and settings from a YAML file (arm, start, goal, obstacles, "
                          "preset, settings); flags given on the command line override it")
+    pl.add_argument("--problem", metavar="FILE.yaml",
+                    help="a Dynobench problem file (robot acrobot_v0): solved on Dynobench's "
+                         "own Euler model (0.01 s steps); --out DIR writes solution.yaml in "
+                         "Dynobench's format (docs/benchmarks.md)")
     pl.add_argument("--preset", default=None, metavar="NAME",
                     help="a thesis settings table: thesis-4.4, thesis-5.5, thesis-6.5, thesis-6.6, "
                          "thesis-6.9c, thesis-6.9d (default: the measured best settings per arm)")
@@ -627,6 +631,8 @@ def cmd_plan(args) -> int:
 
 
 def _plan(args, stop) -> int:
+    if args.problem:
+        return _plan_problem(args, stop)
     from .arms import load_arm
     from .api import plan
     from .planning.presets import resolve_config, resumed_config
@@ -707,6 +713,51 @@ def _plan(args, stop) -> int:
     if out["interrupted"]:
         return EXIT_INTERRUPTED
     return EXIT_OK if ok else EXIT_FAILED
+
+
+#: The flags of ``resarm plan`` that a Dynobench problem takes (its file is the rest).
+_PROBLEM_FLAGS = ("problem", "time_budget", "seed", "json", "out", "stop", "func", "command")
+
+
+def _plan_problem(args, stop) -> int:
+    """``resarm plan --problem FILE.yaml``: a Dynobench problem on its own Euler model."""
+    from . import dynobench as db
+    given = ["arm"] if args.arm_given else []
+    given += [k for k, v in vars(args).items() if k not in _PROBLEM_FLAGS
+              and k not in ("arm", "arm_given") and v not in (None, False, [], ())]
+    if given:
+        raise UsageError(f"--problem takes --time-budget, --seed, --json and --out only "
+                         f"(got --{given[0].replace('_', '-')})")
+    problem = db.read_problem(args.problem)
+    budget = 60.0 if args.time_budget is None else args.time_budget
+    if not budget > 0:
+        raise UsageError(f"--time-budget must be > 0, got {budget:g}")
+    out_dir = None
+    if args.out:
+        out_dir = Path(args.out)
+        out_dir.mkdir(parents=True, exist_ok=True)
+
+    def progress(steps, feasible, elapsed):
+        sys.stderr.write(f"[resarm plan] {elapsed:.1f} s  {steps} steps ({steps * db.DT:.2f} s): "
+                         f"{'a solution' if feasible else 'none'}\n")
+    sol = db.solve(problem, budget, seed=args.seed or 0, should_stop=stop, progress=progress)
+    out = sol.to_json()
+    if out_dir is not None and sol.actions is not None:
+        out["solution"] = str(db.write_solution(sol, out_dir / "solution.yaml"))
+    if out_dir is not None:
+        (out_dir / "result.json").write_text(strict_json(out) + "\n")
+    out.update(schema_version=SCHEMA_VERSION, versions=versions())
+    if args.json:
+        print(strict_json(out))
+    elif sol.actions is None:
+        print(f"{problem.name}: no solution within {budget:g} s "
+              f"({len(sol.tried)} transcriptions tried)")
+    else:
+        print(f"{problem.name}: {sol.cost:.2f} s ({len(sol.actions)} steps of {db.DT} s), "
+              f"first solution after {sol.first_s:.1f} s; open loop {sol.check.goal_distance:.2e} "
+              f"from the goal (Dynobench's distance; its checker's bound {db.GOAL_TOL:g}), "
+              f"peak speed {sol.check.max_speed:.3f} rad/s")
+    return EXIT_OK if sol.status == "success" else EXIT_FAILED
 
 
 def _signed_pct(pct, decimals=2):

@@ -10,9 +10,9 @@ import resarm_drake as rd
 from resarm_drake.arms.armfile import FILES
 from resarm_drake.arms.fast import FastArm
 
-#: Dynobench's acrobot parameters (include/dynobench/acrobot.hpp: Acrobot_params and
-#: Model_acrobot::g): inertias about the pivots
-L1, LC1, LC2, M1, M2, I1, I2, G = 1.0, 0.5, 0.5, 1.0, 1.0, 1.0 / 3.0, 1.0 / 3.0, 9.81
+#: Dynobench's acrobot parameters (models/acrobot_v0.yaml, Model_acrobot::g): inertias
+#: about the pivots as that file gives them
+L1, LC1, LC2, M1, M2, I1, I2, G = 1.0, 0.5, 0.5, 1.0, 1.0, 0.33333, 0.33333, 9.81
 
 
 def dynobench_acceleration(q1, q2, w1, w2, u):

@@ -1,0 +1,424 @@
+"""Dynobench problems in, Dynobench solutions out: the acrobot of its benchmark.
+
+Dynobench (github quimortiz/dynobench; Ortiz-Haro, Hönig, Toussaint et al., "iDb-A*",
+arXiv 2311.03553) poses kinodynamic problems as YAML files: an environment (bounds,
+obstacles) and a robot (type, start, goal).  A solution is a list of states and one action
+per step of ``dt`` = 0.01 s, and the model it must satisfy is Dynobench's own: explicit
+Euler, ``x+ = x + dt f(x, u)``, the angles wrapped into [-pi, pi] after each step.
+Its checker accepts a solution whose states follow that step within 1e-2, whose actions
+and speeds keep their bounds within 1e-2 and whose last state lies within 3e-2 of the goal
+(the robot's own distance: for the acrobot 0.5 |dq1| + 0.5 |dq2| + 0.2 |dv|, angles on
+the circle).
+
+Here ``acrobot_v0`` is the arm file ``arms/files/acrobot_v0.yaml`` (its plant equals
+Dynobench's equations of motion, ``tests/test_acrobot.py``).  ``solve`` finds the
+fewest steps that reach the goal: a direct transcription of the Euler model (SNOPT), its
+step count lowered while a solution exists, each solution warm-starting the next.  What it
+reports is the open-loop Euler rollout of its actions from the start, checked against
+every bound and the goal as Dynobench's checker checks it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from .arms.fast.kernels import bias_term, gravity_two_dof, mass_matrix
+from .errors import ParameterError
+
+#: Dynobench's step [s] (Acrobot_params::dt).
+DT = 0.01
+#: Dynobench's feasibility thresholds (motions.hpp, Feasibility_thresholds).
+TRAJ_TOL, GOAL_TOL, BOUND_TOL = 1e-2, 3e-2, 1e-2
+#: The robot types this project models, and the arm file of each.
+ROBOTS = {"acrobot_v0": "acrobot_v0.yaml"}
+#: The transcription's goal box: each angle within GOAL_ANGLE [rad] and each speed within
+#: GOAL_SPEED [rad/s] of the goal, a Dynobench distance of at most 0.0157, so that the
+#: open-loop rollout of the actions keeps well within GOAL_TOL.
+GOAL_ANGLE, GOAL_SPEED = 0.01, 0.02
+#: The first transcription's number of steps is drawn from this range (seconds / DT) by the
+#: seed: the straight-line guess over that time (from which SNOPT finds the swing).
+FIRST_DURATION_S = (3.8, 4.4)
+#: Steps taken off a feasible transcription before the next try (halved on a failure).
+FIRST_STEP_DOWN = 40
+#: The transcription's SNOPT settings: a feasibility problem (any solution of a step count
+#: serves), so a loose optimality tolerance; the torque cost's weight (0: none).
+OPTIMALITY_TOL, TORQUE_COST, DERIVATIVE_LINESEARCH = 1e-2, 0.0, True
+#: Speeds are kept this far [rad/s] inside their bound in the transcription, so that the
+#: actions' open-loop rollout (which differs from the transcription's states by its
+#: defects) keeps within the bound itself.
+SPEED_MARGIN = 1e-3
+
+
+@dataclass
+class Problem:
+    """A Dynobench problem file: its name, robot type, start and goal (Dynobench's state:
+    for the acrobot q1 from straight down, q2 relative, then the speeds), environment
+    bounds and obstacles (``{"type", "center", "size"}``)."""
+
+    name: str
+    robot: str
+    start: np.ndarray
+    goal: np.ndarray
+    bounds: tuple
+    obstacles: list = field(default_factory=list)
+    path: str = ""
+
+
+def _numbers(where, raw, size=None):
+    if not isinstance(raw, (list, tuple)) or (size is not None and len(raw) != size) or \
+            not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in raw):
+        want = "numbers" if size is None else f"{size} numbers"
+        raise ParameterError(f"{where} must be a list of {want}, got {raw!r}")
+    out = np.array(raw, dtype=float)
+    if not np.all(np.isfinite(out)):
+        raise ParameterError(f"{where} must be finite, got {raw!r}")
+    return out
+
+
+def read_problem(path) -> Problem:
+    """A Dynobench problem file (one robot); a one-line ParameterError naming the field
+    that is missing or wrong."""
+    from .arms.armfile import load_yaml_strict, read_text_file
+    import yaml
+    text = read_text_file(path, "problem")
+    try:
+        data = load_yaml_strict(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"problem {path}: not YAML ({' '.join(str(exc).split())[:120]})") \
+            from None
+    where = f"problem {path}"
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where}: a mapping of name, environment and robots expected")
+    env, robots = data.get("environment"), data.get("robots")
+    if not isinstance(env, dict):
+        raise ParameterError(f"{where}: missing field 'environment'")
+    if not isinstance(robots, list) or len(robots) != 1 or not isinstance(robots[0], dict):
+        raise ParameterError(f"{where}: 'robots' must list one robot")
+    robot = robots[0]
+    kind = robot.get("type")
+    if kind not in ROBOTS:
+        raise ParameterError(f"{where}: robot type {kind!r} is not modelled here "
+                             f"(known: {', '.join(ROBOTS)})")
+    lo = _numbers(f"{where}: environment.min", env.get("min"))
+    hi = _numbers(f"{where}: environment.max", env.get("max"), len(lo))
+    obstacles = []
+    for k, obs in enumerate(env.get("obstacles") or []):
+        if not isinstance(obs, dict) or obs.get("type") not in ("box", "sphere"):
+            raise ParameterError(f"{where}: environment.obstacles[{k}] must be a box or a "
+                                 f"sphere, got {obs!r}")
+        obstacles.append({"type": obs["type"],
+                          "center": _numbers(f"{where}: obstacles[{k}].center",
+                                             obs.get("center")),
+                          "size": _numbers(f"{where}: obstacles[{k}].size", obs.get("size"))})
+    start = _numbers(f"{where}: robots[0].start", robot.get("start"), 4)
+    goal = _numbers(f"{where}: robots[0].goal", robot.get("goal"), 4)
+    name = data.get("name", Path(path).stem)
+    return Problem(name=str(name), robot=kind, start=start, goal=goal, bounds=(lo, hi),
+                   obstacles=obstacles, path=str(path))
+
+
+def load_robot(problem: Problem):
+    """The arm model of a problem's robot type."""
+    from .arms import load_arm
+    from .arms.armfile import FILES
+    return load_arm(str(FILES / ROBOTS[problem.robot]))
+
+
+# -------------------------------------------------------------- Dynobench's model
+def wrap(angle):
+    """An angle into [-pi, pi) (Dynobench's wrap_angle)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def field_dynobench(x, u, P):
+    """d/dt of Dynobench's acrobot state [q1 from down, q2, w1, w2] under the elbow's
+    torque u: the arm file's closed form (this package's kernels), angle shifted."""
+    q = np.array([x[0] - 0.5 * math.pi, x[1]])
+    v = x[2:4]
+    M = mass_matrix(q, P)
+    rhs = -bias_term(q, v, P)
+    rhs[1] += u
+    g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
+    rhs[0] += g0
+    rhs[1] += g1
+    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    out = np.empty(4)
+    out[0], out[1] = v[0], v[1]
+    out[2] = (M[1, 1] * rhs[0] - M[0, 1] * rhs[1]) / det
+    out[3] = (M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
+    return out
+
+
+@njit(cache=True)
+def _defect(z, P):
+    """Euler defect of one step, z = [x_k (4), u_k, x_k+1 (4)] (angles unwrapped)."""
+    return z[5:9] - z[0:4] - DT * field_dynobench(z[0:4], z[4], P)
+
+
+#: Central-difference step of the defects' Jacobian (relative to max(1, |z|)).
+FD_STEP = 1e-6
+
+
+@njit(cache=True)
+def _defect_and_jacobian(z, P):
+    d = _defect(z, P)
+    jac = np.empty((4, 9))
+    zp = z.copy()
+    for i in range(9):
+        h = FD_STEP * max(1.0, abs(z[i]))
+        zp[i] = z[i] + h
+        hi = _defect(zp, P)
+        zp[i] = z[i] - h
+        lo = _defect(zp, P)
+        zp[i] = z[i]
+        jac[:, i] = (hi - lo) / (2.0 * h)
+    return d, jac
+
+
+def rollout(P, start, actions) -> np.ndarray:
+    """Dynobench's Euler steps from ``start`` under ``actions`` (one torque per step),
+    angles wrapped after each step: the states (len(actions) + 1, 4)."""
+    x = np.array(start, dtype=float)
+    out = [x.copy()]
+    for u in np.asarray(actions, dtype=float).reshape(-1):
+        x = x + DT * field_dynobench(x, float(u), P)
+        x[0], x[1] = wrap(x[0]), wrap(x[1])
+        out.append(x.copy())
+    return np.array(out)
+
+
+def distance(x, y) -> float:
+    """Dynobench's acrobot distance: 0.5 |dq1| + 0.5 |dq2| (on the circle) + 0.2 |dv|."""
+    d = [abs(wrap(x[i] - y[i])) for i in range(2)]
+    return 0.5 * d[0] + 0.5 * d[1] + 0.2 * float(np.linalg.norm(np.asarray(x[2:]) - y[2:]))
+
+
+@dataclass
+class Check:
+    """The open-loop check of a solution, against Dynobench's thresholds."""
+
+    goal_distance: float
+    start_distance: float
+    max_speed: float  # [rad/s]
+    max_torque: float  # [Nm]
+    feasible: bool
+
+
+def check(problem: Problem, arm, actions) -> Check:
+    """The actions' open-loop Euler rollout from the start: within the speed and torque
+    bounds (Dynobench's 1e-2 slack not used: the bounds themselves) and within GOAL_TOL of
+    the goal."""
+    from .arms.fast import pack_params
+    states = rollout(pack_params(arm.params), problem.start, actions)
+    vmax = float(arm.velocity_upper[0])
+    umax = float(arm.torque_limits[1])
+    speed = float(np.max(np.abs(states[:, 2:])))
+    torque = float(np.max(np.abs(actions))) if len(actions) else 0.0
+    goal = distance(states[-1], problem.goal)
+    ok = goal <= GOAL_TOL and speed <= vmax + 1e-9 and torque <= umax + 1e-12
+    return Check(goal, 0.0, speed, torque, bool(ok))
+
+
+# -------------------------------------------------------------- the transcription
+def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations):
+    """SNOPT on the Euler transcription with ``steps`` steps from the guess; returns
+    (success, states (steps + 1, 4), actions (steps,))."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+    from pydrake.solvers import MathematicalProgram, SnoptSolver
+
+    from .steering.solvers import snopt_options
+
+    prog = MathematicalProgram()
+    X = prog.NewContinuousVariables(steps + 1, 4, "x")
+    U = prog.NewContinuousVariables(steps, 1, "u")
+
+    def defect(t):
+        if t.dtype == object:
+            d, jac = _defect_and_jacobian(ExtractValue(t).reshape(-1), P)
+            return InitializeAutoDiff(d, jac @ ExtractGradient(t)).reshape(-1)
+        return _defect(np.asarray(t, dtype=float), P)
+
+    # one constraint per step: SNOPT sees each step's sparse 4 x 9 Jacobian (blocks of ten
+    # steps, one callback each, made the first swing-up solve 5x slower)
+    zero = np.zeros(4)
+    for k in range(steps):
+        prog.AddBoundingBoxConstraint(-umax, umax, U[k])
+        prog.AddBoundingBoxConstraint(-vmax + SPEED_MARGIN, vmax - SPEED_MARGIN, X[k + 1, 2:])
+        prog.AddConstraint(defect, zero, zero, np.concatenate([X[k], U[k], X[k + 1]]))
+    prog.AddBoundingBoxConstraint(start, start, X[0])
+    box = np.array([GOAL_ANGLE, GOAL_ANGLE, GOAL_SPEED, GOAL_SPEED])
+    prog.AddBoundingBoxConstraint(goal - box, goal + box, X[steps])
+    if TORQUE_COST:
+        prog.AddQuadraticCost(TORQUE_COST * np.eye(steps), np.zeros(steps), U[:, 0])
+    prog.SetInitialGuess(X, guess_x)
+    prog.SetInitialGuess(U, guess_u.reshape(steps, 1))
+    opts = snopt_options(1e-8, OPTIMALITY_TOL, max_iterations,
+                         derivative_linesearch=DERIVATIVE_LINESEARCH)
+    result = SnoptSolver().Solve(prog, None, opts)
+    return (bool(result.is_success()), np.asarray(result.GetSolution(X)),
+            np.asarray(result.GetSolution(U)).reshape(-1))
+
+
+def _nearest_goal(start, goal):
+    """The goal's angles unwrapped to lie nearest the start's (the transcription's angles
+    do not wrap)."""
+    g = np.array(goal, dtype=float)
+    for i in range(2):
+        g[i] = start[i] + wrap(g[i] - start[i])
+    return g
+
+
+def _resample(states, actions, steps):
+    old = np.linspace(0.0, 1.0, len(states))
+    new = np.linspace(0.0, 1.0, steps + 1)
+    xs = np.column_stack([np.interp(new, old, states[:, i]) for i in range(4)])
+    us = np.interp(new[:-1], old[:-1], actions)
+    return xs, us
+
+
+@dataclass
+class Solution:
+    """``solve``'s answer: the best feasible actions and their rollout, what was tried."""
+
+    problem: Problem
+    status: str  # "success" or "no_solution"
+    actions: np.ndarray | None
+    states: np.ndarray | None
+    check: Check | None
+    tried: list  # (steps, feasible, wall [s]) in order
+    first_s: float | None  # [s] to the first solution
+    wall_s: float
+    timeline: list  # (time [s], cost [s]) of each improvement
+
+    @property
+    def cost(self) -> float | None:
+        """The duration [s]: Dynobench's cost."""
+        return None if self.actions is None else DT * len(self.actions)
+
+    def to_json(self) -> dict:
+        return {"problem": self.problem.name, "robot": self.problem.robot,
+                "start": self.problem.start.tolist(), "goal": self.problem.goal.tolist(),
+                "status": self.status, "verified": self.status == "success",
+                "duration": self.cost, "steps": None if self.actions is None
+                else len(self.actions), "first_solution_s": self.first_s,
+                "wall_s": self.wall_s, "timeline": self.timeline,
+                "tried": [{"steps": s, "feasible": f, "wall_s": w} for s, f, w in self.tried],
+                "goal_distance": None if self.check is None else self.check.goal_distance,
+                "max_speed": None if self.check is None else self.check.max_speed,
+                "actions": None if self.actions is None else
+                [[float(u)] for u in self.actions]}
+
+
+def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
+          should_stop=None, progress=None) -> Solution:
+    """The fewest Euler steps from the problem's start to its goal, within ``time_budget``
+    seconds: a transcription from a straight line over a seeded duration, then fewer steps
+    while one is feasible (a failure halves the step down), each from the last solution.
+    Every solution is the open-loop rollout of its actions, checked (``check``)."""
+    from .arms.fast import pack_params
+    if problem.obstacles:
+        raise ParameterError(f"problem {problem.name}: obstacles are not modelled for "
+                             f"{problem.robot} yet (its links are Dynobench's boxes)")
+    arm = load_robot(problem)
+    P = pack_params(arm.params)
+    vmax, umax = float(arm.velocity_upper[0]), float(arm.torque_limits[1])
+    stop = should_stop or (lambda: False)
+    t0 = time.perf_counter()
+    end = t0 + float(time_budget)
+    rng = np.random.default_rng(seed)
+    goal = _nearest_goal(problem.start, problem.goal)
+    steps = int(round(rng.uniform(*FIRST_DURATION_S) / DT))
+    s = np.linspace(0.0, 1.0, steps + 1)
+    xs = problem.start + np.outer(s, goal - problem.start)
+    xs[:, 2:] = (goal[:2] - problem.start[:2]) / (steps * DT)
+    us = np.zeros(steps)
+    best = None  # (actions, states, check)
+    tried, timeline, first = [], [], None
+    down, fail = FIRST_STEP_DOWN, None
+    while not stop():
+        left = end - time.perf_counter()
+        if left <= 0.5:
+            break
+        ta = time.perf_counter()
+        # SNOPT cannot be told a deadline (its "Time limit" is not read here): each program
+        # runs in a child process that the budget's end, or a stop, ends at once
+        from .interrupts import run_interruptible
+        answer = run_interruptible(_transcription, (P, problem.start, goal, steps, xs, us,
+                                                     vmax, umax, 3000),
+                                   stop=lambda: stop() or time.perf_counter() >= end)
+        if answer is None:
+            tried.append((steps, False, time.perf_counter() - ta))
+            break
+        ok, X, U = answer
+        c = check(problem, arm, U) if ok else None
+        feasible = bool(ok and c.feasible)
+        tried.append((steps, feasible, time.perf_counter() - ta))
+        if progress:
+            progress(steps, feasible, time.perf_counter() - t0)
+        if feasible:
+            if best is None or len(U) < len(best[0]):
+                best = (U, rollout(P, problem.start, U), c)
+                timeline.append((time.perf_counter() - t0, DT * len(U)))
+                first = first if first is not None else time.perf_counter() - t0
+            nxt = steps - down
+            if fail is not None and nxt <= fail:
+                nxt = (steps + fail) // 2
+            if nxt >= steps or nxt <= 1:
+                break
+            xs, us = _resample(X, U, nxt)
+            steps = nxt
+        else:
+            if best is None:
+                steps += FIRST_STEP_DOWN  # more time from the straight line
+                s = np.linspace(0.0, 1.0, steps + 1)
+                xs = problem.start + np.outer(s, goal - problem.start)
+                us = np.zeros(steps)
+                continue
+            fail = steps
+            good = len(best[0])
+            if good - fail <= 1:
+                break
+            steps = (good + fail) // 2
+            down = max(1, down // 2)
+            # from the best solution, resampled
+            bx = np.array(best[1])
+            bx[:, :2] = np.unwrap(bx[:, :2], axis=0)
+            xs, us = _resample(bx, best[0], steps)
+    wall = time.perf_counter() - t0
+    if best is None:
+        return Solution(problem, "no_solution", None, None, None, tried, None, wall, timeline)
+    return Solution(problem, "success", best[0], best[1], best[2], tried, first, wall,
+                    timeline)
+
+
+def write_solution(solution: Solution, path) -> Path:
+    """The solution in Dynobench's format (states and actions, every number at full
+    precision, so that an open-loop rerun of the actions gives the states back)."""
+    path = Path(path)
+    lines = [f"# {solution.problem.name}: {len(solution.actions)} steps of {DT} s",
+             f"cost: {solution.cost!r}", f"num_states: {len(solution.states)}", "states:"]
+    lines += ["  - [" + ", ".join(repr(float(v)) for v in x) + "]" for x in solution.states]
+    lines.append("actions:")
+    lines += [f"  - [{float(u)!r}]" for u in solution.actions]
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
+    return path
+
+
+def read_solution(path):
+    """(states (m + 1, 4), actions (m, 1)) of a Dynobench solution file."""
+    import yaml
+    data = yaml.safe_load(Path(path).read_text())
+    return np.array(data["states"], dtype=float), np.array(data["actions"], dtype=float)
+
+
+__all__ = ["DT", "GOAL_TOL", "Problem", "Solution", "check", "distance", "read_problem",
+           "read_solution", "rollout", "solve", "write_solution"]

@@ -1,0 +1,182 @@
+"""Dynobench's acrobot problems with the defaults: ``resarm plan --problem`` per problem and
+seed, Dynobench's metrics per problem, each solution checked by our open-loop rollout and by
+Dynobench's own model (its pip package's ``stepOut`` and ``distance``, in a process of its
+own).
+
+    python studies/bench_dynobench.py                  # five problems x seeds 0-9, 60 s
+    python studies/bench_dynobench.py --quick          # one problem, one seed, 5 s
+
+The problem files are read from the installed ``dynobench`` package (``envs/acrobot_v0``) or
+from ``--envs DIR``.  Each run goes to ``OUT/bench_dynobench.jsonl`` as it ends (an
+interrupted study keeps them).  Problems with obstacles are reported as not modelled: the
+links of Dynobench's acrobot are boxes, which this project does not model yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PROBLEMS = ("swing_up_empty", "swing_up_obs", "swing_up_obs_hard", "swing_down_easy",
+            "swing_down")
+#: Seconds after which the cost of the best solution so far is reported (Dynobench's).
+CHECKPOINTS = (1.0, 5.0, 10.0, 20.0)
+
+
+def envs_folder(given):
+    if given:
+        return Path(given)
+    try:
+        import dynobench
+    except ImportError:
+        raise SystemExit("no problem files: install Dynobench's pip package (pip install "
+                         "'.[test]') or give --envs DIR") from None
+    return Path(dynobench.PKGDIR) / "envs" / "acrobot_v0"
+
+
+def dynobench_check(problem_file, solution_file):
+    """Dynobench's own model on our solution file: the largest jump between a state and
+    Dynobench's step from the one before, and the last state's distance to the goal (None
+    without the pip package)."""
+    script = r"""
+import json, sys
+import numpy as np, yaml
+try:
+    import dynobench
+except ImportError:
+    print("RESULT null"); sys.exit(0)
+P = dynobench.PKGDIR
+problem, solution = sys.argv[1], sys.argv[2]
+m = dynobench.robot_factory_with_env(P + "models/acrobot_v0.yaml", problem)
+sol = yaml.safe_load(open(solution))
+goal = np.array(yaml.safe_load(open(problem))["robots"][0]["goal"], dtype=float)
+xs, us = np.array(sol["states"]), np.array(sol["actions"])
+jump = 0.0
+for k in range(len(us)):
+    nxt = m.stepOut(xs[k], us[k], 0.01)
+    jump = max(jump, float(np.max(np.abs(nxt - xs[k + 1]))))
+print("RESULT " + json.dumps({"max_jump": jump, "goal_distance": m.distance(xs[-1], goal),
+                               "max_u": float(np.max(np.abs(us))),
+                               "max_v": float(np.max(np.abs(xs[:, 2:])))}))
+"""
+    p = subprocess.run([sys.executable, "-c", script, str(problem_file), str(solution_file)],
+                       capture_output=True, text=True, timeout=300)
+    line = next((x for x in p.stdout.splitlines() if x.startswith("RESULT ")), "RESULT null")
+    return json.loads(line[7:])
+
+
+def run_one(problem_file, seed, budget, folder):
+    """One ``resarm plan --problem`` run; its JSON with Dynobench's check beside."""
+    folder.mkdir(parents=True, exist_ok=True)
+    cmd = [sys.executable, "-m", "resarm_drake.cli", "plan", "--problem", str(problem_file),
+           "--seed", str(seed), "--time-budget", str(budget), "--json", "--out", str(folder)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=budget + 600)
+    try:
+        out = json.loads(p.stdout)
+    except json.JSONDecodeError:
+        message = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "no output"
+        return {"status": "not_modelled" if "not modelled" in message else "error",
+                "message": message[:200]}
+    if out.get("solution"):
+        out["dynobench"] = dynobench_check(problem_file, out["solution"])
+    out.pop("actions", None)
+    return out
+
+
+def cost_at(run, t):
+    costs = [c for when, c in run.get("timeline") or [] if when <= t]
+    return min(costs) if costs else None
+
+
+def summary(rows):
+    """Per problem: p, the time to the first solution and the first and final costs (median
+    and range over the seeds), the cost at each checkpoint (median of the seeds solved by
+    then), and how many solutions Dynobench's model accepts (its checker's 1e-2 and 3e-2)."""
+    out = []
+    for name in dict.fromkeys(r["problem_name"] for r in rows):
+        rs = [r for r in rows if r["problem_name"] == name]
+        solved = [r for r in rs if r.get("status") == "success"]
+        line = {"problem": name, "runs": len(rs), "p": len(solved) / len(rs),
+                "status": ",".join(sorted({r.get("status", "?") for r in rs}))}
+        if solved:
+            first = [r["first_solution_s"] for r in solved]
+            final = [r["duration"] for r in solved]
+            firsts = [r["timeline"][0][1] for r in solved]
+            line.update(first_s=(statistics.median(first), min(first), max(first)),
+                        first_cost=statistics.median(firsts),
+                        final_cost=(statistics.median(final), min(final), max(final)))
+            for t in CHECKPOINTS:
+                at = [c for c in (cost_at(r, t) for r in solved) if c is not None]
+                line[f"cost_{t:g}s"] = statistics.median(at) if at else None
+            dyn = [r.get("dynobench") for r in solved]
+            line["dynobench_ok"] = sum(1 for d in dyn if d and d["max_jump"] <= 1e-2
+                                       and d["goal_distance"] <= 3e-2
+                                       and d["max_u"] <= 10 + 1e-2 and d["max_v"] <= 8 + 1e-2)
+        out.append(line)
+    return out
+
+
+def print_table(lines):
+    print(f"{'problem':20s} {'p':>4s} {'first [s]':>18s} {'first cost':>10s} "
+          f"{'final cost [s]':>22s} " + " ".join(f"{f'@{t:g}s':>6s}" for t in CHECKPOINTS)
+          + "  dynobench ok")
+    for ln in lines:
+        if "first_s" not in ln:
+            print(f"{ln['problem']:20s} {ln['p']:4.2f}  ({ln['status']})")
+            continue
+        f, c = ln["first_s"], ln["final_cost"]
+        at = " ".join("     -" if ln[f"cost_{t:g}s"] is None else f"{ln[f'cost_{t:g}s']:6.2f}"
+                      for t in CHECKPOINTS)
+        print(f"{ln['problem']:20s} {ln['p']:4.2f} {f[0]:6.1f} ({f[1]:.1f}-{f[2]:.1f}) "
+              f"{ln['first_cost']:10.2f} {c[0]:8.2f} ({c[1]:.2f}-{c[2]:.2f})      {at}  "
+              f"{ln['dynobench_ok']}/{round(ln['p'] * ln['runs'])}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", help="folder of bench_dynobench.jsonl")
+    ap.add_argument("--envs", default=None, help="folder of the acrobot_v0 problem files")
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(10)))
+    ap.add_argument("--budget", type=float, default=60.0, help="seconds per run")
+    ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
+    ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+                    help="runs side by side (default: 2, or the cores if fewer)")
+    ap.add_argument("--quick", action="store_true", help="one problem, one seed, 5 s")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.problems, args.seeds, args.budget = ["swing_down_easy"], [0], 5.0
+    envs = envs_folder(args.envs)
+    os.makedirs(args.out, exist_ok=True)
+    log = Path(args.out) / "bench_dynobench.jsonl"
+    rows = []
+    from concurrent.futures import ThreadPoolExecutor
+    jobs = [(name, seed) for name in args.problems for seed in args.seeds]
+    with tempfile.TemporaryDirectory(prefix="resarm-dynobench-") as tmp, open(log, "a") as f, \
+            ThreadPoolExecutor(max_workers=args.workers) as pool:
+        # each run is a process of its own (its SNOPT programs one more): runs side by side
+        # on the cores
+        def one(job):
+            name, seed = job
+            run = run_one(envs / f"{name}.yaml", seed, args.budget, Path(tmp) / f"{name}-{seed}")
+            run.update(problem_name=name, seed=seed, budget=args.budget, workers=args.workers)
+            return run
+        for run in pool.map(one, jobs):
+            rows.append(run)
+            f.write(json.dumps(run) + "\n")
+            f.flush()
+            print(f"{run['problem_name']} seed {run['seed']}: {run.get('status')} "
+                  f"{run.get('duration')} s (first after {run.get('first_solution_s')} s)",
+                  flush=True)
+    print_table(summary(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
