@@ -300,7 +300,8 @@ class Solution:
     @property
     def cost(self) -> float | None:
         """The duration [s]: Dynobench's cost."""
-        return None if self.actions is None else DT * len(self.actions)
+        # rounded: the number of steps times 0.01 s, without the float product's last bit
+        return None if self.actions is None else round(DT * len(self.actions), 9)
 
     def to_json(self) -> dict:
         return {"problem": self.problem.name, "robot": self.problem.robot,

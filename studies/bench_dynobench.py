@@ -123,6 +123,76 @@ def summary(rows):
     return out
 
 
+#: The best published median final costs [s] as issue 41 reads the extended results table
+#: of Ortiz-Haro et al. (2024, arXiv 2311.03553) for these instances: check them against
+#: the paper before citing them.
+PUBLISHED = {"swing_up_empty": 3.4, "swing_up_obs": 3.6, "swing_up_obs_hard": 3.2,
+             "swing_down_easy": 2.2, "swing_down": 3.2}
+
+
+def load_runs(path):
+    """The runs of a bench_dynobench.jsonl."""
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def markdown_table(rows) -> str:
+    """The published table (docs/benchmarks.md is written from it), per problem."""
+    sys.path.insert(0, str(ROOT / "studies"))
+    from docs_tables import markdown
+    out = []
+    for ln in summary(rows):
+        pub = PUBLISHED.get(ln["problem"])
+        if "first_s" not in ln:
+            out.append([ln["problem"], ln["runs"], f"{ln['p']:.1f}", "-", "-", "-",
+                        " / ".join("-" for _ in CHECKPOINTS), "-",
+                        "-" if pub is None else f"{pub:g}", ln["status"].replace("_", " ")])
+            continue
+        f, c = ln["first_s"], ln["final_cost"]
+        at = " / ".join("-" if ln[f"cost_{t:g}s"] is None else f"{ln[f'cost_{t:g}s']:.2f}"
+                        for t in CHECKPOINTS)
+        out.append([ln["problem"], ln["runs"], f"{ln['p']:.1f}",
+                    f"{f[0]:.1f} ({f[1]:.1f}-{f[2]:.1f})", f"{ln['first_cost']:.2f}",
+                    f"{c[0]:.2f} ({c[1]:.2f}-{c[2]:.2f})", at,
+                    f"{ln['dynobench_ok']}/{round(ln['p'] * ln['runs'])}",
+                    "-" if pub is None else f"{pub:g}", ""])
+    return markdown(["problem", "runs", "p", "first solution [s], median (range)",
+                     "first cost [s]", "final cost [s], median (range)",
+                     "cost at 1 / 5 / 10 / 20 s", "Dynobench's model accepts",
+                     "best published median [s]", "note"], out)
+
+
+def figure(problem_file, solution_file, path):
+    """The motion of one solution: angles, speeds and the elbow's torque against time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import yaml
+    sol = yaml.safe_load(open(solution_file))
+    xs, us = np.array(sol["states"]), np.array(sol["actions"])[:, 0]
+    t = 0.01 * np.arange(len(xs))
+    fig, ax = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+    ax[0].plot(t, np.unwrap(xs[:, 0]), label="q1 (from straight down)")
+    ax[0].plot(t, np.unwrap(xs[:, 1]), label="q2 (elbow)")
+    ax[0].set_ylabel("angle [rad]")
+    ax[0].legend(loc="best")
+    ax[1].plot(t, xs[:, 2], label="q1'")
+    ax[1].plot(t, xs[:, 3], label="q2'")
+    ax[1].axhline(8, color="k", lw=0.5, ls="--")
+    ax[1].axhline(-8, color="k", lw=0.5, ls="--")
+    ax[1].set_ylabel("speed [rad/s]")
+    ax[1].legend(loc="best")
+    ax[2].step(t[:-1], us, where="post", color="C3")
+    ax[2].set_ylabel("elbow torque [Nm]")
+    ax[2].set_xlabel("time [s]")
+    ax[0].set_title(f"{Path(problem_file).stem}: {0.01 * len(us):.2f} s, "
+                    f"{len(us)} steps of 0.01 s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def print_table(lines):
     print(f"{'problem':20s} {'p':>4s} {'first [s]':>18s} {'first cost':>10s} "
           f"{'final cost [s]':>22s} " + " ".join(f"{f'@{t:g}s':>6s}" for t in CHECKPOINTS)

@@ -22,7 +22,8 @@ TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.j
           "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
           "bench_vs_ompl": ("docs/benchmarks.md", "bench_vs_ompl", "bench_vs_ompl.csv"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv"),
-          "robustness": ("docs/benchmarks.md", "robustness", "robustness.csv")}
+          "robustness": ("docs/benchmarks.md", "robustness", "robustness.csv"),
+          "bench_dynobench": ("docs/benchmarks.md", "bench_dynobench", "bench_dynobench.jsonl")}
 #: modules whose ``TABLES`` maps table name -> (page, function of no argument giving it)
 MODULE_TABLES = ("study_optima", "thesis_results")
 

@@ -120,3 +120,36 @@ def test_a_solution_written_reads_back_and_reruns_open_loop(tmp_path):
     xs, us = db.read_solution(out)
     assert np.array_equal(us[:, 0], actions) and np.array_equal(xs, states)
     assert np.array_equal(db.rollout(P, problem.start, us[:, 0]), xs)
+
+
+SWING_DOWN_EASY = SWING_UP.replace("acrobot_v0-swing_up", "acrobot_v0-swing_down_easy") \
+    .replace("start: [0, 0, 0, 0]", "start: [1.55, 0, 0, 0]") \
+    .replace("goal: [3.1415926, 0, 0, 0]", "goal: [0, 0, 0, 0]")
+
+
+@pytest.mark.slow
+def test_a_solution_that_dynobench_s_model_accepts(tmp_path):
+    """resarm plan --problem on the half swing down (defaults, 60 s): its solution file, read
+    back, follows Dynobench's own step (its pip package) and ends within its checker's goal
+    distance, the bounds kept."""
+    problem = tmp_path / "swing_down_easy.yaml"
+    problem.write_text(SWING_DOWN_EASY)
+    p = subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", "--problem",
+                        str(problem), "--json", "--out", str(tmp_path / "run")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = json.loads(p.stdout)
+    assert out["status"] == "success"
+    xs, us = db.read_solution(out["solution"])
+    assert np.max(np.abs(us)) <= 10.0 and np.max(np.abs(xs[:, 2:])) <= 8.0
+    assert len(us) == out["steps"] and out["duration"] == pytest.approx(0.01 * len(us))
+    theirs = _dynobench_steps(xs[:-1], us)
+    if theirs is None:
+        pytest.skip("Dynobench's pip package is not installed (pip install '.[test]')")
+    jumps = []
+    for a, b in zip(theirs["steps"], xs[1:]):
+        d = np.abs(np.asarray(a) - b)
+        d[:2] = np.minimum(d[:2], 2.0 * math.pi - d[:2])
+        jumps.append(float(np.max(d)))
+    assert max(jumps) <= 1e-9  # Dynobench's checker allows 1e-2
+    assert db.distance(xs[-1], np.zeros(4)) <= db.GOAL_TOL
