@@ -157,9 +157,9 @@ def field_dynobench(x, u, P):
 
 
 @njit(cache=True)
-def _defect(z, P):
-    """Euler defect of one step, z = [x_k (4), u_k, x_k+1 (4)] (angles unwrapped)."""
-    return z[5:9] - z[0:4] - DT * field_dynobench(z[0:4], z[4], P)
+def _defect(z, P, dt):
+    """Euler defect of one step of ``dt``, z = [x_k (4), u_k, x_k+1 (4)] (angles unwrapped)."""
+    return z[5:9] - z[0:4] - dt * field_dynobench(z[0:4], z[4], P)
 
 
 #: Central-difference step of the defects' Jacobian (relative to max(1, |z|)).
@@ -167,16 +167,16 @@ FD_STEP = 1e-6
 
 
 @njit(cache=True)
-def _defect_and_jacobian(z, P):
-    d = _defect(z, P)
+def _defect_and_jacobian(z, P, dt):
+    d = _defect(z, P, dt)
     jac = np.empty((4, 9))
     zp = z.copy()
     for i in range(9):
         h = FD_STEP * max(1.0, abs(z[i]))
         zp[i] = z[i] + h
-        hi = _defect(zp, P)
+        hi = _defect(zp, P, dt)
         zp[i] = z[i] - h
-        lo = _defect(zp, P)
+        lo = _defect(zp, P, dt)
         zp[i] = z[i]
         jac[:, i] = (hi - lo) / (2.0 * h)
     return d, jac
@@ -227,8 +227,9 @@ def check(problem: Problem, arm, actions) -> Check:
 
 
 # -------------------------------------------------------------- the transcription
-def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations):
-    """SNOPT on the Euler transcription with ``steps`` steps from the guess; returns
+def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations,
+                   dt=DT):
+    """SNOPT on the Euler transcription with ``steps`` steps of ``dt`` from the guess; returns
     (success, states (steps + 1, 4), actions (steps,))."""
     from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
     from pydrake.solvers import MathematicalProgram, SnoptSolver
@@ -241,9 +242,9 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
 
     def defect(t):
         if t.dtype == object:
-            d, jac = _defect_and_jacobian(ExtractValue(t).reshape(-1), P)
+            d, jac = _defect_and_jacobian(ExtractValue(t).reshape(-1), P, dt)
             return InitializeAutoDiff(d, jac @ ExtractGradient(t)).reshape(-1)
-        return _defect(np.asarray(t, dtype=float), P)
+        return _defect(np.asarray(t, dtype=float), P, dt)
 
     # one constraint per step: SNOPT sees each step's sparse 4 x 9 Jacobian (blocks of ten
     # steps, one callback each, made the first swing-up solve 5x slower)
@@ -264,6 +265,25 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
     result = SnoptSolver().Solve(prog, None, opts)
     return (bool(result.is_success()), np.asarray(result.GetSolution(X)),
             np.asarray(result.GetSolution(U)).reshape(-1))
+
+
+#: The first program of a descent runs on steps this many times Dynobench's (half as many
+#: variables, a coarser model of the same motion); its answer, resampled, starts the true
+#: model's program (1 or 0: none).
+COARSE = 2
+
+
+def _first_solution(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations):
+    """A descent's first program: on the coarse steps from the guess, then on Dynobench's
+    from that answer (or from the guess, where the coarse program fails)."""
+    if COARSE > 1:
+        coarse = max(2, steps // COARSE)
+        cx, cu = _resample(guess_x, guess_u, coarse)
+        ok, X, U = _transcription(P, start, goal, coarse, cx, cu, vmax, umax, max_iterations,
+                                  DT * steps / coarse)
+        if ok:
+            guess_x, guess_u = _resample(X, U, steps)
+    return _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations)
 
 
 def _nearest_goal(start, goal):
@@ -320,8 +340,10 @@ class Solution:
 def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
           should_stop=None, progress=None) -> Solution:
     """The fewest Euler steps from the problem's start to its goal, within ``time_budget``
-    seconds: a transcription from a straight line over a seeded duration, then fewer steps
-    while one is feasible (a failure halves the step down), each from the last solution.
+    seconds.  A descent: a transcription from a straight line over a seeded duration (on
+    coarse steps first, ``_first_solution``), then fewer steps while one is feasible (a
+    failure halves the step down), each from that descent's last solution.  When a descent
+    has its fewest steps, the budget left goes to another from another seeded duration.
     Every solution is the open-loop rollout of its actions, checked (``check``)."""
     from .arms.fast import pack_params
     if problem.obstacles:
@@ -335,24 +357,29 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
     end = t0 + float(time_budget)
     rng = np.random.default_rng(seed)
     goal = _nearest_goal(problem.start, problem.goal)
+
+    def straight_line(steps):
+        s = np.linspace(0.0, 1.0, steps + 1)
+        xs = problem.start + np.outer(s, goal - problem.start)
+        xs[:, 2:] = (goal[:2] - problem.start[:2]) / (steps * DT)
+        return xs, np.zeros(steps)
+
+    from .interrupts import run_interruptible
     steps = int(round(rng.uniform(*FIRST_DURATION_S) / DT))
-    s = np.linspace(0.0, 1.0, steps + 1)
-    xs = problem.start + np.outer(s, goal - problem.start)
-    xs[:, 2:] = (goal[:2] - problem.start[:2]) / (steps * DT)
-    us = np.zeros(steps)
-    best = None  # (actions, states, check)
+    xs, us = straight_line(steps)
+    best = None  # (actions, states, check): the fewest steps of every descent
+    cur = None  # (actions, states) of this descent: its fewest steps so far
     tried, timeline, first = [], [], None
     down, fail = FIRST_STEP_DOWN, None
     while not stop():
-        left = end - time.perf_counter()
-        if left <= 0.5:
+        if end - time.perf_counter() <= 0.5:
             break
         ta = time.perf_counter()
         # SNOPT cannot be told a deadline (its "Time limit" is not read here): each program
         # runs in a child process that the budget's end, or a stop, ends at once
-        from .interrupts import run_interruptible
-        answer = run_interruptible(_transcription, (P, problem.start, goal, steps, xs, us,
-                                                     vmax, umax, 3000),
+        program = _first_solution if cur is None else _transcription
+        answer = run_interruptible(program, (P, problem.start, goal, steps, xs, us,
+                                             vmax, umax, 3000),
                                    stop=lambda: stop() or time.perf_counter() >= end)
         if answer is None:
             tried.append((steps, False, time.perf_counter() - ta))
@@ -364,34 +391,37 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
         if progress:
             progress(steps, feasible, time.perf_counter() - t0)
         if feasible:
+            cur = (U, X)
             if best is None or len(U) < len(best[0]):
                 best = (U, rollout(P, problem.start, U), c)
-                timeline.append((time.perf_counter() - t0, DT * len(U)))
+                timeline.append((time.perf_counter() - t0, round(DT * len(U), 9)))
                 first = first if first is not None else time.perf_counter() - t0
+            if fail is not None and steps <= fail:
+                fail = None  # a count that failed from another warm start is feasible
             nxt = steps - down
             if fail is not None and nxt <= fail:
                 nxt = (steps + fail) // 2
-            if nxt >= steps or nxt <= 1:
-                break
-            xs, us = _resample(X, U, nxt)
-            steps = nxt
-        else:
-            if best is None:
-                steps += FIRST_STEP_DOWN  # more time from the straight line
-                s = np.linspace(0.0, 1.0, steps + 1)
-                xs = problem.start + np.outer(s, goal - problem.start)
-                us = np.zeros(steps)
+            if nxt < steps and nxt > 1:
+                xs, us = _resample(X, U, nxt)
+                steps = nxt
                 continue
+        elif cur is None:
+            steps += FIRST_STEP_DOWN  # more time from the straight line
+            xs, us = straight_line(steps)
+            continue
+        else:
             fail = steps
-            good = len(best[0])
-            if good - fail <= 1:
-                break
-            steps = (good + fail) // 2
-            down = max(1, down // 2)
-            # from the best solution, resampled
-            bx = np.array(best[1])
-            bx[:, :2] = np.unwrap(bx[:, :2], axis=0)
-            xs, us = _resample(bx, best[0], steps)
+            good = len(cur[0])
+            if good - fail > 1:
+                steps = (good + fail) // 2
+                down = max(1, down // 2)
+                xs, us = _resample(cur[1], cur[0], steps)  # from this descent's best
+                continue
+        # this descent has its fewest steps: the budget left goes to another, from a
+        # straight line over another seeded duration
+        cur, down, fail = None, FIRST_STEP_DOWN, None
+        steps = int(round(rng.uniform(*FIRST_DURATION_S) / DT))
+        xs, us = straight_line(steps)
     wall = time.perf_counter() - t0
     if best is None:
         return Solution(problem, "no_solution", None, None, None, tried, None, wall, timeline)
