@@ -205,7 +205,6 @@ class Check:
     """The open-loop check of a solution, against Dynobench's thresholds."""
 
     goal_distance: float
-    start_distance: float
     max_speed: float  # [rad/s]
     max_torque: float  # [Nm]
     feasible: bool
@@ -223,7 +222,7 @@ def check(problem: Problem, arm, actions) -> Check:
     torque = float(np.max(np.abs(actions))) if len(actions) else 0.0
     goal = distance(states[-1], problem.goal)
     ok = goal <= GOAL_TOL and speed <= vmax + 1e-9 and torque <= umax + 1e-12
-    return Check(goal, 0.0, speed, torque, bool(ok))
+    return Check(goal, speed, torque, bool(ok))
 
 
 # -------------------------------------------------------------- the transcription
