@@ -38,11 +38,11 @@ RUN_FILES = ("settings.json", "arm.yaml", "best.json", "result.json", "checkpoin
              "tree.png", "cspace.png", "motion.png", "workspace.png", "cost_history.png")
 
 
-def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
+def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | None = None, *,
          preset: str | None = None, out_dir=None, resume=None, overwrite: bool = False,
          checkpoint_every: float = CHECKPOINT_EVERY, progress: bool = False,
          all_classes: bool = True, should_stop=None, budget_start: float | None = None,
-         **settings) -> PlanResult:
+         problem=None, **settings) -> PlanResult:
     """Plan the fastest verified motion from ``start`` to ``goal``; see the module docstring.
 
     ``arm``: a name (``"linear1"``, ``"ra1"``, ``"ra2"``), an ArmModel, or a
@@ -65,7 +65,16 @@ def plan(arm, start=None, goal=None, obstacles=(), config: PlannerConfig | None 
     and SIGTERM set such a flag for the run's duration (``InterruptFlag``).
     Returns a ``PlanResult``; raises a ResarmError on
     bad input, before any work.
+
+    ``problem``: instead of an arm, the path of a Dynobench problem file (robot
+    ``acrobot_v0``), solved on Dynobench's own Euler model within ``time_budget`` (default
+    60 s) with ``seed``; returns a ``resarm_drake.dynobench.Solution``.
     """
+    if problem is not None:
+        return _plan_problem(problem, arm, start, goal, obstacles, config, preset, out_dir,
+                             resume, should_stop, settings)
+    if arm is None:
+        raise ParameterError("plan needs an arm (or a Dynobench problem file: problem=...)")
     from .arms import ArmModel, load_arm
     from .collision import as_obstacles
     from .planning.scenario import Scenario
@@ -236,6 +245,26 @@ def figures(run, out_dir) -> dict:
         reported = (f"reported ({best['class']})", sim, best["segments"], best["duration"])
     return plot_plan_2dof(arm, run.planner, run.optimum, run.check, out_dir, run.obstacles,
                           reported, run.cspace, run.routes)
+
+
+def _plan_problem(problem, arm, start, goal, obstacles, config, preset, out_dir, resume,
+                  should_stop, settings):
+    """``plan(problem=...)``: a Dynobench problem; the file gives the arm and the states."""
+    from . import dynobench
+    others = [name for name, v in (("arm", arm), ("start", start), ("goal", goal),
+                                   ("obstacles", obstacles or None), ("config", config),
+                                   ("preset", preset), ("out_dir", out_dir),
+                                   ("resume", resume)) if v is not None]
+    unknown = sorted(set(settings) - {"time_budget", "seed"})
+    if others or unknown:
+        raise ParameterError(f"a Dynobench problem takes time_budget and seed only "
+                             f"(got {(others + unknown)[0]})")
+    budget = settings.get("time_budget", 60.0)
+    budget = require_number("time budget [s]", 60.0 if budget is None else budget, 0.0,
+                            lo_open=True)
+    seed = settings.get("seed") or 0
+    return dynobench.solve(dynobench.read_problem(problem), budget, seed=int(seed),
+                           should_stop=should_stop)
 
 
 def _warm_up(arm, steer):

@@ -153,3 +153,18 @@ def test_a_solution_that_dynobench_s_model_accepts(tmp_path):
         jumps.append(float(np.max(d)))
     assert max(jumps) <= 1e-9  # Dynobench's checker allows 1e-2
     assert db.distance(xs[-1], np.zeros(4)) <= db.GOAL_TOL
+
+
+def test_plan_takes_a_problem_file(tmp_path):
+    path = tmp_path / "swing_down_easy.yaml"
+    path.write_text(SWING_DOWN_EASY)
+    # a budget too short for a solution: the answer is no_solution, with what was tried
+    sol = rd.plan(problem=str(path), time_budget=1.0, seed=0)
+    assert isinstance(sol, db.Solution) and sol.status == "no_solution"
+    assert sol.problem.name == "acrobot_v0-swing_down_easy"
+    with pytest.raises(rd.ParameterError, match="time_budget and seed only"):
+        rd.plan("ra2", problem=str(path))
+    with pytest.raises(rd.ParameterError, match="time_budget and seed only"):
+        rd.plan(problem=str(path), iterations=5)
+    with pytest.raises(rd.ParameterError, match="needs an arm"):
+        rd.plan()
