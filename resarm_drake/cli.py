@@ -538,15 +538,11 @@ def _scene_numbers(path, key, value, size=None):
 def _load_scene(path):
     """A scene file: {arm, start, goal, obstacles: [[x, y, r], ...], preset, settings: {...}};
     every key of its type, none twice, the settings those of the flags."""
-    import yaml
-
-    from .arms.armfile import load_yaml_strict, read_text_file
+    from .arms.armfile import read_yaml_file
     try:
-        data = load_yaml_strict(read_text_file(path, "--scene"))
+        data = read_yaml_file(path, "--scene")
     except ResarmError as exc:
         raise UsageError(str(exc)) from None
-    except yaml.YAMLError as exc:
-        raise UsageError(f"--scene {path}: not YAML ({' '.join(str(exc).split())})") from None
     if not isinstance(data, dict):
         raise UsageError(f"--scene {path}: expected a mapping of arm, start, goal, obstacles, "
                          "preset, settings")

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .arms.fast.kernels import bias_term, gravity_two_dof, mass_matrix
+from .arms.fast.kernels import smooth_field
 from .errors import ParameterError
 
 #: Dynobench's step [s] (Acrobot_params::dt).
@@ -84,14 +84,8 @@ def _numbers(where, raw, size=None):
 def read_problem(path) -> Problem:
     """A Dynobench problem file (one robot); a one-line ParameterError naming the field
     that is missing or wrong."""
-    from .arms.armfile import load_yaml_strict, read_text_file
-    import yaml
-    text = read_text_file(path, "problem")
-    try:
-        data = load_yaml_strict(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"problem {path}: not YAML ({' '.join(str(exc).split())[:120]})") \
-            from None
+    from .arms.armfile import read_yaml_file
+    data = read_yaml_file(path, "problem")
     where = f"problem {path}"
     if not isinstance(data, dict):
         raise ParameterError(f"{where}: a mapping of name, environment and robots expected")
@@ -139,21 +133,11 @@ def wrap(angle):
 @njit(cache=True)
 def field_dynobench(x, u, P):
     """d/dt of Dynobench's acrobot state [q1 from down, q2, w1, w2] under the elbow's
-    torque u: the arm file's closed form (this package's kernels), angle shifted."""
-    q = np.array([x[0] - 0.5 * math.pi, x[1]])
-    v = x[2:4]
-    M = mass_matrix(q, P)
-    rhs = -bias_term(q, v, P)
-    rhs[1] += u
-    g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
-    rhs[0] += g0
-    rhs[1] += g1
-    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    out = np.empty(4)
-    out[0], out[1] = v[0], v[1]
-    out[2] = (M[1, 1] * rhs[0] - M[0, 1] * rhs[1]) / det
-    out[3] = (M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
-    return out
+    torque u: the arm file's closed form (``smooth_field``; the acrobot has no friction to
+    smooth), angle shifted."""
+    y = x.copy()
+    y[0] -= 0.5 * math.pi
+    return smooth_field(y, np.array([0.0, u]), P, 1.0)
 
 
 @njit(cache=True)
@@ -194,6 +178,12 @@ def rollout(P, start, actions) -> np.ndarray:
     return np.array(out)
 
 
+def duration_of(steps: int) -> float:
+    """The duration [s] of ``steps`` steps (Dynobench's cost), without the float product's
+    last bit."""
+    return round(DT * steps, 9)
+
+
 def distance(x, y) -> float:
     """Dynobench's acrobot distance: 0.5 |dq1| + 0.5 |dq2| (on the circle) + 0.2 |dv|."""
     d = [abs(wrap(x[i] - y[i])) for i in range(2)]
@@ -210,12 +200,13 @@ class Check:
     feasible: bool
 
 
-def check(problem: Problem, arm, actions) -> Check:
-    """The actions' open-loop Euler rollout from the start: within the speed and torque
-    bounds (Dynobench's 1e-2 slack not used: the bounds themselves) and within GOAL_TOL of
-    the goal."""
-    from .arms.fast import pack_params
-    states = rollout(pack_params(arm.params), problem.start, actions)
+def check(problem: Problem, arm, actions, states=None) -> Check:
+    """The actions' open-loop Euler rollout from the start (``states``: that rollout, when
+    the caller has it): within the speed and torque bounds (Dynobench's 1e-2 slack not
+    used: the bounds themselves) and within GOAL_TOL of the goal."""
+    if states is None:
+        from .arms.fast import pack_params
+        states = rollout(pack_params(arm.params), problem.start, actions)
     vmax = float(arm.velocity_upper[0])
     umax = float(arm.torque_limits[1])
     speed = float(np.max(np.abs(states[:, 2:])))
@@ -319,8 +310,7 @@ class Solution:
     @property
     def cost(self) -> float | None:
         """The duration [s]: Dynobench's cost."""
-        # rounded: the number of steps times 0.01 s, without the float product's last bit
-        return None if self.actions is None else round(DT * len(self.actions), 9)
+        return None if self.actions is None else duration_of(len(self.actions))
 
     def to_json(self) -> dict:
         return {"problem": self.problem.name, "robot": self.problem.robot,
@@ -384,7 +374,8 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
             tried.append((steps, False, time.perf_counter() - ta))
             break
         ok, X, U = answer
-        c = check(problem, arm, U) if ok else None
+        states = rollout(P, problem.start, U) if ok else None
+        c = check(problem, arm, U, states) if ok else None
         feasible = bool(ok and c.feasible)
         tried.append((steps, feasible, time.perf_counter() - ta))
         if progress:
@@ -392,8 +383,8 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
         if feasible:
             cur = (U, X)
             if best is None or len(U) < len(best[0]):
-                best = (U, rollout(P, problem.start, U), c)
-                timeline.append((time.perf_counter() - t0, round(DT * len(U), 9)))
+                best = (U, states, c)
+                timeline.append((time.perf_counter() - t0, duration_of(len(U))))
                 first = first if first is not None else time.perf_counter() - t0
             if fail is not None and steps <= fail:
                 fail = None  # a count that failed from another warm start is feasible

@@ -13,15 +13,13 @@ reported.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 from numba import njit
 
-from .arms.fast.kernels import (bias_term, gravity_two_dof, mass_matrix, motor_jacobian,
-                                spring_torque_and_slope)
-from .arms.fast.layout import FC0, FC1, FV0, FV1, NDOF, pack_params
+from .arms.fast.kernels import smooth_field
+from .arms.fast.layout import pack_params
 from .collocation import (FRICTION_WIDTH, KNOTS, LINEAR_STAGE_WIDTH, CollocationResult,
                           add_obstacle_constraints, obstacle_geometry)
 from .errors import ParameterError
@@ -33,38 +31,6 @@ from .steering.solvers import snopt_options
 FD_STEP = 1e-6
 #: Shortest and longest duration the program may take [s].
 T_MIN, T_MAX = 1e-3, 5.0
-
-
-@njit(cache=True)
-def smooth_field(x, u, P, width):
-    """d/dt [q, v] of the smoothed-friction model: M v' = J^T (u - fv y - fc tanh(y / w))
-    + J0^T Ts(q0) - C(q, v) v + G(q), y = J v (the model of ``collocation.smooth_diagram``)."""
-    n = int(P[NDOF])
-    q = x[:n]
-    v = x[n:]
-    J = motor_jacobian(P)
-    y = J @ v
-    axis = u.copy()
-    axis[0] -= P[FV0] * y[0] + P[FC0] * math.tanh(y[0] / width)
-    if n == 2:
-        axis[1] -= P[FV1] * y[1] + P[FC1] * math.tanh(y[1] / width)
-    ts, _ = spring_torque_and_slope(q[0], P)
-    axis[0] += ts
-    rhs = J.T @ axis - bias_term(q, v, P)
-    if n == 2:
-        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
-        rhs[0] += g0
-        rhs[1] += g1
-    M = mass_matrix(q, P)
-    out = np.empty(2 * n)
-    out[:n] = v
-    if n == 1:
-        out[1] = rhs[0] / M[0, 0]
-    else:
-        det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-        out[2] = (M[1, 1] * rhs[0] - M[0, 1] * rhs[1]) / det
-        out[3] = (M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
-    return out
 
 
 @njit(cache=True)

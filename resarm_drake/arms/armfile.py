@@ -359,16 +359,22 @@ def load_yaml_strict(text: str):
     return yaml.load(text, Loader=StrictLoader)  # noqa: S506 (a SafeLoader subclass)
 
 
+def read_yaml_file(path, what: str):
+    """The YAML of a small input file (``read_text_file``, ``load_yaml_strict``); a one-line
+    ParameterError naming ``what`` when it cannot be read or is not YAML."""
+    import yaml
+    text = read_text_file(path, what)
+    try:
+        return load_yaml_strict(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{what} {path}: not YAML ({' '.join(str(exc).split())})") \
+            from None
+
+
 def load_arm_file(path) -> ArmParams:
     """Read an arm file (YAML); a one-line ParameterError for anything wrong in it."""
-    import yaml
     path = Path(path)
-    text = read_text_file(path, "arm file")
-    try:
-        data = load_yaml_strict(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"arm file {path}: not YAML ({' '.join(str(exc).split())})") \
-            from None
+    data = read_yaml_file(path, "arm file")
     try:
         return parse_arm(data, path.parent)
     except ParameterError as exc:

@@ -272,6 +272,39 @@ def acceleration(x, tau, P, rest_tol):
 
 
 @njit(cache=True)
+def smooth_field(x, u, P, width):
+    """d/dt [q, v] of the smoothed-friction model: M v' = J^T (u - fv y - fc tanh(y / w))
+    + J0^T Ts(q0) - C(q, v) v + G(q), y = J v (the model of ``collocation.smooth_diagram``, which the compiled collocation and the
+    Dynobench transcription solve)."""
+    n = int(P[NDOF])
+    q = x[:n]
+    v = x[n:]
+    J = motor_jacobian(P)
+    y = J @ v
+    axis = u.copy()
+    axis[0] -= P[FV0] * y[0] + P[FC0] * math.tanh(y[0] / width)
+    if n == 2:
+        axis[1] -= P[FV1] * y[1] + P[FC1] * math.tanh(y[1] / width)
+    ts, _ = spring_torque_and_slope(q[0], P)
+    axis[0] += ts
+    rhs = J.T @ axis - bias_term(q, v, P)
+    if n == 2:
+        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
+        rhs[0] += g0
+        rhs[1] += g1
+    M = mass_matrix(q, P)
+    out = np.empty(2 * n)
+    out[:n] = v
+    if n == 1:
+        out[1] = rhs[0] / M[0, 0]
+    else:
+        det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+        out[2] = (M[1, 1] * rhs[0] - M[0, 1] * rhs[1]) / det
+        out[3] = (M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
+    return out
+
+
+@njit(cache=True)
 def record_capacity(durations, h_max, per_segment):
     """Rows an integrator records at most: the start, every RK4 step (ceil(t / h_max) per
     segment) and up to ``per_segment`` friction events per segment."""
