@@ -431,23 +431,76 @@ def obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
 
 def _clearance(geometry, q):
     """(g, dg/dq) of ``obstacle_clearance`` for precomputed ``obstacle_geometry``."""
-    q = np.asarray(q, dtype=float)
+    g, J = clearance_at_knots(geometry, np.asarray(q, dtype=float)[None, :])
+    return g[0], J[0]
+
+
+def clearance_at_knots(geometry, Q):
+    """``_clearance`` at many configurations ``Q`` (K, ndof) at once: (g (K, m), dg/dq (K, m, ndof))."""
+    Q = np.asarray(Q, dtype=float)
+    K, ndof = Q.shape
     g, J = [], []
-    base = np.zeros(2)
-    dbase = np.zeros((2, q.size))  # d base / dq
-    angle = 0.0
+    base = np.zeros((K, 2))
+    dbase = np.zeros((K, 2, ndof))  # d base / dq
+    angle = np.zeros(K)
     for k, (length, ts, rho, centres) in enumerate(geometry):
-        angle += q[k]
-        u = np.array([np.cos(angle), np.sin(angle)])
-        du = np.zeros((2, q.size))
-        du[:, : k + 1] = np.array([-u[1], u[0]])[:, None]  # the link's angle is q1 + ... + qk
-        d = base[None, None, :] + ts[None, :, None] * u - centres[:, None, :]  # (obs, pts, 2)
-        g.append((np.sum(d * d, axis=2) - rho[:, None] ** 2).ravel())
-        dp = dbase[None, :, :] + ts[:, None, None] * du[None, :, :]  # (pts, 2, ndof)
-        J.append(2.0 * np.einsum("opi,pij->opj", d, dp).reshape(-1, q.size))
+        angle = angle + Q[:, k]
+        u = np.column_stack([np.cos(angle), np.sin(angle)])  # (K, 2)
+        du = np.zeros((K, 2, ndof))
+        du[:, :, : k + 1] = np.column_stack([-u[:, 1], u[:, 0]])[:, :, None]  # angle q1+...+qk
+        # (K, obs, pts, 2): the points on the link's axis less the obstacles' centres
+        d = (base[:, None, None, :] + ts[None, None, :, None] * u[:, None, None, :]
+             - centres[None, :, None, :])
+        g.append((np.sum(d * d, axis=3) - rho[None, :, None] ** 2).reshape(K, -1))
+        dp = dbase[:, None, :, :] + ts[None, :, None, None] * du[:, None, :, :]  # (K, pts, 2, ndof)
+        J.append(2.0 * np.einsum("kopi,kpij->kopj", d, dp).reshape(K, -1, ndof))
         base = base + length * u
         dbase = dbase + length * du
-    return np.concatenate(g), np.vstack(J)
+    return np.concatenate(g, axis=1), np.concatenate(J, axis=1)
+
+
+def capsule_geometry(arm, obstacles):
+    """Per link: (length, start and end of the capsule's axis, grown radii rho (obs,) =
+    r + margin + capsule radius, centres (obs, 2)): the geometry of ``capsule_clearance``."""
+    from .collision import SAFETY_MARGIN, Obstacle, capsules
+
+    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
+    centres = np.array([[o.x, o.y] for o in obstacles]).reshape(-1, 2)
+    radii = np.array([o.r for o in obstacles]) + SAFETY_MARGIN
+    return [(link.length, a, b, radii + rc, centres)
+            for link, (rc, a, b) in zip(arm.params.links, capsules(arm.params))]
+
+
+def capsule_clearance(geometry, Q):
+    """Squared distance from each obstacle's centre to each link's capsule axis, less rho^2,
+    at configurations ``Q`` (K, ndof), and its Jacobian in q: (g (K, links * obs),
+    dg/dq (K, links * obs, ndof)).
+
+    g >= 0 exactly when the capsule (the axis grown by its radius) clears the obstacle grown
+    by the safety margin: one row per link and obstacle.  The squared distance to a segment
+    is continuously differentiable in q (the distance to a convex set), and its gradient is
+    that at the nearest point held fixed.
+    """
+    Q = np.asarray(Q, dtype=float)
+    K, ndof = Q.shape
+    g, J = [], []
+    base = np.zeros((K, 2))
+    dbase = np.zeros((K, 2, ndof))  # d base / dq
+    angle = np.zeros(K)
+    for k, (length, a, b, rho, centres) in enumerate(geometry):
+        angle = angle + Q[:, k]
+        u = np.column_stack([np.cos(angle), np.sin(angle)])  # (K, 2)
+        du = np.zeros((K, 2, ndof))
+        du[:, :, : k + 1] = np.column_stack([-u[:, 1], u[:, 0]])[:, :, None]  # angle q1+...+qk
+        rel = base[:, None, :] - centres[None, :, :]  # (K, obs, 2)
+        s = np.clip(-np.einsum("koi,ki->ko", rel, u), a, b)  # the nearest point on the axis
+        d = rel + s[:, :, None] * u[:, None, :]  # (K, obs, 2)
+        g.append(np.sum(d * d, axis=2) - rho[None, :] ** 2)
+        dp = dbase[:, None, :, :] + s[:, :, None, None] * du[:, None, :, :]  # (K, obs, 2, ndof)
+        J.append(2.0 * np.einsum("koi,koij->koj", d, dp))
+        base = base + length * u
+        dbase = dbase + length * du
+    return np.concatenate(g, axis=1), np.concatenate(J, axis=1)
 
 
 def add_obstacle_constraints(prog, geometry, q_vars):

@@ -21,7 +21,7 @@ from numba import njit
 from .arms.fast.kernels import smooth_field
 from .arms.fast.layout import pack_params
 from .collocation import (FRICTION_WIDTH, KNOTS, LINEAR_STAGE_WIDTH, CollocationResult,
-                          add_obstacle_constraints, obstacle_geometry)
+                          capsule_geometry)
 from .errors import ParameterError
 from .steering.solvers import snopt_options
 
@@ -66,14 +66,92 @@ def defect_and_jacobian(z, n, intervals, P, width):
     return d, jac
 
 
-def _defect_constraint(n, intervals, P, width):
-    def evaluate(t):
-        if t.dtype == object:
-            from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-            d, jac = defect_and_jacobian(ExtractValue(t).reshape(-1), n, intervals, P, width)
-            return InitializeAutoDiff(d, jac @ ExtractGradient(t)).reshape(-1)
-        return _defect(np.asarray(t, dtype=float), n, intervals, P, width)
-    return evaluate
+#: Intervals whose defects form one constraint (one Python call per evaluation): ten cut
+#: the calls tenfold while each block's dense Jacobian stays small.
+CHUNK = 10
+
+
+@njit(cache=True)
+def _interval(z, k, n):
+    """[T, x_k, u_k, x_k+1, u_k+1] of a block's variables z = [T, x_0, u_0, ..., x_c, u_c]."""
+    w = 3 * n
+    out = np.empty(1 + 2 * w)
+    out[0] = z[0]
+    out[1:] = z[1 + k * w:1 + (k + 2) * w]
+    return out
+
+
+@njit(cache=True)
+def block_defects(z, n, intervals, P, width):
+    """The defects (c * 2n,) of the c = (len z - 1) / 3n - 1 intervals of a block."""
+    count = (z.size - 1) // (3 * n) - 1
+    d = np.empty(count * 2 * n)
+    for k in range(count):
+        d[k * 2 * n:(k + 1) * 2 * n] = _defect(_interval(z, k, n), n, intervals, P, width)
+    return d
+
+
+@njit(cache=True)
+def block_defects_and_jacobian(z, n, intervals, P, width):
+    """(``block_defects``, their dense Jacobian in z)."""
+    count = (z.size - 1) // (3 * n) - 1
+    d = np.empty(count * 2 * n)
+    jac = np.zeros((count * 2 * n, z.size))
+    w = 3 * n
+    for k in range(count):
+        dk, jk = defect_and_jacobian(_interval(z, k, n), n, intervals, P, width)
+        rows = slice(k * 2 * n, (k + 1) * 2 * n)
+        d[rows] = dk
+        jac[rows, 0] = jk[:, 0]
+        jac[rows, 1 + k * w:1 + (k + 2) * w] = jk[:, 1:]
+    return d, jac
+
+
+def block_pattern(count: int, n: int) -> list:
+    """Where ``block_defects_and_jacobian`` may be nonzero: each interval's rows on T and on
+    its two knots' states and inputs."""
+    w = 3 * n
+    return [(k * 2 * n + r, c) for k in range(count) for r in range(2 * n)
+            for c in [0, *range(1 + k * w, 1 + (k + 2) * w)]]
+
+
+def add_defect_constraints(prog, T, X, U, P, width: float, chunk: int = CHUNK):
+    """Hermite-Simpson defects = 0 on every interval, ``chunk`` intervals per constraint."""
+    from .steering.solvers import add_sparse_constraint
+    knots, n = U.shape
+    intervals = knots - 1
+    for k0 in range(0, intervals, chunk):
+        k1 = min(k0 + chunk, intervals)
+        z = np.concatenate([T, *[np.concatenate([X[k], U[k]]) for k in range(k0, k1 + 1)]])
+        zero = np.zeros((k1 - k0) * 2 * n)
+        add_sparse_constraint(
+            prog, lambda v: block_defects_and_jacobian(v, n, intervals, P, width), zero, zero, z,
+            block_pattern(k1 - k0, n), value=lambda v: block_defects(v, n, intervals, P, width))
+
+
+def add_knot_clearance_constraints(prog, geometry, Q, chunk: int = CHUNK):
+    """``obstacle_clearance`` >= 0 at every knot's angles ``Q`` (knots, ndof of variables),
+    ``chunk`` knots per constraint."""
+    from .collocation import capsule_clearance as clearance_at_knots
+    from .steering.solvers import add_sparse_constraint
+    knots, n = Q.shape
+    m = clearance_at_knots(geometry, np.zeros((1, n)))[0].shape[1]
+
+    def evaluate(v):
+        g, J = clearance_at_knots(geometry, v.reshape(-1, n))
+        c = g.shape[0]
+        jac = np.zeros((c * m, c * n))
+        for k in range(c):
+            jac[k * m:(k + 1) * m, k * n:(k + 1) * n] = J[k]
+        return g.reshape(-1), jac
+
+    for k0 in range(0, knots, chunk):
+        k1 = min(k0 + chunk, knots)
+        c = k1 - k0
+        pattern = [(k * m + r, k * n + j) for k in range(c) for r in range(m) for j in range(n)]
+        add_sparse_constraint(prog, evaluate, np.zeros(c * m), np.full(c * m, np.inf),
+                              Q[k0:k1].reshape(-1), pattern,
+                              value=lambda v: clearance_at_knots(geometry, v.reshape(-1, n))[0].reshape(-1))
 
 
 def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WIDTH,
@@ -115,14 +193,9 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
     prog.AddBoundingBoxConstraint(start, start, X[0])
     prog.AddBoundingBoxConstraint(goal, goal, X[-1])
     prog.AddLinearCost(T[0])
-    defect = _defect_constraint(n, knots - 1, P, float(width))
-    zero = np.zeros(2 * n)
-    for k in range(knots - 1):
-        prog.AddConstraint(defect, zero, zero, np.concatenate([T, X[k], U[k], X[k + 1], U[k + 1]]))
+    add_defect_constraints(prog, T, X, U, P, float(width))
     if obstacles:
-        geometry = obstacle_geometry(arm, obstacles)
-        for k in range(knots):
-            add_obstacle_constraints(prog, geometry, X[k, :n])
+        add_knot_clearance_constraints(prog, capsule_geometry(arm, obstacles), X[:, :n])
     duration = float(np.clip(ts[-1] - ts[0], T_MIN, T_MAX))
     prog.SetInitialGuess(T, [duration])
     grid = np.linspace(ts[0], ts[-1], knots)

@@ -57,6 +57,11 @@ T_MAX = 2.0
 ZERO_SEGMENT = 1e-7
 #: Goal tolerance a polished path must meet in the re-simulation (scaled metric).
 POLISH_TOLERANCE = 1e-5
+#: A candidate whose compiled simulation ends more than this many tolerances from the goal
+#: is not re-simulated: the compiled integration and the plant's re-simulation agree to far
+#: less than a tolerance (``_Program.goal_error``), so it could not pass, and the
+#: re-simulation at 1 ms costs seconds.
+SCREEN_TOLERANCES = 2.0
 #: An obstacle constraint within this much of its margin is active [m] (insert a switch there).
 ACTIVE_TOL = 1e-5
 
@@ -359,6 +364,16 @@ class _Program:
     def _paths(self, t):
         return autodiff_constraint(t, lambda tv: self._eval(tv)[2:4], 0.0, T_MAX)
 
+    def goal_error(self, tv) -> float:
+        """The scaled distance (``goal_distance``) from the goal of the compiled simulation
+        of durations ``tv`` (simulated even past the deadline)."""
+        deadline, self.deadline = self.deadline, None
+        try:
+            r = self._eval(np.clip(np.asarray(tv, dtype=float), 0.0, T_MAX))[0]
+        finally:
+            self.deadline = deadline
+        return float(np.sqrt(r @ r))
+
     def solve(self, t0):
         from pydrake.solvers import SnoptSolver
         res = SnoptSolver().Solve(self.prog, np.asarray(t0, dtype=float), self.options)
@@ -495,10 +510,13 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
             ok = None
             shorter = dur < initial - 1e-9 or not feasible_input
             if simple and shorter and (best is None or dur < best[0] - 1e-9):
-                c = check(simple)
-                ok = c.verified
-                if ok:
-                    best = (dur, simple, c)
+                if prog.goal_error(tv) > SCREEN_TOLERANCES * tolerance:
+                    ok = False  # it misses the goal on the compiled model already
+                else:
+                    c = check(simple)
+                    ok = c.verified
+                    if ok:
+                        best = (dur, simple, c)
             log.append({"round": r + 1, "segments_in": len(current),
                         "segments_out": len(simple), "duration": dur,
                         "solver_status": status, "verified": ok})

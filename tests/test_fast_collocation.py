@@ -76,3 +76,43 @@ def test_a_bad_guess_is_a_parameter_error():
     with pytest.raises(ParameterError):
         fast_collocate(arm, arm.default_start, arm.default_goal, np.linspace(0, 1, 3),
                        np.zeros((3, 4)))
+
+
+def test_a_blocks_defects_are_the_intervals_and_its_pattern_holds_every_nonzero():
+    from resarm_drake.fast_collocation import block_defects, block_defects_and_jacobian, block_pattern
+    arm = load_arm("ra2")
+    n, count, intervals = 2, 4, 30
+    P = pack_params(arm.params)
+    rng = np.random.default_rng(3)
+    z = np.concatenate([[0.9], rng.normal(size=(count + 1) * 3 * n)])
+    d, jac = block_defects_and_jacobian(z, n, intervals, P, 0.05)
+    np.testing.assert_array_equal(d, block_defects(z, n, intervals, P, 0.05))
+    w = 3 * n
+    for k in range(count):  # each interval's defect, on its own [T, x_k, u_k, x_k+1, u_k+1]
+        zk = np.concatenate([z[:1], z[1 + k * w:1 + (k + 2) * w]])
+        np.testing.assert_array_equal(d[k * 2 * n:(k + 1) * 2 * n], _defect(zk, n, intervals, P, 0.05))
+    mask = np.zeros_like(jac, dtype=bool)
+    rows, cols = zip(*block_pattern(count, n))
+    mask[list(rows), list(cols)] = True
+    assert np.all(jac[~mask] == 0.0) and np.count_nonzero(jac[mask]) > 0.9 * mask.sum()
+
+
+def test_the_capsule_clearance_is_the_exact_one_and_its_jacobian_the_slope():
+    from resarm_drake.collision import FastCollisionChecker, as_obstacles
+    from resarm_drake.collocation import capsule_clearance, capsule_geometry
+    arm = load_arm("ra2")
+    obstacles = as_obstacles([(0.6, 0.25, 0.1), (0.5, -0.3, 0.15), (-0.4, 0.6, 0.05)])
+    geometry = capsule_geometry(arm, obstacles)
+    Q = np.random.default_rng(4).uniform(arm.joint_lower, arm.joint_upper, (3000, 2))
+    g, J = capsule_clearance(geometry, Q)
+    assert g.shape == (3000, 2 * 3) and J.shape == (3000, 6, 2)
+    # g >= 0 exactly where the closed-form checker of the verification finds the arm clear
+    clear = FastCollisionChecker(arm, obstacles).clearance(Q) >= 0.0
+    assert 0 < clear.sum() < len(Q)
+    np.testing.assert_array_equal(g.min(axis=1) >= 0.0, clear)
+    h = 1e-6  # central differences: truncation ~ h^2 |g'''| and rounding ~ 1e-16 / h, both < 1e-8
+    for i in range(2):
+        e = np.zeros(2)
+        e[i] = h
+        slope = (capsule_clearance(geometry, Q + e)[0] - capsule_clearance(geometry, Q - e)[0]) / (2 * h)
+        np.testing.assert_allclose(J[:, :, i], slope, atol=1e-7)

@@ -135,6 +135,11 @@ class ArmModel:
         self.plant.SetVelocities(self._context, np.asarray(v, dtype=float))
         return self.plant.CalcBiasTerm(self._context)
 
+    def mass_and_bias(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(``mass_matrix``, ``bias_term``) at state x = [q, v], the plant's state set once."""
+        self.plant.SetPositionsAndVelocities(self._context, np.asarray(x, dtype=float))
+        return self.plant.CalcMassMatrix(self._context), self.plant.CalcBiasTerm(self._context)
+
     def gravity_forces(self, q) -> np.ndarray:
         """The generalized forces of gravity from the MultibodyPlant [Nm] (zero for the
         horizontal arms, whose plant's gravity along -z does no work: not asked there, the

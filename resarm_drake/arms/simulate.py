@@ -56,27 +56,50 @@ class Simulation:
         raise ValueError(f"no piece of the simulation holds [{t0}, {t1}]")
 
 
+def _constants(arm: ArmModel):
+    """The motor Jacobian's rows, viscous and Coulomb coefficients as Python floats (the field
+    below runs at every stage of every step, where NumPy's per-call cost on arrays of two
+    exceeds the arithmetic)."""
+    c = arm.__dict__.get("_field_constants")
+    if c is None:
+        c = (np.asarray(arm.motor_jacobian, dtype=float).tolist(), arm.viscous.tolist(),
+             arm.coulomb.tolist(), arm.params.gravity != 0.0)
+        arm.__dict__["_field_constants"] = c
+    return c
+
+
 def _mode_field(arm: ArmModel, x, tau, mode):
     """State derivative in a fixed friction mode, and the sticking axes' holding torques."""
     n = arm.ndof
-    q, v = x[:n], x[n:]
-    J = arm.motor_jacobian
-    y = J @ v
-    axis = np.asarray(tau, dtype=float) - arm.viscous * y
-    axis[0] += arm.spring_torque(q[0])
-    stuck = [j for j in range(n) if mode[j] == 0]
+    J, viscous, coulomb, gravity = _constants(arm)
+    M, bias = arm.mass_and_bias(x)  # the plant's state set once for both
+    xs = x.tolist()
+    v = xs[n:]
+    # torques on the motor axes: the command, viscous and Coulomb friction, the spring
+    axis = [float(tau[j]) - viscous[j] * sum(J[j][i] * v[i] for i in range(n)) for j in range(n)]
+    axis[0] += arm.spring_torque(xs[0])
+    stuck = []
     for j in range(n):
         if mode[j] != 0:
-            axis[j] -= arm.coulomb[j] * mode[j]
-    rhs = J.T @ axis - arm.bias_term(q, v) + arm.gravity_forces(q)
-    M = arm.mass_matrix(q)
+            axis[j] -= coulomb[j] * mode[j]
+        else:
+            stuck.append(j)
+    rhs = bias.tolist()
+    rhs = [sum(J[j][i] * axis[j] for j in range(n)) - rhs[i] for i in range(n)]
+    if gravity:
+        rhs = [r + g for r, g in zip(rhs, arm.gravity_forces(x[:n]).tolist())]
     k = len(stuck)
+    if k == 0 and n == 2:  # every axis slips: M vdot = rhs in closed form
+        (a, b), (c, d) = M.tolist()
+        det = a * d - b * c
+        return np.array([v[0], v[1], (d * rhs[0] - b * rhs[1]) / det,
+                         (a * rhs[1] - c * rhs[0]) / det]), {}
     A = np.zeros((n + k, n + k))
     A[:n, :n] = M
     b = np.zeros(n + k)
     b[:n] = rhs
     for i, j in enumerate(stuck):
-        A[:n, n + i] = -J[j]
+        A[:n, n + i] = [-e for e in J[j]]
         A[n + i, :n] = J[j]
     sol = _solve_small(A, b)
     return np.concatenate([v, sol[:n]]), dict(zip(stuck, sol[n:]))

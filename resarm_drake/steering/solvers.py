@@ -27,6 +27,22 @@ def autodiff_constraint(t, evaluate, lo: float | None = None, hi: float | None =
     return value(x) if value is not None else evaluate(x)[0]
 
 
+def add_sparse_constraint(prog, evaluate, lower, upper, variables, pattern, value=None):
+    """Add to ``prog`` one constraint ``lower <= g(z) <= upper`` over ``variables``, whose
+    Jacobian is nonzero only at ``pattern`` (a list of (row, column) pairs).
+
+    ``evaluate(z) -> (g, dense d g / d z)`` and ``value`` as in ``autodiff_constraint``.
+    Many small constraints (one per knot) cost a Python call each per evaluation; one
+    constraint over a block of knots costs one, and the pattern keeps SNOPT's Jacobian
+    as sparse as the small ones'.
+    """
+    binding = prog.AddConstraint(lambda t: autodiff_constraint(t, evaluate, value=value),
+                                 np.asarray(lower, dtype=float), np.asarray(upper, dtype=float),
+                                 variables)
+    binding.evaluator().SetGradientSparsityPattern(pattern)
+    return binding
+
+
 def snopt_options(feasibility_tolerance: float = 1e-9, optimality_tolerance: float = 1e-8,
                   max_iterations: int = 100, derivative_linesearch: bool = True):
     """Drake ``SolverOptions`` for SNOPT: tolerances, iteration limit, line search.
