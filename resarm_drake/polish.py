@@ -62,6 +62,9 @@ POLISH_TOLERANCE = 1e-5
 #: less than a tolerance (``_Program.goal_error``), so it could not pass, and the
 #: re-simulation at 1 ms costs seconds.
 SCREEN_TOLERANCES = 2.0
+#: A candidate is re-simulated only when it is this much shorter than the best verified one
+#: of the polish [s]: far below what any report shows, and each re-simulation costs seconds.
+MIN_GAIN_S = 1e-7
 #: An obstacle constraint within this much of its margin is active [m] (insert a switch there).
 ACTIVE_TOL = 1e-5
 
@@ -509,7 +512,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
             dur = segments_duration(simple)
             ok = None
             shorter = dur < initial - 1e-9 or not feasible_input
-            if simple and shorter and (best is None or dur < best[0] - 1e-9):
+            if simple and shorter and (best is None or dur < best[0] - MIN_GAIN_S):
                 if prog.goal_error(tv) > SCREEN_TOLERANCES * tolerance:
                     ok = False  # it misses the goal on the compiled model already
                 else:
