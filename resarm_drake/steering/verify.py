@@ -93,6 +93,8 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
             return Verification.failed(f"re-simulation failed: {exc}", tolerance)
         err = goal_distance(sim.final_state, x_to)
         within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
+        if within:  # the samples are within: so is every instant between them?
+            within, sim = certified_within_joint_limits(arm, sim, segments)
         speeds = arm.within_velocity_limits(sim.states)
         # a speed near its limit is judged on the fine samples: between 10 ms samples it
         # can rise above them by more than between 1 ms ones (about 3e-4 rad/s on ra1)
@@ -151,6 +153,55 @@ def acceleration_bounds(arm) -> np.ndarray:
     from .common import max_acceleration
     bound = max_acceleration(arm, FastArm(arm.params))
     return bound if arm.ndof == 2 else np.array([1.01 * bound])
+
+
+#: A joint limit is certified between two samples down to steps this many times shorter
+#: (10 ms / 16^4: the bound's slack A dt^2 / 8 is then below 1e-11 rad, under the limits'
+#: tolerance of 1e-9 rad).
+JOINT_REFINE_DEPTH = 4
+
+
+def certified_within_joint_limits(arm, sim, segments, tol: float = 1e-9):
+    """(whether every joint stays within its limits at every instant, the simulation).
+
+    The samples alone can miss a joint's turn between two of them.  Where its
+    acceleration is bounded by A (``acceleration_bounds``), a joint lies at most
+    A dt^2 / 8 above the higher of two samples dt apart (and below the lower): that
+    proves most intervals at once.  One it cannot prove is sampled again from the
+    integrator's dense output (DOP853's own interpolant) in ``REFINE`` sub-steps, up to
+    ``JOINT_REFINE_DEPTH`` times; a sample beyond a limit, or an interval still
+    unproved at that depth, fails.  A ``sim`` without its dense output is integrated
+    again with it when some interval needs it (and returned)."""
+    n = arm.ndof
+    A = np.asarray(acceleration_bounds(arm), dtype=float)[:n]
+    lo = np.asarray(arm.joint_lower, dtype=float) - tol
+    hi = np.asarray(arm.joint_upper, dtype=float) + tol
+
+    def unproved(times, states):
+        q = states[:, :n]
+        slack = A[None, :] * np.diff(times)[:, None] ** 2 / 8.0
+        top = np.maximum(q[:-1], q[1:]) + slack
+        bottom = np.minimum(q[:-1], q[1:]) - slack
+        return np.nonzero(np.any((top > hi) | (bottom < lo), axis=1))[0]
+
+    def proved(times, states, depth):
+        if not arm.within_joint_limits(states[:, :n], tol):
+            return False
+        for i in unproved(times, states):
+            if depth >= JOINT_REFINE_DEPTH:
+                return False
+            sub_t, sub_x = sim.states_between(float(times[i]), float(times[i + 1]), REFINE)
+            if not proved(sub_t, sub_x, depth + 1):
+                return False
+        return True
+
+    if not np.all(np.isfinite(A)):  # no bound on this arm's accelerations: the samples' verdict
+        return arm.within_joint_limits(sim.states[:, :n], tol), sim
+    if not len(unproved(sim.times, sim.states)):
+        return True, sim
+    if sim.pieces is None:  # the same integration with its dense output
+        sim = resimulate(arm, sim.states[0], segments, max_step=sim.max_step, dense=True)
+    return proved(sim.times, sim.states, 0), sim
 
 
 def certified_clearance(arm, sim, segments, obstacles):

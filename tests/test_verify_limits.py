@@ -1,0 +1,49 @@
+"""The verification's joint limits hold between the re-simulation's samples, not only at them."""
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+import resarm_drake.arms
+
+from resarm_drake.arms import load_arm
+from resarm_drake.arms.simulate import resimulate
+from resarm_drake.steering.verify import check_segments
+
+START = np.array([0.5, 3.5])  # moving towards the upper limit; full reverse torque turns it
+
+
+def _turn(arm):
+    """The reverse-torque segment, and its joint's highest angle: at the 10 ms samples and
+    the true one (DOP853's dense output at 1 us)."""
+    segments = [(np.array([-arm.torque_limits[0]]), 0.2)]
+    sim = resimulate(arm, START, segments, max_step=0.01, dense=True)
+    fine = np.concatenate([sol(np.linspace(a, b, max(2, int((b - a) / 1e-6))))[0]
+                           for a, b, sol in sim.pieces])
+    return segments, sim, float(sim.q_max[0]), float(fine.max())
+
+
+def test_a_turn_beyond_the_limit_between_two_samples_is_not_verified(tmp_path):
+    linear1 = load_arm("linear1")  # frictionless: the turn is no friction event, no sample
+    segments, sim, sampled, true = _turn(linear1)
+    assert true - sampled > 1e-4  # the samples miss the turn's top by this much
+    spec = yaml.safe_load((Path(resarm_drake.arms.__file__).parent / "files" / "linear1.yaml").read_text())
+    spec.update(name="linear1_low", joint_limits=[[-1.0, 0.5 * (sampled + true)]],
+                default_start=[-0.5, 0.0], default_goal=[0.5, 0.0])
+    spec.pop("urdf")
+    path = tmp_path / "linear1_low.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    arm = load_arm(str(path))
+    check = check_segments(arm, START, sim.final_state, segments)
+    assert arm.within_joint_limits(sim.q_max)  # every 10 ms sample lies within the limit
+    assert check.resim_goal_error < 1e-9
+    assert not check.within_joint_limits and not check.verified
+
+
+def test_the_same_turn_within_the_limit_is_verified():
+    arm = load_arm("linear1")
+    segments, sim, _sampled, true = _turn(arm)
+    assert true < arm.joint_upper[0]
+    check = check_segments(arm, START, sim.final_state, segments)
+    assert check.verified and check.within_joint_limits
