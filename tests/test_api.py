@@ -48,3 +48,29 @@ def test_segments_json_round_trips_through_init_from(tmp_path):
     assert col["init_from"] == str(saved) and col["success"]
     # the collocation is the bang-bang optimum within its smoothed-friction lead (< 1 %)
     assert abs(col["duration"] / opt["duration"] - 1) < 0.01
+
+
+def test_the_class_source_map_timeline_and_tree_path_are_typed_fields():
+    from resarm_drake.collision import Obstacle
+    res = rd.plan("ra2", obstacles=[Obstacle(0.8, 0.0, 0.2)], iterations=60, seed=1,
+                  polish=False)
+    data = res.to_json()
+    assert res.planned == data["planned"] and res.cspace == data["cspace"]
+    assert set(res.cspace) >= {"grid", "routes"} and "routes" not in res.details
+    for key, name in (("class", "motion_class"), ("source", "source"), ("timeline", "timeline")):
+        assert getattr(res, name) == data.get(key) and key not in res.details, key
+    assert res.success  # the tree's path around the one obstacle (no polish: no class of its own)
+    assert res.motion_class is None and "class" not in res
+    assert res.planned["class"].split()[0] in ("push", "pull")
+    again = rd.PlanResult.from_json(json.loads(res.dumps()))
+    assert again.to_json() == json.loads(res.dumps())
+    assert (again.motion_class, again.source, again.cspace, again.planned) == \
+        (res.motion_class, res.source, res.cspace, res.planned)
+
+
+def test_a_plan_without_obstacles_has_no_map_and_says_so_by_key():
+    res = rd.plan("ra1", iterations=20, seed=0, polish=False)
+    assert res.cspace is None and "cspace" not in res and res.get("cspace") is None
+    with pytest.raises(KeyError):
+        res["cspace"]
+    assert res.planned is not None and res["planned"] is res.planned
