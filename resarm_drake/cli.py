@@ -14,13 +14,18 @@ import math
 import os
 import sys
 import time
-from pathlib import Path
-from typing import NamedTuple
 
-import numpy as np
+#: When the command started: ``resarm plan``'s time budget counts from here (the imports and
+#: the kernels' loading are part of what its user waits for).
+STARTED = time.perf_counter()
 
-from .errors import ResarmError
-from .files import SCHEMA_VERSION, strict_json, versions
+from pathlib import Path  # noqa: E402
+from typing import NamedTuple  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from .errors import ResarmError  # noqa: E402
+from .files import SCHEMA_VERSION, strict_json, versions  # noqa: E402
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 #: ``resarm plan`` stopped by Ctrl-C / SIGTERM; its best path so far is printed and saved.
@@ -171,7 +176,8 @@ def _build_parser():
     budget = pl.add_mutually_exclusive_group()
     budget.add_argument("--iterations", type=_integer, help="number of iterations")
     budget.add_argument("--time-budget", type=_finite_float, metavar="S",
-                        help="wall-clock budget [s] (default: ra2 60, ra1 30, linear1 5)")
+                        help="wall-clock budget [s] from the command's start (default: ra2 60, ra1 30, "
+                             "linear1 5)")
     pl.add_argument("--neighbors", type=_integer, default=None, metavar="K", help="k nearest (default 50)")
     pl.add_argument("--cutoff", type=_cutoff, default=None, metavar="D",
                     help="cutoff distance, or 'none' (default none)")
@@ -682,10 +688,11 @@ def _plan(args, stop) -> int:
 
     if args.resume:
         result = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
+                      budget_start=STARTED,
                       **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
         result = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
-                      should_stop=stop, **io)
+                      should_stop=stop, budget_start=STARTED, **io)
     out = result.to_json()
     ok = out.pop("ok")
     if args.csv and out.get("segments") and out.get("verified"):

@@ -509,10 +509,21 @@ def main(argv=None):
                       f"{r['problems']}", flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    with open(os.path.join(args.out, "robustness.csv"), "w", newline="") as f:
+    path = os.path.join(args.out, "robustness.csv")
+    kept = []
+    if args.groups and not args.quick and os.path.exists(path):
+        # a rerun of some groups keeps the other groups' rows of the table
+        with open(path, newline="") as f:
+            kept = [r for r in csv.DictReader(f) if r["group"] not in wanted]
+        for r in kept:
+            r["ok"] = r["ok"] == "True"
+    rows = [r for r in kept if GROUPS.index(r["group"]) < min(map(GROUPS.index, wanted))] + rows \
+        + [r for r in kept if GROUPS.index(r["group"]) > min(map(GROUPS.index, wanted))]
+    with open(path + ".tmp", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    os.replace(path + ".tmp", path)
     print(f"\n{'group':8s} {'cases':>5s} {'as expected':>11s}")
     for g in dict.fromkeys(r["group"] for r in rows):
         rs = [r for r in rows if r["group"] == g]
