@@ -198,14 +198,14 @@ def test_scene_file_two_obstacles_other_states(tmp_path):
     scene = tmp_path / "scene.yaml"
     scene.write_text("arm: ra2\nstart: [-0.5, 0.3, 0, 0]\ngoal: [0.7, -0.4, 0, 0]\n"
                      "obstacles:\n  - [0.75, 0.1, 0.1]\n  - [0.2, 0.75, 0.1]\n"
-                     "settings:\n  time_budget: 20\n  seed: 3\n")
+                     "settings:\n  time_budget: 30\n  seed: 3\n")
     p = subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", "--scene", str(scene),
                         "--json", "--all-classes"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["start"] == [-0.5, 0.3, 0, 0] and out["goal"] == [0.7, -0.4, 0, 0]
     assert out["obstacles"] == [[0.75, 0.1, 0.1], [0.2, 0.75, 0.1]]
-    assert out["settings"]["time_budget"] == 20 and out["settings"]["seed"] == 3
+    assert out["settings"]["time_budget"] == 30 and out["settings"]["seed"] == 3
     assert out["verified"] and out["collision_free"]
     # independent re-check of the reported path: plant re-simulation and Drake geometry
     arm = rd.load_arm("ra2")

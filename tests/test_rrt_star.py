@@ -279,7 +279,9 @@ def test_prescreen_answer_is_the_single_call_and_stale_inputs_screen_afresh(arms
 
 def test_plan_progress_in_a_log_is_plain_lines():
     """stderr that is not a terminal (a log file, CI) gets plain progress lines, no \\r bar."""
-    p = _cli("--arm", "ra1", "--time-budget", "3", "--polish", "off", "--json")
+    # a budget the slowest CI machine's start-up (it counts from the command's start) leaves
+    # seconds of planning in: the test is of the log's lines, not of speed
+    p = _cli("--arm", "ra1", "--time-budget", "10", "--polish", "off", "--json")
     assert p.returncode == 0, p.stderr[-2000:]
     lines = [ln for ln in p.stderr.splitlines() if "% of the budget" in ln]
     assert lines and all(ln.startswith("[resarm plan] ") for ln in lines)
