@@ -808,7 +808,10 @@ def _print_plan(out, all_classes):
         for c in out.get("classes", []):
             print(f"    class {c['class']}: {c['duration']:.6f} s ({c['source']})")
     if out.get("min_clearance_m") is not None:
-        print(f"  clearance {1e3 * out['min_clearance_m']:.2f} mm (Drake, 1 ms re-simulation)")
+        certified = out.get("certified_clearance_m")
+        between = "" if certified is None else f", at least {1e3 * certified:.2f} mm between them"
+        print(f"  clearance {1e3 * out['min_clearance_m']:.2f} mm at the re-simulation's samples"
+              f"{between}")
     if out.get("out"):
         print(f"results in {out['out']}")
 

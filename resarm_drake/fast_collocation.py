@@ -215,10 +215,17 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
         off_limit_share=[], off_limit_share_any=float("nan"))
 
 
-def warm_up(arm):
-    """Compile (or load from numba's cache) the kernels for ``arm``'s number of dofs."""
-    n = arm.ndof
-    defect_and_jacobian(np.zeros(1 + 6 * n) + 0.1, n, 10, pack_params(arm.params), 1.0)
+def warm_up(arm=None):
+    """Compile (or load from numba's cache) the kernels for ``arm``'s number of dofs (by
+    default the two-dof arm's, the only one that plans around obstacles)."""
+    if arm is None:
+        from .arms.armfile import ARMS
+        n, P = 2, pack_params(ARMS["ra2"])
+    else:
+        n, P = arm.ndof, pack_params(arm.params)
+    z = np.zeros(1 + 9 * n) + 0.1  # a block of two intervals
+    block_defects_and_jacobian(z, n, 10, P, 1.0)
+    block_defects(z, n, 10, P, 1.0)
 
 
 __all__ = ["warm_up", "defect_and_jacobian", "fast_collocate", "smooth_field"]
