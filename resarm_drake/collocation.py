@@ -242,7 +242,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     prog.AddBoundingBoxConstraint(goal, goal, dircol.final_state())
     dircol.AddFinalCost(dircol.time()[0])
     if obstacles:
-        geometry = obstacle_geometry(arm, obstacles)
+        geometry = capsule_geometry(arm, obstacles)
         for k in range(knots):
             add_obstacle_constraints(prog, geometry, dircol.state(k)[:n])
 
@@ -396,67 +396,14 @@ def initial_from_segments(arm, x0, segments):
         raise ParameterError(f"the segments cannot be re-simulated ({exc})") from None
 
 
-#: Points per link at which ``obstacle_clearance`` keeps the obstacles clear.
-OBSTACLE_POINTS = 9
-
-
-def obstacle_clearance(arm, q, obstacles, points: int = OBSTACLE_POINTS):
-    """Squared-distance margins of points on the link capsules' axes, and their Jacobian in q.
-
-    Each capsule's axis is sampled at ``points`` points; point i on link k
-    with obstacle o gives g = |p_i(q) - c_o|^2 - rho^2, with rho = r + margin
-    + capsule radius + delta, where delta = s^2 / (8 rho0) is the most a chord
-    of length s (the point spacing) can dip into a circle of radius rho0: so
-    g >= 0 at every point means the whole axis, hence the capsule, is clear
-    (the geometry of ``FastCollisionChecker``).
-    Returns (g (P,), dg/dq (P, ndof)).
-    """
-    return _clearance(obstacle_geometry(arm, obstacles, points), q)
-
-
-def obstacle_geometry(arm, obstacles, points: int = OBSTACLE_POINTS):
-    """Per link: (length, points along the capsule axis, grown radii rho (obs,), centres (obs, 2))."""
-    from .collision import SAFETY_MARGIN, Obstacle, capsules
-
-    obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
-    centres = np.array([[o.x, o.y] for o in obstacles]).reshape(-1, 2)
-    out = []
-    for link, (rc, a, b) in zip(arm.params.links, capsules(arm.params)):
-        spacing = (b - a) / (points - 1)
-        rho0 = np.array([o.r for o in obstacles]) + SAFETY_MARGIN + rc
-        out.append((link.length, np.linspace(a, b, points), rho0 + spacing ** 2 / (8.0 * rho0),
-                    centres))
-    return out
-
-
-def _clearance(geometry, q):
-    """(g, dg/dq) of ``obstacle_clearance`` for precomputed ``obstacle_geometry``."""
-    g, J = clearance_at_knots(geometry, np.asarray(q, dtype=float)[None, :])
+def obstacle_clearance(arm, q, obstacles):
+    """Squared distance from each obstacle's centre to each link's capsule axis less the
+    grown radius squared, at configuration ``q``, and its Jacobian in q: (g (links * obs,),
+    dg/dq (links * obs, ndof)); g >= 0 exactly where the arm clears the obstacles grown by
+    the safety margin (``capsule_clearance``, the geometry of ``FastCollisionChecker``)."""
+    g, J = capsule_clearance(capsule_geometry(arm, obstacles),
+                             np.asarray(q, dtype=float)[None, :])
     return g[0], J[0]
-
-
-def clearance_at_knots(geometry, Q):
-    """``_clearance`` at many configurations ``Q`` (K, ndof) at once: (g (K, m), dg/dq (K, m, ndof))."""
-    Q = np.asarray(Q, dtype=float)
-    K, ndof = Q.shape
-    g, J = [], []
-    base = np.zeros((K, 2))
-    dbase = np.zeros((K, 2, ndof))  # d base / dq
-    angle = np.zeros(K)
-    for k, (length, ts, rho, centres) in enumerate(geometry):
-        angle = angle + Q[:, k]
-        u = np.column_stack([np.cos(angle), np.sin(angle)])  # (K, 2)
-        du = np.zeros((K, 2, ndof))
-        du[:, :, : k + 1] = np.column_stack([-u[:, 1], u[:, 0]])[:, :, None]  # angle q1+...+qk
-        # (K, obs, pts, 2): the points on the link's axis less the obstacles' centres
-        d = (base[:, None, None, :] + ts[None, None, :, None] * u[:, None, None, :]
-             - centres[None, :, None, :])
-        g.append((np.sum(d * d, axis=3) - rho[None, :, None] ** 2).reshape(K, -1))
-        dp = dbase[:, None, :, :] + ts[None, :, None, None] * du[:, None, :, :]  # (K, pts, 2, ndof)
-        J.append(2.0 * np.einsum("kopi,kpij->kopj", d, dp).reshape(K, -1, ndof))
-        base = base + length * u
-        dbase = dbase + length * du
-    return np.concatenate(g, axis=1), np.concatenate(J, axis=1)
 
 
 def capsule_geometry(arm, obstacles):
@@ -506,10 +453,14 @@ def capsule_clearance(geometry, Q):
 def add_obstacle_constraints(prog, geometry, q_vars):
     """g(q) >= 0 of ``obstacle_clearance`` on the knot's angles, with its exact gradient.
 
-    ``geometry``: ``obstacle_geometry``, built once rather than in every evaluation.
+    ``geometry``: ``capsule_geometry``, built once rather than in every evaluation.
     """
-    def clearance(q):  # AutoDiffXd: chain rule through the closed-form Jacobian
-        return autodiff_constraint(q, lambda qv: _clearance(geometry, qv))
+    def evaluate(qv):
+        g, J = capsule_clearance(geometry, qv[None, :])
+        return g[0], J[0]
 
-    m = _clearance(geometry, np.zeros(len(q_vars)))[0].size
+    def clearance(q):  # AutoDiffXd: chain rule through the closed-form Jacobian
+        return autodiff_constraint(q, evaluate)
+
+    m = evaluate(np.zeros(len(q_vars)))[0].size
     prog.AddConstraint(clearance, np.zeros(m), np.full(m, np.inf), q_vars)

@@ -130,15 +130,15 @@ def add_defect_constraints(prog, T, X, U, P, width: float, chunk: int = CHUNK):
 
 
 def add_knot_clearance_constraints(prog, geometry, Q, chunk: int = CHUNK):
-    """``obstacle_clearance`` >= 0 at every knot's angles ``Q`` (knots, ndof of variables),
+    """``capsule_clearance`` >= 0 at every knot's angles ``Q`` (knots, ndof of variables),
     ``chunk`` knots per constraint."""
-    from .collocation import capsule_clearance as clearance_at_knots
+    from .collocation import capsule_clearance
     from .steering.solvers import add_sparse_constraint
     knots, n = Q.shape
-    m = clearance_at_knots(geometry, np.zeros((1, n)))[0].shape[1]
+    m = capsule_clearance(geometry, np.zeros((1, n)))[0].shape[1]
 
     def evaluate(v):
-        g, J = clearance_at_knots(geometry, v.reshape(-1, n))
+        g, J = capsule_clearance(geometry, v.reshape(-1, n))
         c = g.shape[0]
         jac = np.zeros((c * m, c * n))
         for k in range(c):
@@ -151,7 +151,7 @@ def add_knot_clearance_constraints(prog, geometry, Q, chunk: int = CHUNK):
         pattern = [(k * m + r, k * n + j) for k in range(c) for r in range(m) for j in range(n)]
         add_sparse_constraint(prog, evaluate, np.zeros(c * m), np.full(c * m, np.inf),
                               Q[k0:k1].reshape(-1), pattern,
-                              value=lambda v: clearance_at_knots(geometry, v.reshape(-1, n))[0].reshape(-1))
+                              value=lambda v: capsule_clearance(geometry, v.reshape(-1, n))[0].reshape(-1))
 
 
 def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WIDTH,

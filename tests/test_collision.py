@@ -60,7 +60,8 @@ def test_bad_obstacles_raise():
 
 
 def test_collocation_obstacle_constraints_are_conservative(arms):
-    """The knot constraints of the collocation imply clearance by the closed form; exact gradient."""
+    """The knot constraints of the collocation hold exactly where the closed form finds the arm
+    clear (the capsules' axes against the grown obstacles); exact gradient."""
     from resarm_drake.collocation import obstacle_clearance
 
     arm = arms["ra2"]
@@ -71,8 +72,7 @@ def test_collocation_obstacle_constraints_are_conservative(arms):
     clear = fast.clearance(Q)
     held = np.array([np.all(obstacle_clearance(arm, q, obstacles)[0] >= 0.0) for q in Q])
     assert np.all(clear[held] >= 0.0)  # constraints hold -> no collision
-    # and they give up little: the chord allowance s^2 / (8 rho) is below 2 mm here
-    assert np.all(held[clear >= 2e-3])
+    np.testing.assert_array_equal(held, clear >= 0.0)  # and they give up nothing
     assert held.any() and (~held).any()
     for q in Q[:20]:  # the Jacobian against central differences (step 1e-6: error ~1e-9)
         _g, J = obstacle_clearance(arm, q, obstacles)

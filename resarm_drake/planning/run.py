@@ -122,6 +122,7 @@ class PlanRun:
         self._state = {"polished_cost": None}
         self._threads = None  # numba's threads to restore once the seeds' process ends
         self._rates = {}  # (time, steering calls) when the seeds' process started / ended
+        self._checker = None  # the exact clearance of _may_clear's screen, built once
 
     # ------------------------------------------------------------------ helpers
     def say(self, msg):
@@ -259,10 +260,11 @@ class PlanRun:
         model sees 1 mm inside an obstacle is not worth its re-simulation)."""
         if not self.obstacles:
             return True
-        from ..collision import FastCollisionChecker
+        if self._checker is None:  # built once per run
+            from ..collision import FastCollisionChecker
+            self._checker = FastCollisionChecker(self.arm, self.obstacles)
         _times, states = self.polisher.trajectory(segments)
-        return bool(FastCollisionChecker(self.arm, self.obstacles).clearance(states).min()
-                    > -SCREEN_CLEARANCE_M)
+        return bool(self._checker.clearance(states).min() > -SCREEN_CLEARANCE_M)
 
     def seed(self):
         """The direct answer, and around the obstacles the seeds (see the module docstring)."""
