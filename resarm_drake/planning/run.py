@@ -55,6 +55,7 @@ class Deadline:
     """The end of a run's time budget (none: no deadline), and what it cut short."""
 
     def __init__(self, t0: float, budget: float | None):
+        self.t0 = t0  # when the budget started counting (perf_counter)
         self.end = None if budget is None else t0 + float(budget)
         self.cut = False
 
@@ -385,7 +386,8 @@ class PlanRun:
             pol = "" if b is None else f"  polished {b['duration']:.5f} s"
             msg = (f"iteration {p.iteration}  vertices {p.n}  tree {best}{pol}  steer "
                    f"{p.counters['steer_successes']}/{p.counters['steer_calls']}")
-            _progress_line(p, msg, self._state)
+            _progress_line(p, msg, self._state, time.perf_counter() - self.deadline.t0,
+                           self.config.time_budget)
 
     def save_checkpoint(self, p):
         if self.out_dir is not None and not self.write_errors:
@@ -582,13 +584,14 @@ def _map_json(cspace, routes) -> dict:
             "routes": [r.to_json() for r in routes]}
 
 
-def _progress_line(p, msg, state):
+def _progress_line(p, msg, state, elapsed: float, budget: float | None):
     """Progress of a run: on a terminal one live line with a bar of the budget spent; in a
-    log (stderr not a terminal) a plain line every ``LOG_PROGRESS_EVERY`` seconds."""
+    log (stderr not a terminal) a plain line every ``LOG_PROGRESS_EVERY`` seconds.
+    ``elapsed``: seconds since the run's ``budget`` (the user's, None: iterations) started
+    counting."""
     s = p.settings
-    elapsed = p.run_elapsed
-    if s.time_budget is not None:
-        frac = min(1.0, elapsed / s.time_budget)
+    if budget is not None:
+        frac = min(1.0, elapsed / budget)
     else:
         frac = min(1.0, (p.iteration - p.run_start_iteration) / max(1, s.iterations))
     if sys.stderr.isatty():
