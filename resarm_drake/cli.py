@@ -705,7 +705,8 @@ def _plan(args, stop) -> int:
         ok = ok and "write_errors" not in out
     if not args.all_classes:
         classes = out.get("classes", [])
-        out["classes"] = [{k: c[k] for k in ("class", "duration", "source")} for c in classes]
+        out["classes"] = [{k: c[k] for k in ("class", "duration", "source", "polished_paths",
+                                         "seeds") if k in c} for c in classes]
     if args.json:
         print(strict_json(out))
     else:
@@ -806,7 +807,9 @@ def _print_plan(out, all_classes):
               + (f"; best is {_gap_pct(d, out['optimum'])}" if d else ""))
     if all_classes:
         for c in out.get("classes", []):
-            print(f"    class {c['class']}: {c['duration']:.6f} s ({c['source']})")
+            counts = (f"; {c['polished_paths']} polished path(s), {c['seeds']} from seeds"
+                      if "seeds" in c else "")
+            print(f"    class {c['class']}: {c['duration']:.6f} s ({c['source']}{counts})")
     if out.get("min_clearance_m") is not None:
         certified = out.get("certified_clearance_m")
         between = "" if certified is None else f", at least {1e3 * certified:.2f} mm between them"

@@ -74,3 +74,16 @@ def test_a_plan_without_obstacles_has_no_map_and_says_so_by_key():
     with pytest.raises(KeyError):
         res["cspace"]
     assert res.planned is not None and res["planned"] is res.planned
+
+
+def test_each_class_says_how_many_polished_paths_and_seeds_it_got():
+    res = rd.plan("ra2", obstacles=[(0.8, 0.0, 0.2)], seed=0, time_budget=20)
+    classes = res["classes"]
+    assert res.success and classes
+    log = res["polish_log"]
+    for c in classes:  # the counts are the polish log's, class by class
+        mine = [e for e in log if e.get("class") == c["class"]]
+        assert c["polished_paths"] == len(mine)
+        assert c["seeds"] == sum(e["source"].startswith("collocation") for e in mine)
+        assert 0 <= c["seeds"] <= c["polished_paths"]
+    assert sum(c["polished_paths"] for c in classes) == sum(1 for e in log if e.get("class"))

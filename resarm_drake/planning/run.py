@@ -508,7 +508,8 @@ class PlanRun:
                             **best["check"].to_json()}}
         if self.all_classes:
             out["classes"] = [{"class": e["class"], "duration": e["duration"],
-                               "source": e["source"], "segments": Controls.json_of(e["segments"]),
+                               "source": e["source"], **_class_counts(polisher.log, e["class"]),
+                               "segments": Controls.json_of(e["segments"]),
                                **e["check"].to_json()} for e in polisher.ranked()]
         out["polish_log"] = polisher.log
         out["timeline"] = polisher.timeline
@@ -557,6 +558,14 @@ class PlanRun:
         })
         self.best = None
         return PlanResult.from_json(out)
+
+
+def _class_counts(log, label: str) -> dict:
+    """How many of the run's polishes ended verified in class ``label``: all of them, and of
+    those how many started from a collocation seed (the rest from tree paths)."""
+    mine = [e for e in log if e.get("class") == label]
+    return {"polished_paths": len(mine),
+            "seeds": sum(1 for e in mine if str(e.get("source", "")).startswith("collocation"))}
 
 
 def _seed_order(entry) -> tuple:
