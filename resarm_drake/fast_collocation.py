@@ -215,14 +215,9 @@ def fast_collocate(arm, start, goal, ts, xs, us=None, width: float = FRICTION_WI
         off_limit_share=[], off_limit_share_any=float("nan"))
 
 
-def warm_up(arm=None):
-    """Compile (or load from numba's cache) the kernels for ``arm``'s number of dofs (by
-    default the two-dof arm's, the only one that plans around obstacles)."""
-    if arm is None:
-        from .arms.armfile import ARMS
-        n, P = 2, pack_params(ARMS["ra2"])
-    else:
-        n, P = arm.ndof, pack_params(arm.params)
+def warm_up(arm):
+    """Compile (or load from numba's cache) the kernels for ``arm``'s number of dofs."""
+    n, P = arm.ndof, pack_params(arm.params)
     z = np.zeros(1 + 9 * n) + 0.1  # a block of two intervals
     block_defects_and_jacobian(z, n, 10, P, 1.0)
     block_defects(z, n, 10, P, 1.0)

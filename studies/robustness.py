@@ -517,8 +517,8 @@ def main(argv=None):
             kept = [r for r in csv.DictReader(f) if r["group"] not in wanted]
         for r in kept:
             r["ok"] = r["ok"] == "True"
-    rows = [r for r in kept if GROUPS.index(r["group"]) < min(map(GROUPS.index, wanted))] + rows \
-        + [r for r in kept if GROUPS.index(r["group"]) > min(map(GROUPS.index, wanted))]
+    if kept:  # the table in group order (a stable sort keeps each group's own order)
+        rows = sorted(kept + rows, key=lambda r: GROUPS.index(r["group"]))
     with open(path + ".tmp", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

@@ -162,6 +162,22 @@ def motor_jacobian(P):
 
 
 @njit(cache=True)
+def joint_forces(q, v, axis, J, P):
+    """The right side of M(q) v' = J^T axis - C(q, v) v + G(q) [Nm]: ``axis``, the torques on
+    the motor axes (command and friction), gets the spring's added to its first (in place:
+    the callers build it for this)."""
+    n = q.size
+    ts, _ = spring_torque_and_slope(q[0], P)
+    axis[0] += ts
+    rhs = J.T @ axis - bias_term(q, v, P)
+    if n == 2:
+        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
+        rhs[0] += g0
+        rhs[1] += g1
+    return rhs
+
+
+@njit(cache=True)
 def acceleration(x, tau, P, rest_tol):
     """Joint accelerations with the coupled sticking rule (see ``model.py``).
 
@@ -189,13 +205,7 @@ def acceleration(x, tau, P, rest_tol):
         elif y[j] < 0.0:
             friction[j] += fc[j]
     axis = tau + friction
-    ts, _ = spring_torque_and_slope(q[0], P)
-    axis[0] += ts
-    rhs = J.T @ axis - bias_term(q, v, P)
-    if n == 2:
-        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
-        rhs[0] += g0
-        rhs[1] += g1
+    rhs = joint_forces(q, v, axis, J, P)
     M = mass_matrix(q, P)
     stuck = np.zeros(n)
     n_rest = 0
@@ -285,13 +295,7 @@ def smooth_field(x, u, P, width):
     axis[0] -= P[FV0] * y[0] + P[FC0] * math.tanh(y[0] / width)
     if n == 2:
         axis[1] -= P[FV1] * y[1] + P[FC1] * math.tanh(y[1] / width)
-    ts, _ = spring_torque_and_slope(q[0], P)
-    axis[0] += ts
-    rhs = J.T @ axis - bias_term(q, v, P)
-    if n == 2:
-        g0, g1, _, _, _ = gravity_two_dof(q[0], q[1], P)
-        rhs[0] += g0
-        rhs[1] += g1
+    rhs = joint_forces(q, v, axis, J, P)
     M = mass_matrix(q, P)
     out = np.empty(2 * n)
     out[:n] = v
