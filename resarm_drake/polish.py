@@ -87,7 +87,7 @@ class PolishResult:
     initial_duration: float | None
     verified: bool = False
     check: Verification | None = None  # the returned path's (without the simulation)
-    rounds: list = field(default_factory=list)  # [(what, duration or None, solver status)]
+    rounds: list = field(default_factory=list)  # per candidate: round, segments, status, wall
     wall_s: float = 0.0
 
     @property
@@ -455,7 +455,8 @@ def _checked_segments(arm, segments) -> list:
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            max_iterations: int = 300, rounds: int = 3,
            tolerance: float = POLISH_TOLERANCE, fast=None,
-           feasible_input: bool = True, should_stop=None, deadline=None) -> PolishResult:
+           feasible_input: bool = True, should_stop=None, deadline=None,
+           on_verified=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
 
     Returns a ``PolishResult`` whose ``segments`` are re-simulated and
@@ -466,7 +467,9 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     means none was found.  ``should_stop()`` is asked before every round after the
     first (an interrupt flag): True ends the polish with what it has.  ``deadline``: a
     ``time.perf_counter()`` time after which no program starts and a running one stops
-    simulating (its answer still has to pass the re-simulation).
+    simulating (its answer still has to pass the re-simulation).  ``on_verified(duration,
+    segments, check)`` is called each time a candidate passes the verification and is the
+    best so far, before the rounds that follow (a planning run reports it at once).
     """
     from .arms.fast import FastArm
     from .collision import Obstacle
@@ -520,9 +523,12 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                     ok = c.verified
                     if ok:
                         best = (dur, simple, c)
+                        if on_verified is not None:
+                            on_verified(*best)
             log.append({"round": r + 1, "segments_in": len(current),
                         "segments_out": len(simple), "duration": dur,
-                        "solver_status": status, "verified": ok})
+                        "solver_status": status, "verified": ok,
+                        "wall_s": time.perf_counter() - t_wall})  # since the polish began
             tried.append((ok is not False and "Found" in status, -dur, prog, tv, new))
         # go on from the best solved candidate: add a switch where an obstacle binds
         tried.sort(key=lambda c: (c[0], c[1]), reverse=True)

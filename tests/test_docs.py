@@ -34,7 +34,10 @@ def test_python_blocks_run_as_written(page, tmp_path, monkeypatch):
         except Exception as exc:  # name the block that failed
             raise AssertionError(f"{page.name} block {k + 1} failed: {exc!r}") from exc
     if page.name == "README.md":  # its example shows a verified path, and must find one
-        assert namespace["best"].verified, namespace["best"].status
+        best = namespace["best"].to_json()  # on failure: what the run did with its time
+        why = {k: best.get(k) for k in ("status", "route_seeds", "polish_log", "timeline",
+                                        "step_wall_s", "budget_cut", "iterations")}
+        assert namespace["best"].verified, why
 
 
 def test_the_api_reference_shows_every_public_name():

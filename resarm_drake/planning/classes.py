@@ -97,7 +97,9 @@ class Polisher:
 
     def _fits(self) -> bool:
         """Whether a polish fits the time left: at least MIN_POLISH_S, and as long as the
-        shortest of the last three took (many obstacles make every polish slower)."""
+        shortest of the last three took to its first candidate (solved and checked: many
+        obstacles make every polish slower).  Its first candidate, not all of it: each
+        verified candidate counts at once, and a polish that fails runs all its rounds."""
         return self.time_left() >= max(MIN_POLISH_S, min(self._walls[-3:], default=0.0))
 
     def trajectory(self, segments):
@@ -142,19 +144,23 @@ class Polisher:
             self.log.append({"source": source, "status": "skipped: the budget was spent"})
             return None
         t0 = time.perf_counter()
+        planned = segments_duration(segments)
+
+        def offer(duration, segs, check):
+            # each verified candidate at once: the round that follows takes seconds more
+            label = self.classify(segs)
+            self._offer(label, duration, segs, source, planned if feasible_input else None,
+                        check, quick)
+            return label
+
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
                      fast=self.fast, feasible_input=feasible_input,
                      should_stop=self.should_stop, deadline=self.deadline,
-                     **(QUICK if quick else {}))
-        planned = segments_duration(segments)
-        label = None
-        if res.improved:
-            label = self.classify(res.segments)
-            self._offer(label, res.duration, res.segments, source, planned if feasible_input
-                        else None, res.check, quick)
+                     on_verified=offer, **(QUICK if quick else {}))
+        label = offer(res.duration, res.segments, res.check) if res.improved else None
         wall = time.perf_counter() - t0
         self.wall_s += wall
-        self._walls.append(wall)
+        self._walls.append(res.rounds[0]["wall_s"] if res.rounds else wall)
         self.log.append({"source": source, "class": label, "input_s": planned,
                          "polished_s": res.duration if res.improved else None,
                          "status": res.status.value, "quick": quick, "wall_s": wall})

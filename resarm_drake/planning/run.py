@@ -450,6 +450,8 @@ class PlanRun:
         best = self.polisher.best() if self.polisher else None
         if best is not None:
             out.update(self._polished_json(best))
+        if self.polisher is not None:  # every polish, verified or not: what the time went to
+            out["polish_log"] = self.polisher.log
         from .seeds import LINEAR_LABEL
         for key, label in (("collocation", LINEAR_LABEL),
                            ("collocation_refined", f"{LINEAR_LABEL}, refined")):
@@ -511,7 +513,6 @@ class PlanRun:
                                "source": e["source"], **_class_counts(polisher.log, e["class"]),
                                "segments": Controls.json_of(e["segments"]),
                                **e["check"].to_json()} for e in polisher.ranked()]
-        out["polish_log"] = polisher.log
         out["timeline"] = polisher.timeline
         out["polish_wall_s"] = polisher.wall_s
         return out
