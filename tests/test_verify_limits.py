@@ -47,3 +47,45 @@ def test_the_same_turn_within_the_limit_is_verified():
     assert true < arm.joint_upper[0]
     check = check_segments(arm, START, sim.final_state, segments)
     assert check.verified and check.within_joint_limits
+
+
+# ---------------------------------------------------------------- speeds between samples
+PEAK_START = np.array([-1.0, 0.0])  # at rest: the motor's 1 Nm against the spring
+PEAK_SEGMENTS = [(np.array([1.0]), 0.4)]  # the speed peaks where the spring catches up
+
+
+def _speed_peak():
+    """The ra1 motion's highest speed at the 1 ms samples and the true one (DOP853's dense
+    output at 1 us), and its end state."""
+    sim = resimulate(load_arm("ra1"), PEAK_START, PEAK_SEGMENTS, max_step=1e-3, dense=True)
+    fine = np.concatenate([sol(np.linspace(a, b, max(2, int((b - a) / 1e-6))))[1]
+                           for a, b, sol in sim.pieces])
+    return float(sim.states[:, 1].max()), float(fine.max()), sim.final_state
+
+
+def _ra1_with_top_speed(tmp_path, name, top):
+    spec = yaml.safe_load((Path(resarm_drake.arms.__file__).parent / "files" / "ra1.yaml").read_text())
+    spec.update(name=name, velocity_limits=[[-top, top]])  # a name per test: one per process
+    spec.pop("urdf")
+    path = tmp_path / f"{spec['name']}.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return load_arm(str(path))
+
+
+def test_a_speed_peak_beyond_the_top_speed_between_two_samples_is_not_verified(tmp_path):
+    sampled, true, end = _speed_peak()
+    assert true - sampled > 1e-5  # even the 1 ms samples miss the peak by this much
+    arm = _ra1_with_top_speed(tmp_path, "ra1_top_between", 0.5 * (sampled + true))
+    check = check_segments(arm, PEAK_START, end, PEAK_SEGMENTS)
+    assert check.resim_goal_error < 1e-9 and check.within_joint_limits
+    assert max(check.peak_speeds) < arm.velocity_upper[0]  # every sample is within
+    assert not check.within_velocity_limits and not check.verified
+
+
+def test_the_same_peak_just_under_the_top_speed_is_verified(tmp_path):
+    """1e-7 rad/s above the true peak: the bound A dt / 2 between samples cannot prove it
+    (A dt / 2 is ~1e-1 rad/s at 1 ms); the dense output's exact extremes do."""
+    _sampled, true, end = _speed_peak()
+    arm = _ra1_with_top_speed(tmp_path, "ra1_top_above", true + 1e-7)
+    check = check_segments(arm, PEAK_START, end, PEAK_SEGMENTS)
+    assert check.within_velocity_limits and check.verified

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -84,22 +85,26 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
     as a second check).
     A path that the 10 ms re-simulation finds off the goal or beyond a joint limit is
     re-simulated at 1 ms before that verdict is given (a grazing friction event can fall
-    between two 10 ms steps).
+    between two 10 ms steps); one whose speeds its 10 ms samples do not prove within the
+    velocity limits, at 1 ms with its dense output (``certified_within_velocity_limits``).
     """
+    dense = bool(obstacles)
     for step in (RESIM_STEP_FINE,) if obstacles else (RESIM_STEP, RESIM_STEP_FINE):
         try:
-            sim = resimulate(arm, x_from, segments, max_step=step, dense=bool(obstacles))
+            sim = resimulate(arm, x_from, segments, max_step=step, dense=dense)
         except RuntimeError as exc:  # the reference integration gave up: nothing is verified
             return Verification.failed(f"re-simulation failed: {exc}", tolerance)
         err = goal_distance(sim.final_state, x_to)
+        if step == RESIM_STEP and len(_speeds_unproved(arm, sim)[0]):
+            # a speed near its limit is judged on the fine samples and their dense output
+            # (between 10 ms samples the bound on a speed's rise is ten times as loose)
+            dense = True
+            continue
         within = arm.within_joint_limits(sim.q_min) and arm.within_joint_limits(sim.q_max)
         if within:  # the samples are within: so is every instant between them?
             within, sim = certified_within_joint_limits(arm, sim, segments)
-        speeds = arm.within_velocity_limits(sim.states)
-        # a speed near its limit is judged on the fine samples: between 10 ms samples it
-        # can rise above them by more than between 1 ms ones (about 3e-4 rad/s on ra1)
-        near = _near_speed_limit(arm, sim.states)
-        if err <= tolerance and within and speeds and not (near and step == RESIM_STEP):
+        speeds, sim = certified_within_velocity_limits(arm, sim, segments)
+        if err <= tolerance and within and speeds:
             break
     free = True
     clearance = certified = None
@@ -110,16 +115,6 @@ def check_segments(arm, x_from, x_to, segments, tolerance: float = GOAL_TOLERANC
                         bool(within), free, clearance, max_step=step, simulation=sim,
                         certified_clearance_m=certified, within_velocity_limits=bool(speeds),
                         peak_speeds=np.max(np.abs(sim.states[:, arm.ndof:]), axis=0).tolist())
-
-
-#: A sampled speed within this share of its limit is judged on 1 ms samples.
-SPEED_NEAR = 0.95
-
-
-def _near_speed_limit(arm, states) -> bool:
-    v = np.asarray(states)[:, arm.ndof:]
-    return bool(np.any(v >= SPEED_NEAR * arm.velocity_upper)
-                or np.any(v <= SPEED_NEAR * arm.velocity_lower))
 
 
 #: Sub-steps into which an interval between two samples is sampled again where the bound
@@ -202,6 +197,88 @@ def certified_within_joint_limits(arm, sim, segments, tol: float = 1e-9):
     if sim.pieces is None:  # the same integration with its dense output
         sim = resimulate(arm, sim.states[0], segments, max_step=sim.max_step, dense=True)
     return proved(sim.times, sim.states, 0), sim
+
+
+def _interpolant_polynomial(interp, j):
+    """Component ``j`` of one DOP853 step's dense output as a polynomial in the step's
+    local time x in [0, 1] (scipy's ``Dop853DenseOutput``: y_old + F nested in x and
+    1 - x)."""
+    from numpy.polynomial import Polynomial
+    x, one_minus_x = Polynomial([0.0, 1.0]), Polynomial([1.0, -1.0])
+    p = Polynomial([0.0])
+    for i, f in enumerate(reversed(interp.F)):
+        p = (p + float(f[j])) * (x if i % 2 == 0 else one_minus_x)
+    return p + float(interp.y_old[j])
+
+
+def dense_extremes(sim, t0: float, t1: float, j: int) -> tuple[float, float]:
+    """(smallest, largest) value of state component ``j`` over [t0, t1] on the
+    integration's continuous extension (its dense output, ``Simulation.pieces``): each
+    DOP853 step's interpolant is a polynomial of degree 7, whose extremes over the part of
+    the step within [t0, t1] lie at its ends or at real roots of its derivative."""
+    from scipy.integrate._ivp.rk import Dop853DenseOutput
+    lo, hi = math.inf, -math.inf
+    for a, b, sol in sim.pieces:
+        if b < t0 or a > t1:
+            continue
+        for interp in sol.interpolants:
+            ta, tb = sorted((interp.t_old, interp.t))
+            if tb < t0 or ta > t1 or interp.h == 0.0:
+                continue
+            if not isinstance(interp, Dop853DenseOutput):
+                raise ValueError("the re-simulation's dense output is not DOP853's")
+            p = _interpolant_polynomial(interp, j)
+            xa, xb = sorted(((max(ta, t0, a) - interp.t_old) / interp.h,
+                             (min(tb, t1, b) - interp.t_old) / interp.h))
+            xs = [xa, xb] + [float(r.real) for r in p.deriv().roots()
+                             if abs(r.imag) < 1e-12 and xa < r.real < xb]
+            v = p(np.array(xs))
+            lo, hi = min(lo, float(v.min())), max(hi, float(v.max()))
+    return lo, hi
+
+
+def certified_within_velocity_limits(arm, sim, segments, tol: float = 1e-9):
+    """(whether every joint speed stays within the velocity limits at every instant, the
+    simulation).
+
+    A speed can peak between two samples (where its acceleration changes sign).  With
+    |acceleration| at most A (``acceleration_bounds``) it lies at most A dt / 2 above the
+    higher of two samples dt apart: that proves the intervals far from a limit.  On one it
+    does not prove (a motion held at its top speed, a peak near it), the speed's exact
+    extremes over the integration's continuous extension decide (``dense_extremes``).  A
+    ``sim`` without its dense output is integrated again with it when some interval needs
+    it (and returned)."""
+    n = arm.ndof
+    if not arm.within_velocity_limits(sim.states, tol):
+        return False, sim
+    open_, unproved = _speeds_unproved(arm, sim, tol)
+    if not len(open_):
+        return True, sim
+    if sim.pieces is None:  # the same integration with its dense output
+        sim = resimulate(arm, sim.states[0], segments, max_step=sim.max_step, dense=True)
+        return certified_within_velocity_limits(arm, sim, segments, tol)
+    lo = np.asarray(arm.velocity_lower, dtype=float) - tol
+    hi = np.asarray(arm.velocity_upper, dtype=float) + tol
+    for i in open_:
+        for j in np.nonzero(unproved[i])[0]:
+            vmin, vmax = dense_extremes(sim, float(sim.times[i]), float(sim.times[i + 1]),
+                                        n + int(j))
+            if vmax > hi[j] or vmin < lo[j]:
+                return False, sim
+    return True, sim
+
+
+def _speeds_unproved(arm, sim, tol: float = 1e-9):
+    """(indices of the intervals between samples where the acceleration bound does not
+    prove every speed within its limits, per interval and joint whether it does not)."""
+    n = arm.ndof
+    lo = np.asarray(arm.velocity_lower, dtype=float) - tol
+    hi = np.asarray(arm.velocity_upper, dtype=float) + tol
+    A = np.asarray(acceleration_bounds(arm), dtype=float)[:n]
+    v = sim.states[:, n:]
+    slack = (A[None, :] if np.all(np.isfinite(A)) else np.inf) * np.diff(sim.times)[:, None] / 2
+    unproved = (np.maximum(v[:-1], v[1:]) + slack > hi) | (np.minimum(v[:-1], v[1:]) - slack < lo)
+    return np.nonzero(np.any(unproved, axis=1))[0], unproved
 
 
 def certified_clearance(arm, sim, segments, obstacles):
