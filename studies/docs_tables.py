@@ -25,7 +25,7 @@ TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.j
           "robustness": ("docs/benchmarks.md", "robustness", "robustness.csv"),
           "bench_dynobench": ("docs/benchmarks.md", "bench_dynobench", "bench_dynobench.jsonl")}
 #: modules whose ``TABLES`` maps table name -> (page, function of no argument giving it)
-MODULE_TABLES = ("study_optima", "thesis_results")
+MODULE_TABLES = ("study_optima", "thesis_results", "study_spring_design")
 
 
 def markdown(header: list, rows: list) -> str:

@@ -31,20 +31,85 @@ SHARES = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0)
 #: The coarser grid of the obstacle case.
 OBSTACLE_SHARES = (0.5, 1.0, 2.0, 4.0, 8.0)
 QUICK_SHARES = (0.5, 1.0, 1.5)
+#: Bounds on the spring's peak torque over joint 1's range, as multiples of the thesis's
+#: spring's (2.03 Nm, about half of motor 1's 3.99 Nm: the thesis sizes the motor at about
+#: twice the spring, ch. 5).  A builder states such a bound (the spring's rated force, the
+#: pulleys' and the cable's strength); 1 is "no stronger than the thesis's spring".
+BOUND_SHARES = (1.0, 2.0, 4.0)
+#: Stiffnesses tried along each bound (the fastest spring within a bound lies on it where
+#: a stronger spring is faster): the pre-stress of each is the one at the bound.
+BOUND_KS = (0.0, 37.5, 75.0, 150.0, 225.0, 300.0, 450.0, 600.0, 900.0, 1200.0)
 
 
 def spring_arm_file(arm_name: str, k: float | None, f0: float | None, folder: str) -> str:
     """An arm file of the built-in arm with another spring (None: without one); a file, so
     that the planner's second process can load the same arm."""
     from resarm_drake.arms.armfile import dump_arm
+    p = spring_params(arm_name, k, f0)
+    return str(dump_arm(p, os.path.join(folder, f"{p.name}.yaml")))
+
+
+def spring_params(arm_name: str, k: float | None, f0: float | None):
+    """The built-in arm's parameters with another spring (None: without one)."""
     from resarm_drake.arms.armfile import ARMS
     base = ARMS[arm_name]
     if k is None:
-        p = dataclasses.replace(base, spring=None, name=f"{arm_name}-nospring")
-    else:
-        p = dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
-                                name=f"{arm_name}-k{round(10 * k)}-f{round(100 * f0)}")
-    return str(dump_arm(p, os.path.join(folder, f"{p.name}.yaml")))
+        return dataclasses.replace(base, spring=None, name=f"{arm_name}-nospring")
+    return dataclasses.replace(base, spring=dataclasses.replace(base.spring, k=k, f0=f0),
+                               name=f"{arm_name}-k{round(10 * k)}-f{round(100 * f0)}")
+
+
+def peak_spring_torque(params) -> float:
+    """The spring's largest |torque| on joint 1 over joint 1's range [Nm]."""
+    from resarm_drake.arms.fast import FastArm
+    fast = FastArm(params)
+    q1 = np.linspace(*params.joint_limits[0], 2001)
+    return max(abs(fast.spring_torque(t)) for t in q1)
+
+
+def pre_stress_at_bound(arm_name: str, k: float, bound_nm: float):
+    """The pre-stress f0 [N] at which the spring of stiffness ``k`` peaks at ``bound_nm``
+    over joint 1's range (None where even f0 = 0 peaks above it).  The peak is convex in f0
+    (a maximum of |linear functions|), so the root is the one crossing."""
+    from scipy.optimize import brentq
+
+    def over(f0):
+        return peak_spring_torque(spring_params(arm_name, k, f0)) - bound_nm
+    if over(0.0) > 0:
+        return None
+    hi = 1.0
+    while over(hi) < 0:
+        hi *= 2.0
+    return brentq(over, 0.0, hi, xtol=1e-9)
+
+
+def bound_job(arm_name, bound_nm, k):
+    """One spring on a bound: the verified optimum of the spring of stiffness ``k`` whose
+    peak torque is ``bound_nm``."""
+    f0 = pre_stress_at_bound(arm_name, k, bound_nm)
+    if f0 is None:
+        return {"arm": arm_name, "bound_Nm": bound_nm, "k_N_per_m": k, "f0_N": None,
+                "optimum_s": None, "reason": "stiffer than the bound at no pre-stress"}
+    row = optimum_job(arm_name, k, f0, 0.0)
+    row["bound_Nm"] = bound_nm
+    return row
+
+
+def refine_job(arm_name, bound_nm, k_lo, k_hi):
+    """The fastest spring on a bound between two stiffnesses: the scan's best and its
+    neighbours bracket it (time along a bound is unimodal on the scan); Brent's bounded
+    search to 0.5 N/m.  The best evaluated spring's row, with ``search`` "refined"."""
+    from scipy.optimize import minimize_scalar
+    rows = []
+
+    def time_of(k):
+        row = bound_job(arm_name, bound_nm, float(k))
+        rows.append(row)
+        return row["optimum_s"] if row["optimum_s"] is not None else math.inf
+    minimize_scalar(time_of, bounds=(k_lo, k_hi), method="bounded",
+                    options={"xatol": 0.5, "maxiter": 20})
+    best = min(rows, key=lambda r: r["optimum_s"] if r["optimum_s"] is not None else math.inf)
+    return {**best, "search": "refined", "evaluations": len(rows)}
 
 
 def optimum_job(arm_name, k, f0, obstacle_budget):
@@ -63,15 +128,12 @@ def optimum_job(arm_name, k, f0, obstacle_budget):
                                               if arm.ndof == 2 else {}))(
         arm.default_start, arm.default_goal)
     check = verify(arm, res)
-    from resarm_drake.arms.fast import FastArm
-    fast = FastArm(arm.params)
-    q1 = np.linspace(arm.joint_lower[0], arm.joint_upper[0], 2001)
     row = {"arm": arm_name, "spring": "none" if k is None else "appendix A",
            "k_N_per_m": k, "f0_N": f0, "status": res.status.value,
            "optimum_s": res.duration if res.success and check.verified else None,
            "verified": bool(check.verified), "wall_s": time.perf_counter() - t0,
            # the spring's largest torque on joint 1 over its range, beside the motor's
-           "peak_spring_torque_Nm": max(abs(fast.spring_torque(t)) for t in q1),
+           "peak_spring_torque_Nm": peak_spring_torque(arm.params),
            "motor_torque_Nm": float(arm.torque_limits[0]),
            "peak_speed_rad_s": max(check.peak_speeds) if check.peak_speeds else None,
            "top_speed_rad_s": float(np.min(np.abs(np.r_[arm.velocity_lower,
@@ -94,11 +156,16 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a 3 x 3 grid, no obstacle")
     ap.add_argument("--obstacle", type=float, default=0.0, metavar="S",
                     help="also plan around (0.8, 0, 0.2) for S seconds per point (ra2)")
+    ap.add_argument("--bounds", action="store_true",
+                    help="instead of the grid: the fastest spring along each bound on the "
+                         "spring's peak torque (BOUND_SHARES), written to spring_bounds.csv")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", default="results/spring_design")
     args = ap.parse_args(argv)
     from resarm_drake.sweep import run_sweep
 
+    if args.bounds:
+        return bounds_main(args, run_sweep)
     shares = QUICK_SHARES if args.quick else SHARES
     jobs = []
     for arm_name in ("ra1", "ra2"):
@@ -142,6 +209,54 @@ def main(argv=None):
                      if t else ""))
     _figure(rows, os.path.join(args.out, "spring_design.png"))
     print(os.path.join(args.out, "spring_design.csv"))
+    return 0
+
+
+def thesis_peak_torque(arm_name: str) -> float:
+    return peak_spring_torque(spring_params(arm_name, THESIS_K, THESIS_F0))
+
+
+def _brackets(rows) -> list:
+    """(arm, bound, k_lo, k_hi) around each bound's fastest scanned spring: its neighbours
+    on the scan (a bracket's end where the scan has none: the best itself)."""
+    out = []
+    for a, bound in sorted({(r["arm"], r["bound_Nm"]) for r in rows}):
+        mine = sorted((r for r in rows if r["arm"] == a and r["bound_Nm"] == bound
+                       and r["optimum_s"] is not None), key=lambda r: r["k_N_per_m"])
+        if len(mine) < 2:
+            continue
+        i = min(range(len(mine)), key=lambda j: mine[j]["optimum_s"])
+        out.append((a, bound, mine[max(i - 1, 0)]["k_N_per_m"],
+                    mine[min(i + 1, len(mine) - 1)]["k_N_per_m"]))
+    return out
+
+
+def bounds_main(args, run_sweep) -> int:
+    """``--bounds``: every ``BOUND_KS`` stiffness on every bound, per arm (``--quick``: ra1,
+    the first bound, three stiffnesses); writes ``spring_bounds.csv`` and prints the
+    fastest spring within each bound."""
+    arms = ("ra1",) if args.quick else ("ra1", "ra2")
+    shares, ks = (BOUND_SHARES[:1], BOUND_KS[1:4]) if args.quick else (BOUND_SHARES, BOUND_KS)
+    jobs = [(a, share * thesis_peak_torque(a), k) for a in arms for share in shares for k in ks]
+    rows = [{**r, "search": "scan"}
+            for r in run_sweep(bound_job, jobs, workers=args.workers) if isinstance(r, dict)]
+    rows += [r for r in run_sweep(refine_job, _brackets(rows), workers=args.workers)
+             if isinstance(r, dict)]
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, "spring_bounds.csv")
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
+        w.writeheader()
+        w.writerows(rows)
+    for a in arms:
+        for bound in sorted({r["bound_Nm"] for r in rows if r["arm"] == a}):
+            mine = [r for r in rows if r["arm"] == a and r["bound_Nm"] == bound
+                    and r["optimum_s"] is not None]
+            if mine:
+                b = min(mine, key=lambda r: r["optimum_s"])
+                print(f"{a}: peak spring torque <= {bound:.3f} Nm: fastest k {b['k_N_per_m']:g} "
+                      f"N/m, f0 {b['f0_N']:.4f} N: {b['optimum_s']:.6f} s (verified)")
+    print(path)
     return 0
 
 
@@ -192,6 +307,53 @@ def markdown_table(rows) -> str:
             out.append(f"| {f0:g} | " + " | ".join(cells) + " |")
         out.append("")
     return "\n".join(out).rstrip("\n")
+
+
+def fastest_within(rows, arm_name, bound_nm):
+    """The fastest verified spring of ``arm_name`` among ``rows`` whose peak torque is at
+    most ``bound_nm`` (+1e-9 Nm for the root finding's tolerance; None when none is)."""
+    pts = [r for r in rows if r["arm"] == arm_name and r.get("spring") != "none"
+           and r.get("optimum_s") is not None and r["peak_spring_torque_Nm"] <= bound_nm + 1e-9]
+    return min(pts, key=lambda r: r["optimum_s"]) if pts else None
+
+
+def bounds_table(grid, along) -> str:
+    """The published table of the design question (docs/arms.md): per arm and bound on the
+    spring's peak torque (``BOUND_SHARES`` of the thesis's spring's), the fastest verified
+    spring within it, of the grid (``grid``: spring_design.csv's rows) and of the springs
+    on the bound (``along``: spring_bounds.csv's), and how much slower the thesis's is."""
+    out = ["| arm | peak spring torque at most [Nm] | fastest of the grid: k [N/m], f0 [N], "
+           "time [s] | fastest on the bound: k, f0, time | the thesis's spring |",
+           "|---|---|---|---|---|"]
+    for arm_name in ("ra1", "ra2"):
+        thesis = [r for r in grid if r["arm"] == arm_name and r["k_N_per_m"] == THESIS_K
+                  and r["f0_N"] == THESIS_F0]
+        for bound in sorted({r["bound_Nm"] for r in along if r["arm"] == arm_name}):
+            cells = []
+            for b in (fastest_within(grid, arm_name, bound),
+                      fastest_within([r for r in along if r["bound_Nm"] == bound], arm_name,
+                                     bound)):
+                cells.append("none verified" if b is None else
+                             f"{b['k_N_per_m']:.4g}, {b['f0_N']:.4g}, {b['optimum_s']:.6f}"
+                             + (" h" if b.get("speed_limited") else ""))
+            best = [b for b in (fastest_within(grid, arm_name, bound),
+                                fastest_within(along, arm_name, bound)) if b is not None]
+            gap = ""
+            if best and thesis and thesis[0]["optimum_s"] is not None:
+                t, b = thesis[0], min(best, key=lambda r: r["optimum_s"])
+                gap = (f"{100 * (t['optimum_s'] / b['optimum_s'] - 1):+.3f} %"
+                       if t["peak_spring_torque_Nm"] <= bound + 1e-9 else "beyond the bound")
+            out.append(f"| {arm_name} | {bound:.3f} | {cells[0]} | {cells[1]} | {gap} |")
+    return "\n".join(out)
+
+
+def _results(name):
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", name)
+
+
+#: docs_tables.py's tables of this study beside ``markdown_table``: (page, renderer)
+TABLES = {"spring_bounds": ("docs/arms.md", lambda: bounds_table(
+    load_runs(_results("spring_design.csv")), load_runs(_results("spring_bounds.csv"))))}
 
 
 def _figure(rows, path):

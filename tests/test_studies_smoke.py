@@ -140,3 +140,21 @@ def test_bench_steering_kinds_reports_the_hosts_share_of_the_cpus(tmp_path, monk
     assert bench.cpu_times(str(tmp_path / "missing")) is None
     (tmp_path / "odd").write_text("intr 1 2 3\n")
     assert bench.cpu_times(str(tmp_path / "odd")) is None
+
+
+def test_spring_bounds_keep_every_spring_on_its_bound(tmp_path):
+    """``study_spring_design.py --bounds``: each spring's pre-stress is the one at which its
+    peak torque meets the bound (brentq's xtol 1e-9 N on f0 moves the peak by < 1e-9 Nm),
+    and each row's optimum is verified or says why not."""
+    p = subprocess.run([sys.executable, str(STUDIES / "study_spring_design.py"), "--bounds",
+                        "--quick", "--out", str(tmp_path)], capture_output=True, text=True,
+                       timeout=900, env={**__import__("os").environ, "MPLBACKEND": "Agg"})
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    rows = list(csv.DictReader((tmp_path / "spring_bounds.csv").open()))
+    assert [r["search"] for r in rows] == ["scan"] * 3 + ["refined"]
+    for r in rows:
+        if r["f0_N"]:
+            assert abs(float(r["peak_spring_torque_Nm"]) - float(r["bound_Nm"])) < 1e-8
+            assert r["verified"] == "True" or r["reason"]
+        else:
+            assert r["reason"]
