@@ -248,6 +248,9 @@ def bounds_main(args, run_sweep) -> int:
         w = csv.DictWriter(f, fieldnames=sorted({k for r in rows for k in r}))
         w.writeheader()
         w.writerows(rows)
+    grid = os.path.join(args.out, "spring_design.csv")
+    if os.path.exists(grid):  # the grid's figure with the bounds drawn on it
+        _figure(load_runs(grid), os.path.join(args.out, "spring_design.png"), rows)
     for a in arms:
         for bound in sorted({r["bound_Nm"] for r in rows if r["arm"] == a}):
             mine = [r for r in rows if r["arm"] == a and r["bound_Nm"] == bound
@@ -356,7 +359,9 @@ TABLES = {"spring_bounds": ("docs/arms.md", lambda: bounds_table(
     load_runs(_results("spring_design.csv")), load_runs(_results("spring_bounds.csv"))))}
 
 
-def _figure(rows, path):
+def _figure(rows, path, bounds=()):
+    """The contour figure of the grid's optima; with ``bounds`` (spring_bounds.csv's rows)
+    also each bound's line of equal peak spring torque and the fastest spring on it."""
     from matplotlib.figure import Figure
     fig = Figure(figsize=(10, 4.2))
     axes = fig.subplots(1, 2)
@@ -376,6 +381,8 @@ def _figure(rows, path):
             if held:
                 ax.plot([r["k_N_per_m"] for r in held], [r["f0_N"] for r in held], "wo",
                         ms=4, mfc="none", label="held at the top speed")
+        _bounds_on(ax, [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"],
+                   [r for r in bounds if r["arm"] == arm_name])
         lost = [r for r in rows if r["arm"] == arm_name and r["spring"] != "none"
                 and r["optimum_s"] is None]
         if lost:
@@ -390,6 +397,25 @@ def _figure(rows, path):
         ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+
+
+def _bounds_on(ax, grid, bounds):
+    """Each bound's line of equal peak spring torque over the grid, and its fastest spring."""
+    if not bounds or len(grid) < 3:
+        return
+    k = np.array([r["k_N_per_m"] for r in grid])
+    f0 = np.array([r["f0_N"] for r in grid])
+    peak = np.array([r["peak_spring_torque_Nm"] for r in grid])
+    levels = sorted({r["bound_Nm"] for r in bounds})
+    lines = ax.tricontour(k, f0, peak, levels=levels, colors="w", linewidths=0.8,
+                          linestyles="--")
+    ax.clabel(lines, fmt=lambda v: f"{v:.2f} Nm", fontsize=6)
+    for i, level in enumerate(levels):
+        best = fastest_within([r for r in bounds if r["bound_Nm"] == level],
+                              grid[0]["arm"], level)
+        if best is not None:
+            ax.plot(best["k_N_per_m"], best["f0_N"], "wD", ms=5,
+                    label="fastest within each peak-torque bound" if i == 0 else None)
 
 
 if __name__ == "__main__":
