@@ -60,11 +60,10 @@ def spring_params(arm_name: str, k: float | None, f0: float | None):
 
 
 def peak_spring_torque(params) -> float:
-    """The spring's largest |torque| on joint 1 over joint 1's range [Nm]."""
-    from resarm_drake.arms.fast import FastArm
-    fast = FastArm(params)
-    q1 = np.linspace(*params.joint_limits[0], 2001)
-    return max(abs(fast.spring_torque(t)) for t in q1)
+    """The spring's largest |torque| on joint 1 over joint 1's range [Nm] (what an arm
+    file's ``spring.max_torque`` bounds)."""
+    from resarm_drake.arms.armfile import peak_spring_torque as peak
+    return peak(params)
 
 
 def pre_stress_at_bound(arm_name: str, k: float, bound_nm: float):

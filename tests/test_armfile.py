@@ -200,6 +200,8 @@ BAD = {
                          "links[0].mass [kg] must be finite"),
     "a 1 mm link": (lambda d: d["links"][1].update(length=0.001),
                     "links[1].length [m] must be at least"),
+    "a spring rated at no torque": (lambda d: d["spring"].update(max_torque=0.0),
+                                    "spring.max_torque [Nm] must be > 0"),
 }
 
 
@@ -230,6 +232,8 @@ BAD_MODELS = {
         lambda d: d["motors"][1].update(max_motor_torque=1e6), None, "rad/s^2, beyond"),
     "a spring far too stiff for the arm": (
         lambda d: d["spring"].update(k=1e6), None, "spring is too stiff"),
+    "a spring stronger than its rating": (
+        lambda d: d["spring"].update(max_torque=1.0), None, "beyond its max_torque 1 Nm"),
     "a URDF that is not XML": (lambda d: None, '<robot name="x"><link', "Drake cannot read it"),
     "a URDF that is text": (lambda d: None, "hello\n", "Drake cannot read it"),
     "a one-dof URDF for two links": (lambda d: None, _urdf_of("ra1"), "no body named 'link2'"),
@@ -305,3 +309,36 @@ def test_collocate_takes_an_arm_file(proto_file, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["arm"] == "proto2"
     assert code == (0 if out["verified"] else 1)
+
+
+@pytest.mark.parametrize("table", [False, True])
+def test_a_spring_within_its_rating_loads_and_keeps_it(table, tmp_path):
+    """``spring.max_torque`` at the spring's own peak torque over joint 1's range (the
+    thesis's spring: 2.0328 Nm) loads, and the file written back keeps it; 1 % below it
+    is refused."""
+    from resarm_drake.arms.armfile import ARMS, arm_dict, parse_arm, peak_spring_torque
+    data = arm_dict(ARMS["ra1"])
+    data.pop("urdf", None)
+    if table:  # the same spring as a torque table on 2001 angles over the joint's range
+        lo, hi = ARMS["ra1"].joint_limits[0]
+        from resarm_drake.arms.fast import FastArm, spring_torque_and_slope
+        P = FastArm(ARMS["ra1"]).P
+        data["spring"] = {"torque_table": {
+            "angle_start": lo, "angle_step": (hi - lo) / 2000,
+            "torque": [spring_torque_and_slope(float(t), P)[0]
+                       for t in np.linspace(lo, hi, 2001)]}}
+    peak = peak_spring_torque(parse_arm({**data, "name": "peak_probe"}))
+    assert 2.03 < peak < 2.04
+    for name, rating, loads in ((f"rated_{table}", peak, True),
+                                (f"overrated_{table}", 0.99 * peak, False)):
+        data.update(name=name)
+        data["spring"]["max_torque"] = rating
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump(data))
+        if loads:
+            arm = rd.load_arm(str(path))
+            assert arm.params.spring.max_torque == rating
+            assert arm_dict(arm.params)["spring"]["max_torque"] == rating
+        else:
+            with pytest.raises(ParameterError, match="beyond its max_torque"):
+                rd.load_arm(str(path))

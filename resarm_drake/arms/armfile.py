@@ -137,13 +137,19 @@ def _pairs(where: str, raw, n: int, unit: str) -> tuple:
 
 
 def _spring(raw, joint1) -> SpringParams | SpringTable | None:
-    """The spring of an arm file: Appendix A's mechanism, a torque table, or none."""
+    """The spring of an arm file: Appendix A's mechanism, a torque table, or none; either
+    with an optional ``max_torque`` (its rated strength, ``check_well_posed`` holds it)."""
     if raw is None:
         return None
+    max_torque = None
+    if isinstance(raw, dict) and "max_torque" in raw:
+        max_torque = _number("spring.max_torque", raw["max_torque"], "Nm", _POSITIVE)
+        raw = {k: v for k, v in raw.items() if k != "max_torque"}
     if not (isinstance(raw, dict) and "torque_table" in raw):
-        return SpringParams(**_record("spring", raw, SPRING_FIELDS))
+        return SpringParams(**_record("spring", raw, SPRING_FIELDS), max_torque=max_torque)
     if set(raw) != {"torque_table"}:
-        raise ParameterError("spring: a torque_table stands alone (no other spring field)")
+        raise ParameterError("spring: a torque_table stands alone (no other spring field "
+                             "than max_torque)")
     raw = raw["torque_table"]
     if not isinstance(raw, dict):
         raise ParameterError(f"spring.torque_table must be a mapping of angle_start, angle_step "
@@ -155,7 +161,7 @@ def _spring(raw, joint1) -> SpringParams | SpringTable | None:
                              f"got {len(torque)}")
     torque = tuple(_number(f"{where}.torque[{k}]", v, "Nm") for k, v in enumerate(torque))
     fields = _record(where, {k: v for k, v in raw.items() if k != "torque"}, TABLE_FIELDS)
-    table = SpringTable(fields["angle_start"], fields["angle_step"], torque)
+    table = SpringTable(fields["angle_start"], fields["angle_step"], torque, max_torque)
     if table.angle_start > joint1[0] or table.angle_end < joint1[1]:
         raise ParameterError(f"{where}: its angles [{table.angle_start:g}, {table.angle_end:g}] "
                              f"rad must cover joint_limits[0] [{joint1[0]:g}, {joint1[1]:g}]")
@@ -387,10 +393,14 @@ def _spring_dict(spring, rec):
     if spring is None:
         return None
     if isinstance(spring, SpringTable):
-        return {"torque_table": {"angle_start": spring.angle_start,
-                                 "angle_step": spring.angle_step,
-                                 "torque": list(spring.torque)}}
-    return rec(spring, SPRING_FIELDS)
+        out = {"torque_table": {"angle_start": spring.angle_start,
+                                "angle_step": spring.angle_step,
+                                "torque": list(spring.torque)}}
+    else:
+        out = rec(spring, SPRING_FIELDS)
+    if spring.max_torque is not None:
+        out["max_torque"] = float(spring.max_torque)
+    return out
 
 
 def arm_dict(p: ArmParams) -> dict:
@@ -516,6 +526,17 @@ def check_fast_path(model, states: int = 5, seed: int = 0, tol: float = 1e-9):
     return worst
 
 
+def peak_spring_torque(params, points: int = 2001) -> float:
+    """The spring's largest |torque| on joint 1 over joint 1's range [Nm], on ``points``
+    evenly spaced angles with both limits (0 without a spring; joint 1 must have limits)."""
+    from .fast import FastArm, spring_torque_and_slope
+    if params.spring is None:
+        return 0.0
+    P = FastArm(params).P
+    return max(abs(spring_torque_and_slope(float(t), P)[0])
+               for t in np.linspace(*params.joint_limits[0], points))
+
+
 #: Bounds that keep an arm's model well posed for the steering's fixed-step integration
 #: and the reference's: the fastest acceleration within the limits [rad/s^2] (the thesis
 #: arms reach about 600), the spring's fastest small oscillation [rad/s] (about 14 on the
@@ -551,6 +572,10 @@ def check_well_posed(model):
     spring = [spring_torque_and_slope(float(t), fast.P) for t in q1]
     torque_s = max(abs(ts) for ts, _ in spring)
     slope = max(abs(k) for _, k in spring)
+    rated = getattr(model.params.spring, "max_torque", None)
+    if rated is not None and (peak := peak_spring_torque(model.params)) > rated:
+        raise ParameterError(f"{name}: its spring puts up to {peak:.6g} Nm on joint 1 over "
+                             f"the joint's range, beyond its max_torque {rated:g} Nm")
     J = model.motor_jacobian
     axis = model.torque_limits + model.coulomb
     from .fast.layout import gravity_bound
@@ -571,5 +596,5 @@ def check_well_posed(model):
 #: under its own name).
 ARMS: dict[str, ArmParams] = {name: builtin(name) for name in ("linear1", "ra1", "ra2")}
 
-__all__ = ["ARMS", "arm_dict", "builtin", "check_fast_path", "check_well_posed", "dump_arm", "load_arm_file", "parse_arm",
-           "urdf_text", "write_urdf"]
+__all__ = ["ARMS", "arm_dict", "builtin", "check_fast_path", "check_well_posed", "dump_arm",
+           "load_arm_file", "parse_arm", "peak_spring_torque", "urdf_text", "write_urdf"]

@@ -106,6 +106,9 @@ class SpringParams:
     k: float  # N/m, spring stiffness
     l0: float  # m, initial spring length
     f0: float  # N, pre-stress in the spring
+    #: Nm, the largest torque the mechanism may put on joint 1 (its rated strength: the
+    #: spring's force, the cable's and the pulleys'); None: none stated
+    max_torque: float | None = None
 
     def __post_init__(self):
         if min(self.r1, self.r2, self.ratio, self.k) <= 0:
@@ -125,6 +128,7 @@ class SpringTable:
     angle_start: float  # rad, the first angle
     angle_step: float  # rad, the spacing of the angles
     torque: tuple  # Nm, the torque at each angle (at least 3)
+    max_torque: float | None = None  # Nm, as SpringParams.max_torque
 
     def __post_init__(self):
         t = tuple(float(v) for v in self.torque)
