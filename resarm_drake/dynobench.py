@@ -166,6 +166,37 @@ def _defect_and_jacobian(z, P, dt):
     return d, jac
 
 
+@njit(cache=True)
+def _block_defects(z, P, dt, m):
+    """The Euler defects of ``m`` consecutive steps, z = [x_0, u_0, x_1, u_1, ..., x_m]
+    (step i reads z[5 i : 5 i + 9])."""
+    out = np.empty(4 * m)
+    for i in range(m):
+        out[4 * i:4 * i + 4] = _defect(z[5 * i:5 * i + 9], P, dt)
+    return out
+
+
+@njit(cache=True)
+def _block_defects_and_jacobian(z, P, dt, m):
+    """``_block_defects`` and their Jacobian (4 m, 5 m + 4), nonzero on ``_block_pattern``."""
+    out = np.empty(4 * m)
+    jac = np.zeros((4 * m, 5 * m + 4))
+    for i in range(m):
+        d, j = _defect_and_jacobian(z[5 * i:5 * i + 9], P, dt)
+        out[4 * i:4 * i + 4] = d
+        jac[4 * i:4 * i + 4, 5 * i:5 * i + 9] = j
+    return out, jac
+
+
+def _block_pattern(m: int) -> list:
+    return [(4 * i + r, 5 * i + c) for i in range(m) for r in range(4) for c in range(9)]
+
+
+#: Steps per defect constraint: one Python call per block and evaluation, the sparsity
+#: pattern keeping SNOPT's Jacobian as sparse as one constraint per step.
+BLOCK = 10
+
+
 def rollout(P, start, actions) -> np.ndarray:
     """Dynobench's Euler steps from ``start`` under ``actions`` (one torque per step),
     angles wrapped after each step: the states (len(actions) + 1, 4)."""
@@ -221,28 +252,25 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
                    dt=DT):
     """SNOPT on the Euler transcription with ``steps`` steps of ``dt`` from the guess; returns
     (success, states (steps + 1, 4), actions (steps,))."""
-    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
     from pydrake.solvers import MathematicalProgram, SnoptSolver
 
-    from .steering.solvers import snopt_options
+    from .steering.solvers import add_sparse_constraint, snopt_options
 
     prog = MathematicalProgram()
     X = prog.NewContinuousVariables(steps + 1, 4, "x")
     U = prog.NewContinuousVariables(steps, 1, "u")
 
-    def defect(t):
-        if t.dtype == object:
-            d, jac = _defect_and_jacobian(ExtractValue(t).reshape(-1), P, dt)
-            return InitializeAutoDiff(d, jac @ ExtractGradient(t)).reshape(-1)
-        return _defect(np.asarray(t, dtype=float), P, dt)
-
-    # one constraint per step: SNOPT sees each step's sparse 4 x 9 Jacobian (blocks of ten
-    # steps, one callback each, made the first swing-up solve 5x slower)
-    zero = np.zeros(4)
     for k in range(steps):
         prog.AddBoundingBoxConstraint(-umax, umax, U[k])
         prog.AddBoundingBoxConstraint(-vmax + SPEED_MARGIN, vmax - SPEED_MARGIN, X[k + 1, 2:])
-        prog.AddConstraint(defect, zero, zero, np.concatenate([X[k], U[k], X[k + 1]]))
+    # the defects in blocks of BLOCK steps, each with its sparsity pattern (without one, a
+    # block's Jacobian reads as dense and the swing-up's first solve was 5x slower)
+    for k0 in range(0, steps, BLOCK):
+        m = min(BLOCK, steps - k0)
+        z = np.concatenate([v for k in range(k0, k0 + m) for v in (X[k], U[k])] + [X[k0 + m]])
+        add_sparse_constraint(prog, lambda v, m=m: _block_defects_and_jacobian(v, P, dt, m),
+                              np.zeros(4 * m), np.zeros(4 * m), z, _block_pattern(m),
+                              value=lambda v, m=m: _block_defects(v, P, dt, m))
     prog.AddBoundingBoxConstraint(start, start, X[0])
     box = np.array([GOAL_ANGLE, GOAL_ANGLE, GOAL_SPEED, GOAL_SPEED])
     prog.AddBoundingBoxConstraint(goal - box, goal + box, X[steps])
@@ -257,17 +285,20 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
             np.asarray(result.GetSolution(U)).reshape(-1))
 
 
-#: The first program of a descent runs on steps this many times Dynobench's (half as many
-#: variables, a coarser model of the same motion); its answer, resampled, starts the true
-#: model's program (1 or 0: none).
-COARSE = 2
+#: The first program of a descent runs on steps this many times Dynobench's, then on steps
+#: of each next factor, each from the last answer (resampled), and last on Dynobench's own:
+#: coarser models of the same motion, with fewer variables.  From a straight line over
+#: 3.85-4.37 s on the three problems without obstacles (9 cases), 4 -> 2 -> 1 solved every
+#: one in 2.7-4.9 s, 2 -> 1 in 4.1-12.2 s (both with a test run beside them).
+COARSE = (4, 2)
 
 
 def _first_solution(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations):
-    """A descent's first program: on the coarse steps from the guess, then on Dynobench's
-    from that answer (or from the guess, where the coarse program fails)."""
-    if COARSE > 1:
-        coarse = max(2, steps // COARSE)
+    """A descent's first program: on the coarse steps of each ``COARSE`` factor from the
+    guess, then on Dynobench's, each from the last answer (or the guess, where none
+    succeeded)."""
+    for factor in COARSE:
+        coarse = max(2, steps // factor)
         cx, cu = _resample(guess_x, guess_u, coarse)
         ok, X, U = _transcription(P, start, goal, coarse, cx, cu, vmax, umax, max_iterations,
                                   DT * steps / coarse)
@@ -347,13 +378,20 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
     rng = np.random.default_rng(seed)
     goal = _nearest_goal(problem.start, problem.goal)
 
+    from .interrupts import ChildWorker
+    with ChildWorker() as worker:
+        return _descend(problem, arm, P, vmax, umax, stop, t0, end, rng, goal, worker,
+                        progress)
+
+
+def _descend(problem, arm, P, vmax, umax, stop, t0, end, rng, goal, worker, progress):
+    """``solve``'s descents, each program in ``worker`` (one child process for all)."""
     def straight_line(steps):
         s = np.linspace(0.0, 1.0, steps + 1)
         xs = problem.start + np.outer(s, goal - problem.start)
         xs[:, 2:] = (goal[:2] - problem.start[:2]) / (steps * DT)
         return xs, np.zeros(steps)
 
-    from .interrupts import run_interruptible
     steps = int(round(rng.uniform(*FIRST_DURATION_S) / DT))
     xs, us = straight_line(steps)
     best = None  # (actions, states, check): the fewest steps of every descent
@@ -365,11 +403,12 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
             break
         ta = time.perf_counter()
         # SNOPT cannot be told a deadline (its "Time limit" is not read here): each program
-        # runs in a child process that the budget's end, or a stop, ends at once
+        # runs in a child process that the budget's end, or a stop, ends at once (one
+        # process for every program: a fresh one costs seconds of imports)
         program = _first_solution if cur is None else _transcription
-        answer = run_interruptible(program, (P, problem.start, goal, steps, xs, us,
-                                             vmax, umax, 3000),
-                                   stop=lambda: stop() or time.perf_counter() >= end)
+        answer = worker.call(program, (P, problem.start, goal, steps, xs, us, vmax, umax,
+                                       3000),
+                             stop=lambda: stop() or time.perf_counter() >= end)
         if answer is None:
             tried.append((steps, False, time.perf_counter() - ta))
             break

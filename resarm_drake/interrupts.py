@@ -139,12 +139,101 @@ def run_interruptible(fn, args=(), kwargs=None, stop=None):
                 pass
 
 
-def child_main() -> int:
-    """The child of ``run_interruptible``: one pickled call on stdin, its pickled answer
-    (``("ok", value)`` or ``("error", exception)``) on what was stdout; what the call prints
-    (SNOPT writes to descriptor 1) goes to stderr."""
+class ChildWorker:
+    """``run_interruptible``'s child kept for many calls: one process (its imports and
+    compiled kernels loaded once) answers call after call; ``call`` returns None when
+    ``stop()`` turned True first, and the child is then ended at once (the next call
+    starts another).  Started at construction, so that its imports overlap the caller's
+    work; ``close()`` (or the ``with`` block's end) ends it."""
+
+    def __init__(self):
+        self._proc = None
+        self._start()
+
+    def _start(self):
+        import subprocess
+        import sys
+        self._proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker",
+                                       "--serve"], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, start_new_session=True)
+
+    def call(self, fn, args=(), kwargs=None, stop=None):
+        """``fn(*args, **kwargs)`` in the child (see ``run_interruptible``)."""
+        import pickle
+        if self._proc is None or self._proc.poll() is not None:
+            self._end()
+            self._start()
+        proc, box = self._proc, {}
+        payload = pickle.dumps((fn, tuple(args), dict(kwargs or {})))
+
+        def exchange():
+            try:
+                proc.stdin.write(len(payload).to_bytes(8, "little") + payload)
+                proc.stdin.flush()
+                size = int.from_bytes(_read_exactly(proc.stdout, 8), "little")
+                box["answer"] = _read_exactly(proc.stdout, size)
+            except (OSError, ValueError, EOFError):  # ended by _end, or the child died
+                pass
+
+        talk = threading.Thread(target=exchange, daemon=True)
+        talk.start()
+        while talk.is_alive():
+            if stop is not None and stop():
+                self._end()
+                return None
+            talk.join(POLL_S)
+        try:
+            kind, value = pickle.loads(box["answer"])
+        except Exception:  # noqa: BLE001 - no answer, or a torn one
+            code = proc.poll()
+            self._end()
+            if stop is not None and stop():
+                return None
+            raise RuntimeError(f"the child process ended with code {code} before "
+                               "answering") from None
+        if kind == "error":
+            raise value
+        return value
+
+    def _end(self):
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        for stream in (proc.stdin, proc.stdout):
+            try:
+                stream.close()
+            except (OSError, ValueError):
+                pass
+
+    def close(self):
+        self._end()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def _read_exactly(stream, size: int) -> bytes:
+    data = b""
+    while len(data) < size:
+        chunk = stream.read(size - len(data))
+        if not chunk:
+            raise EOFError("the child's answer ended early")
+        data += chunk
+    return data
+
+
+def _child_setup():
+    """The child's signals (the parent decides) and streams: returns the stream its answers
+    go to (what was stdout); what its calls print (SNOPT writes to descriptor 1) goes to
+    stderr."""
     import os
-    import pickle
     import sys
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides
     for name in ("SIGTERM", "SIGHUP"):
@@ -154,19 +243,48 @@ def child_main() -> int:
     answer = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    fn, args, kwargs = pickle.load(sys.stdin.buffer)
+    return answer
+
+
+def _answer_of(request: bytes | None, fn=None, args=(), kwargs=None) -> bytes:
+    """The pickled ``("ok", value)`` or ``("error", exception)`` of one call."""
+    import pickle
     try:
-        out = ("ok", fn(*args, **kwargs))
+        if request is not None:
+            fn, args, kwargs = pickle.loads(request)
+        out = ("ok", fn(*args, **(kwargs or {})))
     except BaseException as exc:  # handed to the parent, which raises it
         out = ("error", exc)
     try:
-        data = pickle.dumps(out)
+        return pickle.dumps(out)
     except Exception as exc:  # noqa: BLE001
-        data = pickle.dumps(("error", RuntimeError(f"the child's answer does not pickle: "
+        return pickle.dumps(("error", RuntimeError(f"the child's answer does not pickle: "
                                                    f"{exc}")))
-    answer.write(data)
-    answer.flush()
-    return 0
 
 
-__all__ = ["InterruptFlag", "SIGNALS", "child_main", "end_with_parent", "run_interruptible"]
+def child_main(serve: bool = False) -> int:
+    """The child of ``run_interruptible``: one pickled call on stdin, its pickled answer
+    (``("ok", value)`` or ``("error", exception)``) on what was stdout.  ``serve``: the
+    child of a ``ChildWorker``, calls and answers each framed by its length (8 bytes,
+    little-endian) until stdin ends."""
+    import pickle
+    import sys
+    answer = _child_setup()
+    if not serve:
+        fn, args, kwargs = pickle.load(sys.stdin.buffer)
+        answer.write(_answer_of(None, fn, args, kwargs))
+        answer.flush()
+        return 0
+    while True:
+        try:
+            size = int.from_bytes(_read_exactly(sys.stdin.buffer, 8), "little")
+            request = _read_exactly(sys.stdin.buffer, size)
+        except EOFError:  # the parent is done
+            return 0
+        data = _answer_of(request)
+        answer.write(len(data).to_bytes(8, "little") + data)
+        answer.flush()
+
+
+__all__ = ["ChildWorker", "InterruptFlag", "SIGNALS", "child_main", "end_with_parent",
+           "run_interruptible"]

@@ -1,0 +1,39 @@
+"""``ChildWorker``: one child process answers many calls; a stop ends it at once and the next
+call starts another; the child's exceptions are raised in the caller."""
+
+import math
+import os
+import time
+
+import pytest
+
+from resarm_drake.interrupts import ChildWorker
+
+
+def test_one_child_answers_call_after_call():
+    with ChildWorker() as worker:
+        pids = {worker.call(os.getpid) for _ in range(3)}
+        assert len(pids) == 1 and os.getpid() not in pids
+        assert worker.call(math.hypot, (3.0, 4.0)) == 5.0
+        assert worker.call(sorted, ([3, 1, 2],), {"reverse": True}) == [3, 2, 1]
+
+
+def test_an_exception_in_the_child_is_raised_here_and_the_child_goes_on():
+    with ChildWorker() as worker:
+        pid = worker.call(os.getpid)
+        with pytest.raises(ValueError, match="math domain error"):
+            worker.call(math.sqrt, (-1.0,))
+        assert worker.call(os.getpid) == pid
+
+
+def test_a_stop_ends_the_child_at_once_and_the_next_call_starts_another():
+    with ChildWorker() as worker:
+        pid = worker.call(os.getpid)
+        t0 = time.perf_counter()
+        deadline = t0 + 0.5
+        # (the child imports the function by name: a library one, not this module's)
+        assert worker.call(time.sleep, (30.0,), stop=lambda: time.perf_counter() > deadline) is None
+        assert time.perf_counter() - t0 < 10.0  # not the call's 30 s: the child was ended
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)  # gone
+        assert worker.call(os.getpid) != pid
