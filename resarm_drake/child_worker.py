@@ -1,11 +1,9 @@
-"""The child process of ``resarm_drake.interrupts.run_interruptible``:
-``python -m resarm_drake.child_worker`` (one pickled call on stdin, its answer on stdout);
-with ``--serve``, a ``ChildWorker``'s (calls and answers framed by their lengths)."""
+"""The child process of ``resarm_drake.interrupts.ChildWorker`` (and so of
+``run_interruptible``): ``python -m resarm_drake.child_worker``, calls on stdin and their
+answers on stdout, each framed by its length."""
 
 from __future__ import annotations
 
 if __name__ == "__main__":
-    import sys
-
     from resarm_drake.interrupts import child_main
-    raise SystemExit(child_main(serve="--serve" in sys.argv[1:]))
+    raise SystemExit(child_main())

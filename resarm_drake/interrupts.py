@@ -92,56 +92,15 @@ def run_interruptible(fn, args=(), kwargs=None, stop=None):
     The child (``resarm_drake.child_worker``) is a process of its own in a session of
     its own: a signal to the command's process group (``timeout``, a closed terminal, a job
     manager) reaches this process alone, which decides, and multiprocessing's spawn and its
-    resource tracker (which such a signal kills, with tracebacks) are not involved."""
-    import pickle
-    import subprocess
-    import sys
-    payload = pickle.dumps((fn, tuple(args), dict(kwargs or {})))
-    proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker"],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            start_new_session=True)
-    box = {}
-
-    def exchange():
-        try:
-            proc.stdin.write(payload)
-            proc.stdin.close()
-            box["answer"] = proc.stdout.read()
-        except (OSError, ValueError):  # ended by the finally below
-            pass
-
-    talk = threading.Thread(target=exchange, daemon=True)
-    talk.start()
-    try:
-        while talk.is_alive():
-            if stop is not None and stop():
-                return None
-            talk.join(POLL_S)
-        code = proc.wait()
-        try:
-            kind, value = pickle.loads(box.get("answer", b""))
-        except Exception:  # noqa: BLE001 - no answer, or a torn one
-            if stop is not None and stop():
-                return None
-            raise RuntimeError(f"the child process ended with code {code} before "
-                               "answering") from None
-        if kind == "error":
-            raise value
-        return value
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
-        for stream in (proc.stdin, proc.stdout):
-            try:
-                stream.close()
-            except (OSError, ValueError):
-                pass
+    resource tracker (which such a signal kills, with tracebacks) are not involved.  Many
+    calls: ``ChildWorker`` keeps one child for all."""
+    with ChildWorker() as worker:
+        return worker.call(fn, args, kwargs, stop)
 
 
 class ChildWorker:
-    """``run_interruptible``'s child kept for many calls: one process (its imports and
-    compiled kernels loaded once) answers call after call; ``call`` returns None when
+    """A child process for many calls (``run_interruptible``'s, kept): one process (its
+    imports and compiled kernels loaded once) answers call after call; ``call`` returns None when
     ``stop()`` turned True first, and the child is then ended at once (the next call
     starts another).  Started at construction, so that its imports overlap the caller's
     work; ``close()`` (or the ``with`` block's end) ends it."""
@@ -153,9 +112,9 @@ class ChildWorker:
     def _start(self):
         import subprocess
         import sys
-        self._proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker",
-                                       "--serve"], stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, start_new_session=True)
+        self._proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker"],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                      start_new_session=True)
 
     def call(self, fn, args=(), kwargs=None, stop=None):
         """``fn(*args, **kwargs)`` in the child (see ``run_interruptible``)."""
@@ -246,13 +205,12 @@ def _child_setup():
     return answer
 
 
-def _answer_of(request: bytes | None, fn=None, args=(), kwargs=None) -> bytes:
-    """The pickled ``("ok", value)`` or ``("error", exception)`` of one call."""
+def _answer_of(request: bytes) -> bytes:
+    """The pickled ``("ok", value)`` or ``("error", exception)`` of one pickled call."""
     import pickle
     try:
-        if request is not None:
-            fn, args, kwargs = pickle.loads(request)
-        out = ("ok", fn(*args, **(kwargs or {})))
+        fn, args, kwargs = pickle.loads(request)
+        out = ("ok", fn(*args, **kwargs))
     except BaseException as exc:  # handed to the parent, which raises it
         out = ("error", exc)
     try:
@@ -262,19 +220,12 @@ def _answer_of(request: bytes | None, fn=None, args=(), kwargs=None) -> bytes:
                                                    f"{exc}")))
 
 
-def child_main(serve: bool = False) -> int:
-    """The child of ``run_interruptible``: one pickled call on stdin, its pickled answer
-    (``("ok", value)`` or ``("error", exception)``) on what was stdout.  ``serve``: the
-    child of a ``ChildWorker``, calls and answers each framed by its length (8 bytes,
-    little-endian) until stdin ends."""
-    import pickle
+def child_main() -> int:
+    """The child of a ``ChildWorker``: calls on stdin and their pickled answers
+    (``("ok", value)`` or ``("error", exception)``) on what was stdout, each framed by its
+    length (8 bytes, little-endian), until stdin ends."""
     import sys
     answer = _child_setup()
-    if not serve:
-        fn, args, kwargs = pickle.load(sys.stdin.buffer)
-        answer.write(_answer_of(None, fn, args, kwargs))
-        answer.flush()
-        return 0
     while True:
         try:
             size = int.from_bytes(_read_exactly(sys.stdin.buffer, 8), "little")
