@@ -178,7 +178,14 @@ class ChildWorker:
         return False
 
 
+#: Largest call or answer a frame may announce [bytes]: a larger length is not a frame
+#: (stray bytes on the stream), and is refused before any memory is taken for it.
+MAX_FRAME = 1 << 28
+
+
 def _read_exactly(stream, size: int) -> bytes:
+    if not 0 <= size <= MAX_FRAME:
+        raise EOFError(f"not a frame: a length of {size} bytes")
     data = b""
     while len(data) < size:
         chunk = stream.read(size - len(data))

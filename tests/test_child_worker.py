@@ -37,3 +37,17 @@ def test_a_stop_ends_the_child_at_once_and_the_next_call_starts_another():
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)  # gone
         assert worker.call(os.getpid) != pid
+
+
+def test_a_length_that_is_no_frame_is_refused_before_reading():
+    """Stray bytes read as a frame's length (e.g. 8 bytes of a bare pickle) announce
+    petabytes: refused as no frame, not a MemoryError."""
+    import io
+    import pickle
+
+    from resarm_drake.interrupts import MAX_FRAME, _read_exactly
+    stray = int.from_bytes(pickle.dumps((math.sqrt, (2.0,), {}))[:8], "little")
+    assert stray > MAX_FRAME
+    with pytest.raises(EOFError, match="not a frame"):
+        _read_exactly(io.BytesIO(b"x" * 16), stray)
+    assert _read_exactly(io.BytesIO(b"abcdef"), 4) == b"abcd"
