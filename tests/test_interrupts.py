@@ -345,4 +345,7 @@ def test_a_resumed_run_keeps_the_polished_path_of_the_run_it_resumes(tmp_path):
     assert r.returncode == EXIT_OK, r.stderr[-2000:]
     out = json.loads(r.stdout)
     assert out["verified"] and out["duration"] <= saved["duration"] + 1e-12
-    assert any(c["source"].startswith("resumed") for c in out["classes"]), out["classes"]
+    # the saved path, verified again, is the resumed run's first answer (the polish saves
+    # each verified candidate as it comes, so the run's own seeds may then beat it)
+    when, duration, source = out["timeline"][0]
+    assert source.startswith("resumed") and duration == saved["duration"], out["timeline"]
