@@ -252,10 +252,8 @@ def bounds_main(args, run_sweep) -> int:
         _figure(load_runs(grid), os.path.join(args.out, "spring_design.png"), rows)
     for a in arms:
         for bound in sorted({r["bound_Nm"] for r in rows if r["arm"] == a}):
-            mine = [r for r in rows if r["arm"] == a and r["bound_Nm"] == bound
-                    and r["optimum_s"] is not None]
-            if mine:
-                b = min(mine, key=lambda r: r["optimum_s"])
+            b = fastest_within([r for r in rows if r["bound_Nm"] == bound], a, bound)
+            if b is not None:
                 print(f"{a}: peak spring torque <= {bound:.3f} Nm: fastest k {b['k_N_per_m']:g} "
                       f"N/m, f0 {b['f0_N']:.4f} N: {b['optimum_s']:.6f} s (verified)")
     print(path)
@@ -331,15 +329,14 @@ def bounds_table(grid, along) -> str:
         thesis = [r for r in grid if r["arm"] == arm_name and r["k_N_per_m"] == THESIS_K
                   and r["f0_N"] == THESIS_F0]
         for bound in sorted({r["bound_Nm"] for r in along if r["arm"] == arm_name}):
-            cells = []
-            for b in (fastest_within(grid, arm_name, bound),
-                      fastest_within([r for r in along if r["bound_Nm"] == bound], arm_name,
-                                     bound)):
-                cells.append("none verified" if b is None else
-                             f"{b['k_N_per_m']:.4g}, {b['f0_N']:.4g}, {b['optimum_s']:.6f}"
-                             + (" h" if b.get("speed_limited") else ""))
-            best = [b for b in (fastest_within(grid, arm_name, bound),
-                                fastest_within(along, arm_name, bound)) if b is not None]
+            found = (fastest_within(grid, arm_name, bound),
+                     fastest_within([r for r in along if r["bound_Nm"] == bound], arm_name,
+                                    bound))
+            cells = ["none verified" if b is None else
+                     f"{b['k_N_per_m']:.4g}, {b['f0_N']:.4g}, {b['optimum_s']:.6f}"
+                     + (" h" if b.get("speed_limited") else "") for b in found]
+            best = [b for b in (found[0], fastest_within(along, arm_name, bound))
+                    if b is not None]
             gap = ""
             if best and thesis and thesis[0]["optimum_s"] is not None:
                 t, b = thesis[0], min(best, key=lambda r: r["optimum_s"])

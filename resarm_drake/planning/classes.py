@@ -145,19 +145,20 @@ class Polisher:
             return None
         t0 = time.perf_counter()
         planned = segments_duration(segments)
+        labels = []  # the class of each verified candidate offered, in turn
 
         def offer(duration, segs, check):
             # each verified candidate at once: the round that follows takes seconds more
-            label = self.classify(segs)
-            self._offer(label, duration, segs, source, planned if feasible_input else None,
-                        check, quick)
-            return label
+            labels.append(self.classify(segs))
+            self._offer(labels[-1], duration, segs, source,
+                        planned if feasible_input else None, check, quick)
 
         res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
                      fast=self.fast, feasible_input=feasible_input,
                      should_stop=self.should_stop, deadline=self.deadline,
                      on_verified=offer, **(QUICK if quick else {}))
-        label = offer(res.duration, res.segments, res.check) if res.improved else None
+        # an improved polish returns the last candidate it offered: offered and classified
+        label = labels[-1] if res.improved else None
         wall = time.perf_counter() - t0
         self.wall_s += wall
         self._walls.append(res.rounds[0]["wall_s"] if res.rounds else wall)
