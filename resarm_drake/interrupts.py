@@ -83,6 +83,21 @@ def end_with_parent():
         pass
 
 
+def module_command(module: str) -> tuple:
+    """The command line and environment that run ``python -m module`` of this package in a
+    child: the child imports the copy of ``resarm_drake`` that this process imported (its
+    folder first on ``PYTHONPATH``), not whichever copy its working folder or
+    ``sys.path`` would find first (a source checkout beside an installed package): the
+    same code, and the same compiled kernels in its cache."""
+    import os
+    import sys
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in env.get("PYTHONPATH", "").split(
+        os.pathsep) if p and p != root])
+    return [sys.executable, "-P", "-m", module], env  # -P: not the working folder first
+
+
 def run_interruptible(fn, args=(), kwargs=None, stop=None):
     """``fn(*args, **kwargs)`` in a child process; None when ``stop()`` turned True before
     the answer came (the child is then ended at once).  ``fn`` and its arguments must
@@ -111,10 +126,9 @@ class ChildWorker:
 
     def _start(self):
         import subprocess
-        import sys
-        self._proc = subprocess.Popen([sys.executable, "-m", "resarm_drake.child_worker"],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      start_new_session=True)
+        cmd, env = module_command("resarm_drake.child_worker")
+        self._proc = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, start_new_session=True)
 
     def call(self, fn, args=(), kwargs=None, stop=None):
         """``fn(*args, **kwargs)`` in the child (see ``run_interruptible``)."""

@@ -51,3 +51,27 @@ def test_a_length_that_is_no_frame_is_refused_before_reading():
     with pytest.raises(EOFError, match="not a frame"):
         _read_exactly(io.BytesIO(b"x" * 16), stray)
     assert _read_exactly(io.BytesIO(b"abcdef"), 4) == b"abcd"
+
+
+def test_a_child_imports_the_package_this_process_imported(tmp_path, monkeypatch):
+    """A working folder with a ``resarm_drake`` of its own (a checkout beside an installed
+    copy) does not change which package a child runs: the parent's, its kernels' cache."""
+    import importlib.util
+
+    import resarm_drake
+    (tmp_path / "resarm_drake").mkdir()
+    (tmp_path / "resarm_drake" / "__init__.py").write_text("raise SystemExit('the other copy')\n")
+    monkeypatch.chdir(tmp_path)
+    with ChildWorker() as worker:
+        spec = worker.call(importlib.util.find_spec, ("resarm_drake",))
+    assert spec.origin == resarm_drake.__file__
+
+
+def test_a_seeds_process_that_dies_says_why():
+    from resarm_drake.planning.seeds import BackgroundCollocation
+    bg = BackgroundCollocation()
+    bg._proc.kill()
+    bg._proc.wait()
+    bg.jobs = [{"label": "straight line"}]
+    left = bg.close()
+    assert len(left) == 1 and left[0]["status"].startswith("the seeds' process ended with code -9")

@@ -3,6 +3,7 @@ one namespace (in a temporary folder, where they write their files)."""
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -37,6 +38,8 @@ def test_python_blocks_run_as_written(page, tmp_path, monkeypatch):
         best = namespace["best"].to_json()  # on failure: what the run did with its time
         why = {k: best.get(k) for k in ("status", "route_seeds", "polish_log", "timeline",
                                         "step_wall_s", "budget_cut", "iterations")}
+        if not namespace["best"].verified:  # in full: pytest shortens an assertion's dict
+            print(json.dumps(why, indent=1, default=str))
         assert namespace["best"].verified, why
 
 

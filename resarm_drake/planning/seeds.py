@@ -157,18 +157,22 @@ class BackgroundCollocation:
     def __init__(self, arm=None, start=None, goal=None, obstacles=(), jobs=None):
         import queue
         import subprocess
-        import sys
+        import tempfile
+
+        from ..interrupts import module_command
         self.jobs = []
         self.results = []
         self.received = 0
         self.t0 = time.perf_counter()
         self._queue = queue.Queue()
+        # its last words, should it end without answering (the run says why)
+        self._stderr = tempfile.TemporaryFile()
         try:
             # a session of its own: the terminal's Ctrl-C is the parent's to act on
+            cmd, env = module_command("resarm_drake.planning.seed_worker")
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "resarm_drake.planning.seed_worker"],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                text=True, start_new_session=True)
+                cmd, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                stderr=self._stderr, text=True, start_new_session=True)
         except OSError:
             self._proc = None
         if arm is not None:
@@ -235,8 +239,12 @@ class BackgroundCollocation:
 
     def close(self) -> list:
         """End the process if it still runs; one dict per job left unfinished."""
+        status = "not finished when the run ended"
+        code = None if self._proc is None else self._proc.poll()
+        if code:  # it ended on its own, before its jobs were done
+            status = f"the seeds' process ended with code {code}: {self._last_words()}"
         left = [{"label": j.get("label", LINEAR_LABEL), "success": False,
-                 "status": "not finished when the run ended",
+                 "status": status,
                  "wall_s": time.perf_counter() - self.t0, "segments": []}
                 for j in self.jobs[self.received:]]
         if self._proc is not None:
@@ -252,9 +260,15 @@ class BackgroundCollocation:
                     stream.close()
                 except (OSError, ValueError):
                     pass
+        self._stderr.close()
         self._proc = None
         self.received = len(self.jobs)
         return left
+
+    def _last_words(self) -> str:
+        self._stderr.seek(0)
+        lines = self._stderr.read().decode(errors="replace").strip().splitlines()
+        return lines[-1] if lines else "(nothing on stderr)"
 
 
 __all__ = ["LINEAR_LABEL", "BackgroundCollocation", "SeedJobs",
