@@ -144,6 +144,9 @@ def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | 
     if progress:
         sys.stderr.write(f"[resarm plan] arm {model.name}, settings {scenario.config.preset}: "
                          "starting (Ctrl-C stops the run and keeps its best path)\n")
+        if not _kernels_cached(model):
+            sys.stderr.write("[resarm plan] the first run after an install compiles the fast "
+                             "path: a few minutes more, once (cached for the next runs)\n")
         sys.stderr.flush()
     try:
         if should_stop is not None:
@@ -157,6 +160,20 @@ def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | 
     finally:
         if lock is not None:
             lock.release()
+
+
+def _kernels_cached(model) -> bool:
+    """Whether numba's cache holds the arm's heaviest kernels (their index files exist): on
+    a fresh install they are compiled during the first run, minutes beyond its budget."""
+    import os
+
+    from .arms.fast import simulate_1dof, simulate_2dof
+    from .fast_collocation import block_defects_and_jacobian
+    kernels = (simulate_2dof if model.ndof == 2 else simulate_1dof, block_defects_and_jacobian)
+    try:
+        return all(os.path.exists(k._cache._cache_file._index_path) for k in kernels)
+    except AttributeError:  # a numba without these internals: say nothing
+        return True
 
 
 def _early_map(arm, scenario, t_call):
