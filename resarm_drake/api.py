@@ -125,6 +125,10 @@ def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | 
     early_map = None if resumed else _early_map(model, scenario, t_call)
     steer = None
     if early_map is None or early_map[1] is None:
+        if progress and not _kernels_cached(model):
+            sys.stderr.write("[resarm plan] the first run after an install compiles the fast "
+                             "path: a few minutes more, once (cached for the next runs)\n")
+            sys.stderr.flush()
         from .steering import planner_steering
         steer = planner_steering(model, scenario.config.steering)  # no fallbacks
     lock = None
@@ -144,9 +148,6 @@ def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | 
     if progress:
         sys.stderr.write(f"[resarm plan] arm {model.name}, settings {scenario.config.preset}: "
                          "starting (Ctrl-C stops the run and keeps its best path)\n")
-        if not _kernels_cached(model):
-            sys.stderr.write("[resarm plan] the first run after an install compiles the fast "
-                             "path: a few minutes more, once (cached for the next runs)\n")
         sys.stderr.flush()
     try:
         if should_stop is not None:
@@ -163,17 +164,24 @@ def plan(arm=None, start=None, goal=None, obstacles=(), config: PlannerConfig | 
 
 
 def _kernels_cached(model) -> bool:
-    """Whether numba's cache holds the arm's heaviest kernels (their index files exist): on
-    a fresh install they are compiled during the first run, minutes beyond its budget."""
+    """Whether numba's cache holds the arm's heaviest kernels (their index files are
+    there), found without importing them: some compile at import.  On a fresh install
+    they compile during the first run, minutes beyond its budget.  The cache is beside the
+    modules or under ``NUMBA_CACHE_DIR``; one elsewhere (numba's user-wide fallback, for
+    a read-only install) is not looked for, and reads as not cached."""
     import os
-
-    from .arms.fast import simulate_1dof, simulate_2dof
-    from .fast_collocation import block_defects_and_jacobian
-    kernels = (simulate_2dof if model.ndof == 2 else simulate_1dof, block_defects_and_jacobian)
-    try:
-        return all(os.path.exists(k._cache._cache_file._index_path) for k in kernels)
-    except AttributeError:  # a numba without these internals: say nothing
-        return True
+    from pathlib import Path
+    here = Path(__file__).resolve().parent
+    kernels = [(here / "arms" / "fast", "two_dof._simulate_2dof_impl" if model.ndof == 2
+                else "one_dof.simulate_1dof"), (here, "fast_collocation.block_defects_and_jacobian")]
+    cache_dir = os.environ.get("NUMBA_CACHE_DIR")
+    for folder, name in kernels:
+        pattern = f"{name}-*.nbi"
+        found = (any(Path(cache_dir).rglob(pattern)) if cache_dir
+                 else any((folder / "__pycache__").glob(pattern)))
+        if not found:
+            return False
+    return True
 
 
 def _early_map(arm, scenario, t_call):

@@ -255,3 +255,24 @@ class FastCollisionChecker:
     def states_free(self, states) -> bool:
         """True when no state (rows [q, v]) is in collision."""
         return bool(len(states) == 0 or np.all(self.clearance(states) >= 0.0))
+
+
+#: Up to this many obstacles a program (a seed's collocation, a polish) keeps all clear; of
+#: more, the near ones (``near_obstacles``).
+MAX_PROGRAM_OBSTACLES = 8
+#: An obstacle is near a path when its clearance along it is below this [m].
+NEAR_M = 0.15
+
+
+def near_obstacles(arm, obstacles, states, within: float = NEAR_M,
+                   keep_all: int = MAX_PROGRAM_OBSTACLES) -> list:
+    """The obstacles an optimization along ``states`` (rows [q, ...]) keeps clear: all of
+    ``keep_all`` or fewer, and of more those within ``within`` [m] of the arm somewhere
+    along it.  A far obstacle cannot bind a local program (each costs a constraint per
+    link, point and knot or segment); the verification that follows sees every one."""
+    obstacles = list(obstacles)
+    if len(obstacles) <= keep_all:
+        return obstacles
+    q = np.asarray(states)[:, :arm.ndof]
+    return [o for o in obstacles
+            if FastCollisionChecker(arm, [o]).clearance(q).min() < within]

@@ -472,7 +472,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     best so far, before the rounds that follow (a planning run reports it at once).
     """
     from .arms.fast import FastArm
-    from .collision import Obstacle
+    from .collision import MAX_PROGRAM_OBSTACLES, Obstacle, near_obstacles
     from .steering.verify import check_segments
 
     t_wall = time.perf_counter()
@@ -486,9 +486,16 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     tmax = np.asarray(arm.torque_limits, dtype=float)
     initial = segments_duration(segments)
     log = []
+    # the program keeps the obstacles near the input path clear (of many, a far one cannot
+    # bind); the verification checks every one
+    near = obstacles
+    if len(obstacles) > MAX_PROGRAM_OBSTACLES:
+        path = fast.simulate(start, [t for t, _d in segments], [d for _t, d in segments],
+                             h_max, record=True)
+        near = near_obstacles(arm, obstacles, path.states)
 
     def solve(segs):
-        prog = _Program(arm, fast, start, goal, [t for t, _d in segs], obstacles, h_max,
+        prog = _Program(arm, fast, start, goal, [t for t, _d in segs], near, h_max,
                         max_iterations, deadline)
         tv, status = prog.solve([d for _t, d in segs])
         new = [(t, float(d)) for (t, _d), d in zip(segs, tv)]

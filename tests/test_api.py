@@ -87,3 +87,17 @@ def test_each_class_says_how_many_polished_paths_and_seeds_it_got():
         assert c["seeds"] == sum(e["source"].startswith("collocation") for e in mine)
         assert 0 <= c["seeds"] <= c["polished_paths"]
     assert sum(c["polished_paths"] for c in classes) == sum(1 for e in log if e.get("class"))
+
+
+def test_a_cold_kernel_cache_is_noticed_before_the_compile(tmp_path):
+    """On a fresh install (no numba cache) a first run compiles for minutes beyond its
+    budget: ``plan`` says so first.  An empty cache folder stands for the fresh install."""
+    import os
+    import subprocess
+    import sys
+    probe = ("import resarm_drake as rd\nfrom resarm_drake.api import _kernels_cached\n"
+             "print(_kernels_cached(rd.load_arm('ra2')), _kernels_cached(rd.load_arm('ra1')))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.stdout.split() == ["False", "False"], out.stderr

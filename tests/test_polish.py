@@ -125,6 +125,32 @@ def test_polish_around_obstacle_is_verified_by_drake_geometry(obstacle_polish):
     assert res.duration > 0.5214
 
 
+def test_a_polish_among_many_obstacles_keeps_the_near_ones_in_its_program(obstacle_polish,
+                                                                          monkeypatch):
+    """Twenty small obstacles behind the base, within the arm's reach but far from its path:
+    the program holds the one near obstacle alone (each obstacle costs a constraint per
+    segment and link), so the polish is the one-obstacle polish; the verification still
+    sees all 21."""
+    polish_module = sys.modules[polish.__module__]
+    arm, obs, col, res = obstacle_polish
+    behind = [Obstacle(-0.6, y, 0.02) for y in np.linspace(-0.5, 0.5, 20)]
+    sizes = []
+    program = polish_module._Program
+
+    def spy(arm_, fast, start, goal, torques, obstacles, *args):
+        sizes.append(len(obstacles))
+        return program(arm_, fast, start, goal, torques, obstacles, *args)
+
+    monkeypatch.setattr(polish_module, "_Program", spy)
+    segs = snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
+    many = polish(arm, arm.default_start, arm.default_goal, segs, obs + behind,
+                  feasible_input=False)
+    assert sizes and set(sizes) == {1}
+    assert many.verified and many.duration == res.duration
+    sim = resimulate(arm, arm.default_start, many.segments, max_step=1e-3)
+    assert FastCollisionChecker(arm, obs + behind).clearance(sim.states).min() >= 0.0
+
+
 def test_polish_of_a_feasible_path_never_gets_longer(obstacle_polish):
     arm, obs, _col, res = obstacle_polish
     # stretch the verified path: split every segment in two (same trajectory)

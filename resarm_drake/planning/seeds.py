@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from ..collision import near_obstacles
 from ..controls import Controls
 from ..polish import snap_to_bang_bang
 
@@ -28,26 +29,6 @@ ROUTE_KNOTS = (61, 41)
 REFINE_KNOTS = 121
 #: The label of the seed from a straight line.
 LINEAR_LABEL = "linear start"
-#: Up to this many obstacles a seed's collocation keeps all clear; of more, the near ones.
-MAX_SEED_OBSTACLES = 8
-#: An obstacle is near a seed's guess when its clearance along it is below this [m].
-NEAR_M = 0.15
-
-
-def near_obstacles(arm, obstacles, states) -> list:
-    """The obstacles a seed's collocation keeps clear: all of a few, and of many those within
-    ``NEAR_M`` of the arm along its guess ``states`` (each knot carries one constraint
-    per point and obstacle; a far one cannot bind, and the polish and the verification
-    that follow see every obstacle)."""
-    obstacles = list(obstacles)
-    if len(obstacles) <= MAX_SEED_OBSTACLES:
-        return obstacles
-    from ..collision import FastCollisionChecker
-    q = np.asarray(states)[:, :arm.ndof]
-    return [o for o in obstacles
-            if FastCollisionChecker(arm, [o]).clearance(q).min() < NEAR_M]
-
-
 def first_collocation(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0]):
     """The collocation from a straight line, or along ``route`` (configurations (m, 2) of the
     configuration-space map), around the obstacles (the compiled one,
@@ -272,4 +253,4 @@ class BackgroundCollocation:
 
 
 __all__ = ["LINEAR_LABEL", "BackgroundCollocation", "SeedJobs",
-           "first_collocation", "near_obstacles", "refined_collocation", "seed_entry", "seed_jobs"]
+           "first_collocation", "refined_collocation", "seed_entry", "seed_jobs"]
