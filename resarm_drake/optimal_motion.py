@@ -17,6 +17,9 @@ import numpy as np
 
 #: Random starts of the two-dof steering when every local optimum is asked for.
 ALL_MULTISTART = 16
+#: Rounds of the polish that brings a two-dof optimum within the arm's top speeds: each may
+#: insert a hold where a speed limit binds (a few to become feasible, more to refine).
+SPEED_LIMIT_ROUNDS = 10
 
 
 @dataclass
@@ -113,6 +116,29 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
     return out
 
 
+def within_top_speeds(arm, steer, start, goal, should_stop=None):
+    """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
+    answers all exceed: the optimum without those limits (joint limits neither), polished
+    under them (``resarm_drake.polish``: the speeds' extrema per segment are constraints,
+    and where one binds a segment of the torques that hold that speed is inserted, which the
+    program may grow).  A SteerResult (None where the limits are not what failed, or no
+    polish verifies) with the polish's record in ``info["held"]``."""
+    from .polish import polish
+    from .steering import make_steering
+    free = make_steering(arm, "bang-bang", enforce_limits=False)(start, goal)
+    if not free.success or arm.within_velocity_limits(free.states):
+        return None
+    res = polish(arm, start, goal, free.segments, feasible_input=False,
+                 rounds=SPEED_LIMIT_ROUNDS, tolerance=steer.goal_tolerance, fast=steer.fast,
+                 should_stop=should_stop)
+    if not res.verified:
+        return None
+    torques = np.array([t for t, _d in res.segments])
+    info = {"held": {"unlimited_duration": free.duration, "segments": len(res.segments),
+                     "rounds": len(res.rounds), "wall_s": res.wall_s}}
+    return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
+
+
 def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
             all_optima: bool = False, steer=None, should_stop=None) -> OptimalResult:
     """The steering function's optimal motion from ``start`` to ``goal`` (default: the arm's
@@ -141,6 +167,9 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
     stop = should_stop or (lambda: False)
     t0 = time.perf_counter()
     result = steer(start, goal)
+    if arm.ndof == 2 and not result.success and steer.name == "bang-bang" and not stop():
+        held = within_top_speeds(arm, steer, start, goal, stop)
+        result = held if held is not None else result
     wall = time.perf_counter() - t0
     check = verify(arm, result)
     extra = {}
@@ -150,6 +179,8 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
         extra["certificate"] = result.info["certificate"]
     if result.info.get("multi_switch"):
         extra["multi_switch"] = True
+    if "held" in result.info:  # found under the top speeds by the polish, not the steering
+        extra["held_at_top_speeds"] = result.info["held"]
     if arm.ndof == 1 and result.success and steer.name == "bang-bang":
         from .steering.necessary import check_switching_function
         extra["necessary_conditions"] = check_switching_function(steer, result)
@@ -163,4 +194,5 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
                          local_optima=optima, extra=extra)
 
 
-__all__ = ["ALL_MULTISTART", "OptimalResult", "local_optima", "optimal", "two_dof_summary"]
+__all__ = ["ALL_MULTISTART", "SPEED_LIMIT_ROUNDS", "OptimalResult", "local_optima", "optimal",
+           "two_dof_summary", "within_top_speeds"]

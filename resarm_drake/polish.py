@@ -48,6 +48,9 @@ from .steering.verify import Verification
 
 #: Margin kept from the joint limits inside the program [rad] (between-sample rounding).
 JOINT_MARGIN = 1e-4
+#: Margin kept from the speed limits inside the program [rad/s]: a speed's peak between two
+#: samples 1 ms apart lies above the higher one by at most |jerk| h^2 / 8, about 1e-3 rad/s.
+VELOCITY_MARGIN = 5e-3
 #: Margin kept from every grown obstacle inside the program [m]: between two samples 1 ms
 #: apart the capsule clearance can dip by at most (v h)^2 / (8 rho) ~ 2e-5 m at 6 m/s.
 CLEARANCE_MARGIN = 1e-4
@@ -67,6 +70,8 @@ SCREEN_TOLERANCES = 2.0
 MIN_GAIN_S = 1e-7
 #: An obstacle constraint within this much of its margin is active [m] (insert a switch there).
 ACTIVE_TOL = 1e-5
+#: A speed limit within this much of its margin binds [rad/s] (insert a hold there).
+SPEED_ACTIVE_TOL = 1e-4
 
 
 class PolishStatus(str, Enum):
@@ -198,21 +203,23 @@ def _between_samples(T, states, dX, j, link_len, cap_r, ox, oy, rho, d0, g0, out
 
 
 @njit(cache=True)
-def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi, T):
-    """Per segment: the smallest clearance to each obstacle and the joint extrema, with gradients.
+def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi, vlo, vhi, T):
+    """Per segment: the smallest clearance to each obstacle, the joint extrema and the speed
+    extrema, with gradients.
 
     The samples of segment i are its own plus the state where it starts (the
     last sample before it), so a zero-length segment is judged at its start.
-    Returns (values (m, n_obs + 4), gradients (m, n_obs + 4, m), argmin sample (m, n_obs)):
-    columns are the clearances, then q1 - qlo1, q2 - qlo2 (minima), qhi1 - q1, qhi2 - q2 (maxima).
+    Returns (values (m, n_obs + 8), gradients (m, n_obs + 8, m), the sample where each is
+    attained (m, n_obs + 8)): columns are the clearances, then q1 - qlo1, q2 - qlo2
+    (minima), qhi1 - q1, qhi2 - q2 (maxima), v1 - vlo1, v2 - vlo2, vhi1 - v1, vhi2 - v2.
     """
     k = states.shape[0]
     no = obs.shape[0]
     nl = link_len.shape[0]
-    nc = no + 2 * nl
+    nc = no + 4 * nl
     val = np.full((m, nc), 1e300)
     grad = np.zeros((m, nc, m))
-    arg = np.zeros((m, no), dtype=np.int64)
+    arg = np.zeros((m, nc), dtype=np.int64)
     first = np.full(m, -1, dtype=np.int64)
     for j in range(k):
         i = seg[j]
@@ -252,17 +259,23 @@ def _segment_envelopes(states, seg, dX, m, link_len, cap_r, obs, qlo, qhi, T):
                                                      val[i, o], grad[i, o].copy(), gv)
                         for v in range(m):
                             grad[i, o, v] = gv[v]
-            for a in range(nl):
-                lo = states[j, a] - qlo[a]
-                if lo < val[i, no + a]:
-                    val[i, no + a] = lo
-                    for v in range(m):
-                        grad[i, no + a, v] = dX[j, a, v]
-                hi = qhi[a] - states[j, a]
-                if hi < val[i, no + nl + a]:
-                    val[i, no + nl + a] = hi
-                    for v in range(m):
-                        grad[i, no + nl + a, v] = -dX[j, a, v]
+            # the joints' angles (state a) and speeds (state nl + a) within their limits
+            for b in range(2):
+                for a in range(nl):
+                    x = states[j, b * nl + a]
+                    lo = x - (qlo[a] if b == 0 else vlo[a])
+                    c = no + 2 * b * nl + a
+                    if lo < val[i, c]:
+                        val[i, c] = lo
+                        arg[i, c] = j
+                        for v in range(m):
+                            grad[i, c, v] = dX[j, b * nl + a, v]
+                    hi = (qhi[a] if b == 0 else vhi[a]) - x
+                    if hi < val[i, c + nl]:
+                        val[i, c + nl] = hi
+                        arg[i, c + nl] = j
+                        for v in range(m):
+                            grad[i, c + nl, v] = -dX[j, b * nl + a, v]
     return val, grad, arg
 
 
@@ -309,6 +322,8 @@ class _Program:
         self.obs = np.array([[o.x, o.y, o.r + SAFETY_MARGIN] for o in obstacles]).reshape(-1, 3)
         self.qlo = np.asarray(arm.joint_lower, dtype=float) + JOINT_MARGIN
         self.qhi = np.asarray(arm.joint_upper, dtype=float) - JOINT_MARGIN
+        self.vlo = np.asarray(arm.velocity_lower, dtype=float) + VELOCITY_MARGIN
+        self.vhi = np.asarray(arm.velocity_upper, dtype=float) - VELOCITY_MARGIN
         self.no = self.obs.shape[0]
         self._cache = (None, None)
         #: perf_counter time after which the program stops simulating (see ``_eval``)
@@ -319,8 +334,9 @@ class _Program:
         prog.AddLinearCost(np.ones(self.m), 0.0, t)
         n = arm.nx
         prog.AddConstraint(self._goal, np.zeros(n), np.zeros(n), t, description="goal")
-        # two-dof, per segment: the clearance to each obstacle, then the four joint margins
-        lo = (np.tile(np.r_[np.full(self.no, CLEARANCE_MARGIN), np.zeros(2 * arm.ndof)], self.m)
+        # two-dof, per segment: the clearance to each obstacle, the four joint margins, the
+        # four speed margins
+        lo = (np.tile(np.r_[np.full(self.no, CLEARANCE_MARGIN), np.zeros(4 * arm.ndof)], self.m)
               if arm.ndof == 2 else np.zeros(2))
         prog.AddConstraint(self._paths, lo, np.full(lo.size, np.inf), t,
                            description="joint limits and obstacles along the path")
@@ -333,8 +349,8 @@ class _Program:
         xf, grad, T, X, seg, dX = simulate_2dof_sensitivity(
             self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
         val, g, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
-                                         self.obs, self.qlo, self.qhi, T)
-        return xf, grad, T, val, g, arg
+                                         self.obs, self.qlo, self.qhi, self.vlo, self.vhi, T)
+        return xf, grad, T, X, val, g, arg
 
     # evaluation (value and exact Jacobian), cached per duration vector
     def _eval(self, tv):
@@ -348,7 +364,7 @@ class _Program:
             # iterations cost no simulation, and the answer is judged by the re-simulation
             return self._cache[1]
         if self.arm.ndof == 2:
-            xf, grad, _T, val, g, _arg = self._envelopes(tv)
+            xf, grad, _T, _X, val, g, _arg = self._envelopes(tv)
             pv, pg = val.reshape(-1), g.reshape(-1, self.m)
         else:
             sim = self.fast.simulate(self.start, self.torques.reshape(-1), tv, h_max=self.h_max,
@@ -387,7 +403,7 @@ class _Program:
         """(segment, offset [s]) of every obstacle constraint active inside a segment."""
         if self.arm.ndof != 2 or not self.no:
             return []
-        _xf, _g, T, val, _gr, arg = self._envelopes(tv)
+        _xf, _g, T, _X, val, _gr, arg = self._envelopes(tv)
         starts = np.concatenate([[0.0], np.cumsum(tv)])
         out = []
         for i in range(self.m):
@@ -397,6 +413,49 @@ class _Program:
                     if 1e-4 < off < tv[i] - 1e-4:
                         out.append((i, off))
         return out
+
+
+    def active_holds(self, tv):
+        """(segment, offset [s], torques) where a speed limit binds: a segment of the torques
+        that hold that joint's speed there (``holding_torques``), to insert."""
+        if self.arm.ndof != 2:
+            return []
+        _xf, _g, T, X, val, _gr, arg = self._envelopes(tv)
+        starts = np.concatenate([[0.0], np.cumsum(tv)])
+        nl, out = self.arm.ndof, []
+        for i in range(self.m):
+            for a in range(nl):
+                for c in (self.no + 2 * nl + a, self.no + 3 * nl + a):  # lowest, highest speed
+                    if val[i, c] > SPEED_ACTIVE_TOL:
+                        continue
+                    j = int(arg[i, c])
+                    hold = holding_torques(self.fast, X[j], self.torques[i], a,
+                                           self.arm.torque_limits)
+                    if hold is not None:
+                        out.append((i, float(np.clip(T[j] - starts[i], 0.0, tv[i])), hold))
+        return out
+
+
+def holding_torques(fast, x, torques, joint: int, tmax):
+    """Motor torques near ``torques`` under which ``joint``'s speed stays put at state ``x``
+    (its acceleration zero): one motor changed (the one that needs the smaller share of its
+    limit), the other kept; None where neither can within its limit.  With the joints
+    moving the acceleration is affine in the torques (friction depends on the speeds)."""
+    tau = np.asarray(torques, dtype=float)
+    a0 = fast.acceleration(x, tau)[0][joint]
+    best = None
+    for m in range(tau.size):
+        e = np.zeros(tau.size)
+        e[m] = 1.0
+        slope = fast.acceleration(x, tau + e)[0][joint] - a0
+        if abs(slope) < 1e-12:
+            continue
+        new = tau.copy()
+        new[m] -= a0 / slope
+        share = abs(new[m] - tau[m]) / tmax[m]
+        if abs(new[m]) <= tmax[m] and (best is None or share < best[0]):
+            best = (share, new)
+    return None if best is None else best[1]
 
 
 #: Which motors an inserted switch flips: motor 1, motor 2, or both (the opposite corner).
@@ -409,19 +468,27 @@ def _split(segments, splits, tmax, flip=(0, 1)):
     The inserted segment's torque is the segment's own with the motors in ``flip``
     reversed (a switch the program may grow).
     """
+    inserts = []
+    for i, off in splits:
+        f = np.asarray(segments[i][0], dtype=float).copy()
+        for j in flip:
+            f[j] = -f[j] if f[j] != 0 else tmax[j]
+        inserts.append((i, off, f))
+    return _insert(segments, inserts)
+
+
+def _insert(segments, inserts):
+    """At each (segment, offset, torques), split the segment there and insert a zero-length
+    segment of those torques (one per offset)."""
     out = []
     by_seg = {}
-    for i, off in splits:
-        by_seg.setdefault(i, []).append(off)
+    for i, off, torques in inserts:
+        by_seg.setdefault(i, {}).setdefault(off, torques)
     for i, (t, d) in enumerate(segments):
-        offs = sorted(set(by_seg.get(i, [])))
         last = 0.0
-        for off in offs:
+        for off, torques in sorted(by_seg.get(i, {}).items()):
             out.append((t.copy(), off - last))
-            f = t.copy()
-            for j in flip:
-                f[j] = -f[j] if f[j] != 0 else tmax[j]
-            out.append((f, 0.0))
+            out.append((np.asarray(torques, dtype=float).copy(), 0.0))
             last = off
         out.append((t.copy(), d - last))
     return out
@@ -540,10 +607,12 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
         # go on from the best solved candidate: add a switch where an obstacle binds
         tried.sort(key=lambda c: (c[0], c[1]), reverse=True)
         _ok, _d, prog, tv, new = tried[0]
-        splits = prog.active_splits(tv)
-        if not splits:
+        splits, holds = prog.active_splits(tv), prog.active_holds(tv)
+        if not splits and not holds:
             break
-        frontier = [_split(new, splits, tmax, kind) for kind in SWITCH_KINDS]
+        frontier = [_split(new, splits, tmax, kind) for kind in SWITCH_KINDS] if splits else []
+        if holds:  # a speed limit binds: the program may grow a hold there
+            frontier.append(_insert(new, holds))
     wall = time.perf_counter() - t_wall
     if best is None:
         if not feasible_input:

@@ -377,3 +377,49 @@ def test_pontryagins_conditions_hold_on_the_optima_and_fail_off_them(tmp_path, a
     assert other.goal_error <= GOAL_TOLERANCE
     assert other.duration > ps(*DEFAULT).duration + 1e-3
     assert not check_switching_function(ps, other)["holds"]
+
+
+def _ra2_top_speeds(tmp_path, v1=6.0, v2=8.0):
+    """ra2 with top speeds of 6 and 8 rad/s: its free optimum peaks at 7.7 and 12.0."""
+    p = dataclasses.replace(ARMS["ra2"], velocity_limits=((-v1, v1), (-v2, v2)),
+                            name=f"ra2-v{v1:g}-{v2:g}")
+    return rd.load_arm(str(dump_arm(p, tmp_path / f"{p.name}.yaml")))
+
+
+def test_holding_torques_keep_the_joint_s_speed(arms):
+    from resarm_drake.arms.fast import FastArm
+    from resarm_drake.polish import holding_torques
+    arm = arms["ra2"]
+    fast = FastArm(arm.params)
+    tmax = np.asarray(arm.torque_limits)
+    for x in ([0.2, -0.3, 5.0, 3.0], [-0.5, 0.4, -4.0, 6.5], [0.0, 0.0, 2.0, -7.0]):
+        for joint in (0, 1):
+            tau = holding_torques(fast, np.array(x), tmax.copy(), joint, tmax)
+            assert tau is not None and np.all(np.abs(tau) <= tmax)
+            acc = fast.acceleration(np.array(x), tau)[0]
+            # the acceleration is affine in the torques while both joints slip: exact to
+            # rounding (rad/s^2 of order 100)
+            assert abs(acc[joint]) <= 1e-9
+
+
+def test_a_polish_under_top_speeds_inserts_holds_and_verifies(tmp_path, arms):
+    """The free optimum, far above the top speeds, polished under them: where a speed limit
+    binds the program may grow a hold, and within four rounds a verified motion comes."""
+    from resarm_drake.polish import polish
+    arm = _ra2_top_speeds(tmp_path)
+    free = rd.make_steering(arms["ra2"], "bang-bang")(arm.default_start, arm.default_goal)
+    res = polish(arm, arm.default_start, arm.default_goal, free.segments, feasible_input=False,
+                 rounds=4)
+    assert res.verified and res.check.within_velocity_limits
+    assert len(res.segments) > len(free.segments) and res.duration > free.duration
+
+
+@pytest.mark.slow  # about a minute: ten polish rounds
+def test_a_two_dof_arm_under_top_speeds_gets_a_verified_optimum(tmp_path, arms):
+    arm = _ra2_top_speeds(tmp_path)
+    best = rd.optimal(arm)
+    assert best.success and best.verified and "held_at_top_speeds" in best.extra
+    assert best.check.resim_goal_error <= GOAL_TOLERANCE and best.check.within_velocity_limits
+    peaks = np.abs(best.result.states[:, 2:]).max(axis=0)
+    assert peaks[0] <= 6.0 and peaks[1] <= 8.0
+    assert best.duration > rd.optimal(arms["ra2"]).duration
