@@ -20,6 +20,9 @@ ALL_MULTISTART = 16
 #: Rounds of the polish that brings a two-dof optimum within the arm's top speeds: each may
 #: insert a hold where a speed limit binds (a few to become feasible, more to refine).
 SPEED_LIMIT_ROUNDS = 10
+#: Knots and major iterations of the collocation under the top speeds (``within_top_speeds``).
+TOP_SPEED_KNOTS = 61
+TOP_SPEED_ITERATIONS = 3000
 
 
 @dataclass
@@ -118,25 +121,42 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
 
 def within_top_speeds(arm, steer, start, goal, should_stop=None):
     """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
-    answers all exceed: the optimum without those limits (joint limits neither), polished
-    under them (``resarm_drake.polish``: the speeds' extrema per segment are constraints,
-    and where one binds a segment of the torques that hold that speed is inserted, which the
-    program may grow).  A SteerResult (None where the limits are not what failed, or no
-    polish verifies) with the polish's record in ``info["held"]``."""
-    from .polish import polish
+    answers all exceed: the minimum-time collocation under those speeds (compiled,
+    ``TOP_SPEED_KNOTS`` knots, from the unlimited optimum's path), its input held piecewise
+    constant (``polish.hold_segments``: the bang arcs at the limits, the holds inside them),
+    then polished on the true model (``resarm_drake.polish``: each segment's speed extrema
+    bounded, a hold inserted where a speed limit binds), and where that fails, the
+    unlimited optimum polished the same way.  A SteerResult (None where the limits are not
+    what failed, or nothing verifies) with how it was found in ``info["held"]``, verified
+    to the polish's goal tolerance (``info["goal_tolerance"]``)."""
+    from .collocation import linear_guess
+    from .fast_collocation import fast_collocate
+    from .polish import POLISH_TOLERANCE, hold_segments, polish
     from .steering import make_steering
+    stop = should_stop or (lambda: False)
     free = make_steering(arm, "bang-bang", enforce_limits=False)(start, goal)
     if not free.success or arm.within_velocity_limits(free.states):
         return None
-    res = polish(arm, start, goal, free.segments, feasible_input=False,
-                 rounds=SPEED_LIMIT_ROUNDS, tolerance=steer.goal_tolerance, fast=steer.fast,
-                 should_stop=should_stop)
-    if not res.verified:
-        return None
-    torques = np.array([t for t, _d in res.segments])
-    info = {"held": {"unlimited_duration": free.duration, "segments": len(res.segments),
-                     "rounds": len(res.rounds), "wall_s": res.wall_s}}
-    return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
+    tries = []
+    ts, xs = linear_guess(start, goal, TOP_SPEED_KNOTS)
+    col = fast_collocate(arm, start, goal, ts, xs, max_iterations=TOP_SPEED_ITERATIONS)
+    if col.success and not stop():
+        tries.append(("collocation, holds kept", hold_segments(col.times, col.inputs,
+                                                                arm.torque_limits), 2))
+    tries.append(("unlimited optimum, holds inserted", free.segments, SPEED_LIMIT_ROUNDS))
+    for source, segments, rounds in tries:
+        if stop():
+            return None
+        res = polish(arm, start, goal, segments, feasible_input=False, rounds=rounds,
+                     fast=steer.fast, should_stop=stop)
+        if res.verified:
+            torques = np.array([t for t, _d in res.segments])
+            info = {"goal_tolerance": POLISH_TOLERANCE, "held": {"source": source, "unlimited_duration": free.duration,
+                             "collocation_duration": col.duration if col.success else None,
+                             "segments": len(res.segments), "rounds": len(res.rounds),
+                             "wall_s": res.wall_s}}
+            return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
+    return None
 
 
 def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
@@ -171,7 +191,9 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
         held = within_top_speeds(arm, steer, start, goal, stop)
         result = held if held is not None else result
     wall = time.perf_counter() - t0
-    check = verify(arm, result)
+    # a polished answer states the polish's goal tolerance (as the planner's do)
+    tolerance = result.info.get("goal_tolerance", steer.goal_tolerance)
+    check = verify(arm, result, tolerance)
     extra = {}
     if "model_error" in result.info:
         extra["model_error"] = result.info["model_error"]
@@ -190,7 +212,7 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
         if all_optima:
             optima = local_optima(arm, steer, start, goal, result, stop)
     return OptimalResult(result=result, check=check, steering=steer.name,
-                         goal_tolerance=steer.goal_tolerance, wall_s=wall,
+                         goal_tolerance=tolerance, wall_s=wall,
                          local_optima=optima, extra=extra)
 
 

@@ -70,6 +70,8 @@ SCREEN_TOLERANCES = 2.0
 MIN_GAIN_S = 1e-7
 #: An obstacle constraint within this much of its margin is active [m] (insert a switch there).
 ACTIVE_TOL = 1e-5
+#: ``hold_segments``: a motor's torque within this share of its limit is taken as the limit.
+HOLD_SNAP = 0.02
 #: A speed limit within this much of its margin binds [rad/s] (insert a hold there).
 SPEED_ACTIVE_TOL = 1e-4
 
@@ -623,8 +625,23 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                         wall)
 
 
-__all__ = ["PolishResult", "PolishStatus", "clearance_and_gradient", "polish", "simplify_segments",
-           "snap_to_bang_bang"]
+__all__ = ["PolishResult", "PolishStatus", "clearance_and_gradient", "hold_segments",
+           "holding_torques", "polish", "simplify_segments", "snap_to_bang_bang"]
+
+
+def hold_segments(times, inputs, tmax, snap: float = HOLD_SNAP):
+    """Piecewise-constant segments of a collocation's input that keep its holds: one per knot
+    interval at the mean of its two knots' inputs, a motor within ``snap`` of its limit (a
+    share) snapped to the limit (its bang arcs), equal neighbours merged.  Where a top
+    speed binds, the optimum holds it under a torque inside the limits, which
+    ``snap_to_bang_bang`` would lose."""
+    times = np.asarray(times, dtype=float)
+    inputs = np.asarray(inputs, dtype=float).reshape(len(times), -1)
+    tmax = np.asarray(tmax, dtype=float)
+    mid = 0.5 * (inputs[:-1] + inputs[1:])
+    mid = np.where(np.abs(mid) >= (1.0 - snap) * tmax, np.sign(mid) * tmax, mid)
+    return simplify_segments([(mid[i], float(times[i + 1] - times[i]))
+                              for i in range(len(mid))])
 
 
 def snap_to_bang_bang(times, inputs, tmax, grid_step: float = 1e-4):

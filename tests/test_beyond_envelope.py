@@ -419,7 +419,9 @@ def test_a_two_dof_arm_under_top_speeds_gets_a_verified_optimum(tmp_path, arms):
     arm = _ra2_top_speeds(tmp_path)
     best = rd.optimal(arm)
     assert best.success and best.verified and "held_at_top_speeds" in best.extra
-    assert best.check.resim_goal_error <= GOAL_TOLERANCE and best.check.within_velocity_limits
+    from resarm_drake.polish import POLISH_TOLERANCE
+    assert best.goal_tolerance == POLISH_TOLERANCE  # a polished answer's, stated
+    assert best.check.resim_goal_error <= POLISH_TOLERANCE and best.check.within_velocity_limits
     peaks = np.abs(best.result.states[:, 2:]).max(axis=0)
     assert peaks[0] <= 6.0 and peaks[1] <= 8.0
     assert best.duration > rd.optimal(arms["ra2"]).duration
