@@ -119,7 +119,7 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
     return out
 
 
-def within_top_speeds(arm, steer, start, goal, should_stop=None):
+def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
     answers all exceed: the minimum-time collocation under those speeds (compiled,
     ``TOP_SPEED_KNOTS`` knots, from the unlimited optimum's path), its input held piecewise
@@ -128,7 +128,8 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None):
     bounded, a hold inserted where a speed limit binds), and where that fails, the
     unlimited optimum polished the same way.  A SteerResult (None where the limits are not
     what failed, or nothing verifies) with how it was found in ``info["held"]``, verified
-    to the polish's goal tolerance (``info["goal_tolerance"]``)."""
+    to the polish's goal tolerance (``info["goal_tolerance"]``).  ``deadline``: a
+    ``time.perf_counter()`` time after which no polish program starts."""
     from .collocation import linear_guess
     from .fast_collocation import fast_collocate
     from .polish import POLISH_TOLERANCE, hold_segments, polish
@@ -148,7 +149,7 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None):
         if stop():
             return None
         res = polish(arm, start, goal, segments, feasible_input=False, rounds=rounds,
-                     fast=steer.fast, should_stop=stop)
+                     fast=steer.fast, should_stop=stop, deadline=deadline)
         if res.verified:
             torques = np.array([t for t, _d in res.segments])
             info = {"goal_tolerance": POLISH_TOLERANCE, "held": {"source": source, "unlimited_duration": free.duration,

@@ -290,6 +290,8 @@ class PlanRun:
                 direct_ok = chk.verified
                 if direct_ok:
                     self.polisher.add_verified(self.optimum.segments, "direct steering", chk)
+            elif self.arm.ndof == 2 and not self.optimum.success and not self.stopped():
+                self.seed_within_top_speeds()
             # when the unobstructed optimum clears the obstacles, no path around them is
             # faster: the obstacle seeds are skipped
             if self.background is not None and (direct_ok or self.stop()):
@@ -302,6 +304,22 @@ class PlanRun:
             if b is not None:
                 self.say(f"seeds: best {b['duration']:.6f} s ({b['class']}, {b['source']})")
         self.seed_wall = time.perf_counter() - self.t_run
+
+    def seed_within_top_speeds(self):
+        """Where the arm's top speeds are what the steering's direct answer fails on: the
+        optimum under them (``optimal_motion.within_top_speeds``), kept if it clears the
+        obstacles (checked here)."""
+        from ..optimal_motion import within_top_speeds
+        from ..polish import POLISH_TOLERANCE
+        from ..steering.verify import check_segments
+        held = within_top_speeds(self.arm, self.steer, self.start, self.goal, self.stopped,
+                                 self.deadline.end)
+        if held is None:
+            return
+        chk = check_segments(self.arm, self.start, self.goal, held.segments, POLISH_TOLERANCE,
+                             obstacles=self.obstacles).without_simulation()
+        if chk.verified:
+            self.polisher.add_verified(held.segments, "collocation under the top speeds", chk)
 
     def save_best(self, entry):
         """The run folder's ``best.json``: the best verified path so far, with the problem
