@@ -151,6 +151,27 @@ def test_a_polish_among_many_obstacles_keeps_the_near_ones_in_its_program(obstac
     assert FastCollisionChecker(arm, obs + behind).clearance(sim.states).min() >= 0.0
 
 
+def test_drake_s_check_among_many_obstacles_takes_the_near_ones(obstacle_polish, monkeypatch):
+    """The same path with twenty far obstacles beside the near one: the same two clearances,
+    and Drake's scene graph built with the near obstacle alone."""
+    import resarm_drake.collision as collision
+    from resarm_drake.steering.verify import certified_clearance
+    arm, obs, _col, res = obstacle_polish
+    behind = [Obstacle(-0.6, y, 0.02) for y in np.linspace(-0.5, 0.5, 20)]
+    sim = resimulate(arm, arm.default_start, res.segments, max_step=1e-3, dense=True)
+    alone = certified_clearance(arm, sim, res.segments, obs)
+    built = []
+    checker = collision.DrakeCollisionChecker
+
+    def spy(arm_, obstacles, *args):
+        built.append(len(obstacles))
+        return checker(arm_, obstacles, *args)
+
+    monkeypatch.setattr(collision, "DrakeCollisionChecker", spy)
+    assert certified_clearance(arm, sim, res.segments, obs + behind) == alone
+    assert built == [1]
+
+
 def test_polish_of_a_feasible_path_never_gets_longer(obstacle_polish):
     arm, obs, _col, res = obstacle_polish
     # stretch the verified path: split every segment in two (same trajectory)

@@ -124,6 +124,9 @@ REFINE_DEPTH = 2
 #: Intervals whose bound falls more than this below the smallest sampled clearance [m] are
 #: refined: a close pass is certified near its true clearance, not only as clear.
 REFINE_SLACK = 2.5e-4
+#: Of many obstacles, Drake's second check of the clearance takes those within this much [m]
+#: of the exact clearance's smallest value along the path (``certified_clearance``).
+DRAKE_NEAR_M = 0.05
 
 
 def _link_speed_bounds(arm, states, dt, accel):
@@ -301,7 +304,7 @@ def certified_clearance(arm, sim, segments, obstacles):
     where that is not enough, up to ``REFINE_DEPTH`` times.  A ``sim`` without its
     dense output is integrated again with it.
     """
-    from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
+    from ..collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle, near_obstacles
     obstacles = [o if isinstance(o, Obstacle) else Obstacle(*o) for o in obstacles]
     exact = FastCollisionChecker(arm, obstacles)
     n = arm.ndof
@@ -334,7 +337,11 @@ def certified_clearance(arm, sim, segments, obstacles):
 
     c0 = exact.clearance(sim.states)
     target = float(c0.min()) - REFINE_SLACK
-    drake = DrakeCollisionChecker(arm, obstacles)
+    # of many obstacles, those the exact clearance finds within DRAKE_NEAR_M of its smallest
+    # value: Drake's geometry is the arm file's (checked at load), so a farther one cannot
+    # lower it, and a scene graph of a thousand obstacles costs seconds to build
+    drake = DrakeCollisionChecker(arm, near_obstacles(arm, obstacles, sim.states,
+                                                      within=float(c0.min()) + DRAKE_NEAR_M))
     # only pairs nearer than the exact clearance can lower it: Drake's broad phase skips the
     # rest (inf where no pair is nearer)
     on_drake = min(drake.distance(x[:n], max_distance=float(c))
