@@ -172,8 +172,9 @@ def _kernels_cached(model) -> bool:
     import os
     from pathlib import Path
     here = Path(__file__).resolve().parent
-    kernels = [(here / "arms" / "fast", "two_dof._simulate_2dof_impl" if model.ndof == 2
-                else "one_dof.simulate_1dof"), (here, "fast_collocation.block_defects_and_jacobian")]
+    simulate = "two_dof._simulate_2dof_impl" if model.ndof == 2 else "one_dof.simulate_1dof"
+    kernels = [(here / "arms" / "fast", simulate),
+               (here, "fast_collocation.block_defects_and_jacobian")]
     cache_dir = os.environ.get("NUMBA_CACHE_DIR")
     for folder, name in kernels:
         pattern = f"{name}-*.nbi"

@@ -122,7 +122,7 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
 def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
     answers all exceed: the minimum-time collocation under those speeds (compiled,
-    ``TOP_SPEED_KNOTS`` knots, from the unlimited optimum's path), its input held piecewise
+    ``TOP_SPEED_KNOTS`` knots, from a straight line), its input held piecewise
     constant (``polish.hold_segments``: the bang arcs at the limits, the holds inside them),
     then polished on the true model (``resarm_drake.polish``: each segment's speed extrema
     bounded, a hold inserted where a speed limit binds), and where that fails, the
@@ -152,10 +152,11 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
                      fast=steer.fast, should_stop=stop, deadline=deadline)
         if res.verified:
             torques = np.array([t for t, _d in res.segments])
-            info = {"goal_tolerance": POLISH_TOLERANCE, "held": {"source": source, "unlimited_duration": free.duration,
-                             "collocation_duration": col.duration if col.success else None,
-                             "segments": len(res.segments), "rounds": len(res.rounds),
-                             "wall_s": res.wall_s}}
+            held = {"source": source, "unlimited_duration": free.duration,
+                    "collocation_duration": col.duration if col.success else None,
+                    "segments": len(res.segments), "rounds": len(res.rounds),
+                    "wall_s": res.wall_s}
+            info = {"goal_tolerance": POLISH_TOLERANCE, "held": held}
             return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
     return None
 
