@@ -7,6 +7,7 @@ durations with one Drake ``MathematicalProgram`` solved by SNOPT:
     minimize   sum_i t_i
     subject to W (x(t) - x_goal) = 0                     (goal, eq. 4.28 weights)
                q_lower + m_q <= min / max of q over each segment <= q_upper - m_q
+               v_lower + m_v <= min / max of v over each segment <= v_upper - m_v
                min over each segment of the clearance to each obstacle >= m_c
                0 <= t_i <= T_MAX
 
@@ -16,14 +17,18 @@ to the durations (``resarm_drake.arms.fast.two_dof.simulate_2dof_sensitivity``),
 the clearance of the link capsules to each obstacle is differentiated in
 closed form, and the extremum over a segment is taken with the envelope
 theorem (the gradient of the sample where it is attained).  The margins
-m_q (1e-4 rad) and m_c (1e-4 m) cover what can happen between two samples at
-most ``h_max`` (1 ms) apart.
+m_q (1e-4 rad), m_v (5e-3 rad/s) and m_c (1e-4 m) cover what can happen between two
+samples at most ``h_max`` (1 ms) apart.
 
 Around the solve: consecutive segments with the same torque are merged and
 zero-length ones dropped, then solved again; where an obstacle constraint is
 active inside a segment, that segment is split there and two zero-length
 segments (each motor's torque flipped) are inserted, so that the program may
-add a switch the planner's path did not have.  A result is reported only
+add a switch the planner's path did not have; where a speed limit (a motor's top
+speed) binds, a zero-length segment of the torques that hold that speed is inserted
+(``holding_torques``), so that the program may grow a hold.  Of more than
+``collision.MAX_PROGRAM_OBSTACLES`` obstacles the program keeps those near the input
+path (the verification sees every one).  A result is reported only
 after it is re-simulated independently on the MultibodyPlant (DOP853, 1 ms
 steps) to the goal, within the joint limits and, with obstacles, clear of
 every obstacle by Drake's SceneGraph (``resarm_drake.steering.verify.check_segments``).
