@@ -333,6 +333,7 @@ class _Program:
         self.vhi = np.asarray(arm.velocity_upper, dtype=float) - VELOCITY_MARGIN
         self.no = self.obs.shape[0]
         self._cache = (None, None)
+        self._last_envelopes = (None, None)
         #: perf_counter time after which the program stops simulating (see ``_eval``)
         self.deadline = deadline
         prog = MathematicalProgram()
@@ -351,13 +352,19 @@ class _Program:
         self.options = snopt_options(max_iterations=max_iterations)
 
     def _envelopes(self, tv):
-        """Two-dof: (xf, d xf / d t, sample times, per-segment envelopes, gradients, argmins)."""
+        """Two-dof: (xf, d xf / d t, sample times, samples, per-segment envelopes, gradients,
+        the sample of each), kept for the last duration vector: a round's switches and
+        holds (``active_splits``, ``active_holds``) read the same simulation."""
+        key = np.asarray(tv, dtype=float).tobytes()
+        if self._last_envelopes[0] == key:
+            return self._last_envelopes[1]
         from .arms.fast import simulate_2dof_sensitivity
         xf, grad, T, X, seg, dX = simulate_2dof_sensitivity(
             self.start.copy(), self.torques, tv, self.fast.P, self.h_max, self.to_rest)
         val, g, arg = _segment_envelopes(X, seg, dX, self.m, self.link_len, self.cap_r,
                                          self.obs, self.qlo, self.qhi, self.vlo, self.vhi, T)
-        return xf, grad, T, X, val, g, arg
+        self._last_envelopes = (key, (xf, grad, T, X, val, g, arg))
+        return self._last_envelopes[1]
 
     # evaluation (value and exact Jacobian), cached per duration vector
     def _eval(self, tv):
@@ -420,7 +427,6 @@ class _Program:
                     if 1e-4 < off < tv[i] - 1e-4:
                         out.append((i, off))
         return out
-
 
     def active_holds(self, tv):
         """(segment, offset [s], torques) where a speed limit binds: a segment of the torques
@@ -630,10 +636,6 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                         wall)
 
 
-__all__ = ["PolishResult", "PolishStatus", "clearance_and_gradient", "hold_segments",
-           "holding_torques", "polish", "simplify_segments", "snap_to_bang_bang"]
-
-
 def hold_segments(times, inputs, tmax, snap: float = HOLD_SNAP):
     """Piecewise-constant segments of a collocation's input that keep its holds: one per knot
     interval at the mean of its two knots' inputs, a motor within ``snap`` of its limit (a
@@ -672,3 +674,7 @@ def snap_to_bang_bang(times, inputs, tmax, grid_step: float = 1e-4):
             t_prev = t_sw
     segs.append((signs[-1] * tmax, float(times[-1]) - t_prev))
     return simplify_segments(segs)
+
+
+__all__ = ["PolishResult", "PolishStatus", "clearance_and_gradient", "hold_segments",
+           "holding_torques", "polish", "simplify_segments", "snap_to_bang_bang"]
