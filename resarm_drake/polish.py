@@ -309,7 +309,7 @@ class _Program:
     """The duration program for one torque sequence (two-dof: obstacles and joint limits)."""
 
     def __init__(self, arm, fast, start, goal, torques, obstacles, h_max, max_iterations,
-                 deadline=None):
+                 deadline=None, should_stop=None):
         from pydrake.solvers import MathematicalProgram
 
         from .collision import SAFETY_MARGIN, capsules
@@ -336,6 +336,8 @@ class _Program:
         self._last_envelopes = (None, None)
         #: perf_counter time after which the program stops simulating (see ``_eval``)
         self.deadline = deadline
+        #: an interrupt flag: once True the program stops simulating as at its deadline
+        self.should_stop = should_stop
         prog = MathematicalProgram()
         t = prog.NewContinuousVariables(self.m, "t")
         prog.AddBoundingBoxConstraint(0.0, T_MAX, t)
@@ -371,11 +373,11 @@ class _Program:
         key = tv.tobytes()
         if self._cache[0] == key:
             return self._cache[1]
-        if (self.deadline is not None and self._cache[1] is not None
-                and time.perf_counter() > self.deadline):
-            # past the deadline SNOPT cannot be stopped from here (an exception in its
-            # callback is not safe): it gets the last values again, so its remaining
-            # iterations cost no simulation, and the answer is judged by the re-simulation
+        if self._cache[1] is not None and self._stopped():
+            # past the deadline (or once interrupted) SNOPT cannot be stopped from here (an
+            # exception in its callback is not safe): it gets the last values again, so its
+            # remaining iterations cost no simulation, and the answer is judged by the
+            # re-simulation
             return self._cache[1]
         if self.arm.ndof == 2:
             xf, grad, _T, _X, val, g, _arg = self._envelopes(tv)
@@ -391,6 +393,11 @@ class _Program:
         self._cache = (key, out)
         return out
 
+    def _stopped(self) -> bool:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            return True
+        return self.should_stop is not None and bool(self.should_stop())
+
     def _goal(self, t):
         return autodiff_constraint(t, lambda tv: self._eval(tv)[0:2], 0.0, T_MAX)
 
@@ -400,11 +407,12 @@ class _Program:
     def goal_error(self, tv) -> float:
         """The scaled distance (``goal_distance``) from the goal of the compiled simulation
         of durations ``tv`` (simulated even past the deadline)."""
-        deadline, self.deadline = self.deadline, None
+        limits = self.deadline, self.should_stop
+        self.deadline = self.should_stop = None
         try:
             r = self._eval(np.clip(np.asarray(tv, dtype=float), 0.0, T_MAX))[0]
         finally:
-            self.deadline = deadline
+            self.deadline, self.should_stop = limits
         return float(np.sqrt(r @ r))
 
     def solve(self, t0):
@@ -544,12 +552,13 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     verified path) the result is never longer than the input; with False
     (a seed that may collide or miss the goal, e.g. an unobstructed optimum or
     a snapped collocation) any verified result counts, and ``not_improved``
-    means none was found.  ``should_stop()`` is asked before every round after the
-    first (an interrupt flag): True ends the polish with what it has.  ``deadline``: a
+    means none was found.  ``should_stop()`` (an interrupt flag) is asked before every
+    program after the first and by a running one: True ends the polish with what it has
+    (a stopped program's answer still has to pass the re-simulation).  ``deadline``: a
     ``time.perf_counter()`` time after which no program starts and a running one stops
-    simulating (its answer still has to pass the re-simulation).  ``on_verified(duration,
-    segments, check)`` is called each time a candidate passes the verification and is the
-    best so far, before the rounds that follow (a planning run reports it at once).
+    simulating, likewise.  ``on_verified(duration, segments, check)`` is called each time a
+    candidate passes the verification and is the best so far, before the rounds that follow
+    (a planning run reports it at once).
     """
     from .arms.fast import FastArm
     from .collision import MAX_PROGRAM_OBSTACLES, Obstacle, near_obstacles
@@ -576,7 +585,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
 
     def solve(segs):
         prog = _Program(arm, fast, start, goal, [t for t, _d in segs], near, h_max,
-                        max_iterations, deadline)
+                        max_iterations, deadline, should_stop)
         tv, status = prog.solve([d for _t, d in segs])
         new = [(t, float(d)) for (t, _d), d in zip(segs, tv)]
         return prog, tv, new, status
@@ -585,18 +594,21 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
         return check_segments(arm, start, goal, segs, tolerance,
                               obstacles=obstacles).without_simulation()
 
+    def interrupted():
+        return should_stop is not None and bool(should_stop())
+
     best = None  # (duration, segments, check)
     frontier = [simplify_segments(segments)]
     for r in range(rounds):
-        if r > 0 and should_stop is not None and should_stop():
-            break
         tried = []
         for current in frontier:
-            if tried and deadline is not None and time.perf_counter() > deadline:
+            if tried and (interrupted() or (deadline is not None
+                                            and time.perf_counter() > deadline)):
                 break
             prog, tv, new, status = solve(current)
             simple = simplify_segments(new)
-            if simple and len(simple) != len(new):  # structure changed: solve once more
+            if simple and len(simple) != len(new) and not interrupted():
+                # the structure changed: solve once more
                 prog, tv, new, status = solve(simple)
                 simple = simplify_segments(new)
             dur = segments_duration(simple)
@@ -617,6 +629,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                         "solver_status": status, "verified": ok,
                         "wall_s": time.perf_counter() - t_wall})  # since the polish began
             tried.append((ok is not False and "Found" in status, -dur, prog, tv, new))
+        if r + 1 == rounds or interrupted():
+            break
         # go on from the best solved candidate: add a switch where an obstacle binds
         tried.sort(key=lambda c: (c[0], c[1]), reverse=True)
         _ok, _d, prog, tv, new = tried[0]

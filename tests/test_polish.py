@@ -101,6 +101,30 @@ def test_polish_free_path_reaches_a_local_optimum(arms, ra2_steer):
     assert again.status in ("improved", "not_improved")
 
 
+def test_an_interrupted_polish_stops_inside_its_program(arms, ra2_steer, monkeypatch):
+    """Once ``should_stop()`` is True the running SNOPT program simulates no more (it gets
+    its last values back): the polish ends with its input, after two simulations (the
+    program's first evaluation, the compiled screen of its answer)."""
+    import resarm_drake.arms.fast as fast_module
+    arm = arms["ra2"]
+    best = ra2_steer(arm.default_start, arm.default_goal)
+    via = best.states[len(best.states) // 2] + np.array([0.01, -0.01, 0.1, 0.1])
+    segs = _two_edge_path(arm, ra2_steer, via)
+    simulations = []
+    real = fast_module.simulate_2dof_sensitivity
+
+    def counted(*a):
+        simulations.append(1)
+        return real(*a)
+    monkeypatch.setattr(fast_module, "simulate_2dof_sensitivity", counted)
+    res = polish(arm, arm.default_start, arm.default_goal, segs, should_stop=lambda: True)
+    assert res.status == "not_improved" and res.duration == segments_duration(segs)
+    assert len(res.rounds) == 1 and len(simulations) <= 2
+    simulations.clear()
+    free = polish(arm, arm.default_start, arm.default_goal, segs, rounds=1)
+    assert free.status == "improved" and len(simulations) > 1  # what the stop saved
+
+
 @pytest.fixture(scope="module")
 def obstacle_polish(arms):
     """(0.8, 0): a collocation from a straight line, snapped to bang-bang, polished."""

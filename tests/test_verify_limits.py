@@ -89,3 +89,18 @@ def test_the_same_peak_just_under_the_top_speed_is_verified(tmp_path):
     arm = _ra1_with_top_speed(tmp_path, "ra1_top_above", true + 1e-7)
     check = check_segments(arm, PEAK_START, end, PEAK_SEGMENTS)
     assert check.within_velocity_limits and check.verified
+
+
+def test_dense_extremes_are_the_continuous_extension_s_extremes():
+    """Over the whole motion and over one 1 ms interval, against the dense output sampled
+    at 0.1 us (between such samples a smooth extreme lies at most |v''| dt^2 / 8 < 1e-10
+    rad/s higher, with |v''| < 1e5 rad/s^3 here)."""
+    from resarm_drake.steering.verify import dense_extremes
+    sim = resimulate(load_arm("ra1"), PEAK_START, PEAK_SEGMENTS, max_step=1e-3, dense=True)
+    i = int(np.argmax(sim.states[:, 1]))
+    for t0, t1 in [(0.0, float(sim.times[-1])), (float(sim.times[i]), float(sim.times[i + 1]))]:
+        ts = np.linspace(t0, t1, int((t1 - t0) / 1e-7) + 2)
+        fine = np.concatenate([sol(ts[(ts >= a) & (ts <= b)])[1] for a, b, sol in sim.pieces])
+        lo, hi = dense_extremes(sim, t0, t1, 1)
+        assert fine.max() - 1e-12 <= hi <= fine.max() + 1e-10
+        assert fine.min() - 1e-10 <= lo <= fine.min() + 1e-12

@@ -202,16 +202,19 @@ def certified_within_joint_limits(arm, sim, segments, tol: float = 1e-9):
     return proved(sim.times, sim.states, 0), sim
 
 
-def _interpolant_polynomial(interp, j):
-    """Component ``j`` of one DOP853 step's dense output as a polynomial in the step's
-    local time x in [0, 1] (scipy's ``Dop853DenseOutput``: y_old + F nested in x and
-    1 - x)."""
-    from numpy.polynomial import Polynomial
-    x, one_minus_x = Polynomial([0.0, 1.0]), Polynomial([1.0, -1.0])
-    p = Polynomial([0.0])
+def _interpolant_coefficients(interp, j) -> np.ndarray:
+    """Component ``j`` of one DOP853 step's dense output as the coefficients (lowest degree
+    first) of a polynomial in the step's local time x in [0, 1] (scipy's
+    ``Dop853DenseOutput``: y_old + F nested in x and 1 - x), in plain arrays: numpy's
+    ``Polynomial`` objects cost milliseconds each, and a motion held at a top speed asks
+    for thousands."""
+    c = np.zeros(len(interp.F) + 1)
     for i, f in enumerate(reversed(interp.F)):
-        p = (p + float(f[j])) * (x if i % 2 == 0 else one_minus_x)
-    return p + float(interp.y_old[j])
+        c[0] += float(f[j])
+        shifted = np.r_[0.0, c[:-1]]  # times x
+        c = shifted if i % 2 == 0 else c - shifted  # times x, or times 1 - x
+    c[0] += float(interp.y_old[j])
+    return c
 
 
 def dense_extremes(sim, t0: float, t1: float, j: int) -> tuple[float, float]:
@@ -219,23 +222,31 @@ def dense_extremes(sim, t0: float, t1: float, j: int) -> tuple[float, float]:
     integration's continuous extension (its dense output, ``Simulation.pieces``): each
     DOP853 step's interpolant is a polynomial of degree 7, whose extremes over the part of
     the step within [t0, t1] lie at its ends or at real roots of its derivative."""
+    from numpy.polynomial import polynomial as P
     from scipy.integrate._ivp.rk import Dop853DenseOutput
     lo, hi = math.inf, -math.inf
     for a, b, sol in sim.pieces:
         if b < t0 or a > t1:
             continue
-        for interp in sol.interpolants:
+        # the steps that overlap [t0, t1] (``sol.ts``: the steps' ends, in time's order)
+        first, last = 0, len(sol.interpolants)
+        if sol.ascending:
+            first = max(int(np.searchsorted(sol.ts, t0, side="right")) - 2, 0)
+            last = int(np.searchsorted(sol.ts, t1, side="left")) + 1
+        for interp in sol.interpolants[first:last]:
             ta, tb = sorted((interp.t_old, interp.t))
             if tb < t0 or ta > t1 or interp.h == 0.0:
                 continue
             if not isinstance(interp, Dop853DenseOutput):
                 raise ValueError("the re-simulation's dense output is not DOP853's")
-            p = _interpolant_polynomial(interp, j)
+            c = _interpolant_coefficients(interp, j)
             xa, xb = sorted(((max(ta, t0, a) - interp.t_old) / interp.h,
                              (min(tb, t1, b) - interp.t_old) / interp.h))
-            xs = [xa, xb] + [float(r.real) for r in p.deriv().roots()
+            d = np.trim_zeros(P.polyder(c), "b")
+            roots = P.polyroots(d) if len(d) > 1 else np.empty(0)
+            xs = [xa, xb] + [float(r.real) for r in roots
                              if abs(r.imag) < 1e-12 and xa < r.real < xb]
-            v = p(np.array(xs))
+            v = P.polyval(np.array(xs), c)
             lo, hi = min(lo, float(v.min())), max(hi, float(v.max()))
     return lo, hi
 
