@@ -23,6 +23,9 @@ SPEED_LIMIT_ROUNDS = 10
 #: Knots and major iterations of the collocation under the top speeds (``within_top_speeds``).
 TOP_SPEED_KNOTS = 61
 TOP_SPEED_ITERATIONS = 3000
+#: Polish rounds of the collocation's held input: the first reaches the goal exactly on the
+#: true model; a second (its holds grown) gains hundredths of a percent for seconds more.
+TOP_SPEED_ROUNDS = 1
 
 
 @dataclass
@@ -124,9 +127,9 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     answers all exceed: the minimum-time collocation under those speeds (compiled,
     ``TOP_SPEED_KNOTS`` knots, from a straight line), its input held piecewise
     constant (``polish.hold_segments``: the bang arcs at the limits, the holds inside them),
-    then polished on the true model (``resarm_drake.polish``: each segment's speed extrema
-    bounded, a hold inserted where a speed limit binds), and where that fails, the
-    unlimited optimum polished the same way.  A SteerResult (None where the limits are not
+    then polished (``TOP_SPEED_ROUNDS``) on the true model (``resarm_drake.polish``: each
+    segment's speed extrema bounded, a hold inserted where a speed limit binds), and where
+    that fails, the unlimited optimum polished the same way.  A SteerResult (None where the limits are not
     what failed, or nothing verifies) with how it was found in ``info["held"]``, verified
     to the polish's goal tolerance (``info["goal_tolerance"]``).  ``deadline``: a
     ``time.perf_counter()`` time after which no polish program starts."""
@@ -143,7 +146,8 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     col = fast_collocate(arm, start, goal, ts, xs, max_iterations=TOP_SPEED_ITERATIONS)
     if col.success and not stop():
         tries.append(("collocation, holds kept", hold_segments(col.times, col.inputs,
-                                                                arm.torque_limits), 2))
+                                                                arm.torque_limits),
+                      TOP_SPEED_ROUNDS))
     tries.append(("unlimited optimum, holds inserted", free.segments, SPEED_LIMIT_ROUNDS))
     for source, segments, rounds in tries:
         if stop():
