@@ -106,10 +106,16 @@ def read_problem(path) -> Problem:
         if not isinstance(obs, dict) or obs.get("type") not in ("box", "sphere"):
             raise ParameterError(f"{where}: environment.obstacles[{k}] must be a box or a "
                                  f"sphere, got {obs!r}")
+        # the arm's plane: a box's centre and sides, a sphere's centre and radius
+        size = _numbers(f"{where}: obstacles[{k}].size", obs.get("size"),
+                        2 if obs["type"] == "box" else 1)
+        if np.any(size <= 0.0):
+            raise ParameterError(f"{where}: obstacles[{k}].size must be positive, got "
+                                 f"{obs.get('size')!r}")
         obstacles.append({"type": obs["type"],
                           "center": _numbers(f"{where}: obstacles[{k}].center",
-                                             obs.get("center")),
-                          "size": _numbers(f"{where}: obstacles[{k}].size", obs.get("size"))})
+                                             obs.get("center"), 2),
+                          "size": size})
     start = _numbers(f"{where}: robots[0].start", robot.get("start"), 4)
     goal = _numbers(f"{where}: robots[0].goal", robot.get("goal"), 4)
     name = data.get("name", Path(path).stem)
@@ -197,6 +203,150 @@ def _block_pattern(m: int) -> list:
 BLOCK = 10
 
 
+# -------------------------------------------------------------- obstacles
+#: Dynobench's acrobot links are boxes of the link's length and this width [m] (acrobot.cpp),
+#: each centred on its link's axis.  A box lies inside the capsule of half its width around
+#: its axis, so points along each axis CLEARANCE_SPACING [m] apart that keep that half width,
+#: half their spacing and CLEARANCE_MARGIN [m] clear of an obstacle keep the box clear.
+LINK_WIDTH = 0.1
+CLEARANCE_SPACING = 0.05
+CLEARANCE_MARGIN = 0.01
+
+
+def obstacle_arrays(problem: Problem):
+    """The problem's obstacles as rows (kind: 0 a box, 1 a sphere; centre x, y; a box's
+    half sides x, y, a sphere's radius in both), in the plane of the arm."""
+    rows = []
+    for o in problem.obstacles:
+        c, size = o["center"], o["size"]
+        if o["type"] == "box":
+            rows.append([0.0, c[0], c[1], 0.5 * size[0], 0.5 * size[1]])
+        else:
+            rows.append([1.0, c[0], c[1], size[0], size[0]])
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+@njit(cache=True)
+def _signed_distance(px, py, o):
+    """Signed distance [m] of the point (px, py) from obstacle row ``o`` (negative inside),
+    and its gradient in the point."""
+    dx, dy = px - o[1], py - o[2]
+    if o[0] == 1.0:  # a sphere (a disc in the arm's plane)
+        n = math.hypot(dx, dy)
+        if n == 0.0:
+            return -o[3], 1.0, 0.0
+        return n - o[3], dx / n, dy / n
+    ex, ey = abs(dx) - o[3], abs(dy) - o[4]
+    sx, sy = (1.0 if dx >= 0.0 else -1.0), (1.0 if dy >= 0.0 else -1.0)
+    if ex > 0.0 or ey > 0.0:
+        qx, qy = max(ex, 0.0), max(ey, 0.0)
+        n = math.hypot(qx, qy)
+        return n, sx * qx / n, sy * qy / n
+    if ex >= ey:  # inside: the nearest side
+        return ex, sx, 0.0
+    return ey, 0.0, sy
+
+
+@njit(cache=True)
+def _block_clearance(z, lengths, obs, m, points):
+    """Per state of ``z`` = [x_0, ..., x_m-1] (4 each, Dynobench's angles), link and
+    obstacle: the smallest signed distance of the link's axis points less what they must
+    keep, and its gradient in (q1, q2): (values (m * 2 * n_obs,), Jacobian (that, 4 m))."""
+    no = obs.shape[0]
+    keep = 0.5 * LINK_WIDTH + 0.5 * CLEARANCE_SPACING + CLEARANCE_MARGIN
+    out = np.empty(m * 2 * no)
+    jac = np.zeros((m * 2 * no, 4 * m))
+    for k in range(m):
+        q1, q2 = z[4 * k], z[4 * k + 1]
+        d1x, d1y = math.sin(q1), -math.cos(q1)  # link 1's axis (q1 from straight down)
+        d2x, d2y = math.sin(q1 + q2), -math.cos(q1 + q2)
+        ex, ey = lengths[0] * d1x, lengths[0] * d1y  # the elbow
+        for link in range(2):
+            for j in range(no):
+                best, g1, g2 = 1e300, 0.0, 0.0
+                for i in range(points + 1):
+                    a = lengths[link] * i / points
+                    if link == 0:
+                        px, py = a * d1x, a * d1y
+                        j1x, j1y, j2x, j2y = -a * d1y, a * d1x, 0.0, 0.0
+                    else:
+                        px, py = ex + a * d2x, ey + a * d2y
+                        j2x, j2y = -a * d2y, a * d2x
+                        j1x, j1y = -lengths[0] * d1y + j2x, lengths[0] * d1x + j2y
+                    d, gx, gy = _signed_distance(px, py, obs[j])
+                    if d < best:
+                        best = d
+                        g1, g2 = gx * j1x + gy * j1y, gx * j2x + gy * j2y
+                r = (k * 2 + link) * no + j
+                out[r] = best - keep
+                jac[r, 4 * k] = g1
+                jac[r, 4 * k + 1] = g2
+    return out, jac
+
+
+def _clearance_pattern(m: int, no: int) -> list:
+    return [((k * 2 + link) * no + j, 4 * k + c) for k in range(m) for link in range(2)
+            for j in range(no) for c in range(2)]
+
+
+def link_lengths(arm) -> np.ndarray:
+    return np.array([lk.length for lk in arm.params.links], dtype=float)
+
+
+def _axis_points(lengths) -> int:
+    return int(math.ceil(max(lengths) / CLEARANCE_SPACING))
+
+
+def link_boxes_clear(lengths, obs, states) -> float:
+    """The smallest distance [m] between Dynobench's link boxes (``LINK_WIDTH`` wide) and
+    the obstacles over ``states`` (negative where one overlaps), exact for boxes by the
+    separating axes of the two rectangles; a sphere by its centre's distance from the
+    link's box."""
+    worst = math.inf
+    for x in np.asarray(states, dtype=float):
+        q1, q2 = x[0], x[1]
+        u1 = np.array([math.sin(q1), -math.cos(q1)])
+        u2 = np.array([math.sin(q1 + q2), -math.cos(q1 + q2)])
+        pivots = [np.zeros(2), lengths[0] * u1]
+        for link, u in enumerate((u1, u2)):
+            centre = pivots[link] + 0.5 * lengths[link] * u
+            half = np.array([0.5 * lengths[link], 0.5 * LINK_WIDTH])
+            frame = np.column_stack([u, [-u[1], u[0]]])  # columns: along, across
+            for o in obs:
+                worst = min(worst, _rectangle_distance(centre, frame, half, o))
+    return worst
+
+
+def _point_to_rectangle(p, centre, frame, half) -> float:
+    """Distance [m] of point ``p`` from the rectangle (0 inside)."""
+    e = np.abs(frame.T @ (p - centre)) - half
+    return float(np.linalg.norm(np.maximum(e, 0.0)))
+
+
+def _rectangle_distance(centre, frame, half, o) -> float:
+    """Distance [m] between the rectangle (``centre``, axes the columns of ``frame``, half
+    sides ``half``) and obstacle row ``o``: exact when apart; negative when they overlap
+    (for a box, the least overlap along a separating axis)."""
+    if o[0] == 1.0:  # a disc: its centre's signed distance from the rectangle, less its radius
+        e = np.abs(frame.T @ (np.array([o[1], o[2]]) - centre)) - half
+        outside = np.linalg.norm(np.maximum(e, 0.0))
+        return float(outside - o[3]) if outside > 0 else float(np.max(e) - o[3])
+    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]).T
+    ob_centre, ob_half, eye = np.array([o[1], o[2]]), np.array([o[3], o[4]]), np.eye(2)
+    corners_a = centre[:, None] + (frame * half) @ signs
+    corners_b = ob_centre[:, None] + ob_half[:, None] * signs
+    # two rectangles overlap exactly when no edge normal of either separates them
+    gap = -math.inf
+    for axis in (frame[:, 0], frame[:, 1], eye[0], eye[1]):
+        pa, pb = axis @ corners_a, axis @ corners_b
+        gap = max(gap, pb.min() - pa.max(), pa.min() - pb.max())
+    if gap <= 0.0:
+        return float(gap)
+    # apart: the nearest points include a corner of one of them
+    return min(min(_point_to_rectangle(p, ob_centre, eye, ob_half) for p in corners_a.T),
+               min(_point_to_rectangle(p, centre, frame, half) for p in corners_b.T))
+
+
 def rollout(P, start, actions) -> np.ndarray:
     """Dynobench's Euler steps from ``start`` under ``actions`` (one torque per step),
     angles wrapped after each step: the states (len(actions) + 1, 4)."""
@@ -229,12 +379,16 @@ class Check:
     max_speed: float  # [rad/s]
     max_torque: float  # [Nm]
     feasible: bool
+    #: the smallest distance [m] of the link boxes from an obstacle over the states (None:
+    #: the problem has none)
+    clearance_m: float | None = None
 
 
 def check(problem: Problem, arm, actions, states=None) -> Check:
     """The actions' open-loop Euler rollout from the start (``states``: that rollout, when
     the caller has it): within the speed and torque bounds (Dynobench's 1e-2 slack not
-    used: the bounds themselves) and within GOAL_TOL of the goal."""
+    used: the bounds themselves), every state's link boxes clear of the obstacles
+    (``link_boxes_clear``) and within GOAL_TOL of the goal."""
     if states is None:
         from .arms.fast import pack_params
         states = rollout(pack_params(arm.params), problem.start, actions)
@@ -243,15 +397,20 @@ def check(problem: Problem, arm, actions, states=None) -> Check:
     speed = float(np.max(np.abs(states[:, 2:])))
     torque = float(np.max(np.abs(actions))) if len(actions) else 0.0
     goal = distance(states[-1], problem.goal)
-    ok = goal <= GOAL_TOL and speed <= vmax + 1e-9 and torque <= umax + 1e-12
-    return Check(goal, speed, torque, bool(ok))
+    clear = None
+    if problem.obstacles:
+        clear = link_boxes_clear(link_lengths(arm), obstacle_arrays(problem), states)
+    ok = (goal <= GOAL_TOL and speed <= vmax + 1e-9 and torque <= umax + 1e-12
+          and (clear is None or clear > 0.0))
+    return Check(goal, speed, torque, bool(ok), clear)
 
 
 # -------------------------------------------------------------- the transcription
 def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations,
-                   dt=DT):
-    """SNOPT on the Euler transcription with ``steps`` steps of ``dt`` from the guess; returns
-    (success, states (steps + 1, 4), actions (steps,))."""
+                   dt=DT, obs=None, lengths=None):
+    """SNOPT on the Euler transcription with ``steps`` steps of ``dt`` from the guess, every
+    state's links clear of the obstacle rows ``obs`` (``obstacle_arrays``; links of
+    ``lengths``); returns (success, states (steps + 1, 4), actions (steps,))."""
     from pydrake.solvers import MathematicalProgram, SnoptSolver
 
     from .steering.solvers import add_sparse_constraint, snopt_options
@@ -271,6 +430,15 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
         add_sparse_constraint(prog, lambda v, m=m: _block_defects_and_jacobian(v, P, dt, m),
                               np.zeros(4 * m), np.zeros(4 * m), z, _block_pattern(m),
                               value=lambda v, m=m: _block_defects(v, P, dt, m))
+    if obs is not None and len(obs):
+        no, points = len(obs), _axis_points(lengths)
+        for k0 in range(1, steps + 1, BLOCK):
+            m = min(BLOCK, steps + 1 - k0)
+            z = np.concatenate([X[k] for k in range(k0, k0 + m)])
+            add_sparse_constraint(
+                prog, lambda v, m=m: _block_clearance(v, lengths, obs, m, points),
+                np.zeros(2 * m * no), np.full(2 * m * no, np.inf), z, _clearance_pattern(m, no),
+                value=lambda v, m=m: _block_clearance(v, lengths, obs, m, points)[0])
     prog.AddBoundingBoxConstraint(start, start, X[0])
     box = np.array([GOAL_ANGLE, GOAL_ANGLE, GOAL_SPEED, GOAL_SPEED])
     prog.AddBoundingBoxConstraint(goal - box, goal + box, X[steps])
@@ -293,18 +461,20 @@ def _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iter
 COARSE = (4, 2)
 
 
-def _first_solution(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations):
+def _first_solution(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations,
+                    dt=DT, obs=None, lengths=None):
     """A descent's first program: on the coarse steps of each ``COARSE`` factor from the
-    guess, then on Dynobench's, each from the last answer (or the guess, where none
-    succeeded)."""
+    guess, then on steps of ``dt`` (Dynobench's), each from the last answer (or the guess,
+    where none succeeded); arguments as ``_transcription``'s."""
     for factor in COARSE:
         coarse = max(2, steps // factor)
         cx, cu = _resample(guess_x, guess_u, coarse)
         ok, X, U = _transcription(P, start, goal, coarse, cx, cu, vmax, umax, max_iterations,
-                                  DT * steps / coarse)
+                                  dt * steps / coarse, obs, lengths)
         if ok:
             guess_x, guess_u = _resample(X, U, steps)
-    return _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations)
+    return _transcription(P, start, goal, steps, guess_x, guess_u, vmax, umax, max_iterations,
+                          dt, obs, lengths)
 
 
 def _nearest_goal(start, goal):
@@ -353,6 +523,7 @@ class Solution:
                 "tried": [{"steps": s, "feasible": f, "wall_s": w} for s, f, w in self.tried],
                 "goal_distance": None if self.check is None else self.check.goal_distance,
                 "max_speed": None if self.check is None else self.check.max_speed,
+                "clearance_m": None if self.check is None else self.check.clearance_m,
                 "actions": None if self.actions is None else
                 [[float(u)] for u in self.actions]}
 
@@ -366,9 +537,6 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
     has its fewest steps, the budget left goes to another from another seeded duration.
     Every solution is the open-loop rollout of its actions, checked (``check``)."""
     from .arms.fast import pack_params
-    if problem.obstacles:
-        raise ParameterError(f"problem {problem.name}: obstacles are not modelled for "
-                             f"{problem.robot} yet (its links are Dynobench's boxes)")
     arm = load_robot(problem)
     P = pack_params(arm.params)
     vmax, umax = float(arm.velocity_upper[0]), float(arm.torque_limits[1])
@@ -394,6 +562,8 @@ def _descend(problem, arm, P, vmax, umax, stop, t0, end, rng, goal, worker, prog
 
     steps = int(round(rng.uniform(*FIRST_DURATION_S) / DT))
     xs, us = straight_line(steps)
+    obs, lengths = obstacle_arrays(problem), link_lengths(arm)
+    obstacle_args = (DT, obs, lengths) if len(obs) else ()
     best = None  # (actions, states, check): the fewest steps of every descent
     cur = None  # (actions, states) of this descent: its fewest steps so far
     tried, timeline, first = [], [], None
@@ -407,7 +577,7 @@ def _descend(problem, arm, P, vmax, umax, stop, t0, end, rng, goal, worker, prog
         # process for every program: a fresh one costs seconds of imports)
         program = _first_solution if cur is None else _transcription
         answer = worker.call(program, (P, problem.start, goal, steps, xs, us, vmax, umax,
-                                       3000),
+                                       3000) + obstacle_args,
                              stop=lambda: stop() or time.perf_counter() >= end)
         if answer is None:
             tried.append((steps, False, time.perf_counter() - ta))

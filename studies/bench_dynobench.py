@@ -1,15 +1,15 @@
 """Dynobench's acrobot problems with the defaults: ``resarm plan --problem`` per problem and
 seed, Dynobench's metrics per problem, each solution checked by our open-loop rollout and by
-Dynobench's own model (its pip package's ``stepOut`` and ``distance``, in a process of its
-own).
+Dynobench's own model (its pip package's ``stepOut``, ``distance`` and
+``collision_distance``, in a process of its own).
 
     python studies/bench_dynobench.py                  # five problems x seeds 0-9, 60 s
     python studies/bench_dynobench.py --quick          # one problem, one seed, 5 s
 
 The problem files are read from the installed ``dynobench`` package (``envs/acrobot_v0``) or
 from ``--envs DIR``.  Each run goes to ``OUT/bench_dynobench.jsonl`` as it ends (an
-interrupted study keeps them).  Problems with obstacles are reported as not modelled: the
-links of Dynobench's acrobot are boxes, which this project does not model yet.
+interrupted study keeps them).  Around obstacles Dynobench's model also gives the
+distance (FCL's) between its link boxes and the obstacles at every state.
 """
 
 from __future__ import annotations
@@ -62,9 +62,15 @@ jump = 0.0
 for k in range(len(us)):
     nxt = m.stepOut(xs[k], us[k], 0.01)
     jump = max(jump, float(np.max(np.abs(nxt - xs[k + 1]))))
+col = dynobench.CollisionOut()
+clearance = float("inf")
+for x in xs:  # FCL's distance between the link boxes and the obstacles, at every state
+    m.collision_distance(x, col)
+    clearance = min(clearance, float(col.distance))
 print("RESULT " + json.dumps({"max_jump": jump, "goal_distance": m.distance(xs[-1], goal),
                                "max_u": float(np.max(np.abs(us))),
-                               "max_v": float(np.max(np.abs(xs[:, 2:])))}))
+                               "max_v": float(np.max(np.abs(xs[:, 2:]))),
+                               "clearance": clearance if clearance < 1e300 else None}))
 """
     p = subprocess.run([sys.executable, "-c", script, str(problem_file), str(solution_file)],
                        capture_output=True, text=True, timeout=300)
@@ -118,7 +124,9 @@ def summary(rows):
             dyn = [r.get("dynobench") for r in solved]
             line["dynobench_ok"] = sum(1 for d in dyn if d and d["max_jump"] <= 1e-2
                                        and d["goal_distance"] <= 3e-2
-                                       and d["max_u"] <= 10 + 1e-2 and d["max_v"] <= 8 + 1e-2)
+                                       and d["max_u"] <= 10 + 1e-2 and d["max_v"] <= 8 + 1e-2
+                                       and (d.get("clearance") is None
+                                            or d["clearance"] > 0.0))
         out.append(line)
     return out
 
@@ -160,6 +168,46 @@ def markdown_table(rows) -> str:
                      "first cost [s]", "final cost [s], median (range)",
                      "cost at 1 / 5 / 10 / 20 s", "Dynobench's model accepts",
                      "best published median [s]", "note"], out)
+
+
+def poses_figure(problem_file, solution_file, path, every: int = 12):
+    """The arm's poses (every ``every`` steps, darker later) among the problem's obstacles,
+    with the elbow's and the tip's paths: what a swing-up around boxes looks like."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import yaml
+    from matplotlib.patches import Rectangle
+    sol = yaml.safe_load(open(solution_file))
+    env = yaml.safe_load(open(problem_file))["environment"]
+    xs = np.array(sol["states"])
+    q1, q12 = xs[:, 0], xs[:, 0] + xs[:, 1]
+    elbow = np.c_[np.sin(q1), -np.cos(q1)]  # 1 m links, q1 from straight down
+    tip = elbow + np.c_[np.sin(q12), -np.cos(q12)]
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for o in env.get("obstacles") or []:
+        (cx, cy), (sx, sy) = o["center"], o["size"]
+        ax.add_patch(Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, color="0.4"))
+    for k in range(0, len(xs), every):
+        shade = str(0.85 - 0.75 * k / max(1, len(xs) - 1))
+        ax.plot([0, elbow[k, 0], tip[k, 0]], [0, elbow[k, 1], tip[k, 1]], color=shade, lw=1)
+    ax.plot(tip[:, 0], tip[:, 1], color="C0", lw=1, label="tip")
+    ax.plot(elbow[:, 0], elbow[:, 1], color="C1", lw=1, label="elbow")
+    ax.plot([0, elbow[-1, 0], tip[-1, 0]], [0, elbow[-1, 1], tip[-1, 1]], color="C3", lw=2,
+            label="goal pose")
+    ax.set_aspect("equal")
+    ax.set_xlim(-2.3, 2.3)
+    ax.set_ylim(-2.3, 2.3)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="lower right")
+    ax.set_title(f"{Path(problem_file).stem}: {0.01 * (len(xs) - 1):.2f} s, a pose every "
+                 f"{0.01 * every:.2f} s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def figure(problem_file, solution_file, path):

@@ -72,6 +72,12 @@ def test_a_problem_file_is_read(tmp_path):
     (lambda t: t.replace("goal: [3.1415926, 0, 0, 0]", "goal: [.nan, 0, 0, 0]"), "finite"),
     (lambda t: t.replace("environment:", "world:"), "missing field 'environment'"),
     (lambda t: t.replace("obstacles: []", "obstacles: [{type: cone}]"), "box or a sphere"),
+    (lambda t: t.replace("obstacles: []", "obstacles: [{type: box, center: [1, 1], "
+                         "size: [0.5, 0]}]"), "size must be positive"),
+    (lambda t: t.replace("obstacles: []", "obstacles: [{type: box, center: [1, 1, 0], "
+                         "size: [0.5, 0.5]}]"), "center must be a list of 2 numbers"),
+    (lambda t: t.replace("obstacles: []", "obstacles: [{type: sphere, center: [1, 1], "
+                         "size: [0.5, 0.5]}]"), "size must be a list of 1 numbers"),
     (lambda t: t + "name: twice\n", "given twice"),
     (lambda t: "[1, 2", "not YAML"),
 ])
@@ -102,6 +108,91 @@ def test_the_euler_step_is_dynobench_s():
         assert np.max(d) <= 1e-12
     assert db.distance(states[-1], np.array([math.pi, 0, 0, 0])) == \
         pytest.approx(theirs["distance"], abs=1e-12)
+
+
+SWING_UP_OBS_HARD = SWING_UP.replace("obstacles: []", """obstacles:
+    - {type: box, center: [-1.4, 1.4], size: [.5, .5]}
+    - {type: box, center: [1.4, 1.4], size: [.5, .5]}""")
+
+
+def _dynobench_clearances(problem_file, states):
+    """Dynobench's own distance (FCL) between its link boxes and the problem's obstacles at
+    each of ``states`` (a child process, as ``_dynobench_steps``); None without the
+    package."""
+    script = textwrap.dedent("""
+        import json, sys
+        import numpy as np
+        try:
+            import dynobench
+        except ImportError:
+            print(json.dumps(None)); sys.exit(0)
+        data = json.loads(sys.stdin.read())
+        m = dynobench.robot_factory_with_env(dynobench.PKGDIR + "models/acrobot_v0.yaml",
+                                             data["problem"])
+        col, out = dynobench.CollisionOut(), []
+        for x in data["states"]:
+            m.collision_distance(np.array(x), col)
+            out.append(float(col.distance))
+        print("RESULT " + json.dumps(out))
+    """)
+    data = {"problem": str(problem_file), "states": np.asarray(states).tolist()}
+    p = subprocess.run([sys.executable, "-c", script], input=json.dumps(data),
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    lines = [line for line in p.stdout.splitlines() if line.startswith("RESULT ")]
+    return json.loads(lines[0][7:]) if lines else None
+
+
+def test_the_link_boxes_clearance_is_dynobench_s(tmp_path):
+    """Our exact distance between the link boxes and the obstacle boxes against Dynobench's
+    (FCL's) at random poses: the same sign at each, and the same value where apart (to
+    1e-6: FCL computes in its own order, measured 2.5e-7)."""
+    path = tmp_path / "swing_up_obs_hard.yaml"
+    path.write_text(SWING_UP_OBS_HARD)
+    problem = db.read_problem(path)
+    arm = db.load_robot(problem)
+    rng = np.random.default_rng(2)
+    states = np.c_[rng.uniform(-math.pi, math.pi, (1000, 2)), np.zeros((1000, 2))]
+    theirs = _dynobench_clearances(path, states)
+    if theirs is None:
+        pytest.skip("Dynobench's pip package is not installed (pip install '.[test]')")
+    lengths, obs = db.link_lengths(arm), db.obstacle_arrays(problem)
+    ours = [db.link_boxes_clear(lengths, obs, [x]) for x in states]
+    assert sum(t < 0 for t in theirs) > 20 and sum(t > 0 for t in theirs) > 20  # both kinds
+    for a, b in zip(ours, theirs):
+        assert (a > 0) == (b > 0)
+        if b > 0:
+            assert a == pytest.approx(b, abs=1e-6)
+
+
+def test_the_transcription_s_clearance_keeps_the_boxes_clear(tmp_path):
+    """Where the transcription's clearance constraint holds, the link boxes are clear (the
+    capsule around each axis holds its box); its Jacobian against central differences."""
+    path = tmp_path / "swing_up_obs_hard.yaml"
+    path.write_text(SWING_UP_OBS_HARD)
+    problem = db.read_problem(path)
+    lengths, obs = db.link_lengths(db.load_robot(problem)), db.obstacle_arrays(problem)
+    points = db._axis_points(lengths)
+    rng = np.random.default_rng(3)
+    held = 0
+    for q in rng.uniform(-math.pi, math.pi, (2000, 2)):
+        z = np.array([q[0], q[1], 0.0, 0.0])
+        g, _ = db._block_clearance(z, lengths, obs, 1, points)
+        if g.min() >= 0.0:
+            held += 1
+            # each axis point keeps half the width, half the spacing and the margin: the
+            # whole axis keeps half the width and the margin, its box the margin
+            assert db.link_boxes_clear(lengths, obs, [z]) >= db.CLEARANCE_MARGIN - 1e-12
+    assert held > 500
+    z = np.array([2.0, 0.7, 1.0, -1.0, -0.4, 2.9, 0.0, 0.0])  # two states of a block
+    g, J = db._block_clearance(z, lengths, obs, 2, points)
+    for i in range(8):
+        e = np.zeros(8)
+        e[i] = 1e-7
+        fd = (db._block_clearance(z + e, lengths, obs, 2, points)[0]
+              - db._block_clearance(z - e, lengths, obs, 2, points)[0]) / 2e-7
+        # smooth away from the closest point's switch: central differences to 1e-6
+        np.testing.assert_allclose(J[:, i], fd, atol=1e-6)
 
 
 def test_a_solution_written_reads_back_and_reruns_open_loop(tmp_path):
@@ -153,6 +244,26 @@ def test_a_solution_that_dynobench_s_model_accepts(tmp_path):
         jumps.append(float(np.max(d)))
     assert max(jumps) <= 1e-9  # Dynobench's checker allows 1e-2
     assert db.distance(xs[-1], np.zeros(4)) <= db.GOAL_TOL
+
+
+@pytest.mark.slow
+def test_a_swing_up_between_two_obstacles_is_clear_in_dynobench_s_model(tmp_path):
+    """resarm plan --problem on the swing-up between two boxes (defaults, 60 s): a solution,
+    its link boxes clear of both at every state by our exact distance and by Dynobench's."""
+    problem = tmp_path / "swing_up_obs_hard.yaml"
+    problem.write_text(SWING_UP_OBS_HARD)
+    p = subprocess.run([sys.executable, "-m", "resarm_drake.cli", "plan", "--problem",
+                        str(problem), "--json", "--out", str(tmp_path / "run")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = json.loads(p.stdout)
+    assert out["status"] == "success" and out["clearance_m"] > 0.0
+    xs, us = db.read_solution(out["solution"])
+    assert db.distance(xs[-1], np.array([math.pi, 0, 0, 0])) <= db.GOAL_TOL
+    theirs = _dynobench_clearances(problem, xs)
+    if theirs is None:
+        pytest.skip("Dynobench's pip package is not installed (pip install '.[test]')")
+    assert min(theirs) > 0.0 and min(theirs) == pytest.approx(out["clearance_m"], abs=1e-6)
 
 
 def test_plan_takes_a_problem_file(tmp_path):
