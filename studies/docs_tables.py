@@ -23,7 +23,9 @@ TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.j
           "bench_vs_ompl": ("docs/benchmarks.md", "bench_vs_ompl", "bench_vs_ompl.csv"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv"),
           "robustness": ("docs/benchmarks.md", "robustness", "robustness.csv"),
-          "bench_dynobench": ("docs/benchmarks.md", "bench_dynobench", "bench_dynobench.jsonl")}
+          "bench_dynobench": ("docs/benchmarks.md", "bench_dynobench", "bench_dynobench.jsonl"),
+          "bench_dynobench_sst": ("docs/benchmarks.md", "bench_dynobench_sst",
+                                  "bench_dynobench_sst.jsonl")}
 #: modules whose ``TABLES`` maps table name -> (page, function of no argument giving it)
 MODULE_TABLES = ("study_optima", "thesis_results", "study_spring_design")
 
