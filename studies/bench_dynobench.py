@@ -106,7 +106,8 @@ def summary(rows):
     and range over the seeds), the cost at each checkpoint (median of the seeds solved by
     then), and how many solutions Dynobench's model accepts (its checker's 1e-2 and 3e-2)."""
     out = []
-    for name in dict.fromkeys(r["problem_name"] for r in rows):
+    names = dict.fromkeys(r["problem_name"] for r in rows)
+    for name in sorted(names, key=lambda n: PROBLEMS.index(n) if n in PROBLEMS else len(PROBLEMS)):
         rs = [r for r in rows if r["problem_name"] == name]
         solved = [r for r in rs if r.get("status") == "success"]
         line = {"problem": name, "runs": len(rs), "p": len(solved) / len(rs),
