@@ -183,17 +183,27 @@ def main(argv=None):
     cases = QUICK_CASES if args.quick else CASES
     starts, arcs = (2, 3) if args.quick else (args.starts, args.arcs)
     rows = []
+    os.makedirs(args.out, exist_ok=True)
+    path = os.path.join(args.out, "bench_envelope.csv")
     print(f"{'spring':>12s} {'pair':>26s} {'kind':>28s} {'status':>8s} {'ours s':>10s} "
           f"{'arcs':>4s} {'wall s':>7s} {'search s':>10s} {'colloc. s':>10s} {'gap %':>9s}")
     from concurrent.futures import ProcessPoolExecutor
     with tempfile.TemporaryDirectory(prefix="envelope_") as folder, \
-            ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        # the cases are independent: one process each, in order of the table
+            ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool, \
+            open(path, "w", newline="") as f:
+        # the cases are independent: one process each, in order of the table; each row is
+        # written as it comes (an interrupted run keeps the cases done)
         futures = [pool.submit(run_case, case, arcs, starts, args.seed, folder)
                    for case in cases]
+        writer = None
         for future in futures:
             row = future.result()
             rows.append(row)
+            if writer is None:
+                writer = csv.DictWriter(f, fieldnames=list(row))
+                writer.writeheader()
+            writer.writerow(row)
+            f.flush()
             pair = f"{row['start']}->{row['goal']}"
             print(f"{row['k_N_per_m']:6g}/{row['f0_N']:<5g} {pair:>26s} {row['kind']:>28s} "
                   f"{row['status'][:8]:>8s} {row['duration_s'] or float('nan'):10.6f} "
@@ -202,12 +212,6 @@ def main(argv=None):
                   f"{row['collocation_s'] or float('nan'):10.6f} "
                   f"{row['gap_pct'] if row['gap_pct'] is not None else float('nan'):+9.4f}"
                   f"{'' if row['verified'] else '  NOT verified'}", flush=True)
-    os.makedirs(args.out, exist_ok=True)
-    path = os.path.join(args.out, "bench_envelope.csv")
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
     ok = [r for r in rows if r["verified"] and r["gap_pct"] is not None]
     print(f"{len([r for r in rows if r['verified']])} of {len(rows)} verified; "
           f"largest gap {max((r['gap_pct'] for r in ok), default=float('nan')):+.4f} %; "
