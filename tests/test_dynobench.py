@@ -165,6 +165,30 @@ def test_the_link_boxes_clearance_is_dynobench_s(tmp_path):
             assert a == pytest.approx(b, abs=1e-6)
 
 
+def test_the_link_boxes_clearance_from_a_disc_is_exact():
+    """A sphere obstacle (a disc in the arm's plane): the link boxes' distance from it
+    against a brute force over points filling the boxes (spacing 1 mm: the brute force's
+    nearest point lies within 0.71 mm of the true one)."""
+    obs = np.array([[1.0, 0.9, 0.6, 0.15, 0.15]])
+    lengths = np.array([1.0, 1.0])
+    rng = np.random.default_rng(4)
+    along, across = np.meshgrid(np.linspace(0.0, 1.0, 1001), np.linspace(-0.05, 0.05, 101))
+    for q1, q2 in rng.uniform(-math.pi, math.pi, (30, 2)):
+        best = math.inf
+        pivot = np.zeros(2)
+        for angle in (q1, q1 + q2):
+            u = np.array([math.sin(angle), -math.cos(angle)])
+            n = np.array([-u[1], u[0]])
+            pts = pivot + along.reshape(-1, 1) * u + across.reshape(-1, 1) * n
+            best = min(best, float(np.min(np.hypot(pts[:, 0] - 0.9, pts[:, 1] - 0.6))) - 0.15)
+            pivot = pivot + u
+        ours = db.link_boxes_clear(lengths, obs, [[q1, q2, 0.0, 0.0]])
+        if best > 1e-3:
+            assert ours == pytest.approx(best, abs=1e-3)
+        else:  # touching or inside: ours says so
+            assert ours <= 1e-3
+
+
 def test_the_transcription_s_clearance_keeps_the_boxes_clear(tmp_path):
     """Where the transcription's clearance constraint holds, the link boxes are clear (the
     capsule around each axis holds its box); its Jacobian against central differences."""
