@@ -129,9 +129,9 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     constant (``polish.hold_segments``: the bang arcs at the limits, the holds inside them),
     then polished (``TOP_SPEED_ROUNDS``) on the true model (``resarm_drake.polish``: each
     segment's speed extrema bounded, a hold inserted where a speed limit binds), and where
-    that fails, the unlimited optimum polished the same way.  A SteerResult (None where the limits are not
-    what failed, or nothing verifies) with how it was found in ``info["held"]``, verified
-    to the polish's goal tolerance (``info["goal_tolerance"]``).  ``deadline``: a
+    that fails, the unlimited optimum polished the same way.  A SteerResult (None where the
+    limits are not what failed, or nothing verifies) with how it was found in
+    ``info["held"]``, verified to the polish's goal tolerance (``info["goal_tolerance"]``).  ``deadline``: a
     ``time.perf_counter()`` time after which no polish program starts."""
     from .collocation import linear_guess
     from .fast_collocation import fast_collocate
