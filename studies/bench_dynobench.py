@@ -272,29 +272,37 @@ def main(argv=None):
     if args.quick:
         args.problems, args.seeds, args.budget = ["swing_down_easy"], [0], 5.0
     envs = envs_folder(args.envs)
-    os.makedirs(args.out, exist_ok=True)
-    log = Path(args.out) / "bench_dynobench.jsonl"
-    rows = []
-    from concurrent.futures import ThreadPoolExecutor
-    jobs = [(name, seed) for name in args.problems for seed in args.seeds]
-    with tempfile.TemporaryDirectory(prefix="resarm-dynobench-") as tmp, open(log, "a") as f, \
-            ThreadPoolExecutor(max_workers=args.workers) as pool:
-        # each run is a process of its own (its SNOPT programs one more): runs side by side
-        # on the cores
-        def one(job):
-            name, seed = job
-            run = run_one(envs / f"{name}.yaml", seed, args.budget, Path(tmp) / f"{name}-{seed}")
-            run.update(problem_name=name, seed=seed, budget=args.budget, workers=args.workers)
-            return run
-        for run in pool.map(one, jobs):
-            rows.append(run)
-            f.write(json.dumps(run) + "\n")
-            f.flush()
-            print(f"{run['problem_name']} seed {run['seed']}: {run.get('status')} "
-                  f"{run.get('duration')} s (first after {run.get('first_solution_s')} s)",
-                  flush=True)
+    with tempfile.TemporaryDirectory(prefix="resarm-dynobench-") as tmp:
+        rows = run_all(args, lambda name, seed: run_one(envs / f"{name}.yaml", seed,
+                                                        args.budget, Path(tmp) / f"{name}-{seed}"),
+                       Path(args.out) / "bench_dynobench.jsonl")
     print_table(summary(rows))
     return 0
+
+
+def run_all(args, run, log) -> list:
+    """``run(problem name, seed)`` for every problem and seed of ``args``, ``args.workers``
+    side by side (each run is a process of its own), each run's row appended to ``log`` as
+    it ends (an interrupted study keeps them) and printed; the rows."""
+    from concurrent.futures import ThreadPoolExecutor
+    os.makedirs(log.parent, exist_ok=True)
+
+    def one(job):
+        name, seed = job
+        row = run(name, seed)
+        row.update(problem_name=name, seed=seed, budget=args.budget, workers=args.workers)
+        return row
+    rows = []
+    jobs = [(name, seed) for name in args.problems for seed in args.seeds]
+    with open(log, "a") as f, ThreadPoolExecutor(max_workers=args.workers) as pool:
+        for row in pool.map(one, jobs):
+            rows.append(row)
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+            print(f"{row['problem_name']} seed {row['seed']}: {row.get('status')} "
+                  f"{row.get('duration')} s (first after {row.get('first_solution_s')} s)",
+                  flush=True)
+    return rows
 
 
 if __name__ == "__main__":

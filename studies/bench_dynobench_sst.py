@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -43,7 +42,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "studies"))
 # the same problems, metrics and table as our planner's runs (docs/benchmarks.md)
 from bench_dynobench import (PROBLEMS, envs_folder, load_runs, markdown_table,  # noqa: E402,F401
-                             print_table, summary)
+                             print_table, run_all, summary)
 
 #: The longest hold of one control, in Dynobench's steps.
 MAX_HOLD = 10
@@ -193,30 +192,15 @@ def main(argv=None):
     if args.quick:
         args.problems, args.seeds, args.budget = ["swing_down_easy"], [0], 5.0
     envs = envs_folder(args.envs)
-    os.makedirs(args.out, exist_ok=True)
-    log = Path(args.out) / "bench_dynobench_sst.jsonl"
-    rows = []
-    from concurrent.futures import ThreadPoolExecutor
 
-    def one(job):
-        name, seed = job
+    def one(name, seed):  # in a process of its own: OMPL takes one seed per process
         p = subprocess.run([sys.executable, __file__, "--one", str(envs / f"{name}.yaml"),
                             str(seed), str(args.budget)], capture_output=True, text=True,
                            timeout=args.budget + 300)
         line = next((x for x in p.stdout.splitlines() if x.startswith("RESULT ")), None)
-        run = json.loads(line[7:]) if line else {"status": "error",
-                                                 "message": p.stderr.strip()[-300:]}
-        run.update(problem_name=name, seed=seed, budget=args.budget, workers=args.workers)
-        return run
-    jobs = [(name, seed) for name in args.problems for seed in args.seeds]
-    with open(log, "a") as f, ThreadPoolExecutor(max_workers=args.workers) as pool:
-        for run in pool.map(one, jobs):
-            rows.append(run)
-            f.write(json.dumps(run) + "\n")
-            f.flush()
-            print(f"{run['problem_name']} seed {run['seed']}: {run.get('status')} "
-                  f"{run.get('duration')} s (first after {run.get('first_solution_s')} s)",
-                  flush=True)
+        return json.loads(line[7:]) if line else {"status": "error",
+                                                  "message": p.stderr.strip()[-300:]}
+    rows = run_all(args, one, Path(args.out) / "bench_dynobench_sst.jsonl")
     print_table(summary(rows))
     return 0
 

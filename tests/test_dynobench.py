@@ -50,6 +50,13 @@ def _dynobench_steps(states, actions):
     """)
     data = {"states": np.asarray(states).tolist(), "actions": np.asarray(actions).tolist(),
             "last": list(map(float, states[-1])), "goal": [math.pi, 0.0, 0.0, 0.0]}
+    return _in_dynobench_process(script, data)
+
+
+def _in_dynobench_process(script, data):
+    """What ``script`` prints after "RESULT " (JSON), run in a fresh interpreter with
+    ``data`` (JSON) on its stdin: Dynobench's C++ prints to stdout, and its libraries stay
+    apart from Drake's."""
     p = subprocess.run([sys.executable, "-c", script], input=json.dumps(data),
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
@@ -135,12 +142,8 @@ def _dynobench_clearances(problem_file, states):
             out.append(float(col.distance))
         print("RESULT " + json.dumps(out))
     """)
-    data = {"problem": str(problem_file), "states": np.asarray(states).tolist()}
-    p = subprocess.run([sys.executable, "-c", script], input=json.dumps(data),
-                       capture_output=True, text=True, timeout=120)
-    assert p.returncode == 0, p.stderr[-2000:]
-    lines = [line for line in p.stdout.splitlines() if line.startswith("RESULT ")]
-    return json.loads(lines[0][7:]) if lines else None
+    return _in_dynobench_process(script, {"problem": str(problem_file),
+                                          "states": np.asarray(states).tolist()})
 
 
 def test_the_link_boxes_clearance_is_dynobench_s(tmp_path):
