@@ -276,7 +276,6 @@ def figures(run, out_dir) -> dict:
 def _plan_problem(problem, arm, start, goal, obstacles, config, preset, out_dir, resume,
                   should_stop, settings):
     """``plan(problem=...)``: a Dynobench problem; the file gives the arm and the states."""
-    from . import dynobench
     others = [name for name, v in (("arm", arm), ("start", start), ("goal", goal),
                                    ("obstacles", obstacles or None), ("config", config),
                                    ("preset", preset), ("out_dir", out_dir),
@@ -289,8 +288,18 @@ def _plan_problem(problem, arm, start, goal, obstacles, config, preset, out_dir,
     budget = require_number("time budget [s]", 60.0 if budget is None else budget, 0.0,
                             lo_open=True)
     seed = settings.get("seed") or 0
-    return dynobench.solve(dynobench.read_problem(problem), budget, seed=int(seed),
-                           should_stop=should_stop)
+    from .interrupts import ChildWorker
+    # the programs' child first: its imports overlap this process's of dynobench
+    # (dynobench.WORKER_WARM_UP, named here so as not to import the module first)
+    worker = ChildWorker("resarm_drake.dynobench:warm_up")
+    try:
+        from . import dynobench
+        parsed = dynobench.read_problem(problem)
+    except BaseException:
+        worker.close()
+        raise
+    return dynobench.solve(parsed, budget, seed=int(seed), should_stop=should_stop,
+                           worker=worker)
 
 
 def _warm_up(arm, steer):

@@ -725,27 +725,40 @@ _PROBLEM_FLAGS = ("problem", "time_budget", "seed", "json", "out", "stop", "func
 
 def _plan_problem(args, stop) -> int:
     """``resarm plan --problem FILE.yaml``: a Dynobench problem on its own Euler model."""
-    from . import dynobench as db
     given = ["arm"] if args.arm_given else []
     given += [k for k, v in vars(args).items() if k not in _PROBLEM_FLAGS
               and k not in ("arm", "arm_given") and v not in (None, False, [], ())]
     if given:
         raise UsageError(f"--problem takes --time-budget, --seed, --json and --out only "
                          f"(got --{given[0].replace('_', '-')})")
-    problem = db.read_problem(args.problem)
     budget = 60.0 if args.time_budget is None else args.time_budget
     if not budget > 0:
         raise UsageError(f"--time-budget must be > 0, got {budget:g}")
-    out_dir = None
-    if args.out:
-        out_dir = Path(args.out)
-        out_dir.mkdir(parents=True, exist_ok=True)
+    from .interrupts import ChildWorker
+    # the programs' child first: its imports overlap this process's of dynobench
+    # (dynobench.WORKER_WARM_UP, named here so as not to import the module first)
+    worker = ChildWorker("resarm_drake.dynobench:warm_up")
+    try:
+        from . import dynobench as db
+        problem = db.read_problem(args.problem)
+        out_dir = None
+        if args.out:
+            out_dir = Path(args.out)
+            out_dir.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        worker.close()
+        raise
 
     def progress(steps, feasible, elapsed):
         sys.stderr.write(f"[resarm plan] {elapsed:.1f} s  {steps} steps ({steps * db.DT:.2f} s): "
                          f"{'a solution' if feasible else 'none'}\n")
-    sol = db.solve(problem, budget, seed=args.seed or 0, should_stop=stop, progress=progress)
+    sol = db.solve(problem, budget, seed=args.seed or 0, should_stop=stop, progress=progress,
+                   worker=worker)
     out = sol.to_json()
+    # Ctrl-C or SIGTERM: the best solution so far is printed and saved, and the exit is 130
+    out["interrupted"] = interrupted = bool(stop())
+    if interrupted and sol.actions is None:
+        out["status"] = "interrupted"
     if out_dir is not None and sol.actions is not None:
         out["solution"] = str(db.write_solution(sol, out_dir / "solution.yaml"))
     if out_dir is not None:
@@ -761,6 +774,9 @@ def _plan_problem(args, stop) -> int:
               f"first solution after {sol.first_s:.1f} s; open loop {sol.check.goal_distance:.2e} "
               f"from the goal (Dynobench's distance; its checker's bound {db.GOAL_TOL:g}), "
               f"peak speed {sol.check.max_speed:.3f} rad/s")
+    if interrupted:
+        print("resarm: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return EXIT_OK if sol.status == "success" else EXIT_FAILED
 
 

@@ -528,14 +528,36 @@ class Solution:
                 [[float(u)] for u in self.actions]}
 
 
+def warm_up():
+    """Load what a transcription uses (SNOPT, the compiled defects and clearances): the
+    warm-up of the programs' ``ChildWorker`` (``WORKER_WARM_UP``)."""
+    from pydrake.solvers import SnoptSolver
+
+    from .arms.fast import pack_params
+    SnoptSolver()
+    P = pack_params(load_robot(Problem("", "acrobot_v0", np.zeros(4), np.zeros(4),
+                                       ((), ()))).params)
+    _block_defects_and_jacobian(np.zeros(9), P, DT, 1)
+    _block_defects(np.zeros(9), P, DT, 1)
+    far = np.array([[0.0, 50.0, 50.0, 0.1, 0.1], [1.0, -50.0, 50.0, 0.1, 0.1]])
+    _block_clearance(np.zeros(4), np.ones(2), far, 1, 2)
+
+
+#: The warm-up of the programs' child process (``ChildWorker(WORKER_WARM_UP)``).
+WORKER_WARM_UP = "resarm_drake.dynobench:warm_up"
+
+
 def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
-          should_stop=None, progress=None) -> Solution:
+          should_stop=None, progress=None, worker=None) -> Solution:
     """The fewest Euler steps from the problem's start to its goal, within ``time_budget``
     seconds.  A descent: a transcription from a straight line over a seeded duration (on
     coarse steps first, ``_first_solution``), then fewer steps while one is feasible (a
     failure halves the step down), each from that descent's last solution.  When a descent
     has its fewest steps, the budget left goes to another from another seeded duration.
-    Every solution is the open-loop rollout of its actions, checked (``check``)."""
+    Every solution is the open-loop rollout of its actions, checked (``check``).
+    ``worker``: the ``ChildWorker(WORKER_WARM_UP)`` the programs run in, started by the
+    caller before it imported this module so that the two imports overlap (ended here);
+    None: one is started here."""
     from .arms.fast import pack_params
     arm = load_robot(problem)
     P = pack_params(arm.params)
@@ -547,7 +569,7 @@ def solve(problem: Problem, time_budget: float = 60.0, seed: int = 0,
     goal = _nearest_goal(problem.start, problem.goal)
 
     from .interrupts import ChildWorker
-    with ChildWorker() as worker:
+    with worker if worker is not None else ChildWorker(WORKER_WARM_UP) as worker:
         return _descend(problem, arm, P, vmax, umax, stop, t0, end, rng, goal, worker,
                         progress)
 

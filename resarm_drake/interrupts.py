@@ -118,17 +118,21 @@ class ChildWorker:
     imports and compiled kernels loaded once) answers call after call; ``call`` returns None when
     ``stop()`` turned True first, and the child is then ended at once (the next call
     starts another).  Started at construction, so that its imports overlap the caller's
-    work; ``close()`` (or the ``with`` block's end) ends it."""
+    work; ``close()`` (or the ``with`` block's end) ends it.  ``warm_up``: ``"module:function"``
+    that the child calls before it waits for its first call (to load the compiled kernels
+    that the calls will use while the caller still imports its own)."""
 
-    def __init__(self):
+    def __init__(self, warm_up: str | None = None):
         self._proc = None
+        self._warm_up = warm_up
         self._start()
 
     def _start(self):
         import subprocess
         cmd, env = module_command("resarm_drake.child_worker")
-        self._proc = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, start_new_session=True)
+        self._proc = subprocess.Popen(cmd + ([self._warm_up] if self._warm_up else []), env=env,
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                      start_new_session=True)
 
     def call(self, fn, args=(), kwargs=None, stop=None):
         """``fn(*args, **kwargs)`` in the child (see ``run_interruptible``)."""
@@ -242,11 +246,19 @@ def _answer_of(request: bytes) -> bytes:
 
 
 def child_main() -> int:
-    """The child of a ``ChildWorker``: calls on stdin and their pickled answers
-    (``("ok", value)`` or ``("error", exception)``) on what was stdout, each framed by its
-    length (8 bytes, little-endian), until stdin ends."""
+    """The child of a ``ChildWorker``: its warm-up (``"module:function"``, the first
+    argument, if any), then calls on stdin and their pickled answers (``("ok", value)`` or
+    ``("error", exception)``) on what was stdout, each framed by its length (8 bytes,
+    little-endian), until stdin ends."""
     import sys
     answer = _child_setup()
+    if len(sys.argv) > 1:  # the warm-up: what fails here fails again in the call, and says so
+        import importlib
+        module, _, function = sys.argv[1].partition(":")
+        try:
+            getattr(importlib.import_module(module), function)()
+        except Exception:  # noqa: BLE001
+            pass
     while True:
         try:
             size = int.from_bytes(_read_exactly(sys.stdin.buffer, 8), "little")

@@ -293,6 +293,28 @@ def test_a_swing_up_between_two_obstacles_is_clear_in_dynobench_s_model(tmp_path
     assert min(theirs) > 0.0 and min(theirs) == pytest.approx(out["clearance_m"], abs=1e-6)
 
 
+def test_a_signal_during_a_problem_s_run_exits_130_with_its_json(tmp_path):
+    """SIGINT while ``resarm plan --problem`` transcribes: exit 130, one line, strict JSON
+    that says interrupted (the best solution so far, if any, kept)."""
+    import signal
+    import time
+    path = tmp_path / "swing_down_easy.yaml"
+    path.write_text(SWING_DOWN_EASY)
+    p = subprocess.Popen([sys.executable, "-m", "resarm_drake.cli", "plan", "--problem",
+                          str(path), "--json", "--time-budget", "60"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:  # the first program has started once the descent reports a step
+        if "[resarm plan]" in line:
+            break
+    time.sleep(0.5)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err[-2000:]
+    data = json.loads(out)
+    assert data["interrupted"] is True and "Traceback" not in err
+    assert data["status"] in ("interrupted", "success")
+
+
 def test_plan_takes_a_problem_file(tmp_path):
     path = tmp_path / "swing_down_easy.yaml"
     path.write_text(SWING_DOWN_EASY)
