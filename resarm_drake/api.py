@@ -288,18 +288,28 @@ def _plan_problem(problem, arm, start, goal, obstacles, config, preset, out_dir,
     budget = require_number("time budget [s]", 60.0 if budget is None else budget, 0.0,
                             lo_open=True)
     seed = settings.get("seed") or 0
+    dynobench, parsed, worker = start_problem(problem)
+    return dynobench.solve(parsed, budget, seed=int(seed), should_stop=should_stop,
+                           worker=worker)
+
+
+def start_problem(path, prepare=None):
+    """(the ``dynobench`` module, the problem of the file ``path``, the ``ChildWorker`` its
+    programs run in, to hand to ``dynobench.solve``).  The child starts first, so that its
+    imports overlap this process's of ``dynobench``; ``prepare()`` (e.g. making the run
+    folder) runs after the problem is read.  The child is ended if either raises."""
     from .interrupts import ChildWorker
-    # the programs' child first: its imports overlap this process's of dynobench
-    # (dynobench.WORKER_WARM_UP, named here so as not to import the module first)
+    # dynobench.WORKER_WARM_UP, named here so as not to import the module first
     worker = ChildWorker("resarm_drake.dynobench:warm_up")
     try:
         from . import dynobench
-        parsed = dynobench.read_problem(problem)
+        problem = dynobench.read_problem(path)
+        if prepare is not None:
+            prepare()
     except BaseException:
         worker.close()
         raise
-    return dynobench.solve(parsed, budget, seed=int(seed), should_stop=should_stop,
-                           worker=worker)
+    return dynobench, problem, worker
 
 
 def _warm_up(arm, steer):

@@ -734,20 +734,11 @@ def _plan_problem(args, stop) -> int:
     budget = 60.0 if args.time_budget is None else args.time_budget
     if not budget > 0:
         raise UsageError(f"--time-budget must be > 0, got {budget:g}")
-    from .interrupts import ChildWorker
-    # the programs' child first: its imports overlap this process's of dynobench
-    # (dynobench.WORKER_WARM_UP, named here so as not to import the module first)
-    worker = ChildWorker("resarm_drake.dynobench:warm_up")
-    try:
-        from . import dynobench as db
-        problem = db.read_problem(args.problem)
-        out_dir = None
-        if args.out:
-            out_dir = Path(args.out)
-            out_dir.mkdir(parents=True, exist_ok=True)
-    except BaseException:
-        worker.close()
-        raise
+    from .api import start_problem
+    out_dir = Path(args.out) if args.out else None
+    db, problem, worker = start_problem(
+        args.problem, prepare=None if out_dir is None
+        else lambda: out_dir.mkdir(parents=True, exist_ok=True))
 
     def progress(steps, feasible, elapsed):
         sys.stderr.write(f"[resarm plan] {elapsed:.1f} s  {steps} steps ({steps * db.DT:.2f} s): "
