@@ -36,7 +36,7 @@ _WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
           "Scenario": ".planning", "PolishStatus": ".polish",
           "SteerResult": ".steering", "SteerStatus": ".steering",
           "make_steering": ".steering", "optimal": ".optimal_motion",
-          "OptimalResult": ".optimal_motion"}
+          "OptimalResult": ".optimal_motion", "Scene": ".scene", "Budget": ".scene"}
 
 
 from ._lazy import lazy_attributes  # noqa: E402
@@ -65,8 +65,8 @@ _sys.modules[__name__].__class__ = _Package
 
 __version__ = "0.1.0"
 
-__all__ = ["ArmModel", "CollocationResult", "CollocationStatus", "InvalidStateError",
+__all__ = ["ArmModel", "Budget", "CollocationResult", "CollocationStatus", "InvalidStateError",
            "OptimalResult", "ParameterError", "PlanResult", "PlanStatus", "PlannerConfig", "PolishStatus",
-           "ResarmError", "Scenario", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
+           "ResarmError", "Scenario", "Scene", "ScreenshotError", "SteerResult", "SteerStatus", "UnknownArmError",
            "UnknownSteeringError", "animate", "collocate", "load_arm", "make_steering", "optimal",
            "plan", "polish"]

@@ -191,11 +191,9 @@ def _early_map(arm, scenario, t_call):
     if not (arm.ndof == 2 and scenario.obstacles):
         return None
     from .planning.cspace import map_and_certificate
-    budget = scenario.config.time_budget
-    deadline = None if scenario.config.iterations is not None or budget is None \
-        else t_call + budget
-    return map_and_certificate(arm, list(scenario.obstacles), scenario.start_array,
-                               scenario.goal_array, deadline=deadline)
+    from .scene import Budget
+    seconds = None if scenario.config.iterations is not None else scenario.config.time_budget
+    return map_and_certificate(scenario.scene(arm), budget=Budget(seconds, t_call))
 
 
 def _run(arm, steer, scenario, stop, saved, checkpoint, resume, out_dir, progress, all_classes,

@@ -122,7 +122,7 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
     return out
 
 
-def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
+def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None):
     """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
     answers all exceed: the minimum-time collocation under those speeds (compiled,
     ``TOP_SPEED_KNOTS`` knots, from a straight line), its input held piecewise
@@ -131,8 +131,9 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
     segment's speed extrema bounded, a hold inserted where a speed limit binds), and where
     that fails, the unlimited optimum polished the same way.  A SteerResult (None where the
     limits are not what failed, or nothing verifies) with how it was found in
-    ``info["held"]``, verified to the polish's goal tolerance (``info["goal_tolerance"]``).  ``deadline``: a
-    ``time.perf_counter()`` time after which no polish program starts."""
+    ``info["held"]``, verified to the polish's goal tolerance (``info["goal_tolerance"]``).
+    ``budget``: a ``resarm_drake.scene.Budget`` past whose deadline no polish program
+    starts."""
     from .collocation import linear_guess
     from .fast_collocation import fast_collocate
     from .polish import POLISH_TOLERANCE, hold_segments, polish
@@ -153,7 +154,7 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, deadline=None):
         if stop():
             return None
         res = polish(arm, start, goal, segments, feasible_input=False, rounds=rounds,
-                     fast=steer.fast, should_stop=stop, deadline=deadline)
+                     fast=steer.fast, should_stop=stop, budget=budget)
         if res.verified:
             torques = np.array([t for t, _d in res.segments])
             held = {"source": source, "unlimited_duration": free.duration,

@@ -543,7 +543,7 @@ def _checked_segments(arm, segments) -> list:
 def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
            max_iterations: int = 300, rounds: int = 3,
            tolerance: float = POLISH_TOLERANCE, fast=None,
-           feasible_input: bool = True, should_stop=None, deadline=None,
+           feasible_input: bool = True, should_stop=None, budget=None,
            on_verified=None) -> PolishResult:
     """Locally optimize the durations of ``segments`` (start -> goal) on the true model.
 
@@ -554,9 +554,9 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     a snapped collocation) any verified result counts, and ``not_improved``
     means none was found.  ``should_stop()`` (an interrupt flag) is asked before every
     program after the first and by a running one: True ends the polish with what it has
-    (a stopped program's answer still has to pass the re-simulation).  ``deadline``: a
-    ``time.perf_counter()`` time after which no program starts and a running one stops
-    simulating, likewise.  ``on_verified(duration, segments, check)`` is called each time a
+    (a stopped program's answer still has to pass the re-simulation).  ``budget``: a
+    ``resarm_drake.scene.Budget`` past whose deadline no program starts and a running one
+    stops simulating, likewise.  ``on_verified(duration, segments, check)`` is called each time a
     candidate passes the verification and is the best so far, before the rounds that follow
     (a planning run reports it at once).
     """
@@ -577,6 +577,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
     log = []
     # the program keeps the obstacles near the input path clear (of many, a far one cannot
     # bind); the verification checks every one
+    deadline = None if budget is None else budget.end
     near = obstacles
     if len(obstacles) > MAX_PROGRAM_OBSTACLES:
         path = fast.simulate(start, [t for t, _d in segments], [d for _t, d in segments],

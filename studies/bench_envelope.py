@@ -16,7 +16,8 @@ independent multi-start switching-time search:
   optimum, not a verified motion) stands in.
 
 Per case it prints and writes (``<out>/bench_envelope.csv``) the steering's duration,
-switches, wall time and verdict, the independent best and the gap.  Targets: every case
+switches, wall time (the steering and its verification: ``rd.optimal``, what ``resarm
+optimal`` does once started) and verdict, the independent best and the gap.  Targets: every case
 verified, within 0.1 % of the independent value, each call <= 5 s.
 """
 
@@ -112,17 +113,18 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
 
 def run_case(case, max_arcs, starts, seed, folder):
     import resarm_drake as rd
-    from resarm_drake.steering.verify import verify
     name, k, f0, top, start, goal, kind = case
     arm = spring_arm(name, k, f0, top, folder)
     steer = rd.make_steering(arm, "bang-bang")
     x0 = np.array(arm.default_start if start is None else start, dtype=float)
     x1 = np.array(arm.default_goal if goal is None else goal, dtype=float)
-    steer(arm.default_start, arm.default_goal)  # the kernels loaded before timing
+    rd.optimal(arm, steer=steer)  # the kernels loaded before timing
+    # what `resarm optimal` does after its start: the steering and its verification
     t0 = time.perf_counter()
-    res = steer(x0, x1)
+    answer = rd.optimal(arm, x0, x1, steer=steer)
     wall = time.perf_counter() - t0
-    check = verify(arm, res) if res.success else None
+    res = answer.result
+    check = answer.check if res.success else None
     if res.info.get("speed_limited"):
         # a motion held at a top speed is no bang-bang structure: the search has nothing to
         # find (its answers exceed the speed); the collocation stands in
@@ -165,7 +167,7 @@ def markdown_table(rows) -> str:
             f"| {r['k_N_per_m']:g} / {r['f0_N']:g} | {r['top_speed_rad_s']:g} | "
             f"{r['start']} -> {r['goal']} | {r['kind']} | {r['status']}"
             f"{'' if r['verified'] else ' (NOT verified)'} | {num(r['duration_s'], '.6f')} | "
-            f"{int(r['arcs'])} | {num(r['wall_s'], '.2f')} | {num(r['independent_s'], '.6f')} | "
+            f"{int(r['arcs'])} | {num(r['wall_s'], '.3f')} | {num(r['independent_s'], '.6f')} | "
             f"{num(r['collocation_s'], '.6f')} | {num(r['gap_pct'], '+.4f')} |")
     return "\n".join(lines)
 
@@ -207,7 +209,7 @@ def main(argv=None):
             pair = f"{row['start']}->{row['goal']}"
             print(f"{row['k_N_per_m']:6g}/{row['f0_N']:<5g} {pair:>26s} {row['kind']:>28s} "
                   f"{row['status'][:8]:>8s} {row['duration_s'] or float('nan'):10.6f} "
-                  f"{row['arcs']:4d} {row['wall_s']:7.2f} "
+                  f"{row['arcs']:4d} {row['wall_s']:7.3f} "
                   f"{row['independent_s'] or float('nan'):10.6f} "
                   f"{row['collocation_s'] or float('nan'):10.6f} "
                   f"{row['gap_pct'] if row['gap_pct'] is not None else float('nan'):+9.4f}"

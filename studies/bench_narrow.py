@@ -43,7 +43,8 @@ QUICK = ["channel", "wall of two"]
 
 def passage_cm(arm, start, goal, obstacles):
     from resarm_drake.planning.cspace import map_and_certificate
-    m, cert = map_and_certificate(arm, obstacles, start, goal)
+    from resarm_drake.scene import Scene
+    m, cert = map_and_certificate(Scene(arm, start, goal, obstacles))
     if cert is not None:
         return None
     routes = m.routes(start, goal)

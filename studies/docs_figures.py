@@ -56,8 +56,9 @@ def plot_channel(arm, budget, path):
     from resarm_drake.arms.simulate import resimulate
     from resarm_drake.planning.cspace import map_and_certificate
     from resarm_drake.plots import plot_cspace
+    from resarm_drake.scene import Scene
     s, g = arm.default_start, arm.default_goal
-    cspace, _cert = map_and_certificate(arm, CHANNEL, s, g)
+    cspace, _cert = map_and_certificate(Scene(arm, s, g, CHANNEL))
     routes = cspace.routes(s, g)
     best = rd.plan("ra2", obstacles=CHANNEL, time_budget=max(budget, 30.0), seed=0)
     print(f"channel plan: {best.status.value}, {best.duration} s, verified {best.verified}")

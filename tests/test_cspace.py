@@ -13,6 +13,7 @@ from resarm_drake.cli import main
 from resarm_drake.collision import DrakeCollisionChecker, FastCollisionChecker, Obstacle
 from resarm_drake.planning.cspace import (BLOCKED, FREE, build_map, lipschitz_radii,
                                           map_and_certificate)
+from resarm_drake.scene import Scene
 
 #: Two obstacles in front of the arm whose C-space regions leave one winding channel.
 CHANNEL = [(0.6, 0.25, 0.1), (0.6, -0.25, 0.1)]
@@ -77,7 +78,7 @@ def test_no_certificate_for_a_scene_with_a_known_passage(arm, seed):
         fc = FastCollisionChecker(arm, [Obstacle(*p) for p in obstacles + [o]])
         if fc.clearance(line).min() > 2 * bound:
             obstacles.append(o)
-    m, cert = map_and_certificate(arm, obstacles, start, goal)
+    m, cert = map_and_certificate(Scene(arm, start, goal, obstacles))
     assert cert is None
     assert m.free_connected(start, goal)
     assert m.routes(start, goal), "a connected scene has a route"
@@ -90,7 +91,7 @@ def test_a_wall_of_obstacles_is_certified(arm, seed):
     rng = np.random.default_rng(seed)
     xs = np.arange(0.2, 0.45, 0.08)
     obstacles = [(x, rng.uniform(-0.02, 0.02), 0.05) for x in xs]
-    m, cert = map_and_certificate(arm, obstacles, arm.default_start, arm.default_goal)
+    m, cert = map_and_certificate(Scene(arm, arm.default_start, arm.default_goal, obstacles))
     assert cert is not None
     assert cert["start_component"]["label"] != cert["goal_component"]["label"]
     assert cert["drake_check"]["agrees"] and cert["drake_check"]["cells"] == cert["wall_cells"]
@@ -157,7 +158,7 @@ def test_a_route_seed_is_collocated_again_at_more_knots(arm):
     from resarm_drake.planning.classes import MAX_SNAPPED_SEGMENTS
     from resarm_drake.planning.seeds import REFINE_KNOTS, SeedJobs
     obstacles, route = _channel_route(arm)
-    runner = SeedJobs(arm, arm.default_start, arm.default_goal, obstacles)
+    runner = SeedJobs(Scene(arm, arm.default_start, arm.default_goal, obstacles))
     fine = runner.run({"route": route, "knots": 41, "refine": True, "label": "refined"})
     first = runner.run({"route": route, "knots": 41, "label": "first"})
     assert fine["success"] and fine["knots"] == REFINE_KNOTS and fine["init"] == "refined route"
@@ -191,7 +192,7 @@ def test_a_refine_job_without_a_usable_first_collocation_gives_the_first(arm, mo
         return dataclasses.replace(col, success=False), near
 
     monkeypatch.setattr(seeds, "first_collocation", failed)
-    fine = seeds.SeedJobs(arm, arm.default_start, arm.default_goal, obstacles).run(
+    fine = seeds.SeedJobs(Scene(arm, arm.default_start, arm.default_goal, obstacles)).run(
         {"route": route, "knots": 41, "refine": True, "label": "refined"})
     assert not fine["success"] and fine["init"] == "route" and fine["segments"] == []
 

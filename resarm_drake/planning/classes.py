@@ -16,7 +16,6 @@ to a local optimum on the true model (``resarm_drake.polish.polish``).
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -68,16 +67,18 @@ def path_class(arm, times, states, obstacles=()) -> str:
 
 
 class Polisher:
-    """Best verified path per class of one planning problem; polishes what it is given."""
+    """Best verified path per class of one planning problem (``scene``, a
+    ``resarm_drake.scene.Scene``); polishes what it is given within ``budget`` (a
+    ``resarm_drake.scene.Budget``; None: no deadline).  ``t0``: the ``time.perf_counter()``
+    time its timeline counts from (None: now)."""
 
-    def __init__(self, arm, start, goal, obstacles=(), fast=None, h_max: float = 1e-3, t0=None,
-                 should_stop=None, time_left=None, deadline=None):
+    def __init__(self, scene, fast=None, h_max: float = 1e-3, budget=None, should_stop=None,
+                 t0=None):
         from ..arms.fast import FastArm
-        self.arm = arm
-        self.start = np.asarray(start, dtype=float)
-        self.goal = np.asarray(goal, dtype=float)
-        self.obstacles = list(obstacles)
-        self.fast = fast or FastArm(arm.params)
+        from ..scene import Budget
+        self.scene = scene
+        self.arm, self.start, self.goal = scene.arm, scene.start, scene.goal
+        self.fast = fast or FastArm(scene.arm.params)
         self.h_max = h_max
         self.classes = {}  # label -> entry dict (the best verified path of that class)
         self.log = []  # every polish: source, class, planned and polished durations, wall
@@ -89,10 +90,9 @@ class Polisher:
         self.timeline = []
         #: called with the new best entry each time the best verified path improves
         self.on_improve = None
-        #: seconds left of the run's budget (a polish needs ``MIN_POLISH_S`` to start)
-        self.time_left = time_left or (lambda: math.inf)
-        #: perf_counter time after which a running polish stops simulating (None: none)
-        self.deadline = deadline
+        #: the run's time: a polish needs ``MIN_POLISH_S`` of it left to start, and a running
+        #: one stops simulating past its deadline
+        self.budget = budget if budget is not None else Budget()
         self._walls = []  # wall time of each polish so far [s]
 
     def _fits(self) -> bool:
@@ -100,7 +100,7 @@ class Polisher:
         shortest of the last three took to its first candidate (solved and checked: many
         obstacles make every polish slower).  Its first candidate, not all of it: each
         verified candidate counts at once, and a polish that fails runs all its rounds."""
-        return self.time_left() >= max(MIN_POLISH_S, min(self._walls[-3:], default=0.0))
+        return self.budget.left() >= max(MIN_POLISH_S, min(self._walls[-3:], default=0.0))
 
     def trajectory(self, segments):
         """(times, states) of ``segments`` from the start, by the compiled integrator."""
@@ -110,7 +110,7 @@ class Polisher:
         return sim.times, sim.states
 
     def classify(self, segments) -> str:
-        return path_class(self.arm, *self.trajectory(segments), self.obstacles)
+        return path_class(self.arm, *self.trajectory(segments), self.scene.obstacles)
 
     def best(self):
         """The fastest entry over all classes (None before the first verified path)."""
@@ -153,9 +153,9 @@ class Polisher:
             self._offer(labels[-1], duration, segs, source,
                         planned if feasible_input else None, check, quick)
 
-        res = polish(self.arm, self.start, self.goal, segments, self.obstacles, h_max=self.h_max,
-                     fast=self.fast, feasible_input=feasible_input,
-                     should_stop=self.should_stop, deadline=self.deadline,
+        res = polish(self.arm, self.start, self.goal, segments, self.scene.obstacles,
+                     h_max=self.h_max, fast=self.fast, feasible_input=feasible_input,
+                     should_stop=self.should_stop, budget=self.budget,
                      on_verified=offer, **(QUICK if quick else {}))
         # an improved polish returns the last candidate it offered: offered and classified
         label = labels[-1] if res.improved else None

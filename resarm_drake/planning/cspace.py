@@ -355,23 +355,22 @@ def build_map(arm, obstacles, margin: float = SAFETY_MARGIN,
     return CSpaceMap(lower, upper, clear, bound, obstacles, margin, arm)
 
 
-def map_and_certificate(arm, obstacles, start, goal, margin: float = SAFETY_MARGIN,
-                        resolution: int = RESOLUTION, max_resolution: int = MAX_RESOLUTION,
-                        deadline: float | None = None):
-    """The map, refined (doubling the grid) until it certifies that no motion joins start and
-    goal, or its free cells join them, or ``max_resolution`` is reached (or the
-    ``time.perf_counter()`` time ``deadline`` has passed).
+def map_and_certificate(scene, resolution: int = RESOLUTION,
+                        max_resolution: int = MAX_RESOLUTION, budget=None):
+    """The map of ``scene`` (a ``resarm_drake.scene.Scene``: its arm, obstacles and margin),
+    refined (doubling the grid) until it certifies that no motion joins its start and goal,
+    or its free cells join them, or ``max_resolution`` is reached (or ``budget``, a
+    ``resarm_drake.scene.Budget``, has passed its deadline).
 
     Returns (map, certificate or None).
     """
-    import time
     n = resolution
     while True:
-        m = build_map(arm, obstacles, margin, n)
-        cert = m.certificate(start, goal, arm)
-        if cert is not None or m.free_connected(start, goal) or 2 * n > max_resolution:
+        m = build_map(scene.arm, scene.obstacles, scene.margin, n)
+        cert = m.certificate(scene.start, scene.goal, scene.arm)
+        if cert is not None or m.free_connected(scene.start, scene.goal) or 2 * n > max_resolution:
             return m, cert
-        if deadline is not None and time.perf_counter() > deadline:
+        if budget is not None and budget.left() < 0.0:
             return m, None
         n *= 2
 

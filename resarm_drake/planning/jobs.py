@@ -71,7 +71,7 @@ def tree_job(scenario) -> dict:
            "wall_s": wall, "counters": res.counters, "segments": Controls.json_of(res.segments),
            "scenario": scenario.to_json(), "schema_version": SCHEMA_VERSION,
            "versions": versions(), "interrupted": stop_requested()}
-    chk = verify_plan(arm, p, obstacles)
+    chk = verify_plan(scenario.scene(arm), p)
     if chk is not None:
         out.update(verified=chk.verified, collision_free=chk.collision_free,
                    min_clearance_m=chk.min_clearance_m)

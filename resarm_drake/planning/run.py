@@ -34,6 +34,7 @@ import numpy as np
 
 from ..controls import Controls
 from ..files import SCHEMA_VERSION, versions
+from ..scene import Budget
 from .result import PlanResult, PlanStatus
 
 #: Share of a time budget kept for the final polish of the classes.
@@ -49,23 +50,6 @@ FIGURES_RESERVE_S = 1.0
 SCREEN_CLEARANCE_M = 1e-3
 #: Seconds between progress lines when stderr is not a terminal (a log file).
 LOG_PROGRESS_EVERY = 10.0
-
-
-class Deadline:
-    """The end of a run's time budget (none: no deadline), and what it cut short."""
-
-    def __init__(self, t0: float, budget: float | None):
-        self.t0 = t0  # when the budget started counting (perf_counter)
-        self.end = None if budget is None else t0 + float(budget)
-        self.cut = False
-
-    def left(self) -> float:
-        return math.inf if self.end is None else self.end - time.perf_counter()
-
-    def passed(self) -> bool:
-        if self.end is not None and time.perf_counter() >= self.end:
-            self.cut = True
-        return self.cut
 
 
 def seeds_wanted(arm, scenario) -> bool:
@@ -97,8 +81,8 @@ class PlanRun:
         if self.approximate and scenario.config.polish:
             scenario = scenario.with_settings(polish=False)
         self.scenario, self.config = scenario, scenario.config
-        self.start, self.goal = scenario.start_array, scenario.goal_array
-        self.obstacles = list(scenario.obstacles)
+        self.scene = scenario.scene(arm)
+        self.start, self.goal = self.scene.start, self.scene.goal
         self.region = region_of(arm, self.config)
         self.problem = scenario.problem_json()
         self.stop = stop
@@ -112,8 +96,8 @@ class PlanRun:
         # the deadline: they get END_RESERVE_S (and FIGURES_RESERVE_S) of it
         t0 = self.t_run if budget_start is None else min(budget_start, self.t_run)
         reserve = END_RESERVE_S + (FIGURES_RESERVE_S if out_dir is not None else 0.0)
-        self.deadline = Deadline(t0, None if self.config.iterations is not None
-                                 or budget is None else max(0.5 * budget, budget - reserve))
+        self.budget = Budget(None if self.config.iterations is not None or budget is None
+                             else max(0.5 * budget, budget - reserve), t0)
         self.cspace, self.certificate, self.routes = None, None, []
         self.early_map = early_map  # (map, certificate) computed before the run, or None
         self.optimum = self.polisher = self.planner = self.check = self.tree = None
@@ -123,8 +107,7 @@ class PlanRun:
         self._state = {"polished_cost": None}
         self._threads = None  # numba's threads to restore once the seeds' process ends
         self._rates = {}  # (time, steering calls) when the seeds' process started / ended
-        self._checker = None  # the exact clearance of _may_clear's screen, built once
-
+        
     # ------------------------------------------------------------------ helpers
     def say(self, msg):
         if self.progress:
@@ -132,14 +115,14 @@ class PlanRun:
             sys.stderr.flush()
 
     def stopped(self) -> bool:
-        return self.stop() or self.deadline.passed()
+        return self.stop() or self.budget.passed()
 
     def take_seeds(self, entries):
         """Polish the seeds that came in the order of ``_seed_order`` (those that came
         while the last polish ran wait together: the likeliest to come clear goes first)."""
         for entry in sorted(entries, key=_seed_order):
             self.seeds.append(entry)
-            if not self.stop() and not self.deadline.passed():
+            if not self.stop() and not self.budget.passed():
                 self.polisher.seed_snapped(entry)
         if entries and self.planner is not None:
             self.guide()
@@ -223,14 +206,13 @@ class PlanRun:
     def map_scene(self) -> bool:
         """The configuration-space map and its routes; True when it proves that no motion
         joins start and goal."""
-        if not (self.arm.ndof == 2 and self.obstacles):
+        if not (self.arm.ndof == 2 and self.scene.obstacles):
             return False
         from .cspace import map_and_certificate
         if self.early_map is not None:
             self.cspace, self.certificate = self.early_map
         else:
-            self.cspace, self.certificate = map_and_certificate(
-                self.arm, self.obstacles, self.start, self.goal, deadline=self.deadline.end)
+            self.cspace, self.certificate = map_and_certificate(self.scene, budget=self.budget)
         if self.certificate is not None:
             self.say(f"no motion exists: {self.certificate['reason']} ({self.cspace.shape[0]} x "
                      f"{self.cspace.shape[1]} cells, bound {1e3 * self.cspace.bound:.2f} mm)")
@@ -251,21 +233,17 @@ class PlanRun:
         from .seeds import BackgroundCollocation, seed_jobs
         jobs = seed_jobs(self.routes)
         if self.background is None:
-            self.background = BackgroundCollocation(self.arm, self.start, self.goal,
-                                                    self.obstacles)
-        self.background.submit(self.arm, self.start, self.goal, self.obstacles, jobs)
+            self.background = BackgroundCollocation()
+        self.background.submit(self.scene, jobs)
 
     def _may_clear(self, segments) -> bool:
         """Whether the compiled trajectory of ``segments`` may clear the obstacles (a screen
         before the independent verification, which alone says verified: a path the compiled
         model sees 1 mm inside an obstacle is not worth its re-simulation)."""
-        if not self.obstacles:
+        if not self.scene.obstacles:
             return True
-        if self._checker is None:  # built once per run
-            from ..collision import FastCollisionChecker
-            self._checker = FastCollisionChecker(self.arm, self.obstacles)
         _times, states = self.polisher.trajectory(segments)
-        return bool(self._checker.clearance(states).min() > -SCREEN_CLEARANCE_M)
+        return bool(self.scene.checker.clearance(states).min() > -SCREEN_CLEARANCE_M)
 
     def seed(self):
         """The direct answer, and around the obstacles the seeds (see the module docstring)."""
@@ -273,20 +251,16 @@ class PlanRun:
         self.optimum = self.steer(self.start, self.goal)
         if self.config.polish:
             from .classes import Polisher
-            self.polisher = Polisher(self.arm, self.start, self.goal, self.obstacles,
-                                     fast=self.steer.fast, h_max=self.steer.h_max,
-                                     t0=self.t_run, should_stop=self.stopped,
-                                     time_left=self.deadline.left, deadline=self.deadline.end)
+            self.polisher = Polisher(self.scene, fast=self.steer.fast, h_max=self.steer.h_max,
+                                     budget=self.budget, should_stop=self.stopped, t0=self.t_run)
             if self.out_dir is not None:
                 self.polisher.on_improve = self.save_best
             if self.resume is not None:
                 self.restore_best()
             direct_ok = False
             if self.optimum.success and self._may_clear(self.optimum.segments):
-                from ..steering.verify import check_segments
-                chk = check_segments(self.arm, self.start, self.goal, self.optimum.segments,
-                                     self.steer.goal_tolerance + 1e-6,
-                                     obstacles=self.obstacles).without_simulation()
+                chk = self.scene.check(self.optimum.segments,
+                                       self.steer.goal_tolerance + 1e-6).without_simulation()
                 direct_ok = chk.verified
                 if direct_ok:
                     self.polisher.add_verified(self.optimum.segments, "direct steering", chk)
@@ -311,13 +285,11 @@ class PlanRun:
         obstacles (checked here)."""
         from ..optimal_motion import within_top_speeds
         from ..polish import POLISH_TOLERANCE
-        from ..steering.verify import check_segments
         held = within_top_speeds(self.arm, self.steer, self.start, self.goal, self.stopped,
-                                 self.deadline.end)
+                                 self.budget)
         if held is None:
             return
-        chk = check_segments(self.arm, self.start, self.goal, held.segments, POLISH_TOLERANCE,
-                             obstacles=self.obstacles).without_simulation()
+        chk = self.scene.check(held.segments, POLISH_TOLERANCE).without_simulation()
         if chk.verified:
             self.polisher.add_verified(held.segments, "collocation under the top speeds", chk)
 
@@ -340,7 +312,6 @@ class PlanRun:
         import json as _json
 
         from .checkpoint import BEST_FILE
-        from ..steering.verify import check_segments
         from pathlib import Path
         path = Path(self.resume) / BEST_FILE
         if not path.is_file():
@@ -353,8 +324,7 @@ class PlanRun:
         except (OSError, ValueError, KeyError, TypeError) as exc:
             self.say(f"{path} is not this run's best path ({exc}): left out")
             return
-        chk = check_segments(self.arm, self.start, self.goal, segments,
-                             self.steer.goal_tolerance + 1e-6, obstacles=self.obstacles)
+        chk = self.scene.check(segments, self.steer.goal_tolerance + 1e-6)
         if chk.verified:
             self.polisher.add_verified(segments, f"resumed ({record['source']})",
                                        chk.without_simulation())
@@ -372,10 +342,11 @@ class PlanRun:
             # classes keeps its share of it (the planner gets at least a second)
             reserve = FINAL_POLISH_SHARE * rrt.time_budget if self.polisher is not None else 0.0
             rrt = dataclasses.replace(rrt, time_budget=max(
-                min(1.0, rrt.time_budget), self.deadline.left() - reserve))
+                min(1.0, rrt.time_budget), self.budget.left() - reserve))
         self.planner = build_planner(self.arm, self.steer, self.start, self.goal, rrt,
                                      self.region, self.config.velocity_weight,
-                                     self.config.metric, self.obstacles, cspace=self.cspace)
+                                     self.config.metric, self.scene.obstacles,
+                                     cspace=self.cspace)
         if self.resume is not None:
             if self.checkpoint is not None:
                 restore_tree(self.planner, self.checkpoint)
@@ -404,7 +375,7 @@ class PlanRun:
             pol = "" if b is None else f"  polished {b['duration']:.5f} s"
             msg = (f"iteration {p.iteration}  vertices {p.n}  tree {best}{pol}  steer "
                    f"{p.counters['steer_successes']}/{p.counters['steer_calls']}")
-            _progress_line(p, msg, self._state, time.perf_counter() - self.deadline.t0,
+            _progress_line(p, msg, self._state, self.budget.elapsed(),
                            self.config.time_budget)
 
     def save_checkpoint(self, p):
@@ -438,7 +409,7 @@ class PlanRun:
         if self.progress:
             sys.stderr.write("\n")
         # the tree's own best, verified independently
-        self.check = verify_plan(self.arm, self.planner, self.obstacles)
+        self.check = verify_plan(self.scene, self.planner)
         self.tree = self.planner.result()
 
     def polish_classes(self):
@@ -453,7 +424,7 @@ class PlanRun:
                 if label not in seen:
                     seen[label] = (cost, segs)
             for label, (cost, segs) in sorted(seen.items(), key=lambda kv: kv[1][0])[:MAX_CLASSES]:
-                if self.deadline.passed():
+                if self.budget.passed():
                     break
                 polisher.polish_path(segs, f"tree, best of class {label}")
             polisher.refine(MAX_CLASSES)
@@ -481,7 +452,7 @@ class PlanRun:
                                   if not e.get("label", "").startswith(LINEAR_LABEL)]
         if self.cspace is not None:
             out["cspace"] = _map_json(self.cspace, self.routes)
-        out["budget_cut"] = self.deadline.cut
+        out["budget_cut"] = self.budget.cut
         out.update(self._answer_json(best, out["planned"]))
         out["approximate"] = self.approximate
         out["schema_version"] = SCHEMA_VERSION
@@ -517,7 +488,8 @@ class PlanRun:
             if self.arm.ndof == 2:
                 from .classes import path_class
                 sim = check.simulation
-                planned["class"] = path_class(self.arm, sim.times, sim.states, self.obstacles)
+                planned["class"] = path_class(self.arm, sim.times, sim.states,
+                                              self.scene.obstacles)
         return planned
 
     def _polished_json(self, best) -> dict:
@@ -634,4 +606,4 @@ def _progress_line(p, msg, state, elapsed: float, budget: float | None):
         sys.stderr.flush()
 
 
-__all__ = ["Deadline", "PlanRun", "seeds_wanted"]
+__all__ = ["PlanRun", "seeds_wanted"]

@@ -54,20 +54,18 @@ def region_of(arm, config):
     return lo, hi
 
 
-def verify_plan(arm, planner, obstacles=()):
-    """Independent re-simulation of the best trajectory (DOP853 on the plant; Drake geometry).
+def verify_plan(scene, planner):
+    """Independent re-simulation of the planner's best trajectory in ``scene`` (a
+    ``resarm_drake.scene.Scene``; DOP853 on the plant, the certified clearance).
 
     Returns a ``Verification``, or None without a path.
     """
-    from ..steering.verify import check_segments
-
     res = planner.result()
     if not res.segments:
         return None
     # the goal vertex is within goal_tolerance; the re-simulation of the whole path may
     # add the compiled integrator's error (< 1e-7 per edge, H_MAX) on top
-    return check_segments(arm, planner.start, planner.goal, res.segments,
-                          planner.settings.goal_tolerance + 1e-6, obstacles=list(obstacles))
+    return scene.check(res.segments, planner.settings.goal_tolerance + 1e-6)
 
 
 __all__ = ["build_planner", "default_region", "region_of", "verify_plan"]

@@ -132,6 +132,12 @@ class Scenario:
                              region_of(arm, c), c.velocity_weight, c.metric, list(sc.obstacles))
 
     # ------------------------------------------------------------------ reading
+    def scene(self, arm):
+        """The problem as the run's stages take it (``resarm_drake.scene.Scene``) on ``arm``
+        (this scenario's model, loaded)."""
+        from ..scene import Scene
+        return Scene(arm, self.start_array, self.goal_array, self.obstacles)
+
     @property
     def start_array(self) -> np.ndarray:
         return np.asarray(self.start, dtype=float)

@@ -20,17 +20,13 @@ def main() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from ..interrupts import end_with_parent
     end_with_parent()
-    import numpy as np
-
     from ..arms import load_arm
-    from ..collision import Obstacle
+    from ..scene import Scene
     from .seeds import LINEAR_LABEL, SeedJobs
 
     spec = json.loads(sys.stdin.readline())
-    arm = load_arm(spec["arm"])
-    obstacles = [Obstacle(*o) for o in spec["obstacles"]]
-    start, goal = np.asarray(spec["start"], dtype=float), np.asarray(spec["goal"], dtype=float)
-    runner = SeedJobs(arm, start, goal, obstacles)
+    runner = SeedJobs(Scene(load_arm(spec["arm"]), spec["start"], spec["goal"],
+                            spec["obstacles"]))
     for job in spec["jobs"]:
         try:
             entry = runner.run(job)

@@ -29,31 +29,32 @@ ROUTE_KNOTS = (61, 41)
 REFINE_KNOTS = 121
 #: The label of the seed from a straight line.
 LINEAR_LABEL = "linear start"
-def first_collocation(arm, start, goal, obstacles, route=None, knots: int = ROUTE_KNOTS[0]):
-    """The collocation from a straight line, or along ``route`` (configurations (m, 2) of the
-    configuration-space map), around the obstacles (the compiled one,
-    ``resarm_drake.fast_collocation.fast_collocate``), and the obstacles it kept clear."""
+def first_collocation(scene, route=None, knots: int = ROUTE_KNOTS[0]):
+    """The collocation of ``scene`` (a ``resarm_drake.scene.Scene``) from a straight line, or
+    along ``route`` (configurations (m, 2) of the configuration-space map), around its
+    obstacles (the compiled one, ``resarm_drake.fast_collocation.fast_collocate``), and the
+    obstacles it kept clear."""
     from ..collocation import linear_guess, route_guess
     from ..fast_collocation import fast_collocate
-    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     if route is None:
-        ts, xs = linear_guess(start, goal, knots)
+        ts, xs = linear_guess(scene.start, scene.goal, knots)
     else:
-        ts, xs = route_guess(start, goal, np.asarray(route, dtype=float), knots)
-    near = near_obstacles(arm, obstacles, xs)
-    col = fast_collocate(arm, start, goal, ts, xs, obstacles=near, max_iterations=ROUTE_ITERATIONS)
+        ts, xs = route_guess(scene.start, scene.goal, np.asarray(route, dtype=float), knots)
+    near = near_obstacles(scene.arm, scene.obstacles, xs)
+    col = fast_collocate(scene.arm, scene.start, scene.goal, ts, xs, obstacles=near,
+                         max_iterations=ROUTE_ITERATIONS)
     return col, near
 
 
-def refined_collocation(arm, start, goal, col, obstacles):
-    """The collocation ``col`` again at ``REFINE_KNOTS`` knots, from its own trajectory
-    (times, states and inputs resampled)."""
+def refined_collocation(scene, col, obstacles):
+    """The collocation ``col`` of ``scene`` again at ``REFINE_KNOTS`` knots, from its own
+    trajectory (times, states and inputs resampled), keeping ``obstacles`` clear."""
     from ..fast_collocation import fast_collocate
     ts = np.linspace(0.0, col.duration, REFINE_KNOTS)
     xs = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.states).T])
     us = np.column_stack([np.interp(ts, col.times, c) for c in np.asarray(col.inputs).T])
-    return fast_collocate(arm, np.asarray(start, dtype=float), np.asarray(goal, dtype=float),
-                          ts, xs, us, obstacles=obstacles, max_iterations=ROUTE_ITERATIONS)
+    return fast_collocate(scene.arm, scene.start, scene.goal, ts, xs, us, obstacles=obstacles,
+                          max_iterations=ROUTE_ITERATIONS)
 
 
 def usable(col) -> bool:
@@ -79,17 +80,15 @@ class SeedJobs:
     each first collocation for the other job of its route and knots.  The seed is polished
     and verified on the true model afterwards."""
 
-    def __init__(self, arm, start, goal, obstacles):
-        self.arm, self.obstacles = arm, list(obstacles)
-        self.start, self.goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    def __init__(self, scene):
+        self.scene = scene
         self._first = {}  # (knots, route bytes) -> (collocation, obstacles kept clear, wall)
 
     def _first_of(self, route, knots: int):
         key = (knots, None if route is None else np.asarray(route, dtype=float).tobytes())
         if key not in self._first:
             t0 = time.perf_counter()
-            col, near = first_collocation(self.arm, self.start, self.goal, self.obstacles,
-                                          route, knots)
+            col, near = first_collocation(self.scene, route, knots)
             self._first[key] = (col, near, time.perf_counter() - t0)
         return self._first[key]
 
@@ -102,9 +101,9 @@ class SeedJobs:
         col, near, first_wall = self._first_of(route, knots)
         init = "linear" if route is None else "route"
         if job.get("refine") and usable(col):
-            col, init, knots = (refined_collocation(self.arm, self.start, self.goal, col, near),
+            col, init, knots = (refined_collocation(self.scene, col, near),
                                 "refined " + init, REFINE_KNOTS)
-        entry = seed_entry(self.arm, col, init, knots, first_wall + time.perf_counter() - t0)
+        entry = seed_entry(self.scene.arm, col, init, knots, first_wall + time.perf_counter() - t0)
         entry["label"] = job.get("label", LINEAR_LABEL)
         return entry
 
@@ -128,14 +127,15 @@ class BackgroundCollocation:
     """``SeedJobs.run`` for each job in a second process, while the planner uses this one.
 
     The process (``resarm_drake.planning.seed_worker``) starts at once (its imports
-    take seconds) and waits for its jobs (``submit``); given the problem here, the
-    jobs are submitted at once.  ``jobs``: dicts with an optional ``route``
+    take seconds) and waits for its jobs (``submit``); given a ``scene`` (a
+    ``resarm_drake.scene.Scene``) here, the jobs are submitted at once.  ``jobs``: dicts
+    with an optional ``route``
     (configurations) and a ``label``; the default is the one collocation from a straight
     line.  Its time is bounded by the run: ``close`` ends it when the run is over.
     Where no process can be started, the jobs run at once, inline.
     """
 
-    def __init__(self, arm=None, start=None, goal=None, obstacles=(), jobs=None):
+    def __init__(self, scene=None, jobs=None):
         import queue
         import subprocess
         import tempfile
@@ -156,22 +156,23 @@ class BackgroundCollocation:
                 stderr=self._stderr, text=True, start_new_session=True)
         except OSError:
             self._proc = None
-        if arm is not None:
-            self.submit(arm, start, goal, obstacles, jobs)
+        if scene is not None:
+            self.submit(scene, jobs)
 
-    def submit(self, arm, start, goal, obstacles, jobs=None):
-        """The problem and the jobs (once)."""
+    def submit(self, scene, jobs=None):
+        """The problem (a ``resarm_drake.scene.Scene``) and the jobs (once)."""
         import threading
         self.jobs = list(jobs) if jobs is not None else [{"label": LINEAR_LABEL}]
         self.t0 = time.perf_counter()
-        spec = {"arm": arm.source, "start": list(map(float, start)),
-                "goal": list(map(float, goal)), "obstacles": [[o.x, o.y, o.r] for o in obstacles],
+        spec = {"arm": scene.arm.source, "start": scene.start.tolist(),
+                "goal": scene.goal.tolist(),
+                "obstacles": [[o.x, o.y, o.r] for o in scene.obstacles],
                 "jobs": [{k: (np.asarray(v).tolist() if k == "route" else v)
                           for k, v in j.items()} for j in self.jobs]}
         if self._proc is not None and self._proc.poll() is not None:
             self._proc = None  # it ended already
         if self._proc is None:
-            runner = SeedJobs(arm, start, goal, obstacles)
+            runner = SeedJobs(scene)
             self.results.extend(runner.run(job) for job in self.jobs)
             return
         # written from a thread: the spec (the routes) outgrows a pipe's buffer, and the
