@@ -16,8 +16,8 @@ Reference: M. Plooij-style Resonating Arm, MSc thesis (TU Delft, 2012),
 "time-optimal trajectories with RRT*" (``shared/seed/thesis.txt``).
 """
 
-from . import _early_signals  # noqa: F401  (first: a signal during the import is recorded)
-from .arms import ArmModel, load_arm
+import types as _types
+
 from .errors import (
                      InvalidStateError,
                      ParameterError,
@@ -27,11 +27,12 @@ from .errors import (
                      UnknownSteeringError,
 )
 
-#: The rest of the public API, imported on first use (PEP 562): ``import resarm_drake`` (and
-#: the ``resarm`` command) loads no compiled steering, which a fresh install compiles in a
+#: The rest of the public API, imported on first use (PEP 562): ``import resarm_drake`` loads
+#: neither Drake (so that the ``resarm`` command records a signal during Drake's import,
+#: ``resarm_drake._command``) nor a compiled steering, which a fresh install compiles in a
 #: minute or more, until a run needs it; a separated scene's certificate needs none.
-_WHERE = {"animate": ".animation", "CollocationResult": ".collocation",
-          "CollocationStatus": ".collocation", "collocate": ".collocation", "plan": ".api",
+_WHERE = {"ArmModel": ".arms", "load_arm": ".arms", "animate": ".animation",
+          "CollocationResult": ".collocation", "CollocationStatus": ".collocation", "collocate": ".collocation", "plan": ".api",
           "PlannerConfig": ".planning", "PlanResult": ".planning", "PlanStatus": ".planning",
           "Scenario": ".planning", "PolishStatus": ".polish",
           "SteerResult": ".steering", "SteerStatus": ".steering",
@@ -44,7 +45,7 @@ from ._lazy import lazy_attributes  # noqa: E402
 __getattr__, __dir__ = lazy_attributes(globals(), _WHERE, extra=("polish",))
 
 
-class _Package(type(_early_signals)):
+class _Package(_types.ModuleType):
     """This package's module type: ``rd.polish`` is the function, even once the submodule
     of that name is imported (which binds the submodule to the package's attribute)."""
 

@@ -1,5 +1,5 @@
 """``python -m resarm_drake``: the ``resarm`` command."""
 
-from .cli import command
+from ._command import command
 
 command()

@@ -1028,5 +1028,6 @@ def command() -> None:
     sys.exit(code)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    command()
+if __name__ == "__main__":  # pragma: no cover  (python -m resarm_drake.cli)
+    from resarm_drake._command import command as _entry  # the signals recorded first
+    _entry()

@@ -12,8 +12,9 @@ independent multi-start switching-time search:
 - every answer re-simulated on the Drake plant (DOP853, :func:`check_segments`) and only
   verified ones kept; the best is the independent value;
 - where the motion holds a top speed (no bang-bang structure can), DirectCollocation on the
-  plant from a straight line (smoothed friction, 121 knots; its time is a discretized
-  optimum, not a verified motion) stands in.
+  plant (smoothed friction, 121 knots; its time is a discretized optimum, not a verified
+  motion) stands in: the better of two starts, a straight line and the bang-bang optimum
+  of the same arm without its top speeds (``UNLIMITED_SPEED``).
 
 Per case it prints and writes (``<out>/bench_envelope.csv``) the steering's duration,
 switches, wall time (the steering and its verification: ``rd.optimal``, what ``resarm
@@ -55,6 +56,9 @@ QUICK_CASES = [CASES[0]]
 #: from a straight line): the independent value where the motion holds a top speed, which
 #: no bang-bang structure of the switching-time search can.
 COLLOCATION_KNOTS = 121
+#: The top speed [rad/s] of the copy of an arm whose bang-bang optimum starts the second
+#: collocation: far above any motion of these springs, so the copy's limits never bind.
+UNLIMITED_SPEED = 1000.0
 
 
 def spring_arm(name, k, f0, top, folder):
@@ -93,7 +97,9 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
                 r = steer.fast.simulate(x0, tq, np.maximum(t, 0.0), h_max=h)
                 return W[:, None] * r.grad
             for _ in range(starts):
-                t0 = rng.uniform(0.0, 0.8 / n * 2, n)
+                # durations of a random split of a random total: a sum near the optimum's
+                # (tenths of a second) more often than independent uniform arcs give
+                t0 = rng.dirichlet(np.ones(n)) * rng.uniform(0.2, 0.8)
                 sol = minimize(lambda t: float(np.sum(t)), t0, jac=lambda t: np.ones(n),
                                method="SLSQP", bounds=[(0.0, 2.0)] * n,
                                constraints=[{"type": "eq", "fun": residual, "jac": jac}],
@@ -109,6 +115,23 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
                     n_ok += 1
                     best = (float(t.sum()), len(segs))
     return best[0], best[1], n_ok
+
+
+def collocation_reference(arm, x0, x1, folder, case):
+    """The shortest successful collocation time of the two starts (module docstring), or
+    None."""
+    import resarm_drake as rd
+    name, k, f0 = case[:3]
+    free = rd.make_steering(spring_arm(name, k, f0, UNLIMITED_SPEED, folder))(x0, x1)
+    times = []
+    for init, initial in (("linear", None), ("bang-bang", free)):
+        if initial is not None and not initial.success:
+            continue
+        col = rd.collocate(arm, x0, x1, init=init, initial=initial, knots=COLLOCATION_KNOTS,
+                           check=False)
+        if col.success:
+            times.append(col.duration)
+    return min(times, default=None)
 
 
 def run_case(case, max_arcs, starts, seed, folder):
@@ -131,8 +154,7 @@ def run_case(case, max_arcs, starts, seed, folder):
         ind, ind_arcs, n_ok = np.inf, 0, 0
     else:
         ind, ind_arcs, n_ok = independent_search(arm, steer, x0, x1, max_arcs, starts, seed)
-    col = rd.collocate(arm, x0, x1, init="linear", knots=COLLOCATION_KNOTS, check=False)
-    col_s = col.duration if col.success else None
+    col_s = collocation_reference(arm, x0, x1, folder, case)
     ours = res.duration if res.success else None
     # the best independent value: the search's verified motions and the collocation's time
     refs = [(ind, "switching-time search")] if np.isfinite(ind) else []

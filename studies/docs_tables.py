@@ -21,6 +21,7 @@ RESULTS = ROOT / "studies" / "results"
 TABLES = {"bench_narrow": ("docs/benchmarks.md", "bench_narrow", "bench_narrow.jsonl"),
           "bench_defaults_10s": ("docs/benchmarks.md", "bench_defaults", "bench_defaults_10s.jsonl"),
           "bench_vs_ompl": ("docs/benchmarks.md", "bench_vs_ompl", "bench_vs_ompl.csv"),
+          "bench_envelope": ("docs/benchmarks.md", "bench_envelope", "bench_envelope.csv"),
           "spring_design": ("docs/arms.md", "study_spring_design", "spring_design.csv"),
           "robustness": ("docs/benchmarks.md", "robustness", "robustness.csv"),
           "bench_dynobench": ("docs/benchmarks.md", "bench_dynobench", "bench_dynobench.jsonl"),

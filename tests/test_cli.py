@@ -180,3 +180,29 @@ def test_the_plan_request_is_typed_and_its_flags_override_the_scene(tmp_path):
     assert req.goal == [0.5, 0.0, 0.0, 0.0] and req.start == [-0.88, 0, 0, 0]
     assert req.obstacles == [Obstacle(0.5, 0.1, 0.1)]
     assert req.settings["seed"] == 7 and req.settings["neighbors"] == 5
+
+
+@pytest.mark.parametrize("entry", [["-m", "resarm_drake"], ["-m", "resarm_drake.cli"]])
+def test_a_signal_while_the_command_imports_drake_exits_130_with_one_line(entry):
+    # the package imports nothing of weight: the command records the signal before Drake's
+    # import (a second or more), which is where 0.3 s after the start falls
+    import signal
+    import time
+    p = subprocess.Popen([sys.executable, *entry, "optimal", "--arm", "ra1", "--json"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert err.strip() == "resarm: interrupted", err
+    assert json.loads(out)["interrupted"] is True
+
+
+def test_importing_the_package_loads_no_drake_and_leaves_the_signals_alone():
+    code = ("import signal, sys; import resarm_drake as rd; "
+            "print('pydrake' in sys.modules, signal.getsignal(signal.SIGINT) is "
+            "signal.default_int_handler, rd.load_arm('ra1').name)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["False", "True", "ra1"]
