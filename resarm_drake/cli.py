@@ -281,8 +281,11 @@ def cmd_optimal(args) -> int:
     stop = args.stop
     t0 = time.perf_counter()
     # the first call loads the compiled kernels: made on the arm's default pair (quick),
-    # so that a hard pair (about 1 s without an answer) is not solved twice
-    steer(arm.default_start, arm.default_goal)
+    # so that a hard pair (about 1 s without an answer) is not solved twice; asked for the
+    # default pair itself, the call loads them (a speed-limited arm's default pair is the
+    # hard one)
+    if not (np.array_equal(start, arm.default_start) and np.array_equal(goal, arm.default_goal)):
+        steer(arm.default_start, arm.default_goal)
     startup = time.perf_counter() - t0
     if stop():
         return _interrupted(args, arm, start, goal)
