@@ -12,8 +12,8 @@ independent multi-start switching-time search:
 - every answer re-simulated on the Drake plant (DOP853, :func:`check_segments`) and only
   verified ones kept; the best is the independent value;
 - where the motion holds a top speed (no bang-bang structure can), DirectCollocation on the
-  plant (smoothed friction, 121 knots; its time is a discretized optimum, not a verified
-  motion) stands in: the better of two starts, a straight line and the bang-bang optimum
+  plant (smoothed friction, 121 knots, or 161 where SNOPT stops short at 121; its time is
+  a discretized optimum, not a verified motion) stands in: the better of two starts, a straight line and the bang-bang optimum
   of the same arm without its top speeds (``UNLIMITED_SPEED``).
 
 Per case it prints and writes (``<out>/bench_envelope.csv``) the steering's duration,
@@ -52,10 +52,11 @@ CASES = [
     ("ra1", 6000.0, 60.0, 40.0, None, None, "pumping"),
 ]
 QUICK_CASES = [CASES[0]]
-#: Knots of the collocation reference (DirectCollocation on the plant, smoothed friction,
-#: from a straight line): the independent value where the motion holds a top speed, which
-#: no bang-bang structure of the switching-time search can.
-COLLOCATION_KNOTS = 121
+#: Knots of the collocation reference (DirectCollocation on the plant, smoothed friction):
+#: the independent value where the motion holds a top speed, which no bang-bang structure
+#: of the switching-time search can.  Where SNOPT stops short at the first (its "cannot be
+#: improved" exit), the second.
+COLLOCATION_KNOTS = (121, 161)
 #: The top speed [rad/s] of the copy of an arm whose bang-bang optimum starts the second
 #: collocation: far above any motion of these springs, so the copy's limits never bind.
 UNLIMITED_SPEED = 1000.0
@@ -118,20 +119,25 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
 
 
 def collocation_reference(arm, x0, x1, folder, case):
-    """The shortest successful collocation time of the two starts (module docstring), or
-    None."""
+    """The shortest successful collocation time of the two starts (module docstring) and
+    its start (``linear`` or ``unlimited optimum``), or (None, None).  Where the top speed
+    does not bind, the unlimited optimum is the steering's own answer: that start checks
+    its local optimality only."""
     import resarm_drake as rd
     name, k, f0 = case[:3]
     free = rd.make_steering(spring_arm(name, k, f0, UNLIMITED_SPEED, folder))(x0, x1)
     times = []
-    for init, initial in (("linear", None), ("bang-bang", free)):
+    for init, initial, label in (("linear", None, "linear"),
+                                 ("bang-bang", free, "unlimited optimum")):
         if initial is not None and not initial.success:
             continue
-        col = rd.collocate(arm, x0, x1, init=init, initial=initial, knots=COLLOCATION_KNOTS,
-                           check=False)
-        if col.success:
-            times.append(col.duration)
-    return min(times, default=None)
+        for knots in COLLOCATION_KNOTS:
+            col = rd.collocate(arm, x0, x1, init=init, initial=initial, knots=knots,
+                               check=False)
+            if col.success:
+                times.append((col.duration, label))
+                break
+    return min(times, default=(None, None))
 
 
 def run_case(case, max_arcs, starts, seed, folder):
@@ -154,7 +160,7 @@ def run_case(case, max_arcs, starts, seed, folder):
         ind, ind_arcs, n_ok = np.inf, 0, 0
     else:
         ind, ind_arcs, n_ok = independent_search(arm, steer, x0, x1, max_arcs, starts, seed)
-    col_s = collocation_reference(arm, x0, x1, folder, case)
+    col_s, col_start = collocation_reference(arm, x0, x1, folder, case)
     ours = res.duration if res.success else None
     # the best independent value: the search's verified motions and the collocation's time
     refs = [(ind, "switching-time search")] if np.isfinite(ind) else []
@@ -168,7 +174,8 @@ def run_case(case, max_arcs, starts, seed, folder):
             "peak_speed_rad_s": max(check.peak_speeds) if check else None,
             "wall_s": wall, "independent_s": ind if np.isfinite(ind) else None,
             "independent_arcs": ind_arcs, "independent_verified_answers": n_ok,
-            "collocation_s": col_s, "gap_to": ref_name, "gap_pct": gap, "seed": seed, "starts": starts,
+            "collocation_s": col_s, "collocation_start": col_start, "gap_to": ref_name,
+            "gap_pct": gap, "seed": seed, "starts": starts,
             "max_arcs": max_arcs}
 
 
@@ -183,14 +190,16 @@ def markdown_table(rows) -> str:
     def num(v, fmt):
         return "-" if v is None else format(v, fmt)
     lines = ["| spring k / f0 | top speed | pair | kind | status | ours [s] | arcs | wall [s] "
-             "| search [s] | collocation [s] | gap [%] |", "|" + "---|" * 11]
+             "| search [s] | collocation [s] (start) | gap [%] |", "|" + "---|" * 11]
     for r in rows:
         lines.append(
             f"| {r['k_N_per_m']:g} / {r['f0_N']:g} | {r['top_speed_rad_s']:g} | "
             f"{r['start']} -> {r['goal']} | {r['kind']} | {r['status']}"
             f"{'' if r['verified'] else ' (NOT verified)'} | {num(r['duration_s'], '.6f')} | "
             f"{int(r['arcs'])} | {num(r['wall_s'], '.3f')} | {num(r['independent_s'], '.6f')} | "
-            f"{num(r['collocation_s'], '.6f')} | {num(r['gap_pct'], '+.4f')} |")
+            f"{num(r['collocation_s'], '.6f')}"
+            f"{'' if r['collocation_s'] is None else ' (' + r['collocation_start'] + ')'} | "
+            f"{num(r['gap_pct'], '+.4f')} |")
     return "\n".join(lines)
 
 
