@@ -267,7 +267,7 @@ def figures(run, out_dir) -> dict:
     if best is not None and best["source"] != "tree":
         sim = resimulate(arm, run.planner.start, best["segments"], max_step=1e-3)
         reported = (f"reported ({best['class']})", sim, best["segments"], best["duration"])
-    return plot_plan_2dof(arm, run.planner, run.optimum, run.check, out_dir, run.obstacles,
+    return plot_plan_2dof(arm, run.planner, run.optimum, run.check, out_dir, run.scene.obstacles,
                           reported, run.cspace, run.routes)
 
 

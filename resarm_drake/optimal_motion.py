@@ -161,7 +161,10 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None):
                     "collocation_duration": col.duration if col.success else None,
                     "segments": len(res.segments), "rounds": len(res.rounds),
                     "wall_s": res.wall_s}
-            info = {"goal_tolerance": POLISH_TOLERANCE, "held": held}
+            # the polish's verification of the answer, its simulation kept: ``optimal``
+            # reports it instead of re-simulating the same segments
+            info = {"goal_tolerance": POLISH_TOLERANCE, "held": held,
+                    "verification": res.check}
             return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
     return None
 
@@ -200,7 +203,7 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
     wall = time.perf_counter() - t0
     # a polished answer states the polish's goal tolerance (as the planner's do)
     tolerance = result.info.get("goal_tolerance", steer.goal_tolerance)
-    check = verify(arm, result, tolerance)
+    check = verify(arm, result, tolerance, check=result.info.pop("verification", None))
     extra = {}
     if "model_error" in result.info:
         extra["model_error"] = result.info["model_error"]

@@ -98,7 +98,7 @@ class PolishResult:
     segments: list  # [(torque array, duration), ...]
     initial_duration: float | None
     verified: bool = False
-    check: Verification | None = None  # the returned path's (without the simulation)
+    check: Verification | None = None  # the returned path's, with its re-simulation
     rounds: list = field(default_factory=list)  # per candidate: round, segments, status, wall
     wall_s: float = 0.0
 
@@ -591,9 +591,8 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
         new = [(t, float(d)) for (t, _d), d in zip(segs, tv)]
         return prog, tv, new, status
 
-    def check(segs):
-        return check_segments(arm, start, goal, segs, tolerance,
-                              obstacles=obstacles).without_simulation()
+    def check(segs):  # with its simulation: the returned path's is kept (``PolishResult``)
+        return check_segments(arm, start, goal, segs, tolerance, obstacles=obstacles)
 
     def interrupted():
         return should_stop is not None and bool(should_stop())
@@ -624,7 +623,7 @@ def polish(arm, start, goal, segments, obstacles=(), h_max: float = 1e-3,
                     if ok:
                         best = (dur, simple, c)
                         if on_verified is not None:
-                            on_verified(*best)
+                            on_verified(dur, simple, c.without_simulation())
             log.append({"round": r + 1, "segments_in": len(current),
                         "segments_out": len(simple), "duration": dur,
                         "solver_status": status, "verified": ok,

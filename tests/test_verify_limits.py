@@ -104,3 +104,26 @@ def test_dense_extremes_are_the_continuous_extension_s_extremes():
         lo, hi = dense_extremes(sim, t0, t1, 1)
         assert fine.max() - 1e-12 <= hi <= fine.max() + 1e-10
         assert fine.min() - 1e-10 <= lo <= fine.min() + 1e-12
+
+
+def test_a_verification_made_already_is_reported_not_repeated(monkeypatch):
+    # a polish's check of the segments it returns (with its simulation, at the tolerance
+    # asked) is what ``verify`` reports, with the distance to the steering's end added; one
+    # at another tolerance, or without its simulation, is made again
+    import resarm_drake as rd
+    from resarm_drake.steering import verify as verify_module
+    ra1 = load_arm("ra1")
+    res = rd.make_steering(ra1)(ra1.default_start, ra1.default_goal)
+    made = check_segments(ra1, res.x_from, res.x_to, res.segments, 1e-6)
+    fresh = verify_module.verify(ra1, res, 1e-6)
+    calls = []
+    real = verify_module.check_segments
+    monkeypatch.setattr(verify_module, "check_segments",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    reused = verify_module.verify(ra1, res, 1e-6, check=made)
+    assert not calls and reused.verified
+    assert reused.resim_vs_steering == fresh.resim_vs_steering
+    assert reused.to_json() == fresh.to_json()
+    verify_module.verify(ra1, res, 1e-5, check=made)
+    verify_module.verify(ra1, res, 1e-6, check=made.without_simulation())
+    assert len(calls) == 2

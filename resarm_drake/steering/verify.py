@@ -360,15 +360,19 @@ def certified_clearance(arm, sim, segments, obstacles):
     return min(float(c0.min()), on_drake), min(bound(sim.times, sim.states, 0, c0), on_drake)
 
 
-def verify(arm, result, tolerance: float = GOAL_TOLERANCE) -> Verification:
+def verify(arm, result, tolerance: float = GOAL_TOLERANCE, check=None) -> Verification:
     """Re-simulate ``result.segments`` from ``result.x_from`` (DOP853 on the plant).
 
     As ``check_segments``, with ``resim_vs_steering``: the distance between
-    the re-simulated end state and the steering's own.
+    the re-simulated end state and the steering's own.  ``check``: that verification,
+    made already with its simulation at this tolerance (e.g. by the polish that found the
+    segments); only ``resim_vs_steering`` is added to it.
     """
     if not result.segments:
         return Verification.failed("no trajectory", tolerance)
-    out = check_segments(arm, result.x_from, result.x_to, result.segments, tolerance)
+    out = check if check is not None and check.simulation is not None \
+        and check.tolerance == tolerance \
+        else check_segments(arm, result.x_from, result.x_to, result.segments, tolerance)
     if out.simulation is None:
         return out
     return replace(out, resim_vs_steering=goal_distance(out.simulation.final_state,
