@@ -41,22 +41,12 @@ class Scene:
         return (f"Scene({self.arm.name}, {self.start.tolist()} -> {self.goal.tolist()}, "
                 f"{len(self.obstacles)} obstacle(s), margin {self.margin:g} m)")
 
-    @property
-    def ndof(self) -> int:
-        return self.arm.ndof
-
     @cached_property
     def checker(self):
         """The closed-form clearance to every obstacle grown by the margin
         (``FastCollisionChecker``), built once."""
         from .collision import FastCollisionChecker
         return FastCollisionChecker(self.arm, self.obstacles, self.margin)
-
-    @cached_property
-    def obstacle_checkers(self) -> tuple:
-        """One closed-form clearance per obstacle (which obstacle is near, or nearest)."""
-        from .collision import FastCollisionChecker
-        return tuple(FastCollisionChecker(self.arm, [o], self.margin) for o in self.obstacles)
 
     def check(self, segments, tolerance: float):
         """The verification of ``segments`` from the start (``steering.verify.check_segments``:
@@ -65,10 +55,6 @@ class Scene:
         from .steering.verify import check_segments
         return check_segments(self.arm, self.start, self.goal, segments, tolerance,
                               obstacles=list(self.obstacles))
-
-    def with_obstacles(self, obstacles) -> "Scene":
-        """The same arm, states and margin with other obstacles."""
-        return Scene(self.arm, self.start, self.goal, obstacles, self.margin)
 
 
 class Budget:

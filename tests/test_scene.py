@@ -39,14 +39,10 @@ def test_the_collision_checkers_are_built_once_and_agree_with_a_fresh_one(ra2):
     obstacles = [(0.8, 0.0, 0.2), (0.3, 0.5, 0.05)]
     scene = Scene(ra2, ra2.default_start, ra2.default_goal, obstacles)
     assert scene.checker is scene.checker
-    assert scene.obstacle_checkers is scene.obstacle_checkers
     rng = np.random.default_rng(0)
     Q = rng.uniform(ra2.joint_lower, ra2.joint_upper, (200, 2))
     fresh = FastCollisionChecker(ra2, obstacles, scene.margin).clearance(Q)
     assert np.array_equal(scene.checker.clearance(Q), fresh)
-    # the scene's clearance is the nearest obstacle's
-    each = np.column_stack([c.clearance(Q) for c in scene.obstacle_checkers])
-    assert np.array_equal(each.min(axis=1), fresh)
 
 
 def test_the_scene_verifies_the_steering_answer_on_the_plant(ra2):
@@ -55,7 +51,7 @@ def test_the_scene_verifies_the_steering_answer_on_the_plant(ra2):
     check = scene.check(res.segments, 1e-5)
     assert check.verified and check.collision_free and check.min_clearance_m > 0.0
     # the same motion through an obstacle in its way is refused
-    blocked = scene.with_obstacles([(0.8, 0.0, 0.2)]).check(res.segments, 1e-5)
+    blocked = Scene(ra2, scene.start, scene.goal, [(0.8, 0.0, 0.2)]).check(res.segments, 1e-5)
     assert not blocked.verified and not blocked.collision_free
 
 
