@@ -67,3 +67,11 @@ def test_a_budget_counts_from_its_start_and_records_the_cut():
     assert b.passed() and b.cut
     later = Budget(60.0)
     assert 59.0 < later.left() <= 60.0 and not later.passed() and not later.cut
+
+
+def test_a_scenario_s_scene_takes_the_arm_s_default_states_it_leaves_open(ra2):
+    sc = rd.Scenario("ra2", obstacles=[(0.8, 0.0, 0.2)])
+    scene = sc.scene(ra2)
+    assert np.array_equal(scene.start, ra2.default_start)
+    assert np.array_equal(scene.goal, ra2.default_goal)
+    assert scene.obstacles == (Obstacle(0.8, 0.0, 0.2),)

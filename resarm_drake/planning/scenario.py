@@ -134,9 +134,11 @@ class Scenario:
     # ------------------------------------------------------------------ reading
     def scene(self, arm):
         """The problem as the run's stages take it (``resarm_drake.scene.Scene``) on ``arm``
-        (this scenario's model, loaded)."""
+        (this scenario's model, loaded); resolved first where it leaves the start or the
+        goal to the arm."""
         from ..scene import Scene
-        return Scene(arm, self.start_array, self.goal_array, self.obstacles)
+        sc = self if self.start is not None and self.goal is not None else self.resolved(arm)
+        return Scene(arm, sc.start_array, sc.goal_array, sc.obstacles)
 
     @property
     def start_array(self) -> np.ndarray:
