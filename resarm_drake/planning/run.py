@@ -107,7 +107,7 @@ class PlanRun:
         self._state = {"polished_cost": None}
         self._threads = None  # numba's threads to restore once the seeds' process ends
         self._rates = {}  # (time, steering calls) when the seeds' process started / ended
-        
+
     # ------------------------------------------------------------------ helpers
     def say(self, msg):
         if self.progress:
