@@ -6,7 +6,8 @@ that the arm must pump), and for start and goal pairs it was not tuned on, the d
 independent multi-start switching-time search:
 
 - structures of 2 to ``--arcs`` bang arcs of alternating sign, each first sign;
-- ``--starts`` random duration vectors per structure (seeded), each solved for minimum
+- ``--starts`` random duration vectors per structure (seeded) and the ``GRID_BEST``
+  shortest points of a grid on the goal (``grid_starts``), each solved for minimum
   time by SciPy's SLSQP (not the project's SNOPT, Gauss-Newton or projected descent) on
   the compiled integrator at a quarter of the steering's step;
 - every answer re-simulated on the Drake plant (DOP853, :func:`check_segments`) and only
@@ -74,9 +75,43 @@ def spring_arm(name, k, f0, top, folder):
     return rd.load_arm(str(dump_arm(p, os.path.join(folder, f"{p.name}.yaml"))))
 
 
+#: The grid of the search's second kind of start: the first n - 2 arcs' durations every
+#: GRID_STEP_S up to GRID_SPAN_S, the last two solved for the goal by Newton's method.
+GRID_STEP_S, GRID_SPAN_S = 0.02, 0.4
+#: The grid points (shortest first) that SLSQP then minimizes from, per structure.
+GRID_BEST = 3
+
+
+def grid_starts(steer, x0, x1, tq, W):
+    """Durations on the goal for the structure of torques ``tq``: the first n - 2 on a grid
+    (``GRID_STEP_S``), the last two by Newton's method on the compiled integrator; the
+    ``GRID_BEST`` shortest within the joint limits.  Where random starts miss a narrow
+    basin (the pumping swing), every cell of the grid is tried."""
+    import itertools
+    n = len(tq)
+    found = []
+    for head in itertools.product(np.arange(0.0, GRID_SPAN_S + 1e-9, GRID_STEP_S),
+                                  repeat=n - 2):
+        t = np.r_[head, 0.1, 0.1]
+        for _ in range(20):
+            r = steer.fast.simulate(x0, tq, t, h_max=steer.h_max)
+            res = W * (r.xf - x1)
+            if float(res @ res) < 1e-20:
+                break
+            try:
+                step = np.linalg.solve(W[:, None] * r.grad[:, -2:], res)
+            except np.linalg.LinAlgError:
+                break
+            t[-2:] = np.maximum(t[-2:] - step, 0.0)
+        if float(res @ res) < 1e-14 and steer.limits_ok(r.qmin, r.qmax):
+            found.append(t.copy())
+    return sorted(found, key=np.sum)[:GRID_BEST]
+
+
 def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
-    """The best verified answer of SLSQP from random starts over every alternating
-    structure of 2..max_arcs arcs: (duration, number of arcs, verified answers)."""
+    """The best verified answer of SLSQP over every alternating structure of 2..max_arcs
+    arcs, from random starts and from the best points of a grid (``grid_starts``):
+    (duration, number of arcs, verified answers)."""
     from scipy.optimize import minimize
 
     from resarm_drake.steering.common import goal_distance, state_scale
@@ -97,10 +132,10 @@ def independent_search(arm, steer, x0, x1, max_arcs, starts, seed):
             def jac(t):
                 r = steer.fast.simulate(x0, tq, np.maximum(t, 0.0), h_max=h)
                 return W[:, None] * r.grad
-            for _ in range(starts):
-                # durations of a random split of a random total: a sum near the optimum's
-                # (tenths of a second) more often than independent uniform arcs give
-                t0 = rng.dirichlet(np.ones(n)) * rng.uniform(0.2, 0.8)
+            # durations of a random split of a random total: a sum near the optimum's
+            # (tenths of a second) more often than independent uniform arcs give
+            randoms = [rng.dirichlet(np.ones(n)) * rng.uniform(0.2, 0.8) for _ in range(starts)]
+            for t0 in randoms + grid_starts(steer, x0, x1, tq, W):
                 sol = minimize(lambda t: float(np.sum(t)), t0, jac=lambda t: np.ones(n),
                                method="SLSQP", bounds=[(0.0, 2.0)] * n,
                                constraints=[{"type": "eq", "fun": residual, "jac": jac}],
