@@ -102,7 +102,8 @@ def grid_starts(steer, x0, x1, tq, W):
                 step = np.linalg.solve(W[:, None] * r.grad[:, -2:], res)
             except np.linalg.LinAlgError:
                 break
-            t[-2:] = np.maximum(t[-2:] - step, 0.0)
+            # within the SLSQP's bounds: a wild step would simulate seconds of motion
+            t[-2:] = np.clip(t[-2:] - step, 0.0, 2.0)
         if float(res @ res) < 1e-14 and steer.limits_ok(r.qmin, r.qmax):
             found.append(t.copy())
     return sorted(found, key=np.sum)[:GRID_BEST]
