@@ -20,7 +20,7 @@ from numba import njit
 
 from .arms.fast.kernels import smooth_field
 from .arms.fast.layout import pack_params
-from .collocation import (FRICTION_WIDTH, KNOTS, LINEAR_STAGE_WIDTH, CollocationResult,
+from .collocation import (FRICTION_WIDTH, LINEAR_STAGE_WIDTH, CollocationResult,
                           capsule_geometry)
 from .errors import ParameterError
 from .steering.solvers import snopt_options

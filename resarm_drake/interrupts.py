@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import signal
 import threading
-import time
 
 #: The signals that interrupt a command: Ctrl-C, ``kill``, and a closed terminal.
 SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
