@@ -647,7 +647,10 @@ def _plan(args, stop) -> int:
     start, goal, obstacles, preset, settings = (req.start, req.goal, req.obstacles,
                                                 req.preset, req.settings)
     if args.resume:
-        saved = Scenario.load(args.resume)
+        try:
+            saved = Scenario.load(args.resume)
+        except ResarmError as exc:
+            raise UsageError(f"--resume: {exc}") from None
         extra = [k for k in settings if k not in ("iterations", "time_budget")]
         if args.out or args.overwrite:
             raise UsageError("--resume DIR writes to DIR; --out / --overwrite do not go with it")

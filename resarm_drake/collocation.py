@@ -212,7 +212,7 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     hold_step = require_number("hold step [s]", hold_step, 0.0, 1.0, lo_open=True)
     obstacles = as_obstacles(obstacles)
     if init not in ("bang-bang", "linear", "route"):
-        raise ParameterError(f"unknown --init {init!r}; choose bang-bang or linear")
+        raise ParameterError(f"unknown init {init!r}; choose bang-bang, linear or route")
     if init == "route" and (route is None or np.asarray(route).ndim != 2
                             or len(route) < 2 or np.asarray(route).shape[1] != arm.ndof):
         raise ParameterError(f"init 'route' needs configurations of shape (m >= 2, {arm.ndof})")

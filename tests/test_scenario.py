@@ -91,3 +91,18 @@ def test_tree_job_runs_a_scenario_in_json_form():
     for key in ("best_s", "vertices", "counters", "segments"):
         assert a[key] == b[key], key
     assert a["iterations"] == 6 and a["scenario"]["config"]["polish"] is False
+
+
+def test_the_library_s_errors_name_parameters_and_the_command_s_its_flags(tmp_path, capsys):
+    # a missing run folder: the library names the folder, the command the flag it came by
+    from resarm_drake.cli import EXIT_USAGE, main
+    with pytest.raises(ParameterError) as caught:
+        Scenario.load(tmp_path / "missing")
+    assert "--" not in str(caught.value) and "run folder" in str(caught.value)
+    assert main(["plan", "--resume", str(tmp_path / "missing")]) == EXIT_USAGE
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("resarm: error: --resume: no settings.json") and "\n" not in err
+    import resarm_drake as rd
+    with pytest.raises(ParameterError, match="unknown init 'spline'") as caught:
+        rd.collocate("ra1", [-0.88, 0.0], [0.88, 0.0], init="spline")
+    assert "--" not in str(caught.value)

@@ -221,13 +221,13 @@ class Scenario:
         """The scenario of a run folder (its ``settings.json``); ParameterError naming the file."""
         path = Path(folder) / SETTINGS_FILE
         if not path.is_file():
-            raise ParameterError(f"--resume: no {SETTINGS_FILE} in {folder}")
+            raise ParameterError(f"no {SETTINGS_FILE} in the run folder {folder}")
         try:
             return cls.from_json(json.loads(path.read_text()))
         except ParameterError as exc:
-            raise ParameterError(f"--resume: {path}: {exc}") from None
+            raise ParameterError(f"{path}: {exc}") from None
         except (OSError, ValueError) as exc:
-            raise ParameterError(f"--resume: {path} is not a settings file of this version "
+            raise ParameterError(f"{path} is not a settings file of this version "
                                  f"({type(exc).__name__}: {exc})") from None
 
 
