@@ -9,10 +9,15 @@ handlers stay as they were.
 
 from __future__ import annotations
 
+import time
+
 from .interrupts import install_handlers
 
 #: the signals recorded while importing
 seen: list = []
+#: when the command started (``time.perf_counter()``): its entry point's first act; None
+#: where no command installed the recorder
+started: float | None = None
 
 
 def _record(signum, frame):
@@ -20,5 +25,9 @@ def _record(signum, frame):
 
 
 def install() -> None:
-    """Record the interrupting signals from now until the command installs its own flag."""
+    """Record the interrupting signals from now until the command installs its own flag,
+    and the command's start (once)."""
+    global started
+    if started is None:
+        started = time.perf_counter()
     install_handlers(_record)

@@ -7,17 +7,21 @@ it is feasible.  Bad input exits with code 2 and a one-line message.
 
 from __future__ import annotations
 
-import argparse
-import contextlib
-import json
-import math
-import os
-import sys
-import time
+if __name__ == "__main__":  # python -m resarm_drake.cli: the signals recorded from here on
+    from resarm_drake import _early_signals as _first
+    _first.install()
 
-#: When the command started: ``resarm plan``'s time budget counts from here (the imports and
-#: the kernels' loading are part of what its user waits for).
-STARTED = time.perf_counter()
+import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+#: When this module was imported: where no entry point recorded the command's start
+#: (``_early_signals.started``), ``resarm plan``'s time budget counts from here.
+IMPORTED = time.perf_counter()
 
 from pathlib import Path  # noqa: E402
 from typing import NamedTuple  # noqa: E402
@@ -79,11 +83,6 @@ def _integer(text):
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
-#: Range of --friction-width [rad/s]: the default smoothing is 0.05; above 1 rad/s the
-#: smoothed friction no longer resembles Coulomb friction at the arm's speeds.
-FRICTION_WIDTH_RANGE = (0.0, 1.0)
-#: Range of --knots.
-KNOTS_RANGE = (5, 2000)
 
 
 def _add_problem_args(parser, default_arm):
@@ -134,7 +133,7 @@ def _build_parser():
     co.add_argument("--init", default="bang-bang", choices=("bang-bang", "linear"),
                     help="initial trajectory: the bang-bang optimum or a straight line")
     co.add_argument("--knots", type=_integer, default=None, metavar="N",
-                    help=f"knot points (default 61, {KNOTS_RANGE[0]} to {KNOTS_RANGE[1]})")
+                    help="knot points (default 61, 5 to 2000)")
     co.add_argument("--friction-width", type=_finite_float, default=None, metavar="W",
                     help="smoothing width of tanh(y / W) Coulomb friction [rad/s] (default "
                          "0.05, at most 1)")
@@ -326,6 +325,23 @@ def cmd_optimal(args) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
+def _command_started() -> float:
+    """When the command started: the imports and the kernels' loading are part of what its
+    user waits for, so ``resarm plan``'s time budget counts from there."""
+    from . import _early_signals
+    return IMPORTED if _early_signals.started is None else _early_signals.started
+
+
+def _named_by_flag(exc, flags: dict) -> ResarmError:
+    """A library error that names a parameter (its first words), named as the command's
+    flag is: ``flags`` maps parameter name -> flag."""
+    message = str(exc)
+    for name, flag in flags.items():
+        if message.startswith(name + " "):
+            return UsageError(flag + message[len(name):])
+    return exc
+
+
 def cmd_collocate(args) -> int:
     from .arms import load_arm
     from .collocation import FRICTION_WIDTH, KNOTS
@@ -334,25 +350,20 @@ def cmd_collocate(args) -> int:
     arm = load_arm(args.arm)
     start = _state(arm, args.start, arm.default_start, "start")
     goal = _state(arm, args.goal, arm.default_goal, "goal")
-    knots = KNOTS if args.knots is None else args.knots
-    width = FRICTION_WIDTH if args.friction_width is None else args.friction_width
-    if not KNOTS_RANGE[0] <= knots <= KNOTS_RANGE[1]:
-        raise UsageError(f"--knots must lie in [{KNOTS_RANGE[0]}, {KNOTS_RANGE[1]}], got {knots}")
-    if not FRICTION_WIDTH_RANGE[0] < width <= FRICTION_WIDTH_RANGE[1]:
-        raise UsageError(f"--friction-width must lie in ({FRICTION_WIDTH_RANGE[0]:g}, "
-                         f"{FRICTION_WIDTH_RANGE[1]:g}] rad/s, got {width:g}")
     _check_output("plot", args.plot)
     _check_output("csv", args.csv)
     _check_output("html", args.html)
-    from .collision import Obstacle, endpoint_conflict
-
-    obstacles = [Obstacle(*o) for o in (args.obstacle or [])]
-    if obstacles and arm.ndof != 2:
-        raise UsageError("--obstacle applies to the two-dof arm (ra2)")
-    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
-        raise UsageError(msg)
-    from .steering.common import require_distinct
-    require_distinct(start, goal)
+    from .collocation import checked_problem
+    # collocate's own check, here before its child process starts: bad input is one line
+    try:
+        arm, start, goal, knots, width, obstacles = checked_problem(
+            arm, start, goal, KNOTS if args.knots is None else args.knots,
+            FRICTION_WIDTH if args.friction_width is None else args.friction_width,
+            args.obstacle or [])
+    except ResarmError as exc:
+        raise _named_by_flag(exc, {"knots": "--knots",
+                                   "friction width [rad/s]": "--friction-width [rad/s]"}
+                             ) from None
     bb = make_steering(arm, "bang-bang")(start, goal)
     initial = bb if bb.success else None
     if args.init_from:
@@ -694,11 +705,11 @@ def _plan(args, stop) -> int:
 
     if args.resume:
         result = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
-                      budget_start=STARTED,
+                      budget_start=_command_started(),
                       **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
         result = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
-                      should_stop=stop, budget_start=STARTED, **io)
+                      should_stop=stop, budget_start=_command_started(), **io)
     out = result.to_json()
     ok = out.pop("ok")
     if args.csv and out.get("segments") and out.get("verified"):

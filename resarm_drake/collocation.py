@@ -47,6 +47,11 @@ FRICTION_WIDTH = 0.05
 LINEAR_STAGE_WIDTH = 1.0
 #: Default number of knots.
 KNOTS = 61
+#: The knots a collocation takes.
+KNOTS_RANGE = (5, 2000)
+#: The friction widths it takes [rad/s]: above 1 rad/s the smoothed friction no longer
+#: resembles Coulomb friction at the arm's speeds.
+FRICTION_WIDTH_RANGE = (0.0, 1.0)
 #: A torque counts as off its limit when |u| < (1 - OFF_LIMIT) Tmax (the issue's 5 %).
 OFF_LIMIT = 0.05
 
@@ -199,30 +204,19 @@ def collocate(arm, start, goal, init: str = "bang-bang", knots: int = KNOTS,
     ``verified``, ``verified_duration`` and ``verified_segments``); ``should_stop()`` True
     ends that polish early.
     """
-    from .arms import ArmModel, load_arm
     from .arms.simulate import resimulate
-    from .collision import as_obstacles, endpoint_conflict
     from .errors import require_int, require_number
-    from .steering.common import goal_distance, require_distinct
+    from .steering.common import goal_distance
 
-    arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
-    knots = require_int("knots", knots, 5, 10_000)
+    arm, start, goal, knots, width, obstacles = checked_problem(arm, start, goal, knots, width,
+                                                                obstacles)
     max_iterations = require_int("max_iterations", max_iterations, 1)
-    width = require_number("friction width [rad/s]", width, 0.0, lo_open=True)
     hold_step = require_number("hold step [s]", hold_step, 0.0, 1.0, lo_open=True)
-    obstacles = as_obstacles(obstacles)
     if init not in ("bang-bang", "linear", "route"):
         raise ParameterError(f"unknown init {init!r}; choose bang-bang, linear or route")
     if init == "route" and (route is None or np.asarray(route).ndim != 2
                             or len(route) < 2 or np.asarray(route).shape[1] != arm.ndof):
         raise ParameterError(f"init 'route' needs configurations of shape (m >= 2, {arm.ndof})")
-    start = arm.check_state(start, "start state")
-    goal = arm.check_state(goal, "goal state")
-    require_distinct(start, goal)
-    if obstacles and arm.ndof != 2:
-        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
-    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
-        raise ParameterError(msg)
     t0 = time.perf_counter()
     diagram, _plant = smooth_diagram(arm, width)
     context = diagram.CreateDefaultContext()
@@ -347,6 +341,30 @@ def verify_collocation(arm, start, goal, res: CollocationResult, obstacles=(),
     res.verified_segments = [(np.asarray(t, dtype=float), float(d)) for t, d in pol.segments]
     res.verified_check = pol.check.to_json()
     return res
+
+
+def checked_problem(arm, start, goal, knots: int = KNOTS, width: float = FRICTION_WIDTH,
+                    obstacles=()):
+    """(arm model, start, goal, knots, width, obstacles) as ``collocate`` takes them, checked:
+    a ParameterError naming what is wrong (the command asks this before it hands the
+    collocation to a child process, so that bad input is its one line)."""
+    from .arms import ArmModel, load_arm
+    from .collision import as_obstacles, endpoint_conflict
+    from .errors import require_int, require_number
+    from .steering.common import require_distinct
+    arm = arm if isinstance(arm, ArmModel) else load_arm(arm)
+    knots = require_int("knots", knots, *KNOTS_RANGE)
+    width = require_number("friction width [rad/s]", width, FRICTION_WIDTH_RANGE[0],
+                           FRICTION_WIDTH_RANGE[1], lo_open=True)
+    obstacles = as_obstacles(obstacles)
+    start = arm.check_state(start, "start state")
+    goal = arm.check_state(goal, "goal state")
+    require_distinct(start, goal)
+    if obstacles and arm.ndof != 2:
+        raise ParameterError("obstacles apply to the two-dof arm (ra2)")
+    if obstacles and (msg := endpoint_conflict(arm, obstacles, start, goal)):
+        raise ParameterError(msg)
+    return arm, start, goal, knots, width, obstacles
 
 
 def collocate_named(arm_name: str, *args, **kwargs) -> CollocationResult:
