@@ -1,9 +1,11 @@
 """Fingerprints of plans and trees: a refactor that keeps behaviour prints the same lines.
 
-Each case is ``resarm_drake.plan`` on an iteration budget (no time budget, so no clock
-decides anything) on cases whose every step is deterministic: the free problems, a
-scene whose obstacle the unobstructed optimum clears (no collocation process is left
-running) and obstacle scenes with the polish off (the tree alone).  The fingerprint is
+Each case is ``resarm_drake.plan`` on an iteration budget (no time budget) on cases whose
+every step is deterministic: the free problems, a scene whose obstacle the unobstructed
+optimum clears (no collocation process is left running) and obstacle scenes with the
+polish off (the tree alone).  One clock is left: with the polish on, an improved tree path
+is polished while the polish has taken under a quarter of the wall time, so a loaded
+machine can change the two-dof free case; run it before and after on a quiet one.  The fingerprint is
 a hash of the answer's JSON without its clocks (wall times, the timeline's times,
 versions).  Run it before and after a change and compare the printed lines.
 """
