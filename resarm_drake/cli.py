@@ -1045,6 +1045,5 @@ def command() -> None:
     sys.exit(code)
 
 
-if __name__ == "__main__":  # pragma: no cover  (python -m resarm_drake.cli)
-    from resarm_drake._command import command as _entry  # the signals recorded first
-    _entry()
+if __name__ == "__main__":  # pragma: no cover  (python -m resarm_drake.cli: the signals
+    command()                 # recorded since this module's first line, Drake loaded here)
