@@ -32,7 +32,8 @@ from .errors import (
 #: ``resarm_drake._command``) nor a compiled steering, which a fresh install compiles in a
 #: minute or more, until a run needs it; a separated scene's certificate needs none.
 _WHERE = {"ArmModel": ".arms", "load_arm": ".arms", "animate": ".animation",
-          "CollocationResult": ".collocation", "CollocationStatus": ".collocation", "collocate": ".collocation", "plan": ".api",
+          "CollocationResult": ".collocation", "CollocationStatus": ".collocation",
+          "collocate": ".collocation", "plan": ".api",
           "PlannerConfig": ".planning", "PlanResult": ".planning", "PlanStatus": ".planning",
           "Scenario": ".planning", "PolishStatus": ".polish",
           "SteerResult": ".steering", "SteerStatus": ".steering",

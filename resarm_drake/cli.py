@@ -18,11 +18,6 @@ import math  # noqa: E402
 import os  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-
-#: When this module was imported: where no entry point recorded the command's start
-#: (``_early_signals.started``), ``resarm plan``'s time budget counts from here.
-IMPORTED = time.perf_counter()
-
 from pathlib import Path  # noqa: E402
 from typing import NamedTuple  # noqa: E402
 
@@ -81,8 +76,6 @@ def _integer(text):
         return int(text, 10)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-
-
 
 
 def _add_problem_args(parser, default_arm):
@@ -323,13 +316,6 @@ def cmd_optimal(args) -> int:
     # approximate steering reports its model error instead
     ok = answer.success and "write_errors" not in out
     return EXIT_OK if ok else EXIT_FAILED
-
-
-def _command_started() -> float:
-    """When the command started: the imports and the kernels' loading are part of what its
-    user waits for, so ``resarm plan``'s time budget counts from there."""
-    from . import _early_signals
-    return IMPORTED if _early_signals.started is None else _early_signals.started
 
 
 def _named_by_flag(exc, flags: dict) -> ResarmError:
@@ -705,11 +691,11 @@ def _plan(args, stop) -> int:
 
     if args.resume:
         result = plan(arm, resume=args.resume, progress=True, should_stop=stop, **io,
-                      budget_start=_command_started(),
+                      budget_start=args.started,
                       **{k: getattr(config, k) for k in ("iterations", "time_budget")})
     else:
         result = plan(scenario, out_dir=args.out, progress=True, overwrite=args.overwrite,
-                      should_stop=stop, budget_start=_command_started(), **io)
+                      should_stop=stop, budget_start=args.started, **io)
     out = result.to_json()
     ok = out.pop("ok")
     if args.csv and out.get("segments") and out.get("verified"):
@@ -736,8 +722,10 @@ def _plan(args, stop) -> int:
     return EXIT_OK if ok else EXIT_FAILED
 
 
-#: The flags of ``resarm plan`` that a Dynobench problem takes (its file is the rest).
-_PROBLEM_FLAGS = ("problem", "time_budget", "seed", "json", "out", "stop", "func", "command")
+#: The flags of ``resarm plan`` that a Dynobench problem takes (its file is the rest), and
+#: what ``main`` sets beside them (the interrupt flag, the command's start).
+_PROBLEM_FLAGS = ("problem", "time_budget", "seed", "json", "out", "stop", "started", "func",
+                  "command")
 
 
 def _plan_problem(args, stop) -> int:
@@ -993,9 +981,13 @@ def main(argv=None) -> int:
     stderr), 130 interrupted (``plan`` prints and saves its best path first).  An answer
     that cannot be written to stdout (closed, a full disk) is one line on stderr and exit 1;
     the files of ``--out`` are written all the same."""
+    called = time.perf_counter()
     parser = _build_parser()
     args = parser.parse_args(argv)
     from . import _early_signals
+    # when the command started: its entry point's first act, else this call; the imports and
+    # the kernels' loading are part of what its user waits for (``plan``'s budget counts them)
+    args.started = called if _early_signals.started is None else _early_signals.started
     from .interrupts import InterruptFlag
     closed = _stdout_or_placeholder()
     flag = InterruptFlag()

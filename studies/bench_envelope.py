@@ -12,15 +12,16 @@ independent multi-start switching-time search:
   the compiled integrator at a quarter of the steering's step;
 - every answer re-simulated on the Drake plant (DOP853, :func:`check_segments`) and only
   verified ones kept; the best is the independent value;
-- where the motion holds a top speed (no bang-bang structure can), DirectCollocation on the
-  plant (smoothed friction, 121 knots, or 161 where SNOPT stops short at 121; its time is
-  a discretized optimum, not a verified motion) stands in: the better of two starts, a straight line and the bang-bang optimum
-  of the same arm without its top speeds (``UNLIMITED_SPEED``).
+- DirectCollocation on the plant (smoothed friction, 121 knots, or 161 where SNOPT stops
+  short at 121; its time is a discretized optimum, not a verified motion), the better of
+  two starts: a straight line and the bang-bang optimum of the same arm without its top
+  speeds (``UNLIMITED_SPEED``).  It stands in where the motion holds a top speed, which
+  no bang-bang structure can.
 
 Per case it prints and writes (``<out>/bench_envelope.csv``) the steering's duration,
 switches, wall time (the steering and its verification: ``rd.optimal``, what ``resarm
-optimal`` does once started) and verdict, the independent best and the gap.  Targets: every case
-verified, within 0.1 % of the independent value, each call <= 5 s.
+optimal`` does once started) and verdict, the independent best and the gap.  Targets:
+every case verified, within 0.1 % of the independent value, each call <= 5 s.
 """
 
 from __future__ import annotations

@@ -103,7 +103,8 @@ class SeedJobs:
         if job.get("refine") and usable(col):
             col, init, knots = (refined_collocation(self.scene, col, near),
                                 "refined " + init, REFINE_KNOTS)
-        entry = seed_entry(self.scene.arm, col, init, knots, first_wall + time.perf_counter() - t0)
+        entry = seed_entry(self.scene.arm, col, init, knots,
+                           first_wall + time.perf_counter() - t0)
         entry["label"] = job.get("label", LINEAR_LABEL)
         return entry
 
@@ -127,15 +128,12 @@ class BackgroundCollocation:
     """``SeedJobs.run`` for each job in a second process, while the planner uses this one.
 
     The process (``resarm_drake.planning.seed_worker``) starts at once (its imports
-    take seconds) and waits for its jobs (``submit``); given a ``scene`` (a
-    ``resarm_drake.scene.Scene``) here, the jobs are submitted at once.  ``jobs``: dicts
-    with an optional ``route``
-    (configurations) and a ``label``; the default is the one collocation from a straight
-    line.  Its time is bounded by the run: ``close`` ends it when the run is over.
-    Where no process can be started, the jobs run at once, inline.
+    take seconds) and waits for its problem and jobs (``submit``).  Its time is bounded by
+    the run: ``close`` ends it when the run is over.  Where no process can be started, the
+    jobs run at once, inline.
     """
 
-    def __init__(self, scene=None, jobs=None):
+    def __init__(self):
         import queue
         import subprocess
         import tempfile
@@ -156,11 +154,11 @@ class BackgroundCollocation:
                 stderr=self._stderr, text=True, start_new_session=True)
         except OSError:
             self._proc = None
-        if scene is not None:
-            self.submit(scene, jobs)
 
     def submit(self, scene, jobs=None):
-        """The problem (a ``resarm_drake.scene.Scene``) and the jobs (once)."""
+        """The problem (a ``resarm_drake.scene.Scene``) and the jobs (once): dicts with an
+        optional ``route`` (configurations) and a ``label``; the default is the one
+        collocation from a straight line."""
         import threading
         self.jobs = list(jobs) if jobs is not None else [{"label": LINEAR_LABEL}]
         self.t0 = time.perf_counter()
