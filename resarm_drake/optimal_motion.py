@@ -23,6 +23,14 @@ SPEED_LIMIT_ROUNDS = 10
 #: Knots and major iterations of the collocation under the top speeds (``within_top_speeds``).
 TOP_SPEED_KNOTS = 61
 TOP_SPEED_ITERATIONS = 3000
+#: Knots of the collocation that checks a two-dof answer's switching structure
+#: (``refined_structure``): a seed only, snapped to bang-bang and polished on the true model.
+REFINE_KNOTS = 41
+#: Polish rounds of that snapped structure.
+REFINE_ROUNDS = 2
+#: The least relative gain [-] for which a refined answer replaces the steering's: the
+#: polish verifies to a looser goal tolerance (1e-5 against 1e-6), worth ~1e-6 s alone.
+REFINE_MIN_GAIN = 1e-5
 #: Polish rounds of the collocation's held input: the first reaches the goal exactly on the
 #: true model; a second (its holds grown) gains hundredths of a percent for seconds more.
 TOP_SPEED_ROUNDS = 1
@@ -122,33 +130,71 @@ def local_optima(arm, steer, start, goal, best, should_stop=lambda: False) -> li
     return out
 
 
-def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None):
-    """A two-dof arm whose top speeds (``velocity_limits``) the steering's three-switch
-    answers all exceed: the minimum-time collocation under those speeds (compiled,
-    ``TOP_SPEED_KNOTS`` knots, from a straight line), its input held piecewise
-    constant (``polish.hold_segments``: the bang arcs at the limits, the holds inside them),
-    then polished (``TOP_SPEED_ROUNDS``) on the true model (``resarm_drake.polish``: each
-    segment's speed extrema bounded, a hold inserted where a speed limit binds), and where
-    that fails, the unlimited optimum polished the same way.  A SteerResult (None where the
-    limits are not what failed, or nothing verifies) with how it was found in
+def unlimited_optimum(steer, start, goal, steered=None):
+    """The fastest three-switch answer within the joint limits whatever its speeds: the
+    fastest such root among ``steered``'s candidates (the same steering's answer for this
+    pair, which solved them already), else a call of the steering without its top speeds.
+    None where none reaches the goal."""
+    from .steering import make_steering
+    tried = [] if steered is None else steered.info.get("candidates", [])
+    roots = [c for c in tried if c.get("reached") and c.get("within_joint_limits")]
+    if roots:
+        return steer.candidate_result(start, goal, min(roots, key=lambda c: c["duration"]))
+    if steered is not None and tried:
+        return None  # its every candidate missed the goal or left the joint limits
+    free = make_steering(steer.arm, "bang-bang", enforce_limits=False)(start, goal)
+    n = steer.arm.ndof
+    return free if free.success and steer.arm.within_joint_limits(free.states[:, :n]) else None
+
+
+def collocation_guess(arm, result, knots):
+    """A collocation's initial guess (knot times, states, inputs) sampled from a steering
+    result, its speeds clipped to the arm's top speeds."""
+    times = np.asarray(result.times, dtype=float)
+    grid = np.linspace(times[0], times[-1], knots)
+    states = np.column_stack([np.interp(grid, times, result.states[:, i])
+                              for i in range(result.states.shape[1])])
+    n = arm.ndof
+    states[:, n:] = np.clip(states[:, n:], arm.velocity_lower, arm.velocity_upper)
+    ends = np.cumsum([d for _t, d in result.segments])
+    which = np.minimum(np.searchsorted(ends, grid, side="right"), len(ends) - 1)
+    inputs = np.array([np.asarray(result.segments[i][0], dtype=float) for i in which])
+    return grid, states, inputs.reshape(knots, -1)
+
+
+def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None, steered=None):
+    """A two-dof arm whose top speeds (``velocity_limits``) the steering's fastest
+    three-switch answer exceeds: the minimum-time collocation under those speeds
+    (compiled, ``TOP_SPEED_KNOTS`` knots, from that answer with its speeds clipped, else
+    from a straight line), its input held piecewise constant (``polish.hold_segments``: the
+    bang arcs at the limits, the holds inside them), then polished (``TOP_SPEED_ROUNDS``) on
+    the true model (``resarm_drake.polish``: each segment's speed extrema bounded, a hold
+    inserted where a speed limit binds), and where that fails, the unlimited optimum
+    polished the same way.  ``steered``: the steering's own answer for this pair, whose
+    candidates give the unlimited optimum without steering again.  A SteerResult (None
+    where the limits are not what failed, or nothing verifies) with how it was found in
     ``info["held"]``, verified to the polish's goal tolerance (``info["goal_tolerance"]``).
     ``budget``: a ``resarm_drake.scene.Budget`` past whose deadline no polish program
     starts."""
     from .collocation import linear_guess
     from .fast_collocation import fast_collocate
     from .polish import POLISH_TOLERANCE, hold_segments, polish
-    from .steering import make_steering
     stop = should_stop or (lambda: False)
-    free = make_steering(arm, "bang-bang", enforce_limits=False)(start, goal)
-    if not free.success or arm.within_velocity_limits(free.states):
+    free = unlimited_optimum(steer, start, goal, steered)
+    if free is None or arm.within_velocity_limits(free.states):
         return None
     tries = []
-    ts, xs = linear_guess(start, goal, TOP_SPEED_KNOTS)
-    col = fast_collocate(arm, start, goal, ts, xs, max_iterations=TOP_SPEED_ITERATIONS)
-    if col.success and not stop():
-        tries.append(("collocation, holds kept", hold_segments(col.times, col.inputs,
-                                                                arm.torque_limits),
-                      TOP_SPEED_ROUNDS))
+    col = None
+    for guess in (collocation_guess(arm, free, TOP_SPEED_KNOTS),
+                  linear_guess(start, goal, TOP_SPEED_KNOTS) + (None,)):
+        if stop():
+            break
+        col = fast_collocate(arm, start, goal, *guess, max_iterations=TOP_SPEED_ITERATIONS)
+        if col.success:
+            tries.append(("collocation, holds kept", hold_segments(col.times, col.inputs,
+                                                                    arm.torque_limits),
+                          TOP_SPEED_ROUNDS))
+            break
     tries.append(("unlimited optimum, holds inserted", free.segments, SPEED_LIMIT_ROUNDS))
     for source, segments, rounds in tries:
         if stop():
@@ -156,11 +202,11 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None):
         res = polish(arm, start, goal, segments, feasible_input=False, rounds=rounds,
                      fast=steer.fast, should_stop=stop, budget=budget)
         if res.verified:
-            torques = np.array([t for t, _d in res.segments])
             held = {"source": source, "unlimited_duration": free.duration,
-                    "collocation_duration": col.duration if col.success else None,
+                    "collocation_duration": col.duration if col and col.success else None,
                     "segments": len(res.segments), "rounds": len(res.rounds),
                     "wall_s": res.wall_s}
+            torques = np.array([t for t, _d in res.segments])
             # the polish's verification of the answer, its simulation kept: ``optimal``
             # reports it instead of re-simulating the same segments
             info = {"goal_tolerance": POLISH_TOLERANCE, "held": held,
@@ -169,15 +215,54 @@ def within_top_speeds(arm, steer, start, goal, should_stop=None, budget=None):
     return None
 
 
+def refined_structure(arm, steer, start, goal, result, should_stop=None):
+    """A two-dof bang-bang answer's switching structure checked against a minimum-time
+    collocation started from it (compiled, ``REFINE_KNOTS`` knots): the collocation's input
+    snapped to the torque limits (``polish.snap_to_bang_bang``: both motors may switch at
+    once, and more than three times, which the steering's 32 candidates do not), polished
+    on the true model (``REFINE_ROUNDS``).  The polished answer (a SteerResult, how it was
+    found in ``info["refined"]``, verified to the polish's goal tolerance) where it
+    verifies and is faster by ``REFINE_MIN_GAIN``, else None."""
+    from .fast_collocation import fast_collocate
+    from .polish import POLISH_TOLERANCE, polish, snap_to_bang_bang
+    stop = should_stop or (lambda: False)
+    col = fast_collocate(arm, start, goal, *collocation_guess(arm, result, REFINE_KNOTS))
+    if not col.success or stop():
+        return None
+    segments = snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
+    res = polish(arm, start, goal, segments, feasible_input=False, rounds=REFINE_ROUNDS,
+                 fast=steer.fast, should_stop=stop)
+    if not res.verified or res.duration >= result.duration * (1.0 - REFINE_MIN_GAIN):
+        return None
+    refined = {"steering_duration": result.duration, "collocation_duration": col.duration,
+               "snapped_segments": len(segments), "segments": len(res.segments),
+               "wall_s": res.wall_s}
+    info = {"goal_tolerance": POLISH_TOLERANCE, "refined": refined, "verification": res.check,
+            "local_optima": result.info.get("local_optima", [])}  # the steering's, listed
+    torques = np.array([t for t, _d in res.segments])
+    return steer.make_result(start, goal, torques, [d for _t, d in res.segments], info)
+
+
+def faster_over_top_speeds(result) -> bool:
+    """Whether a two-dof steering answer within the top speeds has a faster candidate that
+    reached the goal within the joint limits above them: the optimum under the top speeds
+    (``within_top_speeds``), which holds them, may then beat it."""
+    return any(c.get("reached") and c.get("within_joint_limits") and not c["within_limits"]
+               and c["duration"] < result.duration - 1e-9
+               for c in result.info.get("candidates", []))
+
+
 def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
-            all_optima: bool = False, steer=None, should_stop=None) -> OptimalResult:
+            all_optima: bool = False, steer=None, should_stop=None,
+            refine: bool = True) -> OptimalResult:
     """The steering function's optimal motion from ``start`` to ``goal`` (default: the arm's
     pick and place), verified on the plant.
 
     ``arm``: an ``ArmModel`` or a name or arm file; ``steering``: a name of
     ``rd.make_steering`` (or ``steer``, a steering built already); ``all_optima``: the
     two-dof arm's every local optimum too (``local_optima``); ``should_stop()`` True ends
-    that list early.  Bad input raises a ``ResarmError``; an answer not found is the
+    that list early.  ``refine``: a two-dof answer's switching structure is checked against
+    a collocation (``refined_structure``), whose polished answer replaces it where faster.  Bad input raises a ``ResarmError``; an answer not found is the
     result's status (``infeasible`` carries its certificate in ``extra``).
     """
     from .arms import ArmModel, load_arm
@@ -197,9 +282,13 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
     stop = should_stop or (lambda: False)
     t0 = time.perf_counter()
     result = steer(start, goal)
-    if arm.ndof == 2 and not result.success and steer.name == "bang-bang" and not stop():
-        held = within_top_speeds(arm, steer, start, goal, stop)
-        result = held if held is not None else result
+    two_dof = arm.ndof == 2 and steer.name == "bang-bang"
+    if two_dof and not stop() and (not result.success or faster_over_top_speeds(result)):
+        held = within_top_speeds(arm, steer, start, goal, stop, steered=result)
+        if held is not None and (not result.success or held.duration < result.duration):
+            result = held
+    if two_dof and refine and result.success and "held" not in result.info and not stop():
+        result = refined_structure(arm, steer, start, goal, result, stop) or result
     wall = time.perf_counter() - t0
     # a polished answer states the polish's goal tolerance (as the planner's do)
     tolerance = result.info.get("goal_tolerance", steer.goal_tolerance)
@@ -213,6 +302,8 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
         extra["multi_switch"] = True
     if "held" in result.info:  # found under the top speeds by the polish, not the steering
         extra["held_at_top_speeds"] = result.info["held"]
+    if "refined" in result.info:  # a structure beyond the steering's, found by the polish
+        extra["refined_structure"] = result.info["refined"]
     if arm.ndof == 1 and result.success and steer.name == "bang-bang":
         from .steering.necessary import check_switching_function
         extra["necessary_conditions"] = check_switching_function(steer, result)
@@ -226,5 +317,6 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
                          local_optima=optima, extra=extra)
 
 
-__all__ = ["ALL_MULTISTART", "SPEED_LIMIT_ROUNDS", "OptimalResult", "local_optima", "optimal",
-           "two_dof_summary", "within_top_speeds"]
+__all__ = ["ALL_MULTISTART", "SPEED_LIMIT_ROUNDS", "OptimalResult", "collocation_guess",
+           "faster_over_top_speeds", "local_optima", "optimal", "refined_structure",
+           "two_dof_summary", "unlimited_optimum", "within_top_speeds"]

@@ -414,6 +414,77 @@ def test_a_polish_under_top_speeds_inserts_holds_and_verifies(tmp_path, arms):
     assert len(res.segments) > len(free.segments) and res.duration > free.duration
 
 
+def test_roots_above_the_top_speeds_end_the_steering_and_give_the_unlimited_optimum(
+        tmp_path, arms):
+    """Where every root of the primary stage exceeds a top speed, the later stages (slower
+    roots) are not tried: the optimum under the top speeds holds them.  The fastest such
+    root is the steering's answer without its top speeds, taken from the candidates."""
+    from resarm_drake.optimal_motion import unlimited_optimum
+    arm = _ra2_top_speeds(tmp_path)
+    steer = rd.make_steering(arm, "bang-bang")
+    res = steer(arm.default_start, arm.default_goal)
+    assert not res.success
+    assert all(stage.startswith("screen") for stage in res.info["stages"])
+    over = [c for c in res.info["candidates"] if c["reached"] and c["within_joint_limits"]]
+    assert over and not any(c["within_limits"] for c in over)
+    free = unlimited_optimum(steer, arm.default_start, arm.default_goal, res)
+    unlimited = rd.make_steering(arm, "bang-bang", enforce_limits=False)(
+        arm.default_start, arm.default_goal)
+    assert free.duration == pytest.approx(unlimited.duration, abs=1e-9)
+    assert not arm.within_velocity_limits(free.states)
+
+
+def test_a_two_dof_structure_beyond_three_switches_is_found_and_verified(tmp_path, arms):
+    """ra2 with the 4x spring: the fastest motion has five arcs (both motors switching
+    at once), which none of the steering's 32 three-switch candidates has; ``rd.optimal``
+    finds it from a collocation and verifies it.  On the thesis's ra2 the steering's answer
+    stands (it is the optimum: the refinement finds nothing faster)."""
+    from resarm_drake.polish import POLISH_TOLERANCE
+    arm = spring_arm(tmp_path, "ra2", 600.0, 24.0)
+    steered = rd.make_steering(arm, "bang-bang")(arm.default_start, arm.default_goal)
+    best = rd.optimal(arm)
+    assert best.success and best.verified and best.check.within_velocity_limits
+    assert "refined_structure" in best.extra and len(best.segments) > 4
+    assert best.duration < steered.duration * (1 - 1e-3)
+    assert best.goal_tolerance == POLISH_TOLERANCE
+    assert best.check.resim_goal_error <= POLISH_TOLERANCE
+    thesis = rd.optimal(arms["ra2"])
+    assert "refined_structure" not in thesis.extra and len(thesis.segments) == 4
+    unrefined = rd.optimal(arm, refine=False)
+    assert unrefined.duration == pytest.approx(steered.duration, abs=1e-12)
+
+
+def test_a_within_limits_answer_with_a_faster_root_above_them_is_flagged():
+    from types import SimpleNamespace
+
+    from resarm_drake.optimal_motion import faster_over_top_speeds
+
+    def cand(duration, within, joints=True):
+        return {"reached": True, "within_joint_limits": joints, "within_limits": within,
+                "duration": duration}
+    answer = SimpleNamespace(duration=0.6, info={"candidates": [cand(0.6, True)]})
+    assert not faster_over_top_speeds(answer)
+    answer.info["candidates"].append(cand(0.7, False))  # slower: the answer stands
+    assert not faster_over_top_speeds(answer)
+    answer.info["candidates"].append(cand(0.5, False, joints=False))  # off the joint limits
+    assert not faster_over_top_speeds(answer)
+    answer.info["candidates"].append(cand(0.5, False))
+    assert faster_over_top_speeds(answer)
+
+
+def test_a_collocation_guess_keeps_the_speeds_within_the_top_speeds(tmp_path, arms):
+    from resarm_drake.optimal_motion import collocation_guess
+    arm = _ra2_top_speeds(tmp_path)
+    free = rd.make_steering(arms["ra2"], "bang-bang")(arm.default_start, arm.default_goal)
+    ts, xs, us = collocation_guess(arm, free, 61)
+    assert ts.shape == (61,) and xs.shape == (61, 4) and us.shape == (61, 2)
+    assert np.all(np.abs(xs[:, 2]) <= 6.0) and np.all(np.abs(xs[:, 3]) <= 8.0)
+    assert np.abs(free.states[:, 2:]).max() > 8.0  # the clip did something
+    assert np.allclose(xs[[0, -1]], [arm.default_start, arm.default_goal], atol=1e-6)
+    # every knot's input is one of the answer's bang torques
+    assert all(any(np.array_equal(u, t) for t, _d in free.segments) for u in us)
+
+
 @pytest.mark.slow  # about a minute: ten polish rounds
 def test_a_two_dof_arm_under_top_speeds_gets_a_verified_optimum(tmp_path, arms):
     arm = _ra2_top_speeds(tmp_path)

@@ -286,7 +286,7 @@ class PlanRun:
         from ..optimal_motion import within_top_speeds
         from ..polish import POLISH_TOLERANCE
         held = within_top_speeds(self.arm, self.steer, self.start, self.goal, self.stopped,
-                                 self.budget)
+                                 self.budget, steered=self.optimum)
         if held is None:
             return
         chk = self.scene.check(held.segments, POLISH_TOLERANCE).without_simulation()

@@ -583,13 +583,14 @@ class BangBang2Steering(SteeringBase):
             reached = err <= self.goal_tolerance
             # the joint limits, and the velocity limits (the motors' top speeds) on the
             # recorded samples
-            within = bool(self.limits_ok(sim.qmin, sim.qmax)
-                          and self.arm.within_velocity_limits(sim.states))
+            within_joints = bool(self.limits_ok(sim.qmin, sim.qmax))
+            within = within_joints and bool(self.arm.within_velocity_limits(sim.states))
             label, sw, _tq = self.candidates[index]
             cand = {"signs": label, "switches": sw, "durations": tv.tolist(),
                     "screened_duration": float(np.sum(guess)),
                     "duration": float(tv.sum()), "goal_error": err, "reached": reached,
-                    "within_limits": within, "solver_status": status}
+                    "within_limits": within, "within_joint_limits": within_joints,
+                    "solver_status": status}
             tried.append(cand)
             solved[index] = min(solved.get(index, np.inf), float(tv.sum()))
             if reached and (within or not self.enforce_limits):
@@ -625,9 +626,12 @@ class BangBang2Steering(SteeringBase):
         previous = "primary"
         for kind, guesses, role in plan:
             # entering the long guess, the fallback or the last stage: only for calls that
-            # found nothing, not even too slow roots (later fallback guesses run on, capped
-            # at what they found)
-            if role != previous and ((found and not self.all_optima) or (not found and beyond)):
+            # found nothing, not even too slow roots, nor roots above the top speeds (later
+            # stages' roots are slower ones; the optimum under the top speeds holds them:
+            # ``optimal_motion.within_top_speeds``); later fallback guesses run on, capped
+            # at what they found
+            if role != previous and ((found and not self.all_optima) or (
+                    not found and (beyond or _over_top_speeds(tried)))):
                 break
             previous = role
             budget = max_duration
@@ -677,6 +681,13 @@ class BangBang2Steering(SteeringBase):
                      if (c[0], c[1]) == (cand["signs"], cand["switches"]))
         return self.make_result(np.asarray(x_from, dtype=float), np.asarray(x_to, dtype=float),
                                 self.candidates[index][2], np.array(cand["durations"]), dict(cand))
+
+
+def _over_top_speeds(tried) -> bool:
+    """Whether a candidate of ``tried`` reached the goal within the joint limits but above
+    a top speed."""
+    return any(c["reached"] and c["within_joint_limits"] and not c["within_limits"]
+               for c in tried)
 
 
 def _budget_cap(max_duration):
