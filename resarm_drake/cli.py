@@ -271,22 +271,13 @@ def cmd_optimal(args) -> int:
     from .steering.common import require_distinct
     require_distinct(start, goal)
     stop = args.stop
-    t0 = time.perf_counter()
-    # the first call loads the compiled kernels: made on the arm's default pair (quick),
-    # so that a hard pair (about 1 s without an answer) is not solved twice; asked for the
-    # default pair itself, the call loads them (a speed-limited arm's default pair is the
-    # hard one)
-    if not (np.array_equal(start, arm.default_start) and np.array_equal(goal, arm.default_goal)):
-        steer(arm.default_start, arm.default_goal)
-    startup = time.perf_counter() - t0
-    if stop():
-        return _interrupted(args, arm, start, goal)
+    # no warm-up solve: on an arm whose default pair is hard (a passive elbow's rest to
+    # rest: seconds without an answer) it would cost more than the kernels it loads
     answer = optimal(arm, start, goal, all_optima=args.all, steer=steer, should_stop=stop)
     result = answer.result
     if stop():
         return _interrupted(args, arm, start, goal)
     out = answer.to_json(arm)
-    out["startup_s"] = startup
     if args.plot and result.segments:
         def draw():
             if arm.ndof == 1:

@@ -293,7 +293,11 @@ def test_a_passive_elbow_is_steered_with_the_shoulder_alone_and_verified(tmp_pat
     built = [(np.array([T, 0.0]), 0.12), (np.array([-T, 0.0]), 0.10), (np.array([T, 0.0]), 0.06)]
     goal = resimulate(arm, start, built, max_step=1e-4).final_state
     assert abs(goal[1]) > 1.0 and abs(goal[3]) > 1.0  # the elbow has swung
-    res = rd.make_steering(arm, "bang-bang")(start, goal)
+    steer = rd.make_steering(arm, "bang-bang")
+    # the elbow motor's switches change nothing: 16 distinct torque sequences of the 32
+    assert len(steer.candidates) == 16
+    assert len({(np.asarray(c[2]) + 0.0).tobytes() for c in steer.candidates}) == 16
+    res = steer(start, goal)
     check = _verified(arm, res)
     assert check.within_joint_limits and check.within_velocity_limits
     assert all(float(torque[1]) == 0.0 for torque, _ in res.segments)

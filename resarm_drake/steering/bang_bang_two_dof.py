@@ -359,7 +359,7 @@ class BangBang2Steering(SteeringBase):
         if not self.solver.available() or not self.solver.enabled():
             raise ParameterError("SNOPT is not available in this Drake build")
         self.options = snopt_options(feasibility_tolerance, 1e-8, max_iterations)
-        self.candidates = candidate_sequences(self.tmax)
+        self.candidates = distinct_candidates(candidate_sequences(self.tmax))
         self._cand_torques = np.ascontiguousarray(np.array([c[2] for c in self.candidates]))
         # the screen's spring is tabulated (SCREEN_SPRING_TABLE); refinement and checks use
         # the closed form
@@ -681,6 +681,19 @@ class BangBang2Steering(SteeringBase):
                      if (c[0], c[1]) == (cand["signs"], cand["switches"]))
         return self.make_result(np.asarray(x_from, dtype=float), np.asarray(x_to, dtype=float),
                                 self.candidates[index][2], np.array(cand["durations"]), dict(cand))
+
+
+def distinct_candidates(candidates) -> list:
+    """The candidates whose torque sequences differ (the first of each): with a passive
+    joint (its torque zero) the switches of its motor change nothing, and the 32 sequences
+    are 16 (8 of them with a switch that changes nothing)."""
+    out, seen = [], set()
+    for cand in candidates:
+        key = (np.asarray(cand[2], dtype=float) + 0.0).tobytes()  # -0.0 is 0.0
+        if key not in seen:
+            seen.add(key)
+            out.append(cand)
+    return out
 
 
 def _over_top_speeds(tried) -> bool:
