@@ -839,8 +839,13 @@ def _print_summary(out, result):
         return
     print(f"duration: {out['duration']:.6f} s   (wall {out['wall_s'] * 1e3:.2f} ms)")
     if "motion" in out:
-        print(f"motion: {out['motion']}  (initial torque signs {out['signs']}, switch sequence "
-              f"{out['switches']}; peak speeds {out['peak_speeds'][0]:.2f}, "
+        refined, held = out.get("refined_structure"), out.get("held_at_top_speeds")
+        how = (f"{len(out['segments'])} arcs, faster than the steering's three-switch "
+               f"{refined['steering_duration']:.6f} s" if refined else
+               f"{len(out['segments'])} segments held at the top speeds, the unlimited "
+               f"optimum {held['unlimited_duration']:.6f} s" if held else
+               f"initial torque signs {out['signs']}, switch sequence {out['switches']}")
+        print(f"motion: {out['motion']}  ({how}; peak speeds {out['peak_speeds'][0]:.2f}, "
               f"{out['peak_speeds'][1]:.2f} rad/s)")
     for i, seg in enumerate(out["segments"]):
         tq = ", ".join(f"{v:+.4f}" for v in seg["torque"])

@@ -2,9 +2,11 @@
 
 For each spring (stiffness k [N/m] x pre-stress f0 [N] around the thesis's 150 N/m and
 6 N, and no spring at all) the one-dof and the two-dof Resonating Arm's time-optimal
-pick-and-place between their default states is computed by the bang-bang steering (the
-exact optimum of each model: every three-switch candidate on ra2) and re-simulated on the
-plant (DOP853); only verified optima are reported.  With ``--obstacle`` the two-dof arm
+pick-and-place between their default states is computed as ``rd.optimal`` does (the
+bang-bang steering; on ra2 every three-switch candidate from 16 random starts, the
+structure then refined past three switches by a snapped, polished collocation, and the
+motion held at the top speeds where they bind) and re-simulated on the plant (DOP853);
+only verified optima are reported.  With ``--obstacle`` the two-dof arm
 also plans around the thesis's (0.8, 0, 0.2) obstacle with the default settings on each
 point of a coarser grid.  The points are Dask jobs (:func:`resarm_drake.sweep.run_sweep`).
 
@@ -118,15 +120,17 @@ def optimum_job(arm_name, k, f0, obstacle_budget):
 
     import tempfile
 
+    import resarm_drake as rd
     from resarm_drake.arms import load_arm
     from resarm_drake.steering import make_steering
-    from resarm_drake.steering.verify import verify
     arm = load_arm(spring_arm_file(arm_name, k, f0, tempfile.mkdtemp(prefix="spring_")))
     t0 = time.perf_counter()
-    res = make_steering(arm, "bang-bang", **({"all_optima": True, "multistart": 16}
-                                              if arm.ndof == 2 else {}))(
-        arm.default_start, arm.default_goal)
-    check = verify(arm, res)
+    # what `resarm optimal` does (two dofs: the structure refined past three switches, the
+    # top speeds held), the two-dof steering with 16 random starts per candidate
+    steer = make_steering(arm, "bang-bang", **({"all_optima": True, "multistart": 16}
+                                                if arm.ndof == 2 else {}))
+    answer = rd.optimal(arm, steer=steer)
+    res, check = answer.result, answer.check
     row = {"arm": arm_name, "spring": "none" if k is None else "appendix A",
            "k_N_per_m": k, "f0_N": f0, "status": res.status.value,
            "optimum_s": res.duration if res.success and check.verified else None,
@@ -137,8 +141,16 @@ def optimum_job(arm_name, k, f0, obstacle_budget):
            "peak_speed_rad_s": max(check.peak_speeds) if check.peak_speeds else None,
            "top_speed_rad_s": float(np.min(np.abs(np.r_[arm.velocity_lower,
                                                         arm.velocity_upper]))),
-           "speed_limited": bool(res.info.get("speed_limited", False)),
+           "speed_limited": bool(res.info.get("speed_limited", False)
+                                 or "held" in res.info),
+           "refined": "refined" in res.info,
            "switches": max(len(res.segments) - 1, 0) if res.success else None}
+    if res.success and not check.verified:
+        row["reason"] = ("found, not verified on the plant: "
+                         + ("a speed above the top speed (peak "
+                            f"{max(check.peak_speeds):.7f} rad/s)"
+                            if not check.within_velocity_limits else
+                            f"goal error {check.resim_goal_error:.2e}"))
     if not res.success:
         reached = [c for c in res.info.get("candidates", []) if c.get("reached")]
         row["reason"] = (f"{len(reached)} candidate(s) reached the goal, none within the joint "

@@ -500,3 +500,28 @@ def test_a_two_dof_arm_under_top_speeds_gets_a_verified_optimum(tmp_path, arms):
     peaks = np.abs(best.result.states[:, 2:]).max(axis=0)
     assert peaks[0] <= 6.0 and peaks[1] <= 8.0
     assert best.duration > rd.optimal(arms["ra2"]).duration
+
+
+def test_the_command_says_how_a_two_dof_answer_was_found(tmp_path):
+    """Text and JSON of ``resarm optimal`` for the 4x ra2: the refined structure's arcs
+    and the steering's slower three-switch time, not signs and switches that it has not."""
+    import json
+    import subprocess
+    import sys
+    arm = spring_arm(tmp_path, "ra2", 600.0, 24.0)
+    path = str(tmp_path / f"{arm.name}.yaml")
+
+    def run(*extra):
+        p = subprocess.run([sys.executable, "-m", "resarm_drake", "optimal", "--arm", path,
+                            *extra], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        return p.stdout
+    out = json.loads(run("--json"))
+    refined = out["refined_structure"]
+    assert len(out["segments"]) == refined["segments"] > 4
+    assert out["duration"] < refined["steering_duration"] and out["verified"]
+    assert "startup_s" not in out  # no warm-up solve on the default pair
+    text = run()
+    assert (f"{len(out['segments'])} arcs, faster than the steering's three-switch "
+            f"{refined['steering_duration']:.6f} s") in text
+    assert "signs None" not in text
