@@ -24,8 +24,9 @@ SPEED_LIMIT_ROUNDS = 10
 TOP_SPEED_KNOTS = 61
 TOP_SPEED_ITERATIONS = 3000
 #: Knots of the collocation that checks a two-dof answer's switching structure
-#: (``refined_structure``): a seed only, snapped to bang-bang and polished on the true model.
-REFINE_KNOTS = 41
+#: (``refined_structure``): a seed only, snapped to bang-bang and polished on the true model;
+#: the second where the first's snapped structure does not polish to a verified motion.
+REFINE_KNOTS = (41, 61)
 #: Polish rounds of that snapped structure.
 REFINE_ROUNDS = 2
 #: The least relative gain [-] for which a refined answer replaces the steering's: the
@@ -220,22 +221,30 @@ def refined_structure(arm, steer, start, goal, result, should_stop=None):
     collocation started from it (compiled, ``REFINE_KNOTS`` knots): the collocation's input
     snapped to the torque limits (``polish.snap_to_bang_bang``: both motors may switch at
     once, and more than three times, which the steering's 32 candidates do not), polished
-    on the true model (``REFINE_ROUNDS``).  The polished answer (a SteerResult, how it was
-    found in ``info["refined"]``, verified to the polish's goal tolerance) where it
-    verifies and is faster by ``REFINE_MIN_GAIN``, else None."""
+    on the true model (``REFINE_ROUNDS``); where that polish verifies nothing, the same at
+    the next number of knots.  The polished answer (a SteerResult, how it was found in
+    ``info["refined"]``, verified to the polish's goal tolerance) where it verifies and is
+    faster by ``REFINE_MIN_GAIN``, else None."""
     from .fast_collocation import fast_collocate
     from .polish import POLISH_TOLERANCE, polish, snap_to_bang_bang
     stop = should_stop or (lambda: False)
-    col = fast_collocate(arm, start, goal, *collocation_guess(arm, result, REFINE_KNOTS))
-    if not col.success or stop():
+    for knots in REFINE_KNOTS:
+        col = fast_collocate(arm, start, goal, *collocation_guess(arm, result, knots))
+        if stop():
+            return None
+        if not col.success:
+            continue
+        segments = snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
+        res = polish(arm, start, goal, segments, feasible_input=False, rounds=REFINE_ROUNDS,
+                     fast=steer.fast, should_stop=stop)
+        if res.verified:
+            break
+    else:
         return None
-    segments = snap_to_bang_bang(col.times, col.inputs, arm.torque_limits)
-    res = polish(arm, start, goal, segments, feasible_input=False, rounds=REFINE_ROUNDS,
-                 fast=steer.fast, should_stop=stop)
-    if not res.verified or res.duration >= result.duration * (1.0 - REFINE_MIN_GAIN):
+    if res.duration >= result.duration * (1.0 - REFINE_MIN_GAIN):
         return None
     refined = {"steering_duration": result.duration, "collocation_duration": col.duration,
-               "snapped_segments": len(segments), "segments": len(res.segments),
+               "knots": knots, "snapped_segments": len(segments), "segments": len(res.segments),
                "wall_s": res.wall_s}
     info = {"goal_tolerance": POLISH_TOLERANCE, "refined": refined, "verification": res.check,
             "local_optima": result.info.get("local_optima", [])}  # the steering's, listed

@@ -458,6 +458,17 @@ def test_a_two_dof_structure_beyond_three_switches_is_found_and_verified(tmp_pat
     assert unrefined.duration == pytest.approx(steered.duration, abs=1e-12)
 
 
+def test_a_refinement_whose_first_structure_fails_tries_more_knots(tmp_path):
+    """ra2 with a 1800 N/m, 6 N spring: the 41-knot collocation's snapped structure does
+    not polish to a verified motion (its program ends at an error); at 61 knots it does,
+    2.7 % faster than the three-switch answer."""
+    arm = spring_arm(tmp_path, "ra2", 1800.0, 6.0)
+    best = rd.optimal(arm)
+    refined = best.extra["refined_structure"]
+    assert refined["knots"] == 61 and best.verified and best.check.within_velocity_limits
+    assert best.duration < refined["steering_duration"] * (1 - 0.02)
+
+
 def test_a_within_limits_answer_with_a_faster_root_above_them_is_flagged():
     from types import SimpleNamespace
 
