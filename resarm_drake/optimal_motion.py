@@ -256,8 +256,8 @@ def faster_over_top_speeds(result) -> bool:
     """Whether a two-dof steering answer within the top speeds has a faster candidate that
     reached the goal within the joint limits above them: the optimum under the top speeds
     (``within_top_speeds``), which holds them, may then beat it."""
-    return any(c.get("reached") and c.get("within_joint_limits") and not c["within_limits"]
-               and c["duration"] < result.duration - 1e-9
+    from .steering.bang_bang_two_dof import above_top_speeds
+    return any(above_top_speeds(c) and c["duration"] < result.duration - 1e-9
                for c in result.info.get("candidates", []))
 
 
@@ -271,8 +271,9 @@ def optimal(arm, start=None, goal=None, steering: str = "bang-bang", *,
     ``rd.make_steering`` (or ``steer``, a steering built already); ``all_optima``: the
     two-dof arm's every local optimum too (``local_optima``); ``should_stop()`` True ends
     that list early.  ``refine``: a two-dof answer's switching structure is checked against
-    a collocation (``refined_structure``), whose polished answer replaces it where faster.  Bad input raises a ``ResarmError``; an answer not found is the
-    result's status (``infeasible`` carries its certificate in ``extra``).
+    a collocation (``refined_structure``), whose polished answer replaces it where faster.
+    Bad input raises a ``ResarmError``; an answer not found is the result's status
+    (``infeasible`` carries its certificate in ``extra``).
     """
     from .arms import ArmModel, load_arm
     from .errors import ParameterError

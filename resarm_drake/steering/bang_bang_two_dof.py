@@ -696,11 +696,16 @@ def distinct_candidates(candidates) -> list:
     return out
 
 
+def above_top_speeds(cand) -> bool:
+    """Whether a solved candidate (an entry of ``info["candidates"]``) reached the goal
+    within the joint limits but above a top speed."""
+    return bool(cand.get("reached") and cand.get("within_joint_limits")
+                and not cand.get("within_limits"))
+
+
 def _over_top_speeds(tried) -> bool:
-    """Whether a candidate of ``tried`` reached the goal within the joint limits but above
-    a top speed."""
-    return any(c["reached"] and c["within_joint_limits"] and not c["within_limits"]
-               for c in tried)
+    """Whether a candidate of ``tried`` is ``above_top_speeds``."""
+    return any(above_top_speeds(c) for c in tried)
 
 
 def _budget_cap(max_duration):
@@ -734,5 +739,5 @@ def _distinct(found, tol=1e-6):
     return out
 
 
-__all__ = ["T_SEGMENT_MAX", "BangBang2Steering", "candidate_sequences", "screen_newton",
-           "screen_pairs"]
+__all__ = ["T_SEGMENT_MAX", "BangBang2Steering", "above_top_speeds", "candidate_sequences",
+           "distinct_candidates", "screen_newton", "screen_pairs"]
